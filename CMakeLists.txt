@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.25)
+project(spoutdem VERSION 0.1.0 LANGUAGES C CXX)
+
+# Build options ----------------------------------------------------------------------------------
+option(SPOUTDEM_WERROR "Treat compiler warnings as errors (on in the test build)" OFF)
+set(SPOUTDEM_SANITIZE "" CACHE STRING "Sanitizers for a test build, e.g. address,undefined")
+option(SPOUTDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SPOUTDEM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+# Release keeps assertions off; the test build (RelWithDebInfo) keeps them on: programmer errors
+# are assertions that stay on where tests run (STYLE.md).
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g")
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+# Dependencies (all from Debian's archive; tools/setup.sh installs them) -------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(Threads REQUIRED)
+
+add_library(spoutdem_warnings INTERFACE)
+target_compile_options(spoutdem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
+  -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+if(SPOUTDEM_WERROR)
+  target_compile_options(spoutdem_warnings INTERFACE -Werror)
+endif()
+if(SPOUTDEM_SANITIZE)
+  add_compile_options(-fsanitize=${SPOUTDEM_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${SPOUTDEM_SANITIZE})
+endif()
+
+# One static library per module of DESIGN.md §3; the link line enforces the layering. -----------
+function(spoutdem_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(spoutdem_${name} STATIC ${M_SOURCES})
+  add_library(spoutdem::${name} ALIAS spoutdem_${name})
+  target_include_directories(spoutdem_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(spoutdem_${name} PUBLIC ${M_DEPS} PRIVATE spoutdem_warnings ${M_PRIVATE_DEPS})
+endfunction()
+
+add_subdirectory(src)
+
+if(SPOUTDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SPOUTDEM_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(tools/bench)
+endif()

@@ -1,0 +1,6 @@
+# Modules in layer order (DESIGN.md §3). Each folder declares its library with spoutdem_module().
+foreach(module core config geometry particles collisions sim checkpoint output catalog worker apps)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

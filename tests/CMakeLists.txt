@@ -1,0 +1,38 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# spoutdem_test(<name> SOURCES ... DEPS ...): one GoogleTest executable registered with CTest.
+# testutil knows the CLI binary and the source dir (spoutdem_binary(), source_dir()) so that
+# end-to-end tests can drive the real executable on the repository's manifests.
+function(spoutdem_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_DEPS} spoutdem_testutil GTest::gtest_main spoutdem_warnings)
+  if(TARGET spoutdem)
+    add_dependencies(${name} spoutdem)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+endfunction()
+
+add_library(spoutdem_testutil STATIC testutil/testutil.cpp)
+target_include_directories(spoutdem_testutil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(spoutdem_testutil PUBLIC spoutdem::core GTest::gtest PRIVATE spoutdem_warnings)
+target_compile_definitions(spoutdem_testutil PRIVATE SPOUTDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET spoutdem)
+  target_compile_definitions(spoutdem_testutil PRIVATE SPOUTDEM_BINARY="$<TARGET_FILE:spoutdem>")
+endif()
+
+foreach(module core config geometry particles collisions sim checkpoint output catalog worker cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
+
+# Schema tests with Debian's python3-jsonschema (run under /usr/bin/python3, see README).
+find_program(DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(DEBIAN_PYTHON3)
+  add_test(NAME schema.python_jsonschema
+           COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/schema/test_schema.py
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(schema.python_jsonschema PROPERTIES LABELS "schema")
+endif()
