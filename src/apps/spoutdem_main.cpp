@@ -1,0 +1,217 @@
+// spoutdem: the command line of CONTRACT.md (validate, run, resume, submit, worker, status, query).
+// Exit status: 0 done, 2 bad input, 3 stopped by a signal after a checkpoint, 1 other failure.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "spoutdem/catalog/catalog.hpp"
+#include "spoutdem/config/manifest.hpp"
+#include "spoutdem/core/logging.hpp"
+#include "spoutdem/worker/job_runner.hpp"
+#include "spoutdem/worker/run_folder.hpp"
+#include "spoutdem/worker/signals.hpp"
+
+namespace fs = std::filesystem;
+using namespace spoutdem;
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitBadInput = 2;
+constexpr int kExitStopped = 3;
+
+int exit_code(worker::Outcome o) {
+  switch (o) {
+    case worker::Outcome::done:
+      return kExitOk;
+    case worker::Outcome::stopped:
+      return kExitStopped;
+    case worker::Outcome::failed:
+      return kExitFailure;
+  }
+  return kExitFailure;
+}
+
+std::vector<config::Override> parse_overrides(const std::vector<std::string>& sets) {
+  std::vector<config::Override> out;
+  for (const auto& s : sets) out.push_back(config::parse_override(s));
+  return out;
+}
+
+int cmd_validate(const std::vector<std::string>& files) {
+  int rc = kExitOk;
+  for (const auto& f : files) {
+    try {
+      const auto m = config::load_manifest(f);
+      std::printf("%s: valid (job %s, manifest sha256 %s)\n", f.c_str(), m.config.id.c_str(),
+                  m.sha256.substr(0, 12).c_str());
+    } catch (const config::ManifestError& e) {
+      for (const auto& issue : e.issues())
+        std::printf("%s: %s: %s%s%s\n", f.c_str(), issue.pointer.empty() ? "(document)" : issue.pointer.c_str(),
+                    issue.value.c_str(), issue.value.empty() ? "" : ": ", issue.rule.c_str());
+      rc = kExitBadInput;
+    }
+  }
+  return rc;
+}
+
+std::string fmt_seconds(double s) {
+  if (s < 0.0) return "-";
+  char buf[32];
+  if (s < 120.0)
+    std::snprintf(buf, sizeof(buf), "%.1f s", s);
+  else if (s < 7200.0)
+    std::snprintf(buf, sizeof(buf), "%.1f min", s / 60.0);
+  else
+    std::snprintf(buf, sizeof(buf), "%.2f h", s / 3600.0);
+  return buf;
+}
+
+int cmd_status(const fs::path& root, bool as_json) {
+  const fs::path db = catalog::Catalog::default_path(root);
+  nlohmann::json all = nlohmann::json::array();
+  if (fs::exists(db)) {
+    catalog::Catalog cat(db);
+    for (const auto& row : cat.jobs()) {
+      nlohmann::json j = {{"job_id", row.job_id},
+                          {"state", std::string(catalog::to_string(row.state))},
+                          {"time_s", row.time_s},
+                          {"end_time_s", row.end_time_s},
+                          {"updated_at", row.updated_at},
+                          {"worker", row.worker},
+                          {"message", row.message}};
+      const fs::path status = worker::run_dir(root, row.job_id) / "status.json";
+      if (fs::exists(status)) {
+        try {
+          const auto st = nlohmann::json::parse(worker::read_text_file(status));
+          for (const char* k : {"time_s", "step", "total_steps", "progress", "wall_s",
+                                "steps_per_s", "eta_s", "last_checkpoint"})
+            if (st.contains(k)) j[k] = st[k];
+        } catch (const std::exception&) {
+          j["status_file"] = "unreadable";
+        }
+      }
+      all.push_back(j);
+    }
+  }
+  if (as_json) {
+    std::cout << all.dump(2) << "\n";
+    return kExitOk;
+  }
+  if (all.empty()) {
+    std::printf("no jobs under %s\n", root.string().c_str());
+    return kExitOk;
+  }
+  std::printf("%-24s %-12s %12s %12s %8s %10s %10s %10s\n", "job", "state", "time_s", "end_time_s",
+              "progress", "wall", "steps/s", "ETA");
+  for (const auto& j : all) {
+    const double progress = j.value("progress", 0.0);
+    const bool running = j["state"] == "running";
+    std::printf("%-24s %-12s %12.4f %12.4f %7.1f%% %10s %10.0f %10s\n",
+                j["job_id"].get<std::string>().c_str(), j["state"].get<std::string>().c_str(),
+                j.value("time_s", 0.0), j.value("end_time_s", 0.0), 100.0 * progress,
+                fmt_seconds(j.value("wall_s", -1.0)).c_str(), j.value("steps_per_s", 0.0),
+                running ? fmt_seconds(j.value("eta_s", -1.0)).c_str() : "-");
+    if (j["state"] == "failed" && !j["message"].get<std::string>().empty())
+      std::printf("    %s\n", j["message"].get<std::string>().c_str());
+  }
+  return kExitOk;
+}
+
+int cmd_query(const fs::path& root, const std::string& sql, bool csv, bool json) {
+  const auto result = catalog::query_readonly(catalog::Catalog::default_path(root), sql);
+  std::cout << (csv ? catalog::format_csv(result)
+                    : json ? catalog::format_json(result) : catalog::format_table(result));
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spoutdem: CFD-DEM spray granulation in a spout-fluidized bed (batch service)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "spoutdem 0.1.0");
+
+  std::vector<std::string> files;
+  std::vector<std::string> sets;
+  std::string root = ".";
+  std::string run_dir;
+  std::string sql;
+  bool until_idle = false, as_json = false, as_csv = false;
+
+  auto* validate = app.add_subcommand("validate", "check manifests; print each error with its JSON pointer");
+  validate->add_option("FILE", files, "manifest files")->required();
+
+  std::string file;
+  auto* run = app.add_subcommand("run", "run one job to its end in DIR/runs/<id>/ (resumes if it can)");
+  run->add_option("FILE", file, "manifest")->required();
+  run->add_option("--root", root, "service root (default: current folder)");
+  run->add_option("--set", sets, "override one manifest value: POINTER=VALUE")->take_all();
+
+  auto* resume = app.add_subcommand("resume", "resume a run folder from its newest valid checkpoint");
+  resume->add_option("RUN_DIR", run_dir, "run folder")->required();
+
+  auto* submit = app.add_subcommand("submit", "queue jobs under a root");
+  submit->add_option("FILE", files, "manifests")->required();
+  submit->add_option("--root", root, "service root");
+
+  auto* work = app.add_subcommand("worker", "claim and run queued or interrupted jobs");
+  work->add_option("--root", root, "service root");
+  work->add_flag("--until-idle", until_idle, "exit when no job is left to claim");
+
+  auto* status = app.add_subcommand("status", "every job: state, simulated time, wall time, progress");
+  status->add_option("--root", root, "service root");
+  status->add_flag("--json", as_json, "JSON output");
+
+  auto* query = app.add_subcommand("query", "read-only SQL over the catalogue of every run under the root");
+  query->add_option("SQL", sql, "one SQL statement")->required();
+  query->add_option("--root", root, "service root");
+  auto* csv_flag = query->add_flag("--csv", as_csv, "CSV output");
+  auto* json_flag = query->add_flag("--json", as_json, "JSON output");
+  csv_flag->excludes(json_flag);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? kExitOk : kExitBadInput;
+  }
+
+  try {
+    worker::install_stop_handlers();
+    if (*validate) return cmd_validate(files);
+    if (*run) {
+      const auto m = config::load_manifest(file, parse_overrides(sets));
+      return exit_code(worker::run_job(m, {.root = root, .worker_name = {}}));
+    }
+    if (*resume) return exit_code(worker::resume_run(run_dir, {}));
+    if (*submit) {
+      // Validate every manifest before queueing any.
+      std::vector<config::ParsedManifest> ms;
+      for (const auto& f : files) ms.push_back(config::load_manifest(f));
+      for (const auto& m : ms) {
+        const bool fresh = worker::submit_job(m, root);
+        std::printf("%s: %s\n", m.config.id.c_str(), fresh ? "queued" : "already submitted");
+      }
+      return kExitOk;
+    }
+    if (*work) return worker::worker_loop({.root = root, .worker_name = {}}, until_idle);
+    if (*status) return cmd_status(root, as_json);
+    if (*query) return cmd_query(root, sql, as_csv, as_json);
+  } catch (const config::ManifestError& e) {
+    for (const auto& issue : e.issues())
+      log().error("{}: {}: {}{}{}", e.source(), issue.pointer.empty() ? "(document)" : issue.pointer,
+                  issue.value, issue.value.empty() ? "" : ": ", issue.rule);
+    return kExitBadInput;
+  } catch (const InputError& e) {
+    log().error("{}", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    log().error("{}", e.what());
+    return kExitFailure;
+  }
+  return kExitFailure;
+}

@@ -1,0 +1,1 @@
+spoutdem_module(diagnostics SOURCES psd.cpp DEPS spoutdem::particles spoutdem::core)

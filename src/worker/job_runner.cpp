@@ -1,0 +1,357 @@
+#include "spoutdem/worker/job_runner.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "spoutdem/catalog/catalog.hpp"
+#include "spoutdem/checkpoint/checkpoint.hpp"
+#include "spoutdem/core/logging.hpp"
+#include "spoutdem/diagnostics/psd.hpp"
+#include "spoutdem/output/snapshot.hpp"
+#include "spoutdem/sim/simulation.hpp"
+#include "spoutdem/worker/run_folder.hpp"
+#include "spoutdem/worker/signals.hpp"
+
+namespace spoutdem::worker {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string format_duration(double s) {
+  if (!std::isfinite(s)) return "?";
+  char buf[32];
+  if (s < 120.0)
+    std::snprintf(buf, sizeof(buf), "%.1f s", s);
+  else if (s < 7200.0)
+    std::snprintf(buf, sizeof(buf), "%.1f min", s / 60.0);
+  else
+    std::snprintf(buf, sizeof(buf), "%.2f h", s / 3600.0);
+  return buf;
+}
+
+/// Everything one run of one job needs; the loop of run_locked() reads like DESIGN.md §2 step 5.
+class Run {
+ public:
+  Run(const config::ParsedManifest& m, const RunOptions& opt, fs::path dir)
+      : m_(m), job_(m.config), opt_(opt), dir_(std::move(dir)),
+        catalog_(catalog::Catalog::default_path(opt.root)) {}
+
+  Outcome execute();
+
+ private:
+  void start_or_resume();
+  void record_due_outputs();
+  void commit_and_checkpoint();
+  void report_progress(bool force);
+  void write_status(const std::string& state);
+
+  const config::ParsedManifest& m_;
+  const config::JobConfig& job_;
+  const RunOptions& opt_;
+  fs::path dir_;
+  catalog::Catalog catalog_;
+  std::unique_ptr<sim::Simulation> sim_;
+  std::vector<catalog::GrowthEventRow> pending_events_;
+  std::vector<catalog::PsdSampleRow> pending_samples_;
+  std::uint64_t last_checkpoint_step_ = UINT64_MAX;
+  Clock::time_point wall0_ = Clock::now();
+  Clock::time_point last_wall_checkpoint_ = Clock::now();
+  Clock::time_point last_progress_ = Clock::now();
+  std::uint64_t steps_at_start_ = 0;
+  std::string last_checkpoint_;
+};
+
+void Run::start_or_resume() {
+  const fs::path ckpt_dir = dir_ / "checkpoints";
+  fs::create_directories(ckpt_dir);
+  auto loaded = checkpoint::load_newest_valid(ckpt_dir, m_.sha256);
+  if (loaded) {
+    const auto& s = loaded->state;
+    const std::uint64_t removed =
+        catalog_.rollback_to(job_.id, s.next_growth_event_id, s.next_psd_sample_index);
+    log().info("{}: resuming from {} (t = {:.6g} s, step {}); {} catalogue rows past it rolled back",
+               job_.id, loaded->info.path.filename().string(), s.time_s, s.step, removed);
+    last_checkpoint_step_ = s.step;
+    last_checkpoint_ = loaded->info.path.filename().string();
+    sim_ = std::make_unique<sim::Simulation>(job_, std::move(loaded->state));
+  } else {
+    sim::SimState s = sim::initial_state(job_);
+    std::vector<catalog::ParticleRow> rows(s.particles.size());
+    for (std::size_t i = 0; i < rows.size(); ++i)
+      rows[i] = {s.particles.id[i], s.particles.diameter[i], s.particles.mass[i]};
+    catalog_.begin_fresh_run(job_.id, rows);
+    log().info("{}: fresh start with {} particles", job_.id, s.particles.size());
+    sim_ = std::make_unique<sim::Simulation>(job_, std::move(s));
+    record_due_outputs();  // the t = 0 samples and snapshot
+  }
+  steps_at_start_ = sim_->state().step;
+}
+
+// Simulated-time cadences: output k is due at the end of the first step with t >= k * interval
+// (less a sliver of the step so that t = k * interval computed with round-off still counts).
+void Run::record_due_outputs() {
+  auto& s = sim_->bookkeeping();
+  const double slack = 1e-6 * job_.numerics.flow_dt_s;
+  const auto& out = job_.output;
+  if (out.psd_sample_interval_s > 0.0) {
+    while (static_cast<double>(s.next_psd_sample_index) * out.psd_sample_interval_s <=
+           s.time_s + slack) {
+      const auto st = diagnostics::psd_stats(s.particles);
+      pending_samples_.push_back({s.next_psd_sample_index, s.time_s, st.count, st.mean_m, st.sd_m,
+                                  st.d10_m, st.d50_m, st.d90_m, st.total_mass_kg});
+      ++s.next_psd_sample_index;
+    }
+  }
+  if (out.snapshot_interval_s > 0.0) {
+    bool due = false;
+    while (static_cast<double>(s.next_snapshot_index) * out.snapshot_interval_s <= s.time_s + slack) {
+      ++s.next_snapshot_index;
+      due = true;
+    }
+    if (due) output::write_snapshot(dir_, s.next_snapshot_index - 1, s.time_s, s.particles);
+  }
+}
+
+void Run::commit_and_checkpoint() {
+  // Exactly-once: rows first, then the checkpoint that counts them. A crash in between leaves
+  // rows past the newest checkpoint, which the resume rolls back and regenerates identically.
+  catalog_.append(job_.id, pending_events_, pending_samples_);
+  pending_events_.clear();
+  pending_samples_.clear();
+  const fs::path path = checkpoint::write_checkpoint(dir_ / "checkpoints", sim_->state(), m_.sha256,
+                                                     m_.resolved_json, job_.output.keep_checkpoints);
+  last_checkpoint_step_ = sim_->state().step;
+  last_checkpoint_ = path.filename().string();
+  last_wall_checkpoint_ = Clock::now();
+  catalog_.set_job_progress(job_.id, sim_->state().time_s, sim_->state().step);
+}
+
+void Run::write_status(const std::string& state) {
+  const auto& s = sim_->state();
+  const double wall = seconds_since(wall0_);
+  const double steps = static_cast<double>(s.step - steps_at_start_);
+  const double rate = wall > 0.0 ? steps / wall : 0.0;
+  const double left = static_cast<double>(sim_->total_steps() - s.step);
+  nlohmann::json j = {
+      {"job_id", job_.id},
+      {"state", state},
+      {"time_s", s.time_s},
+      {"end_time_s", job_.run.end_time_s},
+      {"step", s.step},
+      {"total_steps", sim_->total_steps()},
+      {"progress", static_cast<double>(s.step) / static_cast<double>(sim_->total_steps())},
+      {"wall_s", wall},
+      {"steps_per_s", rate},
+      {"eta_s", rate > 0.0 ? left / rate : -1.0},
+      {"last_checkpoint", last_checkpoint_},
+      {"updated_at", utc_now()},
+      {"worker", opt_.worker_name},
+      {"counters",
+       {{"wall_collisions", s.wall_collisions},
+        {"pair_collisions", s.pair_collisions},
+        {"overlaps_detected", s.overlaps_detected},
+        {"event_cap_hits", s.event_cap_hits}}},
+  };
+  try {
+    write_file_atomic(dir_ / "status.json", j.dump(2) + "\n");
+  } catch (const RuntimeError& e) {
+    log().warn("{}", e.what());  // status is advisory; the run goes on
+  }
+}
+
+void Run::report_progress(bool force) {
+  if (!force && seconds_since(last_progress_) < job_.output.progress_interval_wall_s) return;
+  last_progress_ = Clock::now();
+  const auto& s = sim_->state();
+  const double wall = seconds_since(wall0_);
+  const double rate = wall > 0.0 ? static_cast<double>(s.step - steps_at_start_) / wall : 0.0;
+  const double eta = rate > 0.0 ? static_cast<double>(sim_->total_steps() - s.step) / rate : NAN;
+  log().info("{}: t = {:.4f} / {:.4f} s ({:.1f} %), step {}, wall {}, {:.0f} steps/s, ETA {}",
+             job_.id, s.time_s, job_.run.end_time_s,
+             100.0 * static_cast<double>(s.step) / static_cast<double>(sim_->total_steps()), s.step,
+             format_duration(wall), rate, format_duration(eta));
+  write_status("running");
+}
+
+Outcome Run::execute() {
+  start_or_resume();
+  catalog_.set_job_state(job_.id, catalog::JobState::running, opt_.worker_name);
+  write_status("running");
+  const auto& out = job_.output;
+  while (!sim_->finished()) {
+    if (stop_requested() ||
+        (job_.run.wall_time_limit_s > 0.0 && seconds_since(wall0_) >= job_.run.wall_time_limit_s)) {
+      if (last_checkpoint_step_ != sim_->state().step) commit_and_checkpoint();
+      catalog_.set_job_state(job_.id, catalog::JobState::interrupted, opt_.worker_name,
+                             "stopped by a signal or the wall-time limit");
+      write_status("interrupted");
+      log().info("{}: stopped at t = {:.6g} s after checkpoint {}; resumable", job_.id,
+                 sim_->state().time_s, last_checkpoint_);
+      return Outcome::stopped;
+    }
+    sim_->step();
+    record_due_outputs();
+    auto& s = sim_->bookkeeping();
+    bool checkpoint_due = false;
+    if (out.checkpoint_interval_s > 0.0) {
+      const double slack = 1e-6 * job_.numerics.flow_dt_s;
+      while (static_cast<double>(s.next_checkpoint_index) * out.checkpoint_interval_s <=
+             s.time_s + slack) {
+        ++s.next_checkpoint_index;
+        checkpoint_due = true;
+      }
+    }
+    if (out.checkpoint_wall_interval_s > 0.0 &&
+        seconds_since(last_wall_checkpoint_) >= out.checkpoint_wall_interval_s)
+      checkpoint_due = true;
+    if (checkpoint_due && !sim_->finished()) commit_and_checkpoint();
+    report_progress(false);
+  }
+  commit_and_checkpoint();  // the final state
+  report_progress(true);
+  catalog_.set_job_state(job_.id, catalog::JobState::done, opt_.worker_name);
+  write_status("done");
+  log().info("{}: done at t = {:.6g} s, {} steps in {}", job_.id, sim_->state().time_s,
+             sim_->state().step, format_duration(seconds_since(wall0_)));
+  return Outcome::done;
+}
+
+Outcome run_locked(const config::ParsedManifest& m, const RunOptions& opt, const fs::path& dir) {
+  log_to_file(dir / "log.txt");
+  struct CloseLog {
+    ~CloseLog() { log_close_files(); }
+  } close_log;
+  catalog::Catalog(catalog::Catalog::default_path(opt.root))
+      .submit_job(m.config.id, m.resolved_json, m.sha256, m.config.run.end_time_s);
+  try {
+    Run run(m, opt, dir);
+    return run.execute();
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    log().error("{}: {}", m.config.id, e.what());
+    try {
+      catalog::Catalog(catalog::Catalog::default_path(opt.root))
+          .set_job_state(m.config.id, catalog::JobState::failed, opt.worker_name, e.what());
+    } catch (const std::exception& e2) {
+      log().error("{}: cannot record the failure in the catalogue: {}", m.config.id, e2.what());
+    }
+    return Outcome::failed;
+  }
+}
+
+Outcome run_with_lock(const config::ParsedManifest& m, const RunOptions& opt, JobLock lock) {
+  (void)lock;  // held until this function returns
+  return run_locked(m, opt, run_dir(opt.root, m.config.id));
+}
+
+void prepare_run_folder(const config::ParsedManifest& m, const fs::path& dir) {
+  // A run folder of another manifest that already holds checkpoints is refused (load_newest_valid
+  // raises the InputError); otherwise the resolved manifest is (re)written.
+  const fs::path manifest = dir / "manifest.json";
+  if (fs::exists(manifest)) {
+    const std::string old = read_text_file(manifest);
+    if (old == m.resolved_json + "\n") return;
+    if (!checkpoint::list_checkpoints(dir / "checkpoints").empty())
+      throw InputError(dir.string(), m.config.id,
+                       "this run folder holds checkpoints of another manifest; use another id or "
+                       "remove the folder");
+  }
+  write_file_atomic(manifest, m.resolved_json + "\n");
+}
+
+}  // namespace
+
+fs::path run_dir(const fs::path& root, const std::string& job_id) { return root / "runs" / job_id; }
+
+Outcome run_job(const config::ParsedManifest& m, const RunOptions& options) {
+  RunOptions opt = options;
+  if (opt.worker_name.empty()) opt.worker_name = default_worker_name();
+  sim::check_supported(m.config);
+  const fs::path dir = run_dir(opt.root, m.config.id);
+  fs::create_directories(dir);
+  JobLock lock(dir);
+  if (!lock.held())
+    throw RuntimeError("job " + m.config.id + " is already being run by another process (" +
+                       (dir / ".lock").string() + " is locked)");
+  prepare_run_folder(m, dir);
+  return run_with_lock(m, opt, std::move(lock));
+}
+
+Outcome resume_run(const fs::path& dir, RunOptions options) {
+  const fs::path manifest = dir / "manifest.json";
+  if (!fs::exists(manifest))
+    throw InputError(dir.string(), "", "not a run folder: it has no manifest.json");
+  const auto m = config::load_manifest(manifest);
+  if (fs::weakly_canonical(dir).filename() != m.config.id)
+    throw InputError(dir.string(), m.config.id, "run folder name differs from the manifest's id");
+  options.root = fs::weakly_canonical(dir).parent_path().parent_path();
+  if (checkpoint::list_checkpoints(dir / "checkpoints").empty())
+    log().warn("{}: no checkpoint in {}; starting from the beginning", m.config.id, dir.string());
+  return run_job(m, options);
+}
+
+bool submit_job(const config::ParsedManifest& m, const fs::path& root) {
+  sim::check_supported(m.config);
+  fs::create_directories(root);
+  catalog::Catalog cat(catalog::Catalog::default_path(root));
+  return cat.submit_job(m.config.id, m.resolved_json, m.sha256, m.config.run.end_time_s);
+}
+
+int worker_loop(const RunOptions& options, bool until_idle) {
+  RunOptions opt = options;
+  if (opt.worker_name.empty()) opt.worker_name = default_worker_name();
+  fs::create_directories(opt.root);
+  for (;;) {
+    if (stop_requested()) return 3;
+    bool ran = false;
+    std::vector<catalog::JobRow> jobs;
+    {
+      catalog::Catalog cat(catalog::Catalog::default_path(opt.root));
+      jobs = cat.jobs();
+    }
+    for (const auto& row : jobs) {
+      if (row.state == catalog::JobState::done || row.state == catalog::JobState::failed) continue;
+      const fs::path dir = run_dir(opt.root, row.job_id);
+      fs::create_directories(dir);
+      JobLock lock(dir);
+      if (!lock.held()) continue;  // another worker has it
+      // Re-read under the lock: the job may have finished between the scan and the claim.
+      catalog::Catalog cat(catalog::Catalog::default_path(opt.root));
+      const auto fresh = cat.job(row.job_id);
+      if (!fresh || fresh->state == catalog::JobState::done ||
+          fresh->state == catalog::JobState::failed)
+        continue;
+      log().info("worker {}: claimed {} ({})", opt.worker_name, row.job_id,
+                 catalog::to_string(fresh->state));
+      Outcome o = Outcome::failed;
+      try {
+        const auto m = config::parse_manifest(fresh->manifest_json, "jobs table: " + row.job_id);
+        prepare_run_folder(m, dir);
+        o = run_with_lock(m, opt, std::move(lock));
+      } catch (const InputError& e) {
+        log().error("{}: {}", row.job_id, e.what());
+        cat.set_job_state(row.job_id, catalog::JobState::failed, opt.worker_name, e.what());
+      }
+      if (o == Outcome::stopped) return 3;
+      ran = true;
+      break;  // rescan: states may have changed while this job ran
+    }
+    if (!ran) {
+      if (until_idle) return 0;
+      for (int i = 0; i < 20 && !stop_requested(); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+}
+
+}  // namespace spoutdem::worker
