@@ -6,6 +6,7 @@ option(SPOUTDEM_WERROR "Treat compiler warnings as errors (on in the test build)
 set(SPOUTDEM_SANITIZE "" CACHE STRING "Sanitizers for a test build, e.g. address,undefined")
 option(SPOUTDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPOUTDEM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(SPOUTDEM_ASSERTS "Keep SPOUTDEM_ASSERT invariant checks (cheap, off the hot paths)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -17,8 +18,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
-# Release keeps assertions off; the test build (RelWithDebInfo) keeps them on: programmer errors
-# are assertions that stay on where tests run (STYLE.md).
+# Programmer errors are assertions that stay on where tests run (STYLE.md): SPOUTDEM_ASSERTS.
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g")
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
@@ -38,6 +38,9 @@ target_compile_options(spoutdem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
   -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
 if(SPOUTDEM_WERROR)
   target_compile_options(spoutdem_warnings INTERFACE -Werror)
+endif()
+if(SPOUTDEM_ASSERTS)
+  add_compile_definitions(SPOUTDEM_ENABLE_ASSERTS)
 endif()
 if(SPOUTDEM_SANITIZE)
   add_compile_options(-fsanitize=${SPOUTDEM_SANITIZE} -fno-omit-frame-pointer)

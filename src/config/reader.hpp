@@ -154,20 +154,19 @@ template <class E>
 E ObjectReader::choice(std::string_view key,
                        std::initializer_list<std::pair<std::string_view, E>> names,
                        std::optional<E> fallback) {
+  const Json* v = lookup(key, !fallback.has_value());
+  if (v == nullptr) {
+    for (const auto& [name, value] : names)
+      if (fallback && *fallback == value) echo(key, std::string(name));
+    return fallback.value_or(names.begin()->second);
+  }
   std::string allowed;
   for (const auto& [name, value] : names) {
-    allowed += (allowed.empty() ? "\"" : ", \"") + std::string(name) + "\"";
-    if (fallback && *fallback == value && !has(key)) echo(key, std::string(name));
-  }
-  const Json* v = lookup(key, !fallback.has_value());
-  if (v == nullptr) return fallback.value_or(names.begin()->second);
-  if (v->is_string()) {
-    for (const auto& [name, value] : names) {
-      if (v->get_ref<const std::string&>() == name) {
-        echo(key, std::string(name));
-        return value;
-      }
+    if (v->is_string() && v->get_ref<const std::string&>() == name) {
+      echo(key, std::string(name));
+      return value;
     }
+    allowed += (allowed.empty() ? "\"" : ", \"") + std::string(name) + "\"";
   }
   issues_.add(child(key), abbreviate(*v), "must be one of " + allowed);
   return fallback.value_or(names.begin()->second);

@@ -36,7 +36,8 @@ class RuntimeError : public std::runtime_error {
 
 }  // namespace spoutdem
 
-#ifdef NDEBUG
+// On unless the build sets SPOUTDEM_ASSERTS=OFF: assertions guard invariants off the hot paths.
+#ifndef SPOUTDEM_ENABLE_ASSERTS
 #define SPOUTDEM_ASSERT(expr, msg) ((void)0)
 #else
 #define SPOUTDEM_ASSERT(expr, msg) \

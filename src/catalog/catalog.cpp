@@ -1,0 +1,559 @@
+#include "spoutdem/catalog/catalog.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <thread>
+#include <type_traits>
+#include <unordered_map>
+#include <utility>
+
+#include "schema.hpp"
+#include "spoutdem/core/error.hpp"
+#include "spoutdem/core/logging.hpp"
+#include "sqlite_handle.hpp"
+
+namespace spoutdem::catalog {
+
+using detail::Stmt;
+using detail::StmtUse;
+
+namespace {
+
+/// SQLite's own wait for a lock, per attempt (the brief asks for at least 30 s).
+constexpr int kBusyTimeoutMs = 30'000;
+/// A transaction that stays busy this long in total is given up (RuntimeError).
+constexpr auto kBusyGiveUp = std::chrono::seconds(120);
+
+constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "interrupted",
+                                                          "done", "failed"};
+
+/// UTC now, ISO 8601 with milliseconds: "2024-05-01T12:00:00.123Z" (sorts as text).
+std::string utc_now() {
+  const auto now = std::chrono::system_clock::now();
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count();
+  const time_t secs = static_cast<time_t>(ms / 1000);
+  tm parts{};
+  gmtime_r(&secs, &parts);
+  std::array<char, 32> buf{};
+  std::snprintf(buf.data(), buf.size(), "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ",
+                parts.tm_year + 1900, parts.tm_mon + 1, parts.tm_mday, parts.tm_hour,
+                parts.tm_min, parts.tm_sec, static_cast<int>(ms % 1000));
+  return buf.data();
+}
+
+/// Short randomised back-off between whole-transaction retries (the busy handler already waited).
+void back_off(int attempt) {
+  thread_local std::minstd_rand rng{std::random_device{}()};
+  const int cap_ms = std::min(10 * attempt, 200);
+  std::uniform_int_distribution<int> pick(1, cap_ms);
+  std::this_thread::sleep_for(std::chrono::milliseconds(pick(rng)));
+}
+
+/// SELECT of every JobRow column (read_job's order) followed by `tail`.
+std::string select_jobs(std::string_view tail) {
+  return "SELECT job_id, manifest_json, manifest_sha256, state, submitted_at, updated_at, worker, "
+         "message, time_s, end_time_s, step, started_at, finished_at FROM jobs " +
+         std::string(tail);
+}
+
+JobRow read_job(const Stmt& s) {
+  JobRow row{};
+  row.job_id = s.column_text(0);
+  row.manifest_json = s.column_text(1);
+  row.manifest_sha256 = s.column_text(2);
+  row.state = job_state_from_string(s.column_text(3));
+  row.submitted_at = s.column_text(4);
+  row.updated_at = s.column_text(5);
+  row.worker = s.column_text(6);
+  row.message = s.column_text(7);
+  row.time_s = s.column_double(8);
+  row.end_time_s = s.column_double(9);
+  row.step = s.column_id(10);
+  row.started_at = s.column_text(11);
+  row.finished_at = s.column_text(12);
+  return row;
+}
+
+/// Adds the job and row to a failed insert's message; a constraint failure means the exactly-once
+/// protocol was broken (a row appended twice).
+[[noreturn]] void insert_failed(const detail::SqliteError& e, const std::string& job_id,
+                                std::string_view table, std::uint64_t id) {
+  std::string msg = std::string(e.what()) + " (job " + job_id + ", " + std::string(table) + " " +
+                    std::to_string(id) + ")";
+  if ((e.code() & 0xff) == SQLITE_CONSTRAINT) {
+    msg += ": a duplicate row breaks the exactly-once protocol, or a value is NaN; the whole "
+           "batch was rolled back";
+  }
+  throw RuntimeError(msg);
+}
+
+}  // namespace
+
+std::string_view to_string(JobState state) {
+  const auto i = static_cast<std::size_t>(state);
+  SPOUTDEM_ASSERT(i < kStateNames.size(), "JobState out of range");
+  return kStateNames[i];
+}
+
+JobState job_state_from_string(std::string_view text) {
+  for (std::size_t i = 0; i < kStateNames.size(); ++i) {
+    if (kStateNames[i] == text) return static_cast<JobState>(i);
+  }
+  throw InputError("job state", std::string(text),
+                   "must be one of queued, running, interrupted, done, failed");
+}
+
+// ---- Impl ---------------------------------------------------------------------------------------
+
+struct Catalog::Impl {
+  detail::Db db;  // declared first, so destroyed after every cached statement
+  std::unordered_map<std::string, Stmt> cache;
+
+  /// The cached prepared statement for `sql` (prepared on first use, reused after).
+  Stmt& prepared(const std::string& sql) {
+    auto it = cache.find(sql);
+    if (it == cache.end()) it = cache.emplace(sql, Stmt(db, sql)).first;
+    return it->second;
+  }
+
+  /// Runs body in one BEGIN IMMEDIATE transaction; commits, or rolls back on any exception.
+  /// While the database stays busy past the busy timeout the whole transaction is retried.
+  template <class F>
+  auto write(std::string_view what, F&& body) -> std::invoke_result_t<F&> {
+    using R = std::invoke_result_t<F&>;
+    const auto start = std::chrono::steady_clock::now();
+    for (int attempt = 1;; ++attempt) {
+      try {
+        db.exec("BEGIN IMMEDIATE");
+        if constexpr (std::is_void_v<R>) {
+          body();
+          db.exec("COMMIT");
+          return;
+        } else {
+          R result = body();
+          db.exec("COMMIT");
+          return result;
+        }
+      } catch (const detail::Busy& e) {
+        db.rollback_quietly();
+        give_up_if_late(what, start, e);
+        log().debug("catalogue busy during {} (attempt {}), retrying", what, attempt);
+        back_off(attempt);
+      } catch (...) {
+        db.rollback_quietly();
+        throw;
+      }
+    }
+  }
+
+  /// Runs a read (autocommit statements), retried while busy.
+  template <class F>
+  auto read(std::string_view what, F&& body) -> std::invoke_result_t<F&> {
+    const auto start = std::chrono::steady_clock::now();
+    for (int attempt = 1;; ++attempt) {
+      try {
+        return body();
+      } catch (const detail::Busy& e) {
+        give_up_if_late(what, start, e);
+        back_off(attempt);
+      }
+    }
+  }
+
+  void give_up_if_late(std::string_view what, std::chrono::steady_clock::time_point start,
+                       const detail::Busy& e) const {
+    if (std::chrono::steady_clock::now() - start > kBusyGiveUp) {
+      throw RuntimeError(std::string(e.what()) + " (" + std::string(what) +
+                         ": still busy after " + std::to_string(kBusyGiveUp.count()) + " s)");
+    }
+  }
+
+  void require_job(const std::string& job_id) {
+    StmtUse s(prepared("SELECT 1 FROM jobs WHERE job_id = ?1"));
+    s->bind(1, job_id);
+    if (!s->step()) {
+      throw RuntimeError("catalogue " + db.file().string() + ": job " + job_id +
+                         " is not in the catalogue (submit it first)");
+    }
+  }
+
+  void open_schema() {
+    // journal_mode=WAL needs a moment alone with the file; another process opening the same new
+    // file at once makes it busy, so it is retried like a transaction.
+    const auto start = std::chrono::steady_clock::now();
+    std::string mode;
+    for (int attempt = 1;; ++attempt) {
+      try {
+        Stmt s(db, "PRAGMA journal_mode=WAL");
+        mode = s.step() ? s.column_text(0) : std::string();
+        break;
+      } catch (const detail::Busy& e) {
+        give_up_if_late("set WAL mode", start, e);
+        back_off(attempt);
+      }
+    }
+    if (mode != "wal") {
+      throw RuntimeError("catalogue " + db.file().string() + ": cannot use WAL journal mode (got '" +
+                         mode + "'); the catalogue needs a local file system");
+    }
+    // FULL: a commit is on disk before append() returns, so before the checkpoint that counts it.
+    db.exec("PRAGMA synchronous=FULL");
+    db.exec("PRAGMA foreign_keys=ON");
+    write("create schema", [&] {
+      db.exec(detail::kSchemaSql);
+      Stmt ins(db, "INSERT OR IGNORE INTO schema_info(key, value) VALUES('schema_version', ?1)");
+      const std::string ours = std::to_string(detail::kSchemaVersion);
+      ins.bind(1, ours);
+      ins.run();
+      Stmt sel(db, "SELECT value FROM schema_info WHERE key = 'schema_version'");
+      const std::string version = sel.step() ? sel.column_text(0) : std::string();
+      if (version != ours) {
+        throw RuntimeError("catalogue " + db.file().string() + ": schema version " + version +
+                           " is not the version this build writes (" +
+                           ours + "); use a matching spoutdem");
+      }
+    });
+  }
+};
+
+// ---- Catalog ------------------------------------------------------------------------------------
+
+std::filesystem::path Catalog::default_path(const std::filesystem::path& root) {
+  return root / "catalog.sqlite";
+}
+
+Catalog::Catalog(const std::filesystem::path& file) : impl_(std::make_unique<Impl>()) {
+  impl_->db = detail::Db(file, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX);
+  sqlite3_busy_timeout(impl_->db.get(), kBusyTimeoutMs);
+  impl_->open_schema();
+}
+
+Catalog::~Catalog() = default;
+Catalog::Catalog(Catalog&&) noexcept = default;
+Catalog& Catalog::operator=(Catalog&&) noexcept = default;
+
+const std::filesystem::path& Catalog::file() const { return impl_->db.file(); }
+
+bool Catalog::submit_job(const std::string& job_id, const std::string& manifest_json,
+                         const std::string& manifest_sha256, double end_time_s) {
+  return impl_->write("submit job " + job_id, [&] {
+    {
+      StmtUse s(impl_->prepared("SELECT manifest_sha256 FROM jobs WHERE job_id = ?1"));
+      s->bind(1, job_id);
+      if (s->step()) {
+        const std::string existing = s->column_text(0);
+        if (existing == manifest_sha256) return false;
+        throw InputError("/id", "",
+                         "job id " + job_id +
+                             " already exists under this root with a different manifest (sha256 " +
+                             existing + " in the catalogue, " + manifest_sha256 + " submitted)");
+      }
+    }
+    const std::string now = utc_now();
+    StmtUse s(impl_->prepared(
+        "INSERT INTO jobs(job_id, manifest_json, manifest_sha256, state, submitted_at, "
+        "updated_at, time_s, end_time_s, step) VALUES(?1, ?2, ?3, 'queued', ?4, ?4, 0, ?5, 0)"));
+    s->bind(1, job_id);
+    s->bind(2, manifest_json);
+    s->bind(3, manifest_sha256);
+    s->bind(4, now);
+    s->bind(5, end_time_s);
+    s->run();
+    return true;
+  });
+}
+
+namespace {
+constexpr const char* kSetStateSql =
+    "UPDATE jobs SET state = ?2, updated_at = ?3, worker = COALESCE(?4, worker), message = ?5, "
+    "started_at = CASE ?2 WHEN 'running' THEN COALESCE(started_at, ?3) "
+    "WHEN 'queued' THEN NULL ELSE started_at END, "
+    "finished_at = CASE WHEN ?2 IN ('done', 'failed') THEN ?3 "
+    "WHEN ?2 IN ('queued', 'running') THEN NULL ELSE finished_at END "
+    "WHERE job_id = ?1";
+
+void bind_set_state(Stmt& s, const std::string& job_id, JobState state, const std::string& now,
+                    const std::string& worker, const std::string& message) {
+  s.bind(1, job_id);
+  s.bind(2, to_string(state));
+  s.bind(3, now);
+  if (worker.empty()) {
+    s.bind_null(4);
+  } else {
+    s.bind(4, worker);
+  }
+  if (message.empty()) {
+    s.bind_null(5);
+  } else {
+    s.bind(5, message);
+  }
+}
+}  // namespace
+
+void Catalog::set_job_state(const std::string& job_id, JobState state, const std::string& worker,
+                            const std::string& message) {
+  impl_->write("set state of job " + job_id, [&] {
+    const std::string now = utc_now();
+    StmtUse s(impl_->prepared(kSetStateSql));
+    bind_set_state(*s, job_id, state, now, worker, message);
+    s->run();
+    if (s->changes() == 0) {
+      throw RuntimeError("catalogue " + file().string() + ": job " + job_id +
+                         " is not in the catalogue");
+    }
+  });
+}
+
+std::optional<JobRow> Catalog::claim_next_job(const std::string& worker) {
+  return impl_->write("claim a job", [&]() -> std::optional<JobRow> {
+    std::string job_id;
+    {
+      StmtUse s(impl_->prepared(
+          "SELECT job_id FROM jobs WHERE state IN ('queued', 'interrupted') "
+          "ORDER BY submitted_at, job_id LIMIT 1"));
+      if (!s->step()) return std::nullopt;
+      job_id = s->column_text(0);
+    }
+    const std::string now = utc_now();
+    {
+      StmtUse s(impl_->prepared(kSetStateSql));
+      bind_set_state(*s, job_id, JobState::running, now, worker, {});
+      s->run();
+    }
+    static const std::string sql = select_jobs("WHERE job_id = ?1");
+    StmtUse s(impl_->prepared(sql));
+    s->bind(1, job_id);
+    if (!s->step()) return std::nullopt;
+    return read_job(*s);
+  });
+}
+
+void Catalog::set_job_progress(const std::string& job_id, double time_s, std::uint64_t step) {
+  impl_->write("set progress of job " + job_id, [&] {
+    const std::string now = utc_now();
+    StmtUse s(impl_->prepared(
+        "UPDATE jobs SET time_s = ?2, step = ?3, updated_at = ?4 WHERE job_id = ?1"));
+    s->bind(1, job_id);
+    s->bind(2, time_s);
+    s->bind_id(3, step, "step");
+    s->bind(4, now);
+    s->run();
+    if (s->changes() == 0) {
+      throw RuntimeError("catalogue " + file().string() + ": job " + job_id +
+                         " is not in the catalogue");
+    }
+  });
+}
+
+std::optional<JobRow> Catalog::job(const std::string& job_id) {
+  return impl_->read("read job " + job_id, [&]() -> std::optional<JobRow> {
+    static const std::string sql = select_jobs("WHERE job_id = ?1");
+    StmtUse s(impl_->prepared(sql));
+    s->bind(1, job_id);
+    if (!s->step()) return std::nullopt;
+    return read_job(*s);
+  });
+}
+
+std::vector<JobRow> Catalog::jobs() {
+  return impl_->read("read jobs", [&] {
+    std::vector<JobRow> out;
+    static const std::string sql = select_jobs("ORDER BY submitted_at, job_id");
+    StmtUse s(impl_->prepared(sql));
+    while (s->step()) out.push_back(read_job(*s));
+    return out;
+  });
+}
+
+void Catalog::begin_fresh_run(const std::string& job_id,
+                              const std::vector<ParticleRow>& particles) {
+  impl_->write("begin fresh run of job " + job_id, [&] {
+    impl_->require_job(job_id);
+    for (const char* sql : {"DELETE FROM growth_events WHERE job_id = ?1",
+                            "DELETE FROM psd_samples WHERE job_id = ?1",
+                            "DELETE FROM particles WHERE job_id = ?1"}) {
+      StmtUse s(impl_->prepared(sql));
+      s->bind(1, job_id);
+      s->run();
+    }
+    StmtUse s(impl_->prepared(
+        "INSERT INTO particles(job_id, particle_id, initial_diameter_m, initial_mass_kg) "
+        "VALUES(?1, ?2, ?3, ?4)"));
+    for (const ParticleRow& p : particles) {
+      s->bind(1, job_id);
+      s->bind_id(2, p.particle_id, "particle id");
+      s->bind(3, p.initial_diameter_m);
+      s->bind(4, p.initial_mass_kg);
+      try {
+        s->run();
+      } catch (const detail::SqliteError& e) {
+        insert_failed(e, job_id, "particle", p.particle_id);
+      }
+      s->reset();
+    }
+  });
+}
+
+std::uint64_t Catalog::rollback_to(const std::string& job_id, std::uint64_t next_event_id,
+                                   std::uint64_t next_psd_sample_index) {
+  return impl_->write("roll back job " + job_id, [&] {
+    impl_->require_job(job_id);
+    std::uint64_t deleted = 0;
+    {
+      StmtUse s(impl_->prepared("DELETE FROM growth_events WHERE job_id = ?1 AND event_id >= ?2"));
+      s->bind(1, job_id);
+      s->bind_id(2, next_event_id, "next event id");
+      s->run();
+      deleted += static_cast<std::uint64_t>(s->changes());
+    }
+    StmtUse s(impl_->prepared("DELETE FROM psd_samples WHERE job_id = ?1 AND sample_index >= ?2"));
+    s->bind(1, job_id);
+    s->bind_id(2, next_psd_sample_index, "next PSD sample index");
+    s->run();
+    deleted += static_cast<std::uint64_t>(s->changes());
+    return deleted;
+  });
+}
+
+void Catalog::append(const std::string& job_id, const std::vector<GrowthEventRow>& events,
+                     const std::vector<PsdSampleRow>& samples) {
+  if (events.empty() && samples.empty()) return;
+  impl_->write("append to job " + job_id, [&] {
+    impl_->require_job(job_id);
+    if (!events.empty()) {
+      StmtUse s(impl_->prepared(
+          "INSERT INTO growth_events(job_id, event_id, time_s, particle_id, droplet_mass_kg, "
+          "diameter_before_m, diameter_after_m, x_m, y_m, z_m, vx_m_s, vy_m_s, vz_m_s, nozzle, "
+          "droplet_id) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)"));
+      for (const GrowthEventRow& e : events) {
+        s->bind(1, job_id);
+        s->bind_id(2, e.event_id, "event id");
+        s->bind(3, e.time_s);
+        s->bind_id(4, e.particle_id, "particle id");
+        s->bind(5, e.droplet_mass_kg);
+        s->bind(6, e.diameter_before_m);
+        s->bind(7, e.diameter_after_m);
+        s->bind(8, e.x_m);
+        s->bind(9, e.y_m);
+        s->bind(10, e.z_m);
+        s->bind(11, e.vx_m_s);
+        s->bind(12, e.vy_m_s);
+        s->bind(13, e.vz_m_s);
+        s->bind(14, e.nozzle);
+        s->bind_id(15, e.droplet_id, "droplet id");
+        try {
+          s->run();
+        } catch (const detail::SqliteError& err) {
+          insert_failed(err, job_id, "growth event", e.event_id);
+        }
+        s->reset();
+      }
+    }
+    if (!samples.empty()) {
+      StmtUse s(impl_->prepared(
+          "INSERT INTO psd_samples(job_id, sample_index, time_s, particle_count, mean_diameter_m, "
+          "sd_diameter_m, d10_m, d50_m, d90_m, total_mass_kg) "
+          "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)"));
+      for (const PsdSampleRow& p : samples) {
+        s->bind(1, job_id);
+        s->bind_id(2, p.sample_index, "PSD sample index");
+        s->bind(3, p.time_s);
+        s->bind_id(4, p.particle_count, "particle count");
+        s->bind(5, p.mean_diameter_m);
+        s->bind(6, p.sd_diameter_m);
+        s->bind(7, p.d10_m);
+        s->bind(8, p.d50_m);
+        s->bind(9, p.d90_m);
+        s->bind(10, p.total_mass_kg);
+        try {
+          s->run();
+        } catch (const detail::SqliteError& err) {
+          insert_failed(err, job_id, "PSD sample", p.sample_index);
+        }
+        s->reset();
+      }
+    }
+  });
+}
+
+std::uint64_t Catalog::count_growth_events(const std::string& job_id) {
+  return impl_->read("count growth events", [&] {
+    StmtUse s(impl_->prepared("SELECT count(*) FROM growth_events WHERE job_id = ?1"));
+    s->bind(1, job_id);
+    return s->step() ? s->column_id(0) : std::uint64_t{0};
+  });
+}
+
+std::vector<ParticleRow> Catalog::particles(const std::string& job_id) {
+  return impl_->read("read particles", [&] {
+    std::vector<ParticleRow> out;
+    StmtUse s(impl_->prepared(
+        "SELECT particle_id, initial_diameter_m, initial_mass_kg FROM particles "
+        "WHERE job_id = ?1 ORDER BY particle_id"));
+    s->bind(1, job_id);
+    while (s->step()) {
+      out.push_back({.particle_id = s->column_id(0),
+                     .initial_diameter_m = s->column_double(1),
+                     .initial_mass_kg = s->column_double(2)});
+    }
+    return out;
+  });
+}
+
+std::vector<GrowthEventRow> Catalog::growth_events(const std::string& job_id) {
+  return impl_->read("read growth events", [&] {
+    std::vector<GrowthEventRow> out;
+    StmtUse s(impl_->prepared(
+        "SELECT event_id, time_s, particle_id, droplet_mass_kg, diameter_before_m, "
+        "diameter_after_m, x_m, y_m, z_m, vx_m_s, vy_m_s, vz_m_s, nozzle, droplet_id "
+        "FROM growth_events WHERE job_id = ?1 ORDER BY event_id"));
+    s->bind(1, job_id);
+    while (s->step()) {
+      out.push_back({.event_id = s->column_id(0),
+                     .time_s = s->column_double(1),
+                     .particle_id = s->column_id(2),
+                     .droplet_mass_kg = s->column_double(3),
+                     .diameter_before_m = s->column_double(4),
+                     .diameter_after_m = s->column_double(5),
+                     .x_m = s->column_double(6),
+                     .y_m = s->column_double(7),
+                     .z_m = s->column_double(8),
+                     .vx_m_s = s->column_double(9),
+                     .vy_m_s = s->column_double(10),
+                     .vz_m_s = s->column_double(11),
+                     .nozzle = s->column_int64(12),
+                     .droplet_id = s->column_id(13)});
+    }
+    return out;
+  });
+}
+
+std::vector<PsdSampleRow> Catalog::psd_samples(const std::string& job_id) {
+  return impl_->read("read PSD samples", [&] {
+    std::vector<PsdSampleRow> out;
+    StmtUse s(impl_->prepared(
+        "SELECT sample_index, time_s, particle_count, mean_diameter_m, sd_diameter_m, d10_m, "
+        "d50_m, d90_m, total_mass_kg FROM psd_samples WHERE job_id = ?1 ORDER BY sample_index"));
+    s->bind(1, job_id);
+    while (s->step()) {
+      out.push_back({.sample_index = s->column_id(0),
+                     .time_s = s->column_double(1),
+                     .particle_count = s->column_id(2),
+                     .mean_diameter_m = s->column_double(3),
+                     .sd_diameter_m = s->column_double(4),
+                     .d10_m = s->column_double(5),
+                     .d50_m = s->column_double(6),
+                     .d90_m = s->column_double(7),
+                     .total_mass_kg = s->column_double(8)});
+    }
+    return out;
+  });
+}
+
+}  // namespace spoutdem::catalog

@@ -1,0 +1,81 @@
+// Internal: how each C++ element type of the state maps onto HDF5 (scalar type, columns), and the
+// state-layout fingerprint stored in every checkpoint. Generic over SPOUTDEM_STATE_SCALARS and
+// SPOUTDEM_PARTICLE_FIELDS: a new scalar or field needs no change here unless its type is new.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <type_traits>
+
+#include "spoutdem/checkpoint/h5.hpp"
+#include "spoutdem/core/vec3.hpp"
+#include "spoutdem/sim/sim_state.hpp"
+
+namespace spoutdem::checkpoint::detail {
+
+/// Element<T>: T stored as `kColumns` consecutive values of Scalar.
+template <class T, class = void>
+struct Element {
+  static_assert(h5::kAlwaysFalse<T>, "checkpoint: no HDF5 mapping for this element type");
+};
+template <class T>
+struct Element<T, std::enable_if_t<std::is_arithmetic_v<T>>> {
+  using Scalar = T;
+  static constexpr std::size_t kColumns = 1;
+};
+template <>
+struct Element<Vec3> {
+  using Scalar = double;
+  static constexpr std::size_t kColumns = 3;
+};
+// The N×3 datasets are written straight from std::vector<Vec3>::data().
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+
+template <class T>
+const char* type_code() {
+  using S = typename Element<T>::Scalar;
+  if constexpr (std::is_same_v<S, double>)
+    return "f64";
+  else if constexpr (std::is_same_v<S, float>)
+    return "f32";
+  else if constexpr (std::is_same_v<S, std::uint64_t>)
+    return "u64";
+  else if constexpr (std::is_same_v<S, std::int64_t>)
+    return "i64";
+  else if constexpr (std::is_same_v<S, std::uint32_t>)
+    return "u32";
+  else if constexpr (std::is_same_v<S, std::int32_t>)
+    return "i32";
+  else if constexpr (std::is_same_v<S, std::uint8_t>)
+    return "u8";
+  else
+    static_assert(h5::kAlwaysFalse<T>, "checkpoint: add a type code for this scalar type");
+}
+
+template <class T>
+std::string layout_entry(const std::string& path) {
+  std::string e = path + ':' + type_code<T>();
+  if (Element<T>::kColumns > 1) e += 'x' + std::to_string(Element<T>::kColumns);
+  return e + '\n';
+}
+
+/// One line "sim/<name>:<type>" or "particles/<h5 name>:<type>[x<cols>]" per scalar and field, in
+/// declaration order. Stored as the root attribute state_layout and compared on read.
+inline std::string state_layout() {
+  const sim::SimState s;
+  std::string out;
+  s.for_each_scalar([&](const char* name, const auto& v) {
+    out += layout_entry<std::decay_t<decltype(v)>>(std::string("sim/") + name);
+  });
+  s.particles.for_each_field([&](const particles::FieldInfo& f, const auto& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    out += layout_entry<T>("particles/" + std::string(f.h5_name));
+  });
+  return out;
+}
+
+inline constexpr const char* kChecksumAttribute = "sha256";
+/// Rows per chunk of the particle datasets (64 Ki rows: 1.5 MiB for an N×3 double field).
+inline constexpr std::size_t kChunkRows = 65536;
+
+}  // namespace spoutdem::checkpoint::detail

@@ -1,0 +1,197 @@
+// Semantic checks: rules that involve several values (geometry containment, particle packing,
+// time windows). Each issue names the JSON pointer a user has to change.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "scene.hpp"
+
+namespace spoutdem::config::detail {
+namespace {
+
+/// Gas grids above this many cells are refused: the solver's fields would need tens of GB.
+constexpr double kMaxGasCells = 5e7;
+constexpr std::array<const char*, 3> kAxis = {"x", "y", "z"};
+constexpr std::array<const char*, 3> kExtentName = {"width", "depth", "height"};
+
+std::string mm(double d_m) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g mm", d_m * 1e3);
+  return buf;
+}
+
+std::string vec_text(const Vec3& v) {
+  return abbreviate(Json::array({v[0], v[1], v[2]}));
+}
+
+struct MaxDiameter {
+  double value = 0.0;
+  bool ok = true;  // false: the distribution itself is invalid (reported already)
+};
+
+MaxDiameter max_diameter(const SizeDistribution& size, std::int64_t count, Issues& issues) {
+  const std::string ptr = "/particles/size_distribution";
+  MaxDiameter out;
+  if (const auto* m = std::get_if<MonoPsd>(&size)) {
+    out.value = m->diameter_m;
+  } else if (const auto* n = std::get_if<NormalPsd>(&size)) {
+    out.value = n->mean_m + n->cut_sd * n->sd_m;
+    const double smallest = n->mean_m - n->cut_sd * n->sd_m;
+    if (!(smallest > 0.0)) {
+      issues.add(ptr, "",
+                 "mean_m - cut_sd * sd_m = " + format_number(smallest) +
+                     " m: the smallest diameter of the cut normal must be > 0");
+      out.ok = false;
+    }
+  } else if (const auto* mix = std::get_if<MixturePsd>(&size)) {
+    double sum = 0.0;
+    for (const auto& c : mix->components) {
+      out.value = std::max(out.value, c.diameter_m);
+      sum += c.fraction;
+    }
+    if (!(sum > 0.0)) {
+      issues.add(ptr + "/components", "", "the fractions must sum to more than 0");
+      out.ok = false;
+    }
+  } else if (const auto* list = std::get_if<ListPsd>(&size)) {
+    for (const double d : list->diameters_m) out.value = std::max(out.value, d);
+    if (static_cast<std::int64_t>(list->diameters_m.size()) != count) {
+      issues.add(ptr + "/diameters_m", std::to_string(list->diameters_m.size()) + " diameters",
+                 "must list one diameter per particle (particles.count is " +
+                     std::to_string(count) + ")");
+      out.ok = false;
+    }
+  }
+  return out;
+}
+
+void check_vessel(const JobConfig& job, Issues& issues) {
+  const VesselConfig& v = job.vessel;
+  if (v.spout) {
+    const double x0 = v.spout->center_x_m - 0.5 * v.spout->width_m;
+    const double x1 = v.spout->center_x_m + 0.5 * v.spout->width_m;
+    if (x0 < 0.0 || x1 > v.width_m) {
+      issues.add("/vessel/spout", "",
+                 "the spout slot spans x in [" + format_number(x0) + ", " + format_number(x1) +
+                     "] m, outside the vessel width [0, " + format_number(v.width_m) + "] m");
+    }
+    if (v.spout->depth_m > v.depth_m) {
+      issues.add("/vessel/spout/depth_m", format_number(v.spout->depth_m),
+                 "must not exceed the vessel depth " + format_number(v.depth_m) + " m");
+    }
+  }
+  if (job.gas && v.periodic[2]) {
+    issues.add("/vessel/periodic/z", "true",
+               "a gas phase has a bottom inlet and a top outlet, so z cannot be periodic");
+  }
+}
+
+void check_gas(const JobConfig& job, Issues& issues) {
+  if (!job.gas) return;
+  const GridConfig& g = job.gas->grid;
+  const double cells = double(g.nx) * double(g.ny) * double(g.nz);
+  if (cells > kMaxGasCells) {
+    issues.add("/gas/grid", format_number(cells) + " cells",
+               "nx * ny * nz must not exceed " + format_number(kMaxGasCells));
+  }
+}
+
+void check_particles(const JobConfig& job, Issues& issues) {
+  const ParticlesConfig& p = job.particles;
+  const VesselConfig& v = job.vessel;
+  const Vec3 extent(v.width_m, v.depth_m, v.height_m);
+  const Box& region = p.insertion.region;
+  const std::string rptr = "/particles/insertion/region";
+
+  bool region_ok = true;
+  for (int k = 0; k < 3; ++k) {
+    if (region.min_m[k] < 0.0 || region.min_m[k] > extent[k]) {
+      issues.add(rptr + "/min_m", vec_text(region.min_m),
+                 std::string("lies outside the vessel in ") + kAxis[k]);
+      region_ok = false;
+    }
+    if (region.max_m[k] < 0.0 || region.max_m[k] > extent[k]) {
+      issues.add(rptr + "/max_m", vec_text(region.max_m),
+                 std::string("lies outside the vessel in ") + kAxis[k]);
+      region_ok = false;
+    }
+    if (!(region.min_m[k] < region.max_m[k])) {
+      issues.add(rptr, "", std::string("min_m must be below max_m in ") + kAxis[k]);
+      region_ok = false;
+    }
+  }
+
+  const MaxDiameter dmax = max_diameter(p.size, p.count, issues);
+  if (!dmax.ok) return;
+  for (int k = 0; k < 3; ++k) {
+    if (!v.periodic[static_cast<std::size_t>(k)] && dmax.value > extent[k]) {
+      issues.add("/particles/size_distribution", "",
+                 "the largest diameter " + mm(dmax.value) + " exceeds the vessel " +
+                     kExtentName[static_cast<std::size_t>(k)] + " " + mm(extent[k]));
+      region_ok = false;
+    }
+  }
+  if (!region_ok) return;
+  const Vec3 len = region.max_m - region.min_m;
+  for (int k = 0; k < 3; ++k) {
+    if (dmax.value > len[k]) {
+      issues.add(rptr, "",
+                 "the largest diameter " + mm(dmax.value) + " exceeds the insertion region in " +
+                     kAxis[static_cast<std::size_t>(k)] + " (" + mm(len[k]) + ")");
+      return;
+    }
+  }
+  // The simple-cubic insertion lattice of the particles module: spacing (1 + gap) d_max,
+  // floor(extent / spacing) sites per axis. Counted in double: the product can exceed int64.
+  const double spacing = (1.0 + p.insertion.gap_fraction) * dmax.value;
+  double capacity = 1.0;
+  for (int k = 0; k < 3; ++k) capacity *= std::floor(len[k] / spacing);
+  if (double(p.count) > capacity) {
+    issues.add("/particles/count", std::to_string(p.count),
+               "does not fit: at most " + std::to_string(static_cast<std::int64_t>(capacity)) +
+                   " particles of " + mm(dmax.value) + " fit the insertion lattice (spacing " +
+                   mm(spacing) + "); enlarge /particles/insertion/region or lower the count");
+  }
+}
+
+void check_spray(const JobConfig& job, Issues& issues) {
+  if (!job.spray) return;
+  if (!job.gas) {
+    issues.add("/spray", "",
+               "a spray needs a gas phase (/gas): droplets move with the gas at their Stokes "
+               "terminal velocity");
+  }
+  const Vec3 extent(job.vessel.width_m, job.vessel.depth_m, job.vessel.height_m);
+  for (std::size_t i = 0; i < job.spray->nozzles.size(); ++i) {
+    const NozzleConfig& n = job.spray->nozzles[i];
+    const std::string ptr = "/spray/nozzles/" + std::to_string(i);
+    for (int k = 0; k < 3; ++k) {
+      if (n.position_m[k] < 0.0 || n.position_m[k] > extent[k]) {
+        issues.add(ptr + "/position_m", vec_text(n.position_m),
+                   std::string("the nozzle lies outside the vessel in ") + kAxis[k]);
+        break;
+      }
+    }
+    if (!(n.stop_time_s > n.start_time_s)) {
+      issues.add(ptr + "/stop_time_s", format_number(n.stop_time_s),
+                 "must be later than start_time_s (" + format_number(n.start_time_s) + " s)");
+    }
+  }
+}
+
+}  // namespace
+
+void check_scene(const JobConfig& job, Issues& issues) {
+  check_vessel(job, issues);
+  check_gas(job, issues);
+  check_particles(job, issues);
+  check_spray(job, issues);
+  if (job.numerics.flow_dt_s > job.run.end_time_s) {
+    issues.add("/numerics/flow_dt_s", format_number(job.numerics.flow_dt_s),
+               "must not exceed /run/end_time_s (" + format_number(job.run.end_time_s) + " s)");
+  }
+}
+
+}  // namespace spoutdem::config::detail

@@ -1,0 +1,1 @@
+spoutdem_test(test_collisions SOURCES test_rules.cpp DEPS spoutdem::collisions LABELS unit)

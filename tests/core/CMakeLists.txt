@@ -1,0 +1,1 @@
+spoutdem_test(test_core SOURCES test_core.cpp DEPS spoutdem::core LABELS unit)

@@ -1,0 +1,1 @@
+spoutdem_test(test_sim SOURCES test_bouncing_ball.cpp DEPS spoutdem::sim LABELS verification)

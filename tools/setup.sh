@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs every Debian package spoutdem needs (only those missing) and builds build/ (Release).
+# Usage: tools/setup.sh            (as root, or with sudo available)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libhdf5-dev hdf5-tools nlohmann-json3-dev libsqlite3-dev sqlite3
+  libspdlog-dev libfmt-dev libcli11-dev libssl-dev
+  googletest libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-jsonschema python3-h5py python3-numpy python3-matplotlib
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+JOBS=$(nproc 2>/dev/null || echo 2)
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSPOUTDEM_WERROR=ON \
+  -DSPOUTDEM_BUILD_TESTS=ON -DSPOUTDEM_BUILD_BENCHMARKS=ON >/dev/null
+cmake --build build -j"$JOBS"
+echo "setup: built build/bin/spoutdem"
