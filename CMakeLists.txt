@@ -35,7 +35,13 @@ find_package(Threads REQUIRED)
 add_library(spoutdem_warnings INTERFACE)
 target_compile_options(spoutdem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
-  -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+  -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
+  -Wno-missing-field-initializers)  # designated initialisers rely on member defaults (STYLE.md)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 reports false -Wrestrict/-Warray-bounds in libstdc++'s std::string at -O3 (GCC PR 105329,
+  # PR 105651); they are not about our code.
+  target_compile_options(spoutdem_warnings INTERFACE -Wno-restrict -Wno-array-bounds -Wno-stringop-overflow)
+endif()
 if(SPOUTDEM_WERROR)
   target_compile_options(spoutdem_warnings INTERFACE -Werror)
 endif()

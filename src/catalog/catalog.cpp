@@ -29,8 +29,8 @@ constexpr int kBusyTimeoutMs = 30'000;
 /// A transaction that stays busy this long in total is given up (RuntimeError).
 constexpr auto kBusyGiveUp = std::chrono::seconds(120);
 
-constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "interrupted",
-                                                          "done", "failed"};
+constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "interrupted", "done",
+                                                         "failed"};
 
 /// UTC now, ISO 8601 with milliseconds: "2024-05-01T12:00:00.123Z" (sorts as text).
 std::string utc_now() {
@@ -40,10 +40,10 @@ std::string utc_now() {
   const time_t secs = static_cast<time_t>(ms / 1000);
   tm parts{};
   gmtime_r(&secs, &parts);
-  std::array<char, 32> buf{};
-  std::snprintf(buf.data(), buf.size(), "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ",
-                parts.tm_year + 1900, parts.tm_mon + 1, parts.tm_mday, parts.tm_hour,
-                parts.tm_min, parts.tm_sec, static_cast<int>(ms % 1000));
+  std::array<char, 64> buf{};  // room for any int the compiler can imagine
+  std::snprintf(buf.data(), buf.size(), "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", parts.tm_year + 1900,
+                parts.tm_mon + 1, parts.tm_mday, parts.tm_hour, parts.tm_min, parts.tm_sec,
+                static_cast<int>(ms % 1000));
   return buf.data();
 }
 
@@ -87,8 +87,9 @@ JobRow read_job(const Stmt& s) {
   std::string msg = std::string(e.what()) + " (job " + job_id + ", " + std::string(table) + " " +
                     std::to_string(id) + ")";
   if ((e.code() & 0xff) == SQLITE_CONSTRAINT) {
-    msg += ": a duplicate row breaks the exactly-once protocol, or a value is NaN; the whole "
-           "batch was rolled back";
+    msg +=
+        ": a duplicate row breaks the exactly-once protocol, or a value is NaN; the whole "
+        "batch was rolled back";
   }
   throw RuntimeError(msg);
 }
@@ -169,8 +170,8 @@ struct Catalog::Impl {
   void give_up_if_late(std::string_view what, std::chrono::steady_clock::time_point start,
                        const detail::Busy& e) const {
     if (std::chrono::steady_clock::now() - start > kBusyGiveUp) {
-      throw RuntimeError(std::string(e.what()) + " (" + std::string(what) +
-                         ": still busy after " + std::to_string(kBusyGiveUp.count()) + " s)");
+      throw RuntimeError(std::string(e.what()) + " (" + std::string(what) + ": still busy after " +
+                         std::to_string(kBusyGiveUp.count()) + " s)");
     }
   }
 
@@ -199,8 +200,9 @@ struct Catalog::Impl {
       }
     }
     if (mode != "wal") {
-      throw RuntimeError("catalogue " + db.file().string() + ": cannot use WAL journal mode (got '" +
-                         mode + "'); the catalogue needs a local file system");
+      throw RuntimeError("catalogue " + db.file().string() +
+                         ": cannot use WAL journal mode (got '" + mode +
+                         "'); the catalogue needs a local file system");
     }
     // FULL: a commit is on disk before append() returns, so before the checkpoint that counts it.
     db.exec("PRAGMA synchronous=FULL");
@@ -215,8 +217,8 @@ struct Catalog::Impl {
       const std::string version = sel.step() ? sel.column_text(0) : std::string();
       if (version != ours) {
         throw RuntimeError("catalogue " + db.file().string() + ": schema version " + version +
-                           " is not the version this build writes (" +
-                           ours + "); use a matching spoutdem");
+                           " is not the version this build writes (" + ours +
+                           "); use a matching spoutdem");
       }
     });
   }
@@ -238,7 +240,9 @@ Catalog::~Catalog() = default;
 Catalog::Catalog(Catalog&&) noexcept = default;
 Catalog& Catalog::operator=(Catalog&&) noexcept = default;
 
-const std::filesystem::path& Catalog::file() const { return impl_->db.file(); }
+const std::filesystem::path& Catalog::file() const {
+  return impl_->db.file();
+}
 
 bool Catalog::submit_job(const std::string& job_id, const std::string& manifest_json,
                          const std::string& manifest_sha256, double end_time_s) {
@@ -314,9 +318,9 @@ std::optional<JobRow> Catalog::claim_next_job(const std::string& worker) {
   return impl_->write("claim a job", [&]() -> std::optional<JobRow> {
     std::string job_id;
     {
-      StmtUse s(impl_->prepared(
-          "SELECT job_id FROM jobs WHERE state IN ('queued', 'interrupted') "
-          "ORDER BY submitted_at, job_id LIMIT 1"));
+      StmtUse s(
+          impl_->prepared("SELECT job_id FROM jobs WHERE state IN ('queued', 'interrupted') "
+                          "ORDER BY submitted_at, job_id LIMIT 1"));
       if (!s->step()) return std::nullopt;
       job_id = s->column_text(0);
     }
@@ -375,9 +379,9 @@ void Catalog::begin_fresh_run(const std::string& job_id,
                               const std::vector<ParticleRow>& particles) {
   impl_->write("begin fresh run of job " + job_id, [&] {
     impl_->require_job(job_id);
-    for (const char* sql : {"DELETE FROM growth_events WHERE job_id = ?1",
-                            "DELETE FROM psd_samples WHERE job_id = ?1",
-                            "DELETE FROM particles WHERE job_id = ?1"}) {
+    for (const char* sql :
+         {"DELETE FROM growth_events WHERE job_id = ?1",
+          "DELETE FROM psd_samples WHERE job_id = ?1", "DELETE FROM particles WHERE job_id = ?1"}) {
       StmtUse s(impl_->prepared(sql));
       s->bind(1, job_id);
       s->run();
@@ -493,9 +497,9 @@ std::uint64_t Catalog::count_growth_events(const std::string& job_id) {
 std::vector<ParticleRow> Catalog::particles(const std::string& job_id) {
   return impl_->read("read particles", [&] {
     std::vector<ParticleRow> out;
-    StmtUse s(impl_->prepared(
-        "SELECT particle_id, initial_diameter_m, initial_mass_kg FROM particles "
-        "WHERE job_id = ?1 ORDER BY particle_id"));
+    StmtUse s(
+        impl_->prepared("SELECT particle_id, initial_diameter_m, initial_mass_kg FROM particles "
+                        "WHERE job_id = ?1 ORDER BY particle_id"));
     s->bind(1, job_id);
     while (s->step()) {
       out.push_back({.particle_id = s->column_id(0),

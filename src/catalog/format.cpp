@@ -25,13 +25,14 @@ std::string shortest(double v) {
   return s;
 }
 
-std::string int_text(std::int64_t v) { return std::to_string(v); }
+std::string int_text(std::int64_t v) {
+  return std::to_string(v);
+}
 
 /// Display width of UTF-8 text (code points; continuation bytes do not count).
 std::size_t width(const std::string& s) {
-  return static_cast<std::size_t>(std::count_if(s.begin(), s.end(), [](char c) {
-    return (static_cast<unsigned char>(c) & 0xC0) != 0x80;
-  }));
+  return static_cast<std::size_t>(std::count_if(
+      s.begin(), s.end(), [](char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; }));
 }
 
 struct TableCell {
@@ -69,7 +70,9 @@ TableCell table_cell(const Value& v) {
       v);
 }
 
-void pad(std::string& out, std::size_t n) { out.append(n, ' '); }
+void pad(std::string& out, std::size_t n) {
+  out.append(n, ' ');
+}
 
 std::string csv_field(const Value& v) {
   return std::visit(
@@ -93,11 +96,6 @@ std::string csv_field(const Value& v) {
         }
       },
       v);
-}
-
-std::string csv_name(const std::string& name) {
-  if (!name.empty() && name.find_first_of("\",\r\n") == std::string::npos) return name;
-  return csv_field(Value{name});
 }
 
 void json_string(std::string& out, const std::string& s) {
@@ -243,7 +241,7 @@ std::string format_csv(const QueryResult& result) {
   std::string out;
   for (std::size_t c = 0; c < result.columns.size(); ++c) {
     if (c > 0) out += ',';
-    out += csv_name(result.columns[c]);
+    out += csv_field(Value{result.columns[c]});
   }
   out += '\n';
   for (const auto& row : result.rows) {

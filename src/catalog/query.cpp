@@ -17,7 +17,7 @@ constexpr int kBusyTimeoutMs = 30'000;
 
 /// PRAGMAs that take an argument yet only read (the rest, with an argument, set something).
 constexpr std::array<std::string_view, 10> kReadingPragmas = {
-    "table_info",        "table_xinfo", "index_info",      "index_xinfo", "index_list",
+    "table_info",       "table_xinfo",       "index_info",      "index_xinfo", "index_list",
     "foreign_key_list", "foreign_key_check", "integrity_check", "quick_check", "table_list"};
 
 /// Why the authorizer refused, for the error message.
@@ -29,8 +29,9 @@ int authorize(void* user, int action, const char* arg1, const char* arg2, const 
               const char* /*trigger*/) {
   auto* refusal = static_cast<Refusal*>(user);
   if (action == SQLITE_ATTACH || action == SQLITE_DETACH) {
-    refusal->reason = "write statements are refused: ATTACH and DETACH are not available (the "
-                      "query command reads this catalogue only)";
+    refusal->reason =
+        "write statements are refused: ATTACH and DETACH are not available (the "
+        "query command reads this catalogue only)";
     return SQLITE_DENY;
   }
   if (action == SQLITE_PRAGMA && arg2 != nullptr) {
@@ -86,8 +87,7 @@ QueryResult query_readonly(const std::filesystem::path& file, const std::string&
   sqlite3_stmt* raw = nullptr;
   while (raw == nullptr && begin < end) {
     const char* tail = nullptr;
-    const int rc =
-        sqlite3_prepare_v2(db.get(), begin, static_cast<int>(end - begin), &raw, &tail);
+    const int rc = sqlite3_prepare_v2(db.get(), begin, static_cast<int>(end - begin), &raw, &tail);
     if (rc != SQLITE_OK) {
       if ((rc & 0xff) == SQLITE_AUTH && !refusal.reason.empty()) {
         throw InputError("query", sql, refusal.reason);
@@ -107,16 +107,16 @@ QueryResult query_readonly(const std::filesystem::path& file, const std::string&
   } finalize{raw};
 
   // Anything after it must be blank, ';' or comments: one statement per query.
-  while (begin < end && !only_blank(std::string_view(begin, static_cast<std::size_t>(end - begin)))) {
+  while (begin < end &&
+         !only_blank(std::string_view(begin, static_cast<std::size_t>(end - begin)))) {
     sqlite3_stmt* next = nullptr;
     const char* tail = nullptr;
-    const int rc =
-        sqlite3_prepare_v2(db.get(), begin, static_cast<int>(end - begin), &next, &tail);
+    const int rc = sqlite3_prepare_v2(db.get(), begin, static_cast<int>(end - begin), &next, &tail);
     if (next != nullptr) sqlite3_finalize(next);
     if (rc != SQLITE_OK || next != nullptr) {
-      throw InputError("query", sql,
-                       "only one statement is allowed; found more after the first: " +
-                           std::string(begin, end));
+      throw InputError(
+          "query", sql,
+          "only one statement is allowed; found more after the first: " + std::string(begin, end));
     }
     if (tail == begin) break;
     begin = tail;

@@ -145,7 +145,9 @@ void Stmt::run() {
   }
 }
 
-std::int64_t Stmt::changes() const { return sqlite3_changes64(db_); }
+std::int64_t Stmt::changes() const {
+  return sqlite3_changes64(db_);
+}
 
 void Stmt::reset() noexcept {
   if (stmt_ != nullptr) {
@@ -154,10 +156,18 @@ void Stmt::reset() noexcept {
   }
 }
 
-int Stmt::column_count() const { return sqlite3_column_count(stmt_); }
-int Stmt::column_type(int col) const { return sqlite3_column_type(stmt_, col); }
-std::int64_t Stmt::column_int64(int col) const { return sqlite3_column_int64(stmt_, col); }
-double Stmt::column_double(int col) const { return sqlite3_column_double(stmt_, col); }
+int Stmt::column_count() const {
+  return sqlite3_column_count(stmt_);
+}
+int Stmt::column_type(int col) const {
+  return sqlite3_column_type(stmt_, col);
+}
+std::int64_t Stmt::column_int64(int col) const {
+  return sqlite3_column_int64(stmt_, col);
+}
+double Stmt::column_double(int col) const {
+  return sqlite3_column_double(stmt_, col);
+}
 
 std::string Stmt::column_text(int col) const {
   const unsigned char* text = sqlite3_column_text(stmt_, col);

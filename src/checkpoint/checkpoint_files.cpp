@@ -30,9 +30,10 @@ std::optional<std::uint64_t> step_of(const std::string& name) {
   constexpr std::string_view kSuffix = ".h5";
   if (name.size() < kPrefix.size() + 12 + kSuffix.size()) return std::nullopt;
   if (!name.starts_with(kPrefix) || !name.ends_with(kSuffix)) return std::nullopt;
-  const std::string digits = name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
-  if (digits.size() > 20 || !std::all_of(digits.begin(), digits.end(),
-                                         [](char c) { return c >= '0' && c <= '9'; }))
+  const std::string digits =
+      name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
+  if (digits.size() > 20 ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
     return std::nullopt;
   try {
     return std::stoull(digits);
@@ -81,8 +82,8 @@ std::optional<Loaded> load_newest_valid(const fs::path& dir,
       }
     }
   }
-  const std::string reason = "all " + std::to_string(files.size()) + " checkpoints are corrupt (" +
-                             reasons + ")";
+  const std::string reason =
+      "all " + std::to_string(files.size()) + " checkpoints are corrupt (" + reasons + ")";
   throw CorruptCheckpoint(dir, reason, "no valid checkpoint in " + dir.string() + ": " + reason);
 }
 

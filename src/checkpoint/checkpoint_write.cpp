@@ -1,14 +1,14 @@
-// Writing a checkpoint: one H5Dwrite per field into a temporary file, flush, close, fsync,
-// rename, fsync the folder, then rotate. See checkpoint.hpp for the layout.
-#include <fcntl.h>
+// Writing a checkpoint: the file is built in memory (one H5Dwrite per field), written to a
+// temporary in the folder, fsynced, renamed, the folder fsynced; then the folder is rotated. See
+// checkpoint.hpp for the layout.
 #include <unistd.h>
 
-#include <cerrno>
-#include <cstring>
+#include <algorithm>
 #include <system_error>
 
 #include "layout.hpp"
 #include "spoutdem/checkpoint/checkpoint.hpp"
+#include "spoutdem/checkpoint/durable_file.hpp"
 #include "spoutdem/core/hash.hpp"
 #include "spoutdem/core/logging.hpp"
 
@@ -39,17 +39,17 @@ Handle object_plist(hid_t cls, const std::string& what) {
 void write_dataset(hid_t loc, const std::string& name, hid_t type, int rank, const hsize_t* dims,
                    const void* data, std::size_t bytes, bool chunked) {
   const std::string what = "writing dataset " + name;
-  Handle space = h5::dataspace(rank == 0 ? H5Screate(H5S_SCALAR)
-                                         : H5Screate_simple(rank, dims, nullptr),
-                               what);
+  Handle space = h5::dataspace(
+      rank == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(rank, dims, nullptr), what);
   Handle dcpl = object_plist(H5P_DATASET_CREATE, what);
+  Handle dapl = detail::uncached_access(what);
   if (chunked && rank > 0 && dims[0] > 0) {
-    hsize_t chunk[2] = {std::min<hsize_t>(dims[0], detail::kChunkRows), rank > 1 ? dims[1] : 1};
+    hsize_t chunk[2] = {detail::chunk_rows(dims[0]), rank > 1 ? dims[1] : 1};
     check_status(H5Pset_chunk(dcpl.get(), rank, chunk), what);
     check_status(H5Pset_fletcher32(dcpl.get()), what);
   }
   Handle d = h5::dataset(
-      H5Dcreate2(loc, name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), what);
+      H5Dcreate2(loc, name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(), dapl.get()), what);
   if (bytes > 0) check_status(H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), what);
   h5::write_string_attribute(d.get(), detail::kChecksumAttribute, sha256_of(data, bytes));
 }
@@ -84,45 +84,40 @@ Handle create_group(hid_t loc, const char* name) {
   return h5::group(H5Gcreate2(loc, name, H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), what);
 }
 
-/// Writes the whole file; every handle is closed (and the close checked) before it returns.
-void write_file(const fs::path& tmp, const sim::SimState& state, const std::string& manifest_sha256,
-                const std::string& manifest_json) {
-  Handle fapl = h5::plist(H5Pcreate(H5P_FILE_ACCESS), "file access properties");
-  // v1.8+ object formats carry checksums on all metadata, so flipped metadata bits are detected.
-  check_status(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), "libver");
-  check_status(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), "fclose degree");
-  Handle f = h5::file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()),
-                      "creating " + tmp.string());
-  const hid_t root = f.get();
-  h5::write_attribute(root, "format_version", kFormatVersion);
-  h5::write_attribute(root, "time_s", state.time_s);
-  h5::write_attribute(root, "step", state.step);
-  h5::write_string_attribute(root, "manifest_sha256", manifest_sha256);
-  h5::write_string_attribute(root, "state_layout", detail::state_layout());
-  write_string_dataset(root, "manifest", manifest_json);
-  {
-    Handle g = create_group(root, "sim");
-    state.for_each_scalar([&](const char* name, const auto& v) { write_scalar(g.get(), name, v); });
-  }
-  {
-    SPOUTDEM_ASSERT(state.particles.consistent(), "particle fields differ in length");
-    Handle g = create_group(root, "particles");
-    state.particles.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
-      write_field(g.get(), info.h5_name, v);
-    });
-  }
-  h5::write_attribute(root, "complete", 1);  // last: a file without it was never finished
-  check_status(H5Fflush(root, H5F_SCOPE_GLOBAL), "flushing " + tmp.string());
-  check_status(f.close(), "closing " + tmp.string());
+/// Field and text bytes of the state: the size of the file, less some kB of metadata.
+std::size_t payload_bytes(const sim::SimState& state, const std::string& manifest_json) {
+  std::size_t bytes = manifest_json.size();
+  state.particles.for_each_field(
+      [&](const particles::FieldInfo&, const auto& v) { bytes += v.size() * sizeof(v[0]); });
+  return bytes;
 }
 
-void fsync_path(const fs::path& p, int flags, const std::string& what) {
-  const int fd = ::open(p.c_str(), flags | O_CLOEXEC);
-  if (fd < 0) throw RuntimeError(what + ": " + std::strerror(errno));
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0) throw RuntimeError(what + ": " + std::strerror(err));
+/// The complete checkpoint file, built in memory.
+h5::Image build_file(const fs::path& tmp, const sim::SimState& state,
+                     const std::string& manifest_sha256, const std::string& manifest_json) {
+  constexpr std::size_t kMetadataAllowance = 256 * 1024;
+  const std::size_t hint = payload_bytes(state, manifest_json) + kMetadataAllowance;
+  return h5::build_image(tmp.string(), hint, true, [&](hid_t root) {
+    h5::write_attribute(root, "format_version", kFormatVersion);
+    h5::write_attribute(root, "time_s", state.time_s);
+    h5::write_attribute(root, "step", state.step);
+    h5::write_string_attribute(root, "manifest_sha256", manifest_sha256);
+    h5::write_string_attribute(root, "state_layout", detail::state_layout());
+    write_string_dataset(root, "manifest", manifest_json);
+    {
+      Handle g = create_group(root, "sim");
+      state.for_each_scalar(
+          [&](const char* name, const auto& v) { write_scalar(g.get(), name, v); });
+    }
+    {
+      SPOUTDEM_ASSERT(state.particles.consistent(), "particle fields differ in length");
+      Handle g = create_group(root, "particles");
+      state.particles.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
+        write_field(g.get(), info.h5_name, v);
+      });
+    }
+    h5::write_attribute(root, "complete", 1);  // last: a file without it was never finished
+  });
 }
 
 bool is_temporary(const std::string& name) {
@@ -135,15 +130,15 @@ void remove_stale_temporaries(const fs::path& dir) {
   for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
     if (!is_temporary(e.path().filename().string())) continue;
     std::error_code rm;
-    if (fs::remove(e.path(), rm)) log().info("removed stale checkpoint temporary {}", e.path().string());
+    if (fs::remove(e.path(), rm))
+      log().info("removed stale checkpoint temporary {}", e.path().string());
   }
 }
 
 void remove_checkpoint(const fs::path& p, const char* why) {
   std::error_code ec;
   fs::remove(p, ec);
-  if (ec)
-    log().warn("cannot delete {} checkpoint {}: {}", why, p.string(), ec.message());
+  if (ec) log().warn("cannot delete {} checkpoint {}: {}", why, p.string(), ec.message());
 }
 
 /// Keeps at most `keep` checkpoints of steps <= the new one (the new one included); deletes any
@@ -171,15 +166,14 @@ void rotate(const fs::path& dir, const fs::path& newest, int keep) {
 fs::path write_checkpoint(const fs::path& dir, const sim::SimState& state,
                           const std::string& manifest_sha256,
                           const std::string& resolved_manifest_json, int keep) {
-  if (keep < 1)
-    throw InputError("keep_checkpoints", std::to_string(keep), "must be at least 1");
+  if (keep < 1) throw InputError("keep_checkpoints", std::to_string(keep), "must be at least 1");
   h5::silence_errors();
   const fs::path final_path = dir / checkpoint_file_name(state.step);
   const std::string failed = "writing checkpoint " + final_path.string() + " failed: ";
 
-  std::error_code ec;
+  std::error_code ec, dir_ec;
   fs::create_directories(dir, ec);
-  if (!fs::is_directory(dir))
+  if (!fs::is_directory(dir, dir_ec))
     throw RuntimeError(failed + "cannot create folder " + dir.string() +
                        (ec ? ": " + ec.message() : ": not a folder"));
   remove_stale_temporaries(dir);
@@ -187,15 +181,12 @@ fs::path write_checkpoint(const fs::path& dir, const sim::SimState& state,
   const fs::path tmp =
       dir / ("." + final_path.filename().string() + ".tmp-" + std::to_string(::getpid()));
   try {
-    write_file(tmp, state, manifest_sha256, resolved_manifest_json);
-    fsync_path(tmp, O_RDONLY, "fsync " + tmp.string());
-    if (std::rename(tmp.c_str(), final_path.c_str()) != 0)
-      throw RuntimeError("rename " + tmp.string() + ": " + std::strerror(errno));
+    const h5::Image image = build_file(tmp, state, manifest_sha256, resolved_manifest_json);
+    write_file_atomically(final_path, tmp, image.data.get(), image.size, true);
   } catch (const std::exception& e) {
     fs::remove(tmp, ec);
     throw RuntimeError(failed + e.what());
   }
-  fsync_path(dir, O_RDONLY | O_DIRECTORY, failed + "fsync folder " + dir.string());
   rotate(dir, final_path, keep);
   return final_path;
 }

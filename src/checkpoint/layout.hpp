@@ -74,8 +74,23 @@ inline std::string state_layout() {
   return out;
 }
 
+/// Dataset access without a chunk cache: each chunk is written or read once, whole, so caching it
+/// would only add a copy.
+inline h5::Handle uncached_access(const std::string& what) {
+  h5::Handle dapl = h5::plist(H5Pcreate(H5P_DATASET_ACCESS), what);
+  h5::check_status(H5Pset_chunk_cache(dapl.get(), 0, 0, 1.0), what);
+  return dapl;
+}
+
 inline constexpr const char* kChecksumAttribute = "sha256";
-/// Rows per chunk of the particle datasets (64 Ki rows: 1.5 MiB for an N×3 double field).
+/// Most rows per chunk of the particle datasets (64 Ki rows: 1.5 MiB for an N×3 double field).
 inline constexpr std::size_t kChunkRows = 65536;
+
+/// Rows per chunk for n > 0 rows: at most kChunkRows, split evenly, so that the last chunk is not
+/// mostly padding (HDF5 stores whole chunks: 100000 rows in 65536-row chunks would store 131072).
+inline std::size_t chunk_rows(std::size_t n) {
+  const std::size_t chunks = (n + kChunkRows - 1) / kChunkRows;
+  return (n + chunks - 1) / chunks;
+}
 
 }  // namespace spoutdem::checkpoint::detail

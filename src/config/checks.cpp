@@ -58,9 +58,9 @@ MaxDiameter max_diameter(const SizeDistribution& size, std::int64_t count, Issue
   } else if (const auto* list = std::get_if<ListPsd>(&size)) {
     for (const double d : list->diameters_m) out.value = std::max(out.value, d);
     if (static_cast<std::int64_t>(list->diameters_m.size()) != count) {
-      issues.add(ptr + "/diameters_m", std::to_string(list->diameters_m.size()) + " diameters",
-                 "must list one diameter per particle (particles.count is " +
-                     std::to_string(count) + ")");
+      issues.add(
+          ptr + "/diameters_m", std::to_string(list->diameters_m.size()) + " diameters",
+          "must list one diameter per particle (particles.count is " + std::to_string(count) + ")");
       out.ok = false;
     }
   }

@@ -5,7 +5,6 @@
 #include <fstream>
 #include <functional>
 #include <set>
-#include <iterator>
 #include <utility>
 
 #include "reader.hpp"
@@ -31,7 +30,25 @@ std::string issue_line(const ManifestIssue& issue) {
 std::string joined_lines(const std::string& source, const std::vector<ManifestIssue>& issues) {
   if (issues.empty()) return "manifest refused";
   std::string out = issue_line(issues.front());
-  for (std::size_t i = 1; i < issues.size(); ++i) out += "\n" + source + ": " + issue_line(issues[i]);
+  for (std::size_t i = 1; i < issues.size(); ++i)
+    out += "\n" + source + ": " + issue_line(issues[i]);
+  return out;
+}
+
+/// Bytes outside printable ASCII as \xHH, so that a message is valid UTF-8 whatever it quotes.
+std::string printable(const std::string& text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c < 0x7f) {
+      out += ch;
+    } else {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 0xf];
+    }
+  }
   return out;
 }
 
@@ -66,22 +83,22 @@ bool index_token(const std::string& token, std::size_t size, std::size_t& index)
   return index < size;
 }
 
-/// VALUE of --set: JSON if it parses, otherwise the text as a JSON string.
-Json override_value(const std::string& text) {
-  try {
-    return Json::parse(text);
-  } catch (const Json::parse_error&) {
-    return Json(text);
-  }
-}
-
 void apply_override(Json& doc, const Override& o, Issues& issues) {
   std::vector<std::string> tokens;
   if (!split_pointer(o.pointer, tokens)) {
     issues.add(o.pointer, "", "--set: not a JSON pointer (it must start with '/')");
     return;
   }
-  Json value = override_value(o.value);
+  // VALUE is JSON if it parses, otherwise the text as a JSON string.
+  Json value;
+  try {
+    value = Json::parse(o.value);
+  } catch (const Json::parse_error&) {
+    value = Json(o.value);
+  } catch (const Json::out_of_range&) {  // 1e999: nlohmann refuses numbers beyond double
+    issues.add(o.pointer, abbreviate(Json(o.value)), "must be a finite number");
+    return;
+  }
   try {
     (void)value.dump();
   } catch (const Json::type_error&) {
@@ -111,27 +128,30 @@ void apply_override(Json& doc, const Override& o, Issues& issues) {
   } else if (node->is_array() && index_token(tokens.back(), node->size(), index)) {
     (*node)[index] = std::move(value);
   } else {
-    issues.add(o.pointer, abbreviate(value),
-               "--set: cannot apply: " + (walked.empty() ? std::string("the document") : walked) +
-                   (node->is_array() ? " has no element " : " is not an object, so it has no key ") +
-                   escape_token(tokens.back()));
+    issues.add(
+        o.pointer, abbreviate(value),
+        "--set: cannot apply: " + (walked.empty() ? std::string("the document") : walked) +
+            (node->is_array() ? " has no element " : " is not an object, so it has no key ") +
+            escape_token(tokens.back()));
   }
 }
 
-/// Parser callback that reports duplicate object keys with their pointer (nlohmann, like most
-/// parsers, would silently keep the last value).
-class DuplicateKeys {
+/// Parser callback that tracks the JSON pointer of the value being read. It reports duplicate
+/// object keys (nlohmann, like most parsers, would silently keep the last value) and names the
+/// value at which a number overflow (1e999) aborted the parse.
+class PathTracker {
  public:
-  explicit DuplicateKeys(Issues& issues) : issues_(issues) {}
+  explicit PathTracker(Issues& issues) : issues_(issues) {}
+
   bool operator()(int /*depth*/, Json::parse_event_t event, Json& parsed) {
     switch (event) {
       case Json::parse_event_t::object_start:
-        element_starts();
-        stack_.push_back(Frame{.is_object = true});
-        break;
       case Json::parse_event_t::array_start:
         element_starts();
-        stack_.push_back(Frame{.is_object = false});
+        stack_.push_back(Frame{.is_object = event == Json::parse_event_t::object_start,
+                               .keys = {},
+                               .key = {},
+                               .index = -1});
         break;
       case Json::parse_event_t::key: {
         Frame& f = stack_.back();
@@ -152,23 +172,29 @@ class DuplicateKeys {
     return true;
   }
 
+  /// The pointer of the value being read: after its key, before its value event (so in an
+  /// array, the element after the last one counted).
+  std::string pointer() const {
+    std::string p;
+    for (std::size_t i = 0; i < stack_.size(); ++i) {
+      const Frame& f = stack_[i];
+      const long index = f.index + (i + 1 == stack_.size() ? 1 : 0);
+      p += "/" + (f.is_object ? escape_token(f.key) : std::to_string(index));
+    }
+    return p;
+  }
+
  private:
   struct Frame {
     bool is_object = true;
     std::set<std::string> keys;
     std::string key;
-    long index = -1;
+    long index = -1;  ///< arrays: the last element that has started
   };
   void element_starts() {
     if (!stack_.empty() && !stack_.back().is_object) ++stack_.back().index;
   }
-  std::string pointer() const {
-    std::string p;
-    for (const Frame& f : stack_) {
-      p += "/" + (f.is_object ? escape_token(f.key) : std::to_string(f.index));
-    }
-    return p;
-  }
+
   Issues& issues_;
   std::vector<Frame> stack_;
 };
@@ -204,15 +230,25 @@ ParsedManifest parse_manifest(std::string_view text, std::string_view source,
                               const std::vector<Override>& overrides) {
   Issues issues;
   Json raw;
+  PathTracker tracker(issues);
   try {
-    DuplicateKeys duplicates(issues);
-    raw = Json::parse(text.begin(), text.end(), std::ref(duplicates));
+    raw = Json::parse(text.begin(), text.end(), std::ref(tracker));
   } catch (const Json::parse_error& e) {
     std::string what = e.what();
     if (const auto pos = what.find("] "); pos != std::string::npos) what = what.substr(pos + 2);
-    Issues syntax;  // a document that does not parse has exactly one issue
+    what = printable(what);  // nlohmann quotes the bytes last read, which may be invalid UTF-8
+    Issues syntax;           // a document that does not parse has exactly one issue
     syntax.add("", "", "not valid JSON (byte " + std::to_string(e.byte) + "): " + what);
     refuse(source, syntax);
+  } catch (const Json::out_of_range& e) {
+    // "number overflow parsing '1e999'": the number is beyond double, i.e. infinite.
+    std::string what = e.what();
+    std::string literal;
+    if (const auto a = what.find('\''), b = what.rfind('\''); a != std::string::npos && b > a)
+      literal = what.substr(a + 1, b - a - 1);
+    Issues overflow;
+    overflow.add(tracker.pointer(), literal, "must be a finite number");
+    refuse(source, overflow);
   }
   if (!raw.is_object()) {
     issues.add("", abbreviate(raw), "a manifest must be a JSON object");
@@ -243,10 +279,15 @@ ParsedManifest load_manifest(const std::filesystem::path& file,
     issues.add("", "", std::filesystem::exists(file, ec) ? "not a regular file" : "no such file");
     refuse(source, issues);
   }
-  std::ifstream in(file, std::ios::binary);
+  std::ifstream in(file, std::ios::binary | std::ios::ate);
   std::string text;
-  if (in) text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  if (!in.is_open() || in.bad()) {
+  const std::streamoff size = in ? static_cast<std::streamoff>(in.tellg()) : -1;
+  if (size >= 0) {
+    text.resize(static_cast<std::size_t>(size));
+    in.seekg(0);
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  }
+  if (size < 0 || !in) {
     Issues issues;
     issues.add("", "", "cannot read the file");
     refuse(source, issues);

@@ -207,6 +207,11 @@ std::string ObjectReader::string(std::string_view key, std::optional<std::string
   return v->get<std::string>();
 }
 
+void ObjectReader::ignore_string(std::string_view key) {
+  const Json* v = lookup(key, false);
+  if (v != nullptr && !v->is_string()) issues_.add(child(key), abbreviate(*v), "must be a string");
+}
+
 Vec3 ObjectReader::vec3(std::string_view key, std::optional<Vec3> fallback) {
   const Json* v = lookup(key, !fallback.has_value());
   const Vec3 zero = Vec3::Zero();

@@ -1,7 +1,7 @@
 // Internal to the config module: ObjectReader walks the raw manifest JSON, tracks the JSON pointer,
-// checks types and ranges, refuses unknown keys, fills defaults, and writes the resolved manifest as
-// it goes (so defaults appear there without a second list of fields). Issues are collected, never
-// thrown, so that one pass reports every problem of a manifest.
+// checks types and ranges, refuses unknown keys, fills defaults, and writes the resolved manifest
+// as it goes (so defaults appear there without a second list of fields). Issues are collected,
+// never thrown, so that one pass reports every problem of a manifest.
 #pragma once
 
 #include <cstddef>
@@ -12,6 +12,7 @@
 #include <set>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -80,7 +81,8 @@ class ArrayReader;
 /// its parent already reported the problem.
 class ObjectReader {
  public:
-  ObjectReader(const Json* raw, Json& out, std::string pointer, Issues& issues, bool broken = false);
+  ObjectReader(const Json* raw, Json& out, std::string pointer, Issues& issues,
+               bool broken = false);
 
   const std::string& pointer() const { return pointer_; }
   std::string child(std::string_view key) const { return pointer_ + "/" + escape_token(key); }
@@ -100,10 +102,11 @@ class ObjectReader {
   /// Array of exactly three finite numbers.
   Vec3 vec3(std::string_view key, std::optional<Vec3> fallback = std::nullopt);
 
-  /// One of a closed set of names, mapped to an enumerator.
+  /// One of a closed set of names, mapped to an enumerator (optional: fallback is the default).
   template <class E>
-  E choice(std::string_view key, std::initializer_list<std::pair<std::string_view, E>> names,
-           std::optional<E> fallback = std::nullopt);
+  E choice(std::string_view key,
+           std::initializer_list<std::pair<std::string_view, std::type_identity_t<E>>> names,
+           E fallback);
 
   /// A nested object; absent and not required: an object of defaults (echoed in resolved).
   ObjectReader object(std::string_view key, bool required = false);
@@ -112,8 +115,8 @@ class ObjectReader {
   /// A required array with at least min_items elements.
   ArrayReader array(std::string_view key, std::size_t min_items);
 
-  /// Accepts key without reading or echoing it ("$schema").
-  void ignore(std::string_view key) { known_.emplace(key); }
+  /// Accepts a string under key without echoing it ("$schema": an editor hint, not the scene).
+  void ignore_string(std::string_view key);
   /// Do not report unknown keys (the set of allowed keys is unknown, e.g. after a bad "kind").
   void skip_unknown_check() { check_unknown_ = false; }
   /// Reports every key of the raw object that no getter asked for. Call once, after reading.
@@ -151,14 +154,14 @@ class ArrayReader {
 };
 
 template <class E>
-E ObjectReader::choice(std::string_view key,
-                       std::initializer_list<std::pair<std::string_view, E>> names,
-                       std::optional<E> fallback) {
-  const Json* v = lookup(key, !fallback.has_value());
+E ObjectReader::choice(
+    std::string_view key,
+    std::initializer_list<std::pair<std::string_view, std::type_identity_t<E>>> names, E fallback) {
+  const Json* v = lookup(key, false);
   if (v == nullptr) {
     for (const auto& [name, value] : names)
-      if (fallback && *fallback == value) echo(key, std::string(name));
-    return fallback.value_or(names.begin()->second);
+      if (fallback == value) echo(key, std::string(name));
+    return fallback;
   }
   std::string allowed;
   for (const auto& [name, value] : names) {
@@ -169,7 +172,7 @@ E ObjectReader::choice(std::string_view key,
     allowed += (allowed.empty() ? "\"" : ", \"") + std::string(name) + "\"";
   }
   issues_.add(child(key), abbreviate(*v), "must be one of " + allowed);
-  return fallback.value_or(names.begin()->second);
+  return fallback;
 }
 
 }  // namespace spoutdem::config::detail

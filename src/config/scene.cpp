@@ -61,10 +61,10 @@ GasConfig read_gas(ObjectReader r) {
   GasConfig c;
   const Range pos = Range::positive();
   const Range nonneg = Range::non_negative();
-  c.density_model = r.choice(
-      "density_model",
-      {{"constant", DensityModel::constant}, {"ideal_gas", DensityModel::ideal_gas}},
-      d.density_model);
+  c.density_model =
+      r.choice("density_model",
+               {{"constant", DensityModel::constant}, {"ideal_gas", DensityModel::ideal_gas}},
+               d.density_model);
   c.density_kg_m3 = r.number("density_kg_m3", pos, d.density_kg_m3);
   c.viscosity_Pa_s = r.number("viscosity_Pa_s", pos, d.viscosity_Pa_s);
   c.outlet_pressure_Pa = r.number("outlet_pressure_Pa", pos, d.outlet_pressure_Pa);
@@ -85,17 +85,17 @@ GasConfig read_gas(ObjectReader r) {
                        {"cube", MappingKernel::cube},
                        {"smooth", MappingKernel::smooth}},
                       d.kernel);
-  c.min_void_fraction = r.number("min_void_fraction", {.lo = 0.0, .hi = 1.0, .lo_open = true,
-                                                       .hi_open = true},
-                                 d.min_void_fraction);
+  c.min_void_fraction =
+      r.number("min_void_fraction", {.lo = 0.0, .hi = 1.0, .lo_open = true, .hi_open = true},
+               d.min_void_fraction);
   auto g = r.object("grid", true);
   c.grid.nx = static_cast<int>(g.integer("nx", 1, kMaxCellsPerAxis));
   c.grid.ny = static_cast<int>(g.integer("ny", 1, kMaxCellsPerAxis));
   c.grid.nz = static_cast<int>(g.integer("nz", 1, kMaxCellsPerAxis));
   g.finish();
-  c.convection = r.choice(
-      "convection_scheme",
-      {{"tvd", ConvectionScheme::tvd}, {"upwind", ConvectionScheme::upwind}}, d.convection);
+  c.convection = r.choice("convection_scheme",
+                          {{"tvd", ConvectionScheme::tvd}, {"upwind", ConvectionScheme::upwind}},
+                          d.convection);
   c.walls = r.choice("wall_condition",
                      {{"no_slip", WallCondition::no_slip}, {"free_slip", WallCondition::free_slip}},
                      d.walls);
@@ -200,8 +200,8 @@ CollisionsConfig read_collisions(ObjectReader r) {
   c.particle = read_contact(r.object("particle"));
   c.wall = read_contact(r.object("wall"));
   c.tc_s = r.number("tc_s", Range::non_negative(), d.tc_s);
-  c.max_events_per_particle_per_step = static_cast<int>(
-      r.integer("max_events_per_particle_per_step", 1, kIntMax, d.max_events_per_particle_per_step));
+  c.max_events_per_particle_per_step = static_cast<int>(r.integer(
+      "max_events_per_particle_per_step", 1, kIntMax, d.max_events_per_particle_per_step));
   r.finish();
   return c;
 }
@@ -250,9 +250,9 @@ NumericsConfig read_numerics(ObjectReader r) {
   c.flow_dt_s = r.number("flow_dt_s", Range::positive(), d.flow_dt_s);
   c.adaptive_dt = r.boolean("adaptive_dt", d.adaptive_dt);
   c.cfl = r.number("cfl", {.lo = 0.0, .hi = 1.0, .lo_open = true}, d.cfl);
-  c.stability = r.choice(
-      "stability_checks",
-      {{"warn", StabilityAction::warn}, {"refuse", StabilityAction::refuse}}, d.stability);
+  c.stability =
+      r.choice("stability_checks",
+               {{"warn", StabilityAction::warn}, {"refuse", StabilityAction::refuse}}, d.stability);
   c.threads = static_cast<int>(r.integer("threads", 1, 256, d.threads));
   r.finish();
   return c;
@@ -279,7 +279,7 @@ OutputConfig read_output(ObjectReader r) {
 JobConfig read_job(ObjectReader& root) {
   const JobConfig d{};
   JobConfig job;
-  root.ignore("$schema");  // editors' hint; not part of the scene, not echoed
+  root.ignore_string("$schema");  // editors' hint; not part of the scene, not echoed
   const std::size_t before_id = root.issues().size();
   job.id = root.string("id");
   if (root.issues().size() == before_id && !valid_id(job.id)) {

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -174,7 +175,8 @@ void Run::report_progress(bool force) {
   const auto& s = sim_->state();
   const double wall = seconds_since(wall0_);
   const double rate = wall > 0.0 ? static_cast<double>(s.step - steps_at_start_) / wall : 0.0;
-  const double eta = rate > 0.0 ? static_cast<double>(sim_->total_steps() - s.step) / rate : NAN;
+  const double eta = rate > 0.0 ? static_cast<double>(sim_->total_steps() - s.step) / rate
+                                : std::numeric_limits<double>::quiet_NaN();
   log().info("{}: t = {:.4f} / {:.4f} s ({:.1f} %), step {}, wall {}, {:.0f} steps/s, ETA {}",
              job_.id, s.time_s, job_.run.end_time_s,
              100.0 * static_cast<double>(s.step) / static_cast<double>(sim_->total_steps()), s.step,

@@ -29,9 +29,8 @@ inline sim::SimState random_state(std::size_t n, std::uint64_t seed) {
   sim::SimState s;
   s.for_each_scalar([&](const char*, auto& v) { fill(&v, sizeof v); });
   s.particles.resize(n);
-  s.particles.for_each_field([&](const particles::FieldInfo&, auto& v) {
-    fill(v.data(), v.size() * sizeof(v[0]));
-  });
+  s.particles.for_each_field(
+      [&](const particles::FieldInfo&, auto& v) { fill(v.data(), v.size() * sizeof(v[0])); });
   if (n >= 3) {  // special values that a lossy path would change
     s.particles.diameter[0] = -0.0;
     const std::uint64_t nan_bits = 0x7ff4000000c0ffeeULL;  // signalling NaN with a payload

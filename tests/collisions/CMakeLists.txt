@@ -1,1 +1,2 @@
-spoutdem_test(test_collisions SOURCES test_rules.cpp DEPS spoutdem::collisions LABELS unit)
+spoutdem_test(test_collisions SOURCES test_rules.cpp test_event_engine.cpp
+  DEPS spoutdem::collisions LABELS unit)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "spoutdem/core/error.hpp"
 #include "spoutdem/particles/insertion.hpp"
 #include "spoutdem/particles/size_distribution.hpp"
 
@@ -52,7 +53,9 @@ TEST(SizeDistribution, MixtureEqualMassCounts) {
 
 TEST(Insertion, OverlapFreeInsideRegion) {
   config::JobConfig job;
-  job.vessel = {.width_m = 0.05, .depth_m = 0.02, .height_m = 0.2};
+  job.vessel.width_m = 0.05;
+  job.vessel.depth_m = 0.02;
+  job.vessel.height_m = 0.2;
   job.particles.count = 2000;
   job.particles.size = config::MixturePsd{.components = {{1e-3, 0.5}, {2e-3, 0.5}}};
   job.particles.insertion.region = {Vec3(0, 0, 0.01), Vec3(0.05, 0.02, 0.2)};

@@ -15,7 +15,9 @@ TEST(BouncingBall, ApexHeightsFollowRestitutionSquared) {
   config::JobConfig job;
   job.id = "ball";
   job.run.end_time_s = 1.5;
-  job.vessel = {.width_m = 0.05, .depth_m = 0.05, .height_m = 0.5};
+  job.vessel.width_m = 0.05;
+  job.vessel.depth_m = 0.05;
+  job.vessel.height_m = 0.5;
   job.collisions.particle_particle = false;
   job.collisions.wall = {.restitution = 0.9, .tangential_restitution = 0.33, .friction = 0.0};
   job.numerics.flow_dt_s = 1e-5;

@@ -11,16 +11,16 @@
 // Exactly-once protocol for the run rows (DESIGN.md §4: "none lost, none twice"):
 //   1. A fresh run calls begin_fresh_run(), which clears any rows of an earlier attempt.
 //   2. The worker commits rows with append() BEFORE it writes a checkpoint; the checkpoint records
-//      the catalogue position next_event_id / next_psd_sample_index (one past the last id appended).
-//      synchronous=FULL makes the append durable before the checkpoint file exists.
+//      the catalogue position next_event_id / next_psd_sample_index (one past the last id
+//      appended). synchronous=FULL makes the append durable before the checkpoint file exists.
 //   3. On resume it calls rollback_to() with the checkpoint's position, which deletes the rows the
 //      crashed run appended after that checkpoint, and then regenerates them deterministically.
 // So after any crash and resume the catalogue holds exactly the rows of the uninterrupted run.
 //
 // Values: doubles are stored as REAL and read back bit for bit, with two exceptions set by SQLite:
-// -0.0 reads back as +0.0 (equal as numbers), and NaN cannot be stored (every REAL column of the run
-// tables is NOT NULL, so a NaN is refused with RuntimeError). Ids are uint64 stored as int64; an id
-// of 2^63 or more is refused with RuntimeError.
+// -0.0 reads back as +0.0 (equal as numbers), and NaN cannot be stored (every REAL column of the
+// run tables is NOT NULL, so a NaN is refused with RuntimeError). Ids are uint64 stored as int64;
+// an id of 2^63 or more is refused with RuntimeError.
 #pragma once
 
 #include <cstdint>

@@ -22,11 +22,11 @@ struct QueryResult {
 /// Runs one read-only statement. The file is opened with SQLITE_OPEN_READONLY (while writers keep
 /// working: WAL readers see the last commit). InputError (CLI exit 2) when: the file does not exist
 /// ("no catalogue ..."); the SQL has a syntax or name error (SQLite's message is in the error); it
-/// holds no statement or more than one (one trailing ';' and comments are fine); the statement would
-/// write (sqlite3_stmt_readonly() is false: INSERT, UPDATE, DELETE, DROP, CREATE, VACUUM, ...:
-/// "write statements are refused: ..."); it is ATTACH or DETACH, or a PRAGMA that sets a value; or
-/// it fails while running because of the SQL itself (e.g. integer overflow). I/O failures are
-/// RuntimeError.
+/// holds no statement or more than one (one trailing ';' and comments are fine); the statement
+/// would write (sqlite3_stmt_readonly() is false: INSERT, UPDATE, DELETE, DROP, CREATE, VACUUM,
+/// ...: "write statements are refused: ..."); it is ATTACH or DETACH, or a PRAGMA that sets a
+/// value; or it fails while running because of the SQL itself (e.g. integer overflow). I/O failures
+/// are RuntimeError.
 QueryResult query_readonly(const std::filesystem::path& file, const std::string& sql);
 
 /// Aligned text table: header, a rule, the rows (numbers right-aligned, NULL shown as NULL, line

@@ -6,7 +6,10 @@
 
 #include <hdf5.h>
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -45,7 +48,8 @@ class Handle {
  public:
   using Closer = herr_t (*)(hid_t);
   Handle() = default;
-  Handle(hid_t id, Closer closer, const std::string& what) : id_(check(id, what)), closer_(closer) {}
+  Handle(hid_t id, Closer closer, const std::string& what)
+      : id_(check(id, what)), closer_(closer) {}
   ~Handle() { reset(); }
   Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), closer_(o.closer_) {}
   Handle& operator=(Handle&& o) noexcept {
@@ -74,13 +78,27 @@ class Handle {
   Closer closer_ = nullptr;
 };
 
-inline Handle file(hid_t id, const std::string& what) { return {id, &H5Fclose, what}; }
-inline Handle group(hid_t id, const std::string& what) { return {id, &H5Gclose, what}; }
-inline Handle dataset(hid_t id, const std::string& what) { return {id, &H5Dclose, what}; }
-inline Handle dataspace(hid_t id, const std::string& what) { return {id, &H5Sclose, what}; }
-inline Handle datatype(hid_t id, const std::string& what) { return {id, &H5Tclose, what}; }
-inline Handle attribute(hid_t id, const std::string& what) { return {id, &H5Aclose, what}; }
-inline Handle plist(hid_t id, const std::string& what) { return {id, &H5Pclose, what}; }
+inline Handle file(hid_t id, const std::string& what) {
+  return {id, &H5Fclose, what};
+}
+inline Handle group(hid_t id, const std::string& what) {
+  return {id, &H5Gclose, what};
+}
+inline Handle dataset(hid_t id, const std::string& what) {
+  return {id, &H5Dclose, what};
+}
+inline Handle dataspace(hid_t id, const std::string& what) {
+  return {id, &H5Sclose, what};
+}
+inline Handle datatype(hid_t id, const std::string& what) {
+  return {id, &H5Tclose, what};
+}
+inline Handle attribute(hid_t id, const std::string& what) {
+  return {id, &H5Aclose, what};
+}
+inline Handle plist(hid_t id, const std::string& what) {
+  return {id, &H5Pclose, what};
+}
 
 template <class T>
 inline constexpr bool kAlwaysFalse = false;
@@ -129,5 +147,25 @@ std::string read_string_attribute(hid_t obj, const char* name);
 
 /// A fixed-length UTF-8 string type of `bytes` bytes (at least 1), NUL-padded.
 Handle string_type(std::size_t bytes);
+
+struct FreeDeleter {
+  void operator()(void* p) const noexcept;
+};
+
+/// The bytes of a finished (closed) HDF5 file.
+struct Image {
+  std::unique_ptr<std::byte, FreeDeleter> data;
+  std::size_t size = 0;
+};
+
+/// Builds an HDF5 file in memory (core driver, no backing store): fill(file) writes its content,
+/// the file is closed, and its buffer is taken over (file-image callbacks) instead of freed, so the
+/// bytes are HDF5's own final, closed file with no copy. HDF5 never touches the disk: a full disk
+/// cannot leave the library holding a half-written file open (HDF5 1.10 keeps a file whose final
+/// flush failed open, with its descriptor and its disk space); the caller writes the bytes itself.
+/// `name` must be unique among files open in the process; `size_hint` (bytes) sizes the buffer;
+/// `checksummed_metadata` selects the v1.8+ object formats, whose metadata carry checksums.
+Image build_image(const std::string& name, std::size_t size_hint, bool checksummed_metadata,
+                  const std::function<void(hid_t file)>& fill);
 
 }  // namespace spoutdem::h5

@@ -1,0 +1,117 @@
+// Event-driven hard-sphere engine for one flow step (DESIGN.md §1.2, Hoomans et al. 1996): after
+// the external kick, spheres fly on straight lines and pair collisions, wall collisions and
+// cell-face crossings are executed in time order until the step ends. DynamO-style separation:
+// prediction.hpp (when), rules.hpp (what a collision does), lazy free flight (each sphere keeps
+// its own time), event_queue.hpp (which is next), cell_list.hpp (who can meet whom). Only the
+// partners of an executed event are re-predicted; a stale event is recognised by the partner's
+// event counter. TC model (Luding & McNamara 1998): a collision within tc of either sphere's
+// previous collision is elastic and smooth. Times in s, lengths in m, energies in J.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "spoutdem/collisions/cell_list.hpp"
+#include "spoutdem/collisions/event_queue.hpp"
+#include "spoutdem/config/job_config.hpp"
+#include "spoutdem/geometry/vessel.hpp"
+#include "spoutdem/particles/particle_store.hpp"
+
+namespace spoutdem::collisions {
+
+struct EngineParams {
+  config::ContactParams particle{};    ///< pair collisions
+  config::ContactParams wall{};        ///< wall collisions
+  double tc_s = 0.0;                   ///< TC model duration (0: off)
+  int max_events_per_particle_per_step = 1000;  ///< collisions (pair + wall) per sphere per step
+  QueueKind queue = QueueKind::tournament_tree;
+  double cell_size_m = 0.0;            ///< 0: auto_cell_size of the diameters at each step
+  bool check_overlaps = true;          ///< count overlaps at the end of every advance()
+};
+
+enum class EventKind : std::uint8_t { pair, wall, cell };
+
+/// One sphere that reached the event cap. From then to the end of the step it is frozen: it
+/// stays where it is and acts as an immovable sphere for the others (its velocity is restored
+/// at the end of the step); the work of a step is bounded by N × cap collisions.
+struct CapHit {
+  std::size_t index = 0;        ///< store index
+  std::uint64_t id = 0;         ///< particle id
+  EventKind kind = EventKind::pair;  ///< the collision that reached the cap
+  std::int64_t partner = -1;    ///< store index of the partner; for a wall −1 − (2 axis + side)
+  double time_s = 0.0;
+};
+
+struct StepStats {
+  std::uint64_t pair_events = 0;
+  std::uint64_t wall_events = 0;
+  std::uint64_t cell_events = 0;
+  std::uint64_t overlaps = 0;         ///< pairs + walls overlapping beyond 1e-9 σ at the end
+  std::uint64_t cap_hits = 0;         ///< spheres frozen by the event cap
+  std::uint64_t stale_events = 0;     ///< popped events invalidated by a partner's collision
+  std::uint64_t elastic_events = 0;   ///< collisions made elastic by the TC model
+  std::uint32_t max_particle_events = 0;  ///< most collisions of one sphere in this step
+  std::size_t busiest_particle = 0;       ///< its store index
+  /// Σ over pair collisions of r_ab · Δp_a (J); the collisional pressure is this / (3 V dt).
+  double collision_virial_J = 0.0;
+  static constexpr std::size_t kMaxCapReports = 16;
+  std::vector<CapHit> cap_reports;    ///< the first kMaxCapReports cap hits, in time order
+
+  std::uint64_t collisions() const { return pair_events + wall_events; }
+};
+
+/// One executed collision, for tests and tracing (record_events).
+struct EventRecord {
+  double time_s;
+  std::uint32_t i;   ///< store index
+  std::uint32_t j;   ///< partner store index, or 2 axis + side for a wall
+  EventKind kind;
+};
+
+/// What set_diameter did to remove the overlaps that growth created.
+struct GrowthResult {
+  int passes = 0;               ///< displacement passes (0: no overlap)
+  double displacement_m = 0.0;  ///< how far the grown sphere was moved
+  bool shrunk = false;          ///< last resort: no room, diameter capped at the free space
+  double diameter_m = 0.0;      ///< diameter finally set
+};
+
+class EventEngine {
+ public:
+  EventEngine(const geometry::Vessel& vessel, const EngineParams& params);
+  ~EventEngine();
+  EventEngine(EventEngine&&) noexcept;
+  EventEngine& operator=(EventEngine&&) noexcept;
+
+  /// Velocities in p have already received the external kick of this step. Moves every sphere
+  /// from t0 to t0 + dt with collisions executed in time order; at return every sphere is
+  /// synchronised at t0 + dt (positions wrapped into [0, L) on periodic axes). Queue and cell
+  /// list are rebuilt from p at every call, so the result depends only on (p, t0, dt):
+  /// checkpoint/resume at step boundaries is bit-for-bit. Ties are broken by time, then by the
+  /// engine's internal index, itself a pure function of p (store order within each cell).
+  StepStats advance(particles::ParticleStore& p, double t0, double dt);
+
+  /// Growth between steps: sets sphere i's diameter and mass. If it now overlaps neighbours or
+  /// walls it is moved along the sum of the contact normals weighted by the overlaps (Jacobi
+  /// passes, in store order, deterministic) until it is clear; if 32 passes do not clear it
+  /// (no room), its diameter is capped at the largest that fits there. O(N) per pass.
+  GrowthResult set_diameter(particles::ParticleStore& p, std::size_t i, double diameter_m,
+                            double mass_kg);
+
+  /// Pairs and sphere–wall contacts overlapping beyond 1e-9 of the contact distance in p.
+  std::uint64_t count_overlaps(const particles::ParticleStore& p) const;
+
+  /// Appends every executed collision of later advance() calls to *log (nullptr: off).
+  void record_events(std::vector<EventRecord>* log);
+
+  /// Grid of the last advance() (for diagnostics and benchmarks).
+  const GridGeometry& grid() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace spoutdem::collisions

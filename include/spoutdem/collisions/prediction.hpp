@@ -1,0 +1,113 @@
+// Event prediction for hard spheres on straight lines (DESIGN.md §1.2): pair contact times
+// t = (−b − sqrt(b² − v²(r² − σ²)))/v² (evaluated as (r² − σ²)/(−b + sqrt(disc)) to avoid
+// cancellation), wall contact times, cell-face crossing times and minimum-image displacements.
+// Pure functions of the flight states: a prediction does not depend on when it is made, only on
+// the two states (each a position at its own local time), so the engine and a brute-force search
+// compute bit-identical times. Times in s, lengths in m, velocities in m/s.
+#pragma once
+
+#include <cmath>
+#include <limits>
+
+namespace spoutdem::collisions {
+
+inline constexpr double kNever = std::numeric_limits<double>::infinity();
+
+/// The straight-line state of one sphere: position x at its local time t, velocity v, radius r.
+/// 64 bytes, one cache line: everything a pair prediction reads about one sphere.
+struct alignas(64) Flight {
+  double x[3];
+  double t;
+  double v[3];
+  double r;
+};
+
+/// Position component k of f at time t (lazy advancement).
+inline double position_at(const Flight& f, int k, double t) { return f.x[k] + f.v[k] * (t - f.t); }
+
+/// Minimum image of a displacement component for a periodic length L. Positions are not
+/// wrapped inside a step (a sphere keeps its straight line), so dx may be any multiple of L off.
+inline double min_image(double dx, double length) {
+  if (dx > 0.5 * length || dx < -0.5 * length) dx -= length * std::nearbyint(dx / length);
+  return dx;
+}
+
+/// Periodic lengths per axis; 0 for an axis with walls (no image).
+struct Images {
+  double length[3] = {0.0, 0.0, 0.0};
+};
+
+/// Relative position r = x_a − x_b and velocity v = v_a − v_b at time t, in the periodic image
+/// that is the nearest at time `now` (the image two spheres meet in is the nearest one when
+/// they are predicted as cell neighbours, not necessarily at an older reference time).
+inline void relative_state(const Flight& a, const Flight& b, const Images& img, double t,
+                           double now, double r[3], double v[3]) {
+  for (int k = 0; k < 3; ++k) {
+    double dx = position_at(a, k, t) - position_at(b, k, t);
+    v[k] = a.v[k] - b.v[k];
+    if (img.length[k] > 0.0) {
+      const double l = img.length[k];
+      const double at_now = dx + v[k] * (now - t);
+      if (at_now > 0.5 * l || at_now < -0.5 * l) dx -= l * std::nearbyint(at_now / l);
+    }
+    r[k] = dx;
+  }
+}
+
+/// Result of a pair prediction: contact time (kNever if none) and the gap r² − σ² at the
+/// reference time (≤ 0: touching or overlapping already).
+struct PairPrediction {
+  double t;
+  double gap2;
+};
+
+/// Contact time of spheres a and b, evaluated from the reference time max(t_a, t_b) in the
+/// image nearest at `now`. Returns kNever for a separating or tangent pair (b ≥ 0) and for a
+/// miss (disc ≤ 0); returns the reference time for an approaching pair that already touches
+/// (r² ≤ σ², round-off contact): never a collision for a separating pair, always at once for an
+/// approaching one in contact. A function of the two states and the image only.
+inline PairPrediction predict_pair(const Flight& a, const Flight& b, const Images& img,
+                                   double now) {
+  const double tref = a.t > b.t ? a.t : b.t;
+  double r[3], v[3];
+  relative_state(a, b, img, tref, now, r, v);
+  const double bb = r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
+  const double sigma = a.r + b.r;
+  const double gap2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - sigma * sigma;
+  if (bb >= 0.0) return {kNever, gap2};
+  if (gap2 <= 0.0) return {tref, gap2};
+  const double v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+  const double disc = bb * bb - v2 * gap2;
+  if (disc <= 0.0) return {kNever, gap2};
+  return {tref + gap2 / (-bb + std::sqrt(disc)), gap2};
+}
+
+/// Wall contact along one axis of the box [0, L]: the time at which the sphere's surface
+/// reaches the face it moves towards, and that face (0 low, 1 high); kNever if at rest on that
+/// axis. A sphere already at or beyond the face collides at its reference time.
+struct WallPrediction {
+  double t;
+  int side;
+};
+inline WallPrediction predict_wall(const Flight& f, int k, double length) {
+  if (f.v[k] < 0.0) {
+    const double gap = f.x[k] - f.r;
+    return {gap <= 0.0 ? f.t : f.t + gap / -f.v[k], 0};
+  }
+  if (f.v[k] > 0.0) {
+    const double gap = length - f.r - f.x[k];
+    return {gap <= 0.0 ? f.t : f.t + gap / f.v[k], 1};
+  }
+  return {kNever, 0};
+}
+
+/// Time at which coordinate x_k + offset reaches the plane `face` (moving towards it), never
+/// earlier than the local time; kNever if moving away or at rest.
+inline double predict_face(const Flight& f, int k, double offset, double face) {
+  const double gap = face - (f.x[k] + offset);
+  if (f.v[k] > 0.0) return gap <= 0.0 ? f.t : f.t + gap / f.v[k];
+  if (f.v[k] < 0.0) return gap >= 0.0 ? f.t : f.t + gap / f.v[k];
+  return kNever;
+}
+
+}  // namespace spoutdem::collisions

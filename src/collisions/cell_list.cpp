@@ -1,0 +1,77 @@
+#include "spoutdem/collisions/cell_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "spoutdem/core/error.hpp"
+
+namespace spoutdem::collisions {
+
+GridGeometry GridGeometry::make(const geometry::Vessel& vessel, double target,
+                                std::size_t max_cells) {
+  SPOUTDEM_ASSERT(target > 0.0, "cell size must be positive");
+  GridGeometry g;
+  for (int k = 0; k < 3; ++k) {
+    g.length[k] = vessel.size[k];
+    g.periodic[k] = vessel.periodic[k];
+    if (!(g.length[k] > 0.0)) throw InputError("vessel", "", "box lengths must be positive");
+  }
+  for (;;) {
+    for (int k = 0; k < 3; ++k) {
+      const double cells = std::floor(g.length[k] / target);
+      g.n[k] = static_cast<int>(std::clamp(cells, 1.0, 1.0e6));
+      // Every cell neighbour within half a box length (nearest image): n >= 4.
+      if (g.periodic[k] && g.n[k] < 4) g.n[k] = 4;
+    }
+    if (g.count() <= max_cells) break;
+    target *= 1.25;
+  }
+  for (int k = 0; k < 3; ++k) g.cell[k] = g.length[k] / g.n[k];
+  return g;
+}
+
+double GridGeometry::min_cell() const { return std::min({cell[0], cell[1], cell[2]}); }
+
+int GridGeometry::coord(double x, int k) const {
+  const double c = std::floor(x / cell[k]);
+  if (!(c >= 0.0)) return 0;  // also NaN
+  if (c >= n[k] - 1) return n[k] - 1;
+  return static_cast<int>(c);
+}
+
+double auto_cell_size(std::span<const double> diameters) {
+  if (diameters.empty()) return 0.0;
+  std::vector<double> d(diameters.begin(), diameters.end());
+  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  const double limit = 1.6 * *mid;
+  double best = 0.0;
+  for (double x : diameters)
+    if (x <= limit) best = std::max(best, x);
+  return best;
+}
+
+void CellList::reset(std::size_t cells, std::size_t particles, bool with_large) {
+  head_.assign(cells, kNoParticle);
+  next_.assign(particles, kNoParticle);
+  prev_.assign(particles, kNoParticle);
+  if (with_large) {
+    if (large_.size() != cells) {
+      large_.assign(cells, {});
+    } else {
+      for (auto& v : large_) v.clear();
+    }
+  } else {
+    large_.clear();
+  }
+}
+
+void CellList::remove_large(std::uint32_t cell, std::uint32_t i) {
+  auto& v = large_[cell];
+  auto it = std::find(v.begin(), v.end(), i);
+  SPOUTDEM_ASSERT(it != v.end(), "large sphere not registered in this cell");
+  *it = v.back();
+  v.pop_back();
+}
+
+}  // namespace spoutdem::collisions

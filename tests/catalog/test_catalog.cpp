@@ -1,0 +1,647 @@
+// Catalogue: schema, the job queue, the exactly-once append/rollback protocol, atomic batches and
+// several processes writing one file. Values are compared bit for bit (no tolerances: SQLite stores
+// REAL as IEEE doubles).
+#include "spoutdem/catalog/catalog.hpp"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "event_source.hpp"
+#include "spoutdem/core/error.hpp"
+#include "testutil/testutil.hpp"
+
+namespace spoutdem::catalog {
+namespace {
+
+using testing::diff;
+using testing::make_event;
+using testing::make_particle;
+using testing::make_sample;
+using testutil::TempDir;
+
+const std::string kManifest = R"({"id":"a","run":{"end_time_s":1.0}})";
+
+std::vector<GrowthEventRow> events(std::uint64_t first, std::uint64_t end) {
+  std::vector<GrowthEventRow> out;
+  for (std::uint64_t id = first; id < end; ++id) out.push_back(make_event(id));
+  return out;
+}
+
+std::vector<PsdSampleRow> samples(std::uint64_t first, std::uint64_t end) {
+  std::vector<PsdSampleRow> out;
+  for (std::uint64_t i = first; i < end; ++i) out.push_back(make_sample(i));
+  return out;
+}
+
+/// Every row of the job equals the generator's rows [0, n) bit for bit: none lost, none twice.
+void expect_events_exactly(Catalog& cat, const std::string& job, std::uint64_t n) {
+  const auto rows = cat.growth_events(job);
+  ASSERT_EQ(rows.size(), n);
+  ASSERT_EQ(cat.count_growth_events(job), n);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    ASSERT_EQ(diff(rows[i], make_event(i)), "") << "growth event " << i;
+  }
+}
+
+void expect_samples_exactly(Catalog& cat, const std::string& job, std::uint64_t n) {
+  const auto rows = cat.psd_samples(job);
+  ASSERT_EQ(rows.size(), n);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    ASSERT_EQ(diff(rows[i], make_sample(i)), "") << "PSD sample " << i;
+  }
+}
+
+// ---- schema -------------------------------------------------------------------------------------
+
+TEST(CatalogSchema, DefaultPathIsCatalogSqliteInTheRoot) {
+  EXPECT_EQ(Catalog::default_path("/srv/root"), std::filesystem::path("/srv/root/catalog.sqlite"));
+}
+
+TEST(CatalogSchema, CreatingTwiceKeepsTheDataAndOneVersionRow) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  {
+    Catalog first(file);
+    EXPECT_TRUE(first.submit_job("a", kManifest, "sha-a", 1.0));
+    Catalog second(file);  // a second connection while the first is open
+    EXPECT_TRUE(second.job("a").has_value());
+  }
+  Catalog again(file);  // and after both closed
+  ASSERT_TRUE(again.job("a").has_value());
+  EXPECT_EQ(again.job("a")->manifest_json, kManifest);
+
+  const auto version = query_readonly(file, "SELECT key, value FROM schema_info");
+  ASSERT_EQ(version.rows.size(), 1u);
+  EXPECT_EQ(std::get<std::string>(version.rows[0][0]), "schema_version");
+  EXPECT_EQ(std::get<std::string>(version.rows[0][1]), "1");
+
+  const auto tables =
+      query_readonly(file, "SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name");
+  std::vector<std::string> names;
+  for (const auto& r : tables.rows) names.push_back(std::get<std::string>(r[0]));
+  EXPECT_EQ(names, (std::vector<std::string>{"growth_events", "jobs", "particles", "psd_samples",
+                                             "schema_info"}));
+  const auto indexes = query_readonly(
+      file,
+      "SELECT name FROM sqlite_schema WHERE type = 'index' AND tbl_name = 'growth_events' "
+      "AND sql IS NOT NULL ORDER BY name");
+  EXPECT_EQ(indexes.rows.size(), 2u);  // (job_id, particle_id) and (job_id, time_s)
+}
+
+TEST(CatalogSchema, FileIsInWalMode) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  { Catalog cat(file); }
+  // SQLite file header: bytes 18 and 19 (write and read format versions) are 2 for WAL.
+  std::ifstream in(file, std::ios::binary);
+  std::array<char, 20> header{};
+  in.read(header.data(), header.size());
+  EXPECT_EQ(header[18], 2);
+  EXPECT_EQ(header[19], 2);
+}
+
+TEST(CatalogSchema, OpeningWhereNoFolderIsFailsWithThePath) {
+  TempDir dir("catalog");
+  const auto file = dir.path() / "missing" / "catalog.sqlite";
+  try {
+    Catalog cat(file);
+    FAIL() << "expected RuntimeError";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+  }
+}
+
+TEST(CatalogSchema, OpeningAFileThatIsNoDatabaseFailsWithThePath) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  testutil::write_file(file, std::string(4096, 'x'));
+  try {
+    Catalog cat(file);
+    FAIL() << "expected RuntimeError";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not a database"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CatalogSchema, MovedCatalogKeepsWorking) {
+  TempDir dir("catalog");
+  Catalog a(Catalog::default_path(dir.path()));
+  Catalog b = std::move(a);
+  EXPECT_TRUE(b.submit_job("a", kManifest, "sha", 1.0));
+  Catalog c(dir.path() / "other.sqlite");
+  c = std::move(b);
+  EXPECT_TRUE(c.job("a").has_value());
+}
+
+// ---- jobs ---------------------------------------------------------------------------------------
+
+TEST(CatalogJobs, StateNamesRoundTrip) {
+  for (JobState s : {JobState::queued, JobState::running, JobState::interrupted, JobState::done,
+                     JobState::failed}) {
+    EXPECT_EQ(job_state_from_string(to_string(s)), s);
+  }
+  EXPECT_EQ(to_string(JobState::interrupted), "interrupted");
+  EXPECT_THROW(job_state_from_string("Running"), InputError);
+  EXPECT_THROW(job_state_from_string(""), InputError);
+}
+
+TEST(CatalogJobs, SubmitIsIdempotentAndRefusesAnotherManifestUnderTheSameId) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  EXPECT_TRUE(cat.submit_job("a", kManifest, "sha-1", 2.5));
+  const JobRow first = *cat.job("a");
+  EXPECT_EQ(first.state, JobState::queued);
+  EXPECT_EQ(first.manifest_sha256, "sha-1");
+  EXPECT_EQ(first.end_time_s, 2.5);
+  EXPECT_EQ(first.time_s, 0.0);
+  EXPECT_EQ(first.step, 0u);
+  EXPECT_FALSE(first.submitted_at.empty());
+  EXPECT_EQ(first.submitted_at, first.updated_at);
+  EXPECT_TRUE(first.started_at.empty());
+  EXPECT_TRUE(first.finished_at.empty());
+
+  EXPECT_FALSE(cat.submit_job("a", kManifest, "sha-1", 2.5));  // same sha: unchanged
+  EXPECT_EQ(cat.job("a")->submitted_at, first.submitted_at);
+
+  try {
+    cat.submit_job("a", "{}", "sha-2", 9.0);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "job id a already exists under this root with a different manifest"),
+              std::string::npos)
+        << e.what();
+  }
+  const JobRow after = *cat.job("a");
+  EXPECT_EQ(after.manifest_sha256, "sha-1");
+  EXPECT_EQ(after.manifest_json, kManifest);
+  EXPECT_EQ(cat.jobs().size(), 1u);
+  EXPECT_FALSE(cat.job("b").has_value());
+}
+
+TEST(CatalogJobs, StateTransitionsKeepWorkerAndStampTimes) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+
+  cat.set_job_state("a", JobState::running, "host:1");
+  JobRow r = *cat.job("a");
+  EXPECT_EQ(r.state, JobState::running);
+  EXPECT_EQ(r.worker, "host:1");
+  EXPECT_FALSE(r.started_at.empty());
+  EXPECT_TRUE(r.finished_at.empty());
+  const std::string started = r.started_at;
+
+  cat.set_job_progress("a", 0.25, 1234);
+  r = *cat.job("a");
+  EXPECT_EQ(r.time_s, 0.25);
+  EXPECT_EQ(r.step, 1234u);
+
+  cat.set_job_state("a", JobState::interrupted, {}, "SIGTERM");
+  r = *cat.job("a");
+  EXPECT_EQ(r.state, JobState::interrupted);
+  EXPECT_EQ(r.worker, "host:1");  // empty worker keeps the recorded one
+  EXPECT_EQ(r.message, "SIGTERM");
+  EXPECT_TRUE(r.finished_at.empty());
+
+  cat.set_job_state("a", JobState::running, "host:2");
+  r = *cat.job("a");
+  EXPECT_EQ(r.worker, "host:2");
+  EXPECT_EQ(r.started_at, started);  // first start kept
+  EXPECT_TRUE(r.message.empty());    // message replaced (cleared)
+  EXPECT_EQ(r.time_s, 0.25);         // progress kept
+
+  cat.set_job_state("a", JobState::done);
+  r = *cat.job("a");
+  EXPECT_EQ(r.state, JobState::done);
+  EXPECT_FALSE(r.finished_at.empty());
+  EXPECT_GE(r.finished_at, r.started_at);  // ISO 8601 text sorts as time
+  EXPECT_GE(r.updated_at, r.submitted_at);
+
+  cat.set_job_state("a", JobState::failed, {}, "boom");
+  EXPECT_EQ(cat.job("a")->state, JobState::failed);
+  EXPECT_EQ(cat.job("a")->message, "boom");
+
+  cat.set_job_state("a", JobState::queued);
+  r = *cat.job("a");
+  EXPECT_EQ(r.state, JobState::queued);
+  EXPECT_TRUE(r.started_at.empty());
+  EXPECT_TRUE(r.finished_at.empty());
+
+  EXPECT_THROW(cat.set_job_state("nope", JobState::running), RuntimeError);
+  EXPECT_THROW(cat.set_job_progress("nope", 1.0, 1), RuntimeError);
+}
+
+TEST(CatalogJobs, JobsAreOrderedBySubmissionThenId) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("b", kManifest, "sha", 1.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));  // a later millisecond
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  const auto all = cat.jobs();
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].job_id, "b");
+  EXPECT_EQ(all[1].job_id, "a");
+}
+
+TEST(CatalogJobs, ClaimTakesTheOldestQueuedOrInterruptedJob) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  EXPECT_FALSE(cat.claim_next_job("w").has_value());
+  cat.submit_job("first", kManifest, "sha", 1.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  cat.submit_job("second", kManifest, "sha", 1.0);
+  cat.set_job_state("first", JobState::done);
+
+  auto claimed = cat.claim_next_job("w1");
+  ASSERT_TRUE(claimed.has_value());
+  EXPECT_EQ(claimed->job_id, "second");
+  EXPECT_EQ(claimed->state, JobState::running);
+  EXPECT_EQ(claimed->worker, "w1");
+  EXPECT_FALSE(cat.claim_next_job("w2").has_value());  // running jobs are not claimed
+
+  cat.set_job_state("second", JobState::interrupted);
+  claimed = cat.claim_next_job("w2");
+  ASSERT_TRUE(claimed.has_value());
+  EXPECT_EQ(claimed->job_id, "second");
+  EXPECT_EQ(claimed->worker, "w2");
+}
+
+// ---- run rows -----------------------------------------------------------------------------------
+
+TEST(CatalogRows, AppendedRowsReadBackBitForBit) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  std::vector<ParticleRow> parts;
+  for (std::uint64_t i = 0; i < 50; ++i) parts.push_back(make_particle(i));
+  cat.begin_fresh_run("a", parts);
+  cat.append("a", events(0, 300), samples(0, 7));
+  expect_events_exactly(cat, "a", 300);
+  expect_samples_exactly(cat, "a", 7);
+  const auto back = cat.particles("a");
+  ASSERT_EQ(back.size(), parts.size());
+  for (std::size_t i = 0; i < parts.size(); ++i) EXPECT_EQ(diff(back[i], parts[i]), "") << i;
+}
+
+TEST(CatalogRows, SpecialDoublesRoundTripAndTheTwoSqliteExceptions) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  using L = std::numeric_limits<double>;
+  // Integral values are a special case inside SQLite (stored as integers, read back as REAL).
+  const std::vector<double> values = {0.1,
+                                      1.0 / 3.0,
+                                      3.0,
+                                      -3.0,
+                                      4503599627370496.0,
+                                      -2251799813685248.0,
+                                      9007199254740993.0,
+                                      1e300,
+                                      -1e-300,
+                                      L::denorm_min(),
+                                      -L::denorm_min(),
+                                      L::min(),
+                                      L::max(),
+                                      L::lowest(),
+                                      L::epsilon(),
+                                      L::infinity(),
+                                      -L::infinity(),
+                                      std::nextafter(1.0, 2.0),
+                                      0.0};
+  std::vector<GrowthEventRow> rows;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    GrowthEventRow e = make_event(i);
+    e.x_m = values[i];
+    e.vz_m_s = -values[i];
+    rows.push_back(e);
+  }
+  rows.back().vz_m_s = 0.0;  // -0.0 is checked below
+  cat.append("a", rows, {});
+  const auto back = cat.growth_events("a");
+  ASSERT_EQ(back.size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(diff(back[i], rows[i]), "") << i;
+
+  // -0.0 reads back as +0.0 (equal as numbers); NaN is refused (SQLite would store NULL).
+  GrowthEventRow neg = make_event(100);
+  neg.vx_m_s = -0.0;
+  cat.append("a", {neg}, {});
+  const double read = cat.growth_events("a").back().vx_m_s;
+  EXPECT_EQ(read, 0.0);
+  EXPECT_FALSE(std::signbit(read));
+  GrowthEventRow nan = make_event(101);
+  nan.y_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(cat.append("a", {nan}, {}), RuntimeError);
+  EXPECT_EQ(cat.count_growth_events("a"), rows.size() + 1);
+}
+
+TEST(CatalogRows, IdsOfTwoToTheSixtyThreeAreRefused) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  GrowthEventRow e = make_event(0);
+  e.event_id = std::uint64_t{1} << 63;
+  EXPECT_THROW(cat.append("a", {e}, {}), RuntimeError);
+  e.event_id = (std::uint64_t{1} << 63) - 1;  // the largest id kept
+  cat.append("a", {e}, {});
+  EXPECT_EQ(cat.growth_events("a").at(0).event_id, (std::uint64_t{1} << 63) - 1);
+}
+
+TEST(CatalogRows, AppendIsAllOrNothing) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  cat.append("a", events(0, 10), samples(0, 1));
+
+  // A batch with a duplicate event id (5) at its end: nothing of it stays.
+  auto batch = events(10, 20);
+  batch.push_back(make_event(5));
+  try {
+    cat.append("a", batch, samples(1, 2));
+    FAIL() << "expected RuntimeError";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("exactly-once"), std::string::npos) << e.what();
+  }
+  expect_events_exactly(cat, "a", 10);
+  expect_samples_exactly(cat, "a", 1);
+
+  // Good events but a duplicate PSD sample: the events are rolled back too.
+  EXPECT_THROW(cat.append("a", events(10, 20), samples(0, 1)), RuntimeError);
+  expect_events_exactly(cat, "a", 10);
+
+  // A duplicate inside one batch.
+  auto twice = events(10, 20);
+  twice.push_back(make_event(12));
+  EXPECT_THROW(cat.append("a", twice, {}), RuntimeError);
+  expect_events_exactly(cat, "a", 10);
+
+  // The connection is still usable: the same batch without the duplicate goes in.
+  cat.append("a", events(10, 20), samples(1, 2));
+  expect_events_exactly(cat, "a", 20);
+  expect_samples_exactly(cat, "a", 2);
+}
+
+TEST(CatalogRows, RowsOfAnUnknownJobAreRefused) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  EXPECT_THROW(cat.append("ghost", events(0, 1), {}), RuntimeError);
+  EXPECT_THROW(cat.begin_fresh_run("ghost", {make_particle(0)}), RuntimeError);
+  EXPECT_THROW(cat.rollback_to("ghost", 0, 0), RuntimeError);
+  EXPECT_EQ(cat.count_growth_events("ghost"), 0u);
+}
+
+TEST(CatalogRows, FreshRunClearsAnEarlierAttemptOfThatJobOnly) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  cat.submit_job("b", kManifest, "sha", 1.0);
+  cat.begin_fresh_run("a", {make_particle(0), make_particle(1)});
+  cat.begin_fresh_run("b", {make_particle(0)});
+  cat.append("a", events(0, 40), samples(0, 3));
+  cat.append("b", events(0, 30), samples(0, 2));
+
+  cat.begin_fresh_run("a", {make_particle(7)});
+  EXPECT_EQ(cat.count_growth_events("a"), 0u);
+  EXPECT_TRUE(cat.psd_samples("a").empty());
+  ASSERT_EQ(cat.particles("a").size(), 1u);
+  EXPECT_EQ(cat.particles("a")[0].particle_id, 7u);
+  expect_events_exactly(cat, "b", 30);
+  expect_samples_exactly(cat, "b", 2);
+  EXPECT_EQ(cat.particles("b").size(), 1u);
+}
+
+/// The exactly-once protocol driven like the worker drives it: commit every 100 events (and one
+/// PSD sample per commit), checkpoint the catalogue position at some commits, "crash" after
+/// committing rows past the last checkpoint, resume with rollback_to(checkpoint) and regenerate.
+class SimulatedRun {
+ public:
+  static constexpr std::uint64_t kEnd = 1000;
+  static constexpr std::uint64_t kBatch = 100;
+
+  struct Position {
+    std::uint64_t next_event_id = 0;
+    std::uint64_t next_psd_sample_index = 0;
+  };
+
+  SimulatedRun(std::filesystem::path file, std::string job)
+      : file_(std::move(file)), job_(std::move(job)) {}
+
+  /// Runs from `from` until event id `stop` (or the end), checkpointing after every
+  /// `checkpoint_every`-th commit. Returns the last checkpoint written.
+  Position run(Position from, std::uint64_t stop, int checkpoint_every, std::uint64_t batch) {
+    Catalog cat(file_);  // a new process in real life: a new connection here
+    Position pos = from;
+    Position checkpoint = from;
+    int commits = 0;
+    while (pos.next_event_id < std::min(stop, kEnd)) {
+      const std::uint64_t end = std::min(pos.next_event_id + batch, kEnd);
+      cat.append(job_, events(pos.next_event_id, end),
+                 samples(pos.next_psd_sample_index, pos.next_psd_sample_index + 1));
+      pos = {end, pos.next_psd_sample_index + 1};
+      if (++commits % checkpoint_every == 0) checkpoint = pos;  // written AFTER the commit
+    }
+    return checkpoint;
+  }
+
+ private:
+  std::filesystem::path file_;
+  std::string job_;
+};
+
+TEST(CatalogProtocol, CrashAndResumeLeavesExactlyTheRowsOfTheUninterruptedRun) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  {
+    Catalog cat(file);
+    cat.submit_job("ref", kManifest, "sha", 1.0);
+    cat.submit_job("crash", kManifest, "sha", 1.0);
+    cat.begin_fresh_run("ref", {make_particle(0)});
+    cat.begin_fresh_run("crash", {make_particle(0)});
+  }
+  // The uninterrupted run.
+  SimulatedRun ref(file, "ref");
+  ref.run({}, SimulatedRun::kEnd, 1, SimulatedRun::kBatch);
+
+  // First attempt: checkpoints after every 3rd commit (events 300, 600), crash after committing
+  // up to event 800: 200 events and 2 samples lie past the last checkpoint.
+  SimulatedRun crash(file, "crash");
+  SimulatedRun::Position ckpt = crash.run({}, 800, 3, SimulatedRun::kBatch);
+  ASSERT_EQ(ckpt.next_event_id, 600u);
+  ASSERT_EQ(ckpt.next_psd_sample_index, 6u);
+  {
+    Catalog cat(file);
+    EXPECT_EQ(cat.count_growth_events("crash"), 800u);
+    EXPECT_EQ(cat.rollback_to("crash", ckpt.next_event_id, ckpt.next_psd_sample_index), 202u);
+    EXPECT_EQ(cat.count_growth_events("crash"), 600u);
+  }
+  // Second attempt crashes right after a checkpoint (nothing to roll back), with another batch
+  // size: the rows do not depend on how they were batched.
+  ckpt = crash.run(ckpt, 900, 1, 50);
+  ASSERT_EQ(ckpt.next_event_id, 900u);
+  {
+    Catalog cat(file);
+    EXPECT_EQ(cat.rollback_to("crash", ckpt.next_event_id, ckpt.next_psd_sample_index), 0u);
+  }
+  // Third attempt checkpoints at 925 and 950, then crashes; both of its checkpoint files turn out
+  // corrupt, so the resume falls back to the second attempt's checkpoint (900) and rolls back the
+  // 50 events and 2 samples written since.
+  const SimulatedRun::Position older = ckpt;
+  crash.run(ckpt, 950, 1, 25);
+  {
+    Catalog cat(file);
+    EXPECT_EQ(cat.rollback_to("crash", older.next_event_id, older.next_psd_sample_index), 52u);
+  }
+  // The final attempt runs to the end.
+  crash.run(older, SimulatedRun::kEnd, 1, SimulatedRun::kBatch);
+
+  Catalog cat(file);
+  expect_events_exactly(cat, "crash", SimulatedRun::kEnd);
+  expect_events_exactly(cat, "ref", SimulatedRun::kEnd);
+  // PSD samples follow their commits, so their count depends on batching; both runs' samples
+  // are the generator's, consecutive from 0 and unique.
+  const auto crash_samples = cat.psd_samples("crash");
+  for (std::size_t i = 0; i < crash_samples.size(); ++i) {
+    ASSERT_EQ(diff(crash_samples[i], make_sample(i)), "") << i;
+  }
+  expect_samples_exactly(cat, "ref", SimulatedRun::kEnd / SimulatedRun::kBatch);
+  // And the ids are unique across the whole table (the primary key says so; checked anyway).
+  const auto dup = query_readonly(file,
+                                  "SELECT count(*) - count(DISTINCT event_id) FROM growth_events "
+                                  "WHERE job_id = 'crash'");
+  EXPECT_EQ(std::get<std::int64_t>(dup.rows.at(0).at(0)), 0);
+}
+
+// ---- several processes --------------------------------------------------------------------------
+
+/// Forks `n` children that wait for a common start, each running body(child index); returns the
+/// children's exit codes (0: body returned, 1: it threw, printing the message).
+template <class F>
+std::vector<int> run_children(int n, F body) {
+  std::array<int, 2> go{};
+  if (pipe(go.data()) != 0) throw std::runtime_error("pipe failed");
+  std::vector<pid_t> pids;
+  for (int i = 0; i < n; ++i) {
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("fork failed");
+    if (pid == 0) {
+      close(go[1]);
+      char c = 0;
+      (void)!read(go[0], &c, 1);  // returns 0 when the parent closes its end: start together
+      int code = 0;
+      try {
+        body(i);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "child %d: %s\n", i, e.what());
+        code = 1;
+      }
+      std::fflush(stderr);
+      _exit(code);
+    }
+    pids.push_back(pid);
+  }
+  close(go[0]);
+  close(go[1]);
+  std::vector<int> codes;
+  for (pid_t pid : pids) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    codes.push_back(WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status));
+  }
+  return codes;
+}
+
+TEST(CatalogProcesses, TwoProcessesAppendingToDifferentJobsBothComplete) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  constexpr std::uint64_t kBatches = 150;
+  constexpr std::uint64_t kRows = 20;
+  // Both open the new file at the same moment (schema creation races too), then write many short
+  // transactions each, interleaved with progress updates.
+  const auto codes = run_children(2, [&](int child) {
+    const std::string job = "job" + std::to_string(child);
+    Catalog cat(file);
+    cat.submit_job(job, kManifest, "sha", 1.0);
+    cat.begin_fresh_run(job, {make_particle(0)});
+    for (std::uint64_t b = 0; b < kBatches; ++b) {
+      cat.append(job, events(b * kRows, (b + 1) * kRows), samples(b, b + 1));
+      cat.set_job_progress(job, static_cast<double>(b), b);
+    }
+    cat.set_job_state(job, JobState::done);
+  });
+  EXPECT_EQ(codes, (std::vector<int>{0, 0}));
+  Catalog cat(file);
+  for (const std::string job : {"job0", "job1"}) {
+    expect_events_exactly(cat, job, kBatches * kRows);
+    expect_samples_exactly(cat, job, kBatches);
+    EXPECT_EQ(cat.job(job)->state, JobState::done);
+  }
+}
+
+TEST(CatalogProcesses, AWriterWaitsForAnotherConnectionsLockInsteadOfFailing) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  Catalog cat(file);
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  // Another connection (as another process would) holds the write lock for a while.
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(file.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  constexpr auto kHold = std::chrono::milliseconds(1500);
+  std::thread holder([&] {
+    std::this_thread::sleep_for(kHold);
+    sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr);
+  });
+  // Readers are not blocked by a writer (WAL).
+  EXPECT_EQ(query_readonly(file, "SELECT count(*) FROM jobs").rows.at(0).at(0), Value{1});
+  const auto start = std::chrono::steady_clock::now();
+  cat.append("a", events(0, 10), {});  // waits for the lock, then commits
+  const auto waited = std::chrono::steady_clock::now() - start;
+  holder.join();
+  sqlite3_close(other);
+  EXPECT_GE(waited, kHold / 2);  // it did wait (the holder started sleeping before append)
+  expect_events_exactly(cat, "a", 10);
+}
+
+TEST(CatalogProcesses, ConcurrentClaimsNeverShareAJob) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  constexpr int kJobs = 40;
+  {
+    Catalog cat(file);
+    for (int i = 0; i < kJobs; ++i) {
+      cat.submit_job("j" + std::to_string(i), kManifest, "sha", 1.0);
+    }
+  }
+  const auto codes = run_children(3, [&](int child) {
+    Catalog cat(file);
+    std::ofstream out(dir.path() / ("claimed" + std::to_string(child) + ".txt"));
+    while (auto job = cat.claim_next_job("w" + std::to_string(child))) {
+      out << job->job_id << '\n';
+      cat.set_job_state(job->job_id, JobState::done);
+    }
+  });
+  EXPECT_EQ(codes, (std::vector<int>{0, 0, 0}));
+  std::multiset<std::string> claimed;
+  for (int child = 0; child < 3; ++child) {
+    std::istringstream in(
+        testutil::read_file(dir.path() / ("claimed" + std::to_string(child) + ".txt")));
+    for (std::string id; std::getline(in, id);) claimed.insert(id);
+  }
+  EXPECT_EQ(claimed.size(), static_cast<std::size_t>(kJobs));
+  for (int i = 0; i < kJobs; ++i) EXPECT_EQ(claimed.count("j" + std::to_string(i)), 1u) << i;
+}
+
+}  // namespace
+}  // namespace spoutdem::catalog

@@ -1,0 +1,260 @@
+// The event engine against closed forms (DESIGN.md §6) and against a brute-force O(N²) search:
+// head-on and oblique pair collisions executed by the engine conserve momentum and lose
+// ΔKE_n = −½ m_ab (1 − e²) v_n² (+ the sticking term); wall rebound v_n' = −e_w v_n; bouncing-ball
+// apex heights h_k = e^{2k} h_0; the first K events of a random gas equal the brute-force
+// sequence; queues agree; resume at a step boundary is bit-for-bit; the event cap ends a step.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "engine_fixtures.hpp"
+
+using namespace spoutdem;
+using namespace spoutdem::collisions;
+using namespace spoutdem::collisions::testing;
+
+namespace {
+
+constexpr double kD = 2.5e-3;  // glass bead diameter, m
+
+double total_energy(const particles::ParticleStore& p) { return p.kinetic_energy(); }
+
+}  // namespace
+
+TEST(EventEngine, HeadOnPairConservesMomentumAndLosesNormalEnergy) {
+  const geometry::Vessel v = box(0.05, 0.05, 0.05, false);
+  particles::ParticleStore p;
+  add_sphere(p, Vec3(0.020, 0.025, 0.025), Vec3(1.0, 0, 0), 3e-3);
+  add_sphere(p, Vec3(0.030, 0.025, 0.025), Vec3(-0.5, 0, 0), 2e-3);
+  EngineParams ep{.particle = {.restitution = 0.8, .tangential_restitution = 0.3, .friction = 0.2}};
+  EventEngine engine(v, ep);
+  const double m_ab = p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
+  const double vn = -1.5, e0 = total_energy(p);
+  const Vec3 mom0 = momentum(p);
+  const StepStats s = engine.advance(p, 0.0, 0.005);  // contact at t = 7.5e-3/1.5 = 5 ms − ε
+  ASSERT_EQ(s.pair_events, 1u);
+  EXPECT_EQ(s.wall_events, 0u);
+  EXPECT_EQ(s.overlaps, 0u);
+  // Round-off on O(1) momenta and energies (kg m/s, J scaled by their size).
+  EXPECT_LT((momentum(p) - mom0).norm(), 1e-14 * mom0.norm() + 1e-20);
+  EXPECT_NEAR(total_energy(p) - e0, -0.5 * m_ab * (1 - 0.64) * vn * vn, 1e-12 * e0);
+  EXPECT_NEAR(p.velocity[1].x() - p.velocity[0].x(), 0.8 * 1.5, 1e-12);  // separating at e v_n
+}
+
+TEST(EventEngine, ObliqueStickingCollisionLosesNormalAndTangentialEnergy) {
+  const geometry::Vessel v = box(0.05, 0.05, 0.05, false);
+  particles::ParticleStore p;
+  // b at rest; a moves along −x with impact parameter h: at contact n = (√(σ²−h²), h, 0)/σ.
+  const double sigma = kD, h = 0.4 * kD;
+  add_sphere(p, Vec3(0.035, 0.025 + h, 0.025), Vec3(-0.8, 0, 0), kD);
+  add_sphere(p, Vec3(0.025, 0.025, 0.025), Vec3::Zero(), kD);
+  const config::ContactParams cp{.restitution = 0.9, .tangential_restitution = 0.4, .friction = 5};
+  EventEngine engine(v, EngineParams{.particle = cp});
+  const Vec3 n(std::sqrt(sigma * sigma - h * h) / sigma, h / sigma, 0);
+  const Vec3 v0(-0.8, 0, 0);
+  const double vn0 = n.dot(v0), vt0 = (v0 - vn0 * n).norm();
+  const double m_ab = 0.5 * p.mass[0], e0 = total_energy(p);
+  const Vec3 mom0 = momentum(p);
+  const StepStats s = engine.advance(p, 0.0, 0.02);
+  ASSERT_EQ(s.pair_events, 1u);
+  const double expected =
+      -0.5 * m_ab * (1 - 0.81) * vn0 * vn0 - 0.5 * (2.0 / 7.0) * m_ab * (1 - 0.16) * vt0 * vt0;
+  // The contact normal is found by the engine to round-off of the contact time (1e-12).
+  EXPECT_NEAR(total_energy(p) - e0, expected, 1e-9 * e0);
+  EXPECT_LT((momentum(p) - mom0).norm(), 1e-14 * mom0.norm());
+  EXPECT_GT(p.angular_velocity[0].norm(), 0.0);
+}
+
+TEST(EventEngine, WallRebound) {
+  const geometry::Vessel v = box(0.05, 0.05, 0.05, false);
+  particles::ParticleStore p;
+  add_sphere(p, Vec3(0.01, 0.025, 0.025), Vec3(-0.3, 0.1, 0), kD);
+  EngineParams ep{.wall = {.restitution = 0.6, .tangential_restitution = 0.3, .friction = 0.1}};
+  EventEngine engine(v, ep);
+  const StepStats s = engine.advance(p, 0.0, 0.05);
+  ASSERT_EQ(s.wall_events, 1u);
+  EXPECT_NEAR(p.velocity[0].x(), 0.6 * 0.3, 1e-15);
+  EXPECT_EQ(s.overlaps, 0u);
+}
+
+TEST(EventEngine, BouncingBallApexHeights) {
+  // h_k = e^{2k} h_0 for a ball under gravity bouncing on the floor. Gravity is a kick g dt at
+  // the start of every flow step (as in sim), so the flight is symplectic Euler: each apex and
+  // each impact speed is off by O(g dt) in velocity, i.e. a relative apex error ~ 2 g dt / v_k
+  // ~ 2e-4 for dt = 1e-5 s and v_k ≥ 1 m/s; 2e-3 relative is a safe bound for four bounces.
+  const geometry::Vessel v = box(0.02, 0.02, 0.5, false);
+  particles::ParticleStore p;
+  const double h0 = 0.2, e = 0.8, dt = 1e-5, g = 9.81;
+  add_sphere(p, Vec3(0.01, 0.01, h0 + 0.5 * kD), Vec3::Zero(), kD);
+  EventEngine engine(v, EngineParams{.wall = {.restitution = e, .tangential_restitution = 0.3,
+                                              .friction = 0.1}});
+  std::vector<double> apex;
+  double prev_vz = 0.0;
+  for (int k = 0; k < 200000 && apex.size() < 4; ++k) {
+    p.velocity[0].z() -= g * dt;
+    engine.advance(p, k * dt, dt);
+    const double vz = p.velocity[0].z();
+    if (prev_vz > 0.0 && vz <= 0.0) apex.push_back(p.position[0].z() - 0.5 * kD);
+    prev_vz = vz;
+  }
+  ASSERT_EQ(apex.size(), 4u);
+  for (std::size_t k = 0; k < apex.size(); ++k)
+    EXPECT_NEAR(apex[k] / h0, std::pow(e, 2.0 * (k + 1)), 2e-3 * std::pow(e, 2.0 * (k + 1)))
+        << "bounce " << k + 1;
+}
+
+namespace {
+
+// Runs the brute force for the first K events, then the engine over the same time, and
+// compares the event sequences and the final states.
+void compare_with_brute_force(const geometry::Vessel& v, particles::ParticleStore p,
+                              const EngineParams& ep, std::size_t K, double time_tol,
+                              double state_tol) {
+  BruteForce ref(v, ep, p);
+  for (std::size_t k = 0; k < K; ++k) ref.execute(ref.next());
+  const double t_end = 0.5 * (ref.log.back().time_s + ref.next().t);
+  particles::ParticleStore expected = ref.state_at(t_end);
+
+  EventEngine engine(v, ep);
+  std::vector<EventRecord> log;
+  engine.record_events(&log);
+  const StepStats s = engine.advance(p, 0.0, t_end);
+  EXPECT_EQ(s.overlaps, 0u);
+  EXPECT_EQ(s.cap_hits, 0u);
+  ASSERT_EQ(log.size(), K);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < K; ++k) {
+    const EventRecord& a = log[k];
+    const EventRecord& b = ref.log[k];
+    ASSERT_EQ(a.kind, b.kind) << "event " << k;
+    ASSERT_EQ(std::minmax(a.i, a.j), std::minmax(b.i, b.j)) << "event " << k;
+    worst = std::max(worst, std::abs(a.time_s - b.time_s) / b.time_s);
+  }
+  EXPECT_LE(worst, time_tol);
+  double dx = 0.0, dv = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    Vec3 d = p.position[i] - expected.position[i];
+    for (int k = 0; k < 3; ++k)
+      if (v.periodic[k]) d[k] = min_image(d[k], v.size[k]);
+    dx = std::max(dx, d.norm() / p.diameter[i]);
+    dv = std::max(dv, (p.velocity[i] - expected.velocity[i]).norm());
+  }
+  EXPECT_LE(dx, state_tol);
+  EXPECT_LE(dv, state_tol);
+  ::testing::Test::RecordProperty("max_relative_time_difference", std::to_string(worst));
+  std::printf("K = %zu events: max relative time difference %.3g, state difference %.3g / %.3g\n",
+              K, worst, dx, dv);
+}
+
+EngineParams rough_params() {
+  return EngineParams{
+      .particle = {.restitution = 0.9, .tangential_restitution = 0.3, .friction = 0.2},
+      .wall = {.restitution = 0.8, .tangential_restitution = 0.2, .friction = 0.3}};
+}
+
+}  // namespace
+
+TEST(EventEngine, EqualsBruteForceInClosedBox) {
+  // N = 200 rough inelastic spheres at packing 0.15 in a box with walls, K = 2000 events (10
+  // per sphere). The engine predicts from the same lazy states with the same functions, so the
+  // sequences agree exactly in a closed box; 1e-12 is the stated bound.
+  const geometry::Vessel v = box(9 * kD, 9 * kD, 9 * kD, false);
+  compare_with_brute_force(v, lattice_gas(v, 200, kD, 1.5 * kD, 1.0, 11), rough_params(), 2000,
+                           1e-12, 1e-12);
+}
+
+TEST(EventEngine, EqualsBruteForceInPeriodicBox) {
+  // Periodic, with the TC model on: positions stay unwrapped inside a step and the minimum
+  // image is taken per prediction in both, so again the sequences agree exactly.
+  const geometry::Vessel v = box(9 * kD, 9 * kD, 9 * kD, true);
+  EngineParams ep = rough_params();
+  ep.tc_s = 2e-5;
+  compare_with_brute_force(v, lattice_gas(v, 200, kD, 1.5 * kD, 1.0, 12), ep, 2000, 1e-12, 1e-12);
+}
+
+namespace {
+// Size ratio 5: three large spheres (each registered in ~6³ cells) above 150 small ones.
+particles::ParticleStore mixture(const geometry::Vessel& v) {
+  particles::ParticleStore p = lattice_gas(v, 150, kD, 1.5 * kD, 1.0, 13);  // fills z < 4 σ
+  add_sphere(p, Vec3(3, 3, 9) * kD, Vec3(0.3, -0.2, 0.1), 5 * kD);
+  add_sphere(p, Vec3(9, 3, 9) * kD, Vec3(-0.2, 0.1, -0.3), 5 * kD);
+  add_sphere(p, Vec3(6, 9, 8.5) * kD, Vec3(0.0, 0.2, -0.2), 5 * kD);
+  return p;
+}
+}  // namespace
+
+TEST(EventEngine, EqualsBruteForceWithLargeSpheres) {
+  const geometry::Vessel v = box(12 * kD, 12 * kD, 12 * kD, false);
+  compare_with_brute_force(v, mixture(v), rough_params(), 2000, 1e-12, 1e-12);
+}
+
+TEST(EventEngine, EqualsBruteForceWithLargeSpheresPeriodic) {
+  const geometry::Vessel v = box(12 * kD, 12 * kD, 12 * kD, true);
+  compare_with_brute_force(v, mixture(v), rough_params(), 2000, 1e-12, 1e-12);
+}
+
+TEST(EventEngine, QueuesAgreeBitForBit) {
+  const geometry::Vessel v = box(12 * kD, 12 * kD, 12 * kD, true);
+  const particles::ParticleStore p0 = lattice_gas(v, 600, kD, 1.5 * kD, 1.0, 21);
+  std::vector<particles::ParticleStore> out;
+  for (QueueKind q : {QueueKind::tournament_tree, QueueKind::indexed_heap, QueueKind::lazy_heap}) {
+    EngineParams ep = rough_params();
+    ep.queue = q;
+    EventEngine engine(v, ep);
+    particles::ParticleStore p = p0;
+    for (int k = 0; k < 5; ++k) engine.advance(p, k * 1e-3, 1e-3);
+    out.push_back(p);
+  }
+  for (std::size_t q = 1; q < out.size(); ++q) {
+    EXPECT_EQ(out[q].position, out[0].position);
+    EXPECT_EQ(out[q].velocity, out[0].velocity);
+    EXPECT_EQ(out[q].angular_velocity, out[0].angular_velocity);
+  }
+}
+
+TEST(EventEngine, ResumeAtStepBoundaryIsBitForBit) {
+  // "Run 10 steps" equals "run 4, hand the store to a fresh engine, run 6": the queue and cell
+  // list are rebuilt from the store at every step.
+  const geometry::Vessel v = box(10 * kD, 10 * kD, 20 * kD, false);
+  particles::ParticleStore a = lattice_gas(v, 500, kD, 1.2 * kD, 0.5, 31);
+  particles::ParticleStore b = a;
+  EngineParams ep = rough_params();
+  ep.tc_s = 1e-5;
+  auto step = [&](EventEngine& e, particles::ParticleStore& p, int k) {
+    for (auto& u : p.velocity) u.z() -= 9.81 * 1e-4;
+    e.advance(p, k * 1e-4, 1e-4);
+  };
+  EventEngine e1(v, ep);
+  for (int k = 0; k < 10; ++k) step(e1, a, k);
+  {
+    EventEngine e2(v, ep);
+    for (int k = 0; k < 4; ++k) step(e2, b, k);
+  }
+  EventEngine e3(v, ep);
+  for (int k = 4; k < 10; ++k) step(e3, b, k);
+  EXPECT_EQ(a.position, b.position);
+  EXPECT_EQ(a.velocity, b.velocity);
+  EXPECT_EQ(a.angular_velocity, b.angular_velocity);
+  EXPECT_EQ(a.last_collision_time, b.last_collision_time);
+}
+
+TEST(EventEngine, EventCapEndsTheStepAndIsReported) {
+  // Inelastic collapse: three spheres nearly touching in a row between two walls, e = 0.05,
+  // no TC. The collision count diverges; the cap (20) must end the step with a report.
+  const geometry::Vessel v = box(3.0005 * kD, 2 * kD, 2 * kD, false);
+  particles::ParticleStore p;
+  for (int k = 0; k < 3; ++k)
+    add_sphere(p, Vec3((0.5 + k + 0.0001 * k) * kD, kD, kD), Vec3(k == 0 ? 1.0 : 0.0, 0, 0), kD);
+  EngineParams ep{.particle = {.restitution = 0.05, .tangential_restitution = -1, .friction = 0},
+                  .wall = {.restitution = 0.05, .tangential_restitution = -1, .friction = 0},
+                  .max_events_per_particle_per_step = 20};
+  EventEngine engine(v, ep);
+  const StepStats s = engine.advance(p, 0.0, 0.01);
+  EXPECT_GT(s.cap_hits, 0u);
+  ASSERT_FALSE(s.cap_reports.empty());
+  EXPECT_LE(s.max_particle_events, 20u);
+  EXPECT_LE(s.collisions(), 3u * 20u);
+  EXPECT_EQ(s.overlaps, 0u);
+  EXPECT_EQ(engine.count_overlaps(p), 0u);
+}

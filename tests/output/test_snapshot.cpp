@@ -1,0 +1,219 @@
+// ParaView snapshots: the files hold the in_snapshot fields, and particles.xdmf is a well-formed
+// XDMF 3 temporal collection whose every DataItem points at an existing dataset of the stated
+// dimensions, with increasing times. Checked twice: in C++ with HDF5, and by
+// tests/output/check_xdmf.py (xml.etree + h5py, Debian's /usr/bin/python3).
+#include "spoutdem/output/snapshot.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <regex>
+#include <sstream>
+
+#include "spoutdem/checkpoint/h5.hpp"
+#include "testutil/testutil.hpp"
+
+namespace spoutdem::output {
+namespace {
+
+namespace fs = std::filesystem;
+using testutil::TempDir;
+
+particles::ParticleStore random_store(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  particles::ParticleStore p;
+  p.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    p.id[i] = seed * 1000 + i;
+    p.position[i] = {u(rng), u(rng), u(rng)};
+    p.velocity[i] = {u(rng), u(rng), u(rng)};
+    p.angular_velocity[i] = {u(rng), u(rng), u(rng)};
+    p.diameter[i] = 1e-3 * (1.0 + u(rng));
+    p.mass[i] = u(rng);
+  }
+  return p;
+}
+
+/// Dimensions of file:/dataset.
+std::vector<hsize_t> dataset_dims(const fs::path& file, const std::string& dataset) {
+  h5::silence_errors();
+  h5::Handle f = h5::file(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), file.string());
+  h5::Handle d = h5::dataset(H5Dopen2(f.get(), dataset.c_str(), H5P_DEFAULT), dataset);
+  h5::Handle s = h5::dataspace(H5Dget_space(d.get()), dataset);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(H5Sget_simple_extent_ndims(s.get())));
+  H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
+  return dims;
+}
+
+std::vector<hsize_t> parse_dims(const std::string& text) {
+  std::vector<hsize_t> out;
+  std::istringstream in(text);
+  for (hsize_t v = 0; in >> v;) out.push_back(v);
+  return out;
+}
+
+struct IndexSummary {
+  std::vector<double> times;
+  std::size_t data_items = 0;
+};
+
+/// The C++ check: every DataItem's file:dataset exists with the stated Dimensions; returns the
+/// times in order. Adds a failure for each mismatch.
+IndexSummary check_index_in_cpp(const fs::path& xdmf) {
+  const std::string text = testutil::read_file(xdmf);
+  IndexSummary out;
+  const std::regex item(R"re(<DataItem Dimensions="([^"]*)"[^>]*>([^<:]+):(/[^<]+)</DataItem>)re");
+  for (std::sregex_iterator it(text.begin(), text.end(), item), end; it != end; ++it) {
+    const fs::path file = xdmf.parent_path() / (*it)[2].str();
+    EXPECT_TRUE(fs::exists(file)) << file;
+    if (fs::exists(file)) {
+      EXPECT_EQ(dataset_dims(file, (*it)[3]), parse_dims((*it)[1])) << (*it)[0];
+    }
+    ++out.data_items;
+  }
+  const std::regex time(R"re(<Time Value="([^"]+)"/>)re");
+  for (std::sregex_iterator it(text.begin(), text.end(), time), end; it != end; ++it)
+    out.times.push_back(std::stod((*it)[1]));
+  return out;
+}
+
+/// Runs check_xdmf.py on the files (exit 77: h5py missing).
+testutil::ProcessResult run_python_check(const std::vector<fs::path>& xdmfs, int grids) {
+  std::vector<std::string> argv = {"/usr/bin/python3",
+                                   (testutil::source_dir() / "tests/output/check_xdmf.py").string(),
+                                   "--grids", std::to_string(grids)};
+  for (const fs::path& x : xdmfs) argv.push_back(x.string());
+  return testutil::run_process(argv);
+}
+
+#define EXPECT_PYTHON_CHECK_PASSES(xdmf, grids)                                      \
+  do {                                                                               \
+    if (!fs::exists("/usr/bin/python3")) GTEST_SKIP() << "/usr/bin/python3 missing"; \
+    const testutil::ProcessResult r = run_python_check({xdmf}, grids);               \
+    if (r.exit_code == 77) GTEST_SKIP() << r.output;                                 \
+    EXPECT_EQ(r.exit_code, 0) << r.output;                                           \
+  } while (0)
+
+TEST(Snapshot, ThreeSnapshotsMakeAConsistentTemporalCollection) {
+  TempDir run("snap");
+  const std::vector<std::size_t> sizes = {10, 25, 7};
+  const std::vector<double> times = {0.0, 0.5, 1.25};
+  std::vector<particles::ParticleStore> stores;
+  for (std::size_t k = 0; k < 3; ++k) {
+    stores.push_back(random_store(sizes[k], k + 1));
+    const fs::path p = write_snapshot(run.path(), k + 1, times[k], stores.back());
+    EXPECT_EQ(p, run.path() / "snapshots" / snapshot_file_name(k + 1));
+  }
+  EXPECT_EQ(snapshot_file_name(1), "particles_000001.h5");
+  const fs::path xdmf = run.path() / "snapshots" / "particles.xdmf";
+  ASSERT_TRUE(fs::exists(xdmf));
+  const std::string text = testutil::read_file(xdmf);
+  EXPECT_NE(text.find(R"(<Grid Name="particles" GridType="Collection" CollectionType="Temporal">)"),
+            std::string::npos);
+  EXPECT_NE(text.find("particles_000002.h5:/position_m"), std::string::npos);
+  EXPECT_NE(text.find(R"(<DataItem Dimensions="25" NumberType="UInt" Precision="8" Format="HDF">)"
+                      "particles_000002.h5:/id"),
+            std::string::npos);
+
+  const IndexSummary s = check_index_in_cpp(xdmf);
+  EXPECT_EQ(s.times, times);
+  EXPECT_EQ(s.data_items, 3u * 4u);  // geometry + velocity, diameter, id per grid
+
+  // The data are the store's, bit for bit; fields not in snapshots are left out.
+  h5::silence_errors();
+  const fs::path second = run.path() / "snapshots" / "particles_000002.h5";
+  h5::Handle f = h5::file(H5Fopen(second.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open");
+  h5::Handle d = h5::dataset(H5Dopen2(f.get(), "position_m", H5P_DEFAULT), "position_m");
+  std::vector<Vec3> pos(25);
+  ASSERT_GE(H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, pos.data()), 0);
+  EXPECT_EQ(std::memcmp(pos.data(), stores[1].position.data(), 25 * sizeof(Vec3)), 0);
+  EXPECT_EQ(h5::read_attribute<double>(f.get(), "time_s"), 0.5);
+  EXPECT_EQ(H5Lexists(f.get(), "mass_kg", H5P_DEFAULT), 0);
+  EXPECT_EQ(H5Lexists(f.get(), "angular_velocity_rad_s", H5P_DEFAULT), 0);
+
+  EXPECT_PYTHON_CHECK_PASSES(xdmf, 3);
+}
+
+TEST(Snapshot, RewrittenIndexOverwritesAndEmptySnapshotsWork) {
+  TempDir run("snap");
+  write_snapshot(run.path(), 1, 0.1, random_store(5, 1));
+  write_snapshot(run.path(), 2, 0.2, random_store(6, 2));
+  write_snapshot(run.path(), 3, 0.3, random_store(7, 3));
+  // A resume from before snapshot 2 writes it again, with another state.
+  write_snapshot(run.path(), 2, 0.2, random_store(0, 9));
+  const fs::path xdmf = run.path() / "snapshots" / "particles.xdmf";
+  const IndexSummary s = check_index_in_cpp(xdmf);
+  EXPECT_EQ(s.times, (std::vector<double>{0.1, 0.2, 0.3}));
+  EXPECT_EQ(dataset_dims(run.path() / "snapshots" / "particles_000002.h5", "/position_m"),
+            (std::vector<hsize_t>{0, 3}));
+  EXPECT_NE(testutil::read_file(xdmf).find(R"(NumberOfElements="0")"), std::string::npos);
+  // No temporaries left.
+  for (const auto& e : fs::directory_iterator(run.path() / "snapshots"))
+    EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+  EXPECT_PYTHON_CHECK_PASSES(xdmf, 3);
+}
+
+TEST(Snapshot, IndexCanBeRegeneratedAndSkipsUnreadableFiles) {
+  TempDir run("snap");
+  write_snapshot(run.path(), 4, 2.0, random_store(3, 4));
+  write_snapshot(run.path(), 7, 3.5, random_store(4, 7));
+  const fs::path dir = run.path() / "snapshots";
+  testutil::write_file(dir / "particles_000005.h5", "not HDF5");
+  fs::remove(dir / "particles.xdmf");
+  const fs::path xdmf = write_xdmf_index(dir);
+  EXPECT_EQ(xdmf, dir / "particles.xdmf");
+  const IndexSummary s = check_index_in_cpp(xdmf);
+  EXPECT_EQ(s.times, (std::vector<double>{2.0, 3.5}));
+  EXPECT_PYTHON_CHECK_PASSES(xdmf, 2);
+}
+
+TEST(Snapshot, PythonCheckerRejectsAWrongIndex) {
+  TempDir run("snap");
+  write_snapshot(run.path(), 1, 0.1, random_store(5, 1));
+  write_snapshot(run.path(), 2, 0.2, random_store(6, 2));
+  const fs::path xdmf = run.path() / "snapshots" / "particles.xdmf";
+  const std::string good = testutil::read_file(xdmf);
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string t = good;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  if (!fs::exists("/usr/bin/python3")) GTEST_SKIP() << "/usr/bin/python3 missing";
+  const std::vector<std::string> broken = {
+      replaced(R"(Dimensions="6 3")", R"(Dimensions="7 3")"),          // wrong dimensions
+      replaced(":/velocity_m_s", ":/velocity"),                        // missing dataset
+      replaced("particles_000002.h5:/id", "particles_000003.h5:/id"),  // missing file
+      replaced(R"(<Time Value="0.20000000000000001"/>)", R"(<Time Value="0.05"/>)"),  // time
+      replaced("</Domain>", ""),  // not well-formed
+  };
+  std::vector<fs::path> files;
+  for (std::size_t i = 0; i < broken.size(); ++i) {
+    files.push_back(xdmf.parent_path() / ("broken_" + std::to_string(i) + ".xdmf"));
+    testutil::write_file(files.back(), broken[i]);
+  }
+  const testutil::ProcessResult r = run_python_check(files, 2);
+  if (r.exit_code == 77) GTEST_SKIP() << r.output;
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  for (const fs::path& f : files)
+    EXPECT_NE(r.output.find(f.string() + ": FAIL"), std::string::npos) << f << "\n" << r.output;
+  EXPECT_EQ(run_python_check({xdmf}, 2).exit_code, 0);
+  EXPECT_EQ(run_python_check({xdmf}, 3).exit_code, 1);  // grid count
+}
+
+TEST(Snapshot, UnwritableRunFolderGivesRuntimeError) {
+  TempDir tmp("snap");
+  const fs::path file = tmp.path() / "file";
+  testutil::write_file(file, "x");
+  try {
+    write_snapshot(file, 1, 0.0, random_store(2, 1));
+    ADD_FAILURE() << "wrote under a file";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("particles_000001.h5"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace spoutdem::output
