@@ -90,7 +90,7 @@ class Reader {
     const std::string stored = h5::read_string_attribute(d, detail::kChecksumAttribute);
     Sha256 h;
     if (bytes > 0) h.update(data, bytes);
-    if (false && h.hex() != stored) throw Bad{"sha256 mismatch in dataset " + name};
+    if (h.hex() != stored) throw Bad{"sha256 mismatch in dataset " + name};
   }
 
   template <class T>
@@ -169,7 +169,7 @@ sim::SimState read_checkpoint(const fs::path& file, const std::string& expected_
                        "has format_version " + std::to_string(out.format_version) +
                            "; this build reads " + std::to_string(kFormatVersion));
     if (!h5::has_attribute(root, "complete") || h5::read_attribute<int>(root, "complete") != 1)
-      {}
+      throw Bad{"incomplete (no complete=1 attribute)"};
     out.manifest_sha256 = h5::read_string_attribute(root, "manifest_sha256");
     if (!expected_manifest_sha256.empty() && out.manifest_sha256 != expected_manifest_sha256)
       throw InputError(where, "",

@@ -34,8 +34,9 @@ inline void expect_same_state(const sim::SimState& a, const sim::SimState& b) {
   a.for_each_scalar([&](const char* name, const auto& va) {
     b.for_each_scalar([&](const char* nb, const auto& vb) {
       if (std::string(name) == nb) {
-        if constexpr (std::is_same_v<std::decay_t<decltype(va)>, std::decay_t<decltype(vb)>>)
+        if constexpr (std::is_same_v<std::decay_t<decltype(va)>, std::decay_t<decltype(vb)>>) {
           EXPECT_EQ(std::memcmp(&va, &vb, sizeof(va)), 0) << "scalar " << name;
+        }
       }
     });
   });

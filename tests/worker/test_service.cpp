@@ -53,6 +53,17 @@ void expect_matches_reference(const fs::path& root) {
                    rows(root, "growth_events", "resume", "event_id"), "growth_events");
 }
 
+/// Waits (polling, up to a minute) until the run folder holds at least n checkpoints, so that a
+/// signal sent next lands mid-run whatever the machine's load. Returns whether they appeared.
+bool wait_for_checkpoints(const fs::path& run, std::size_t n) {
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  while (Clock::now() < deadline) {
+    if (checkpoint::list_checkpoints(run / "checkpoints").size() >= n) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
 pid_t start_run(const fs::path& root, const fs::path& log) {
   return spawn_process({spoutdem_binary().string(), "run", service_manifest("resume.json").string(),
                         "--root", root.string()},
@@ -71,8 +82,13 @@ TEST(Service, KillNineAtRandomMomentsThenResumeIsBitForBit) {
   std::uniform_real_distribution<double> frac(0.05, 0.7);
   int kills = 0;
   for (int attempt = 0; attempt < 4; ++attempt) {
+    // A resumed run only has the rest to do: scale the moment by the fraction still to run.
+    const fs::path last = newest_checkpoint(root.path() / "runs" / "resume");
+    const double done =
+        last.empty() ? 0.0 : checkpoint::read_checkpoint(last, "").time_s / ref.final_state.time_s;
     const pid_t pid = start_run(root.path(), root.path() / "out.log");
-    std::this_thread::sleep_for(std::chrono::duration<double>(frac(gen) * ref.wall_s));
+    std::this_thread::sleep_for(
+        std::chrono::duration<double>(frac(gen) * (1.0 - done) * ref.wall_s));
     ::kill(pid, SIGKILL);
     const auto r = wait_process(pid);
     if (r.signal == SIGKILL) ++kills;
@@ -86,8 +102,9 @@ TEST(Service, KillNineAtRandomMomentsThenResumeIsBitForBit) {
 TEST(Service, SigtermCheckpointsExitsThreeAndResumes) {
   TempDir root("spoutdem-term");
   const fs::path run = root.path() / "runs" / "resume";
+  (void)reference();
   const pid_t pid = start_run(root.path(), root.path() / "out.log");
-  std::this_thread::sleep_for(std::chrono::duration<double>(0.4 * reference().wall_s));
+  EXPECT_TRUE(wait_for_checkpoints(run, 1));
   ::kill(pid, SIGTERM);
   const auto r = wait_process(pid);
   ASSERT_EQ(r.exit_code, 3) << read_file(root.path() / "out.log");
@@ -105,8 +122,9 @@ TEST(Service, SigtermCheckpointsExitsThreeAndResumes) {
 TEST(Service, TruncatedNewestCheckpointFallsBackToPrevious) {
   TempDir root("spoutdem-trunc");
   const fs::path run = root.path() / "runs" / "resume";
+  (void)reference();
   const pid_t pid = start_run(root.path(), root.path() / "out.log");
-  std::this_thread::sleep_for(std::chrono::duration<double>(0.5 * reference().wall_s));
+  EXPECT_TRUE(wait_for_checkpoints(run, 2));
   ::kill(pid, SIGTERM);
   ASSERT_EQ(wait_process(pid).exit_code, 3);
   const auto all = checkpoint::list_checkpoints(run / "checkpoints");
@@ -156,9 +174,10 @@ TEST(Service, TwoWorkersFourJobsEachRunsExactlyOnce) {
 TEST(Service, OrphanedJobOfADeadWorkerIsResumedByAnother) {
   TempDir root("spoutdem-orphan");
   ASSERT_EQ(cli({"submit", service_manifest("resume.json").string(), "--root", root.path().string()}).exit_code, 0);
+  (void)reference();
   const pid_t a = spawn_process({spoutdem_binary().string(), "worker", "--root", root.path().string()},
                                 root.path() / "a.log");
-  std::this_thread::sleep_for(std::chrono::duration<double>(0.5 * reference().wall_s));
+  EXPECT_TRUE(wait_for_checkpoints(root.path() / "runs" / "resume", 1));
   ::kill(a, SIGKILL);
   wait_process(a);
   const auto b = cli({"worker", "--root", root.path().string(), "--until-idle"});
