@@ -50,7 +50,8 @@ int cmd_validate(const std::vector<std::string>& files) {
                   m.sha256.substr(0, 12).c_str());
     } catch (const config::ManifestError& e) {
       for (const auto& issue : e.issues())
-        std::printf("%s: %s: %s%s%s\n", f.c_str(), issue.pointer.empty() ? "(document)" : issue.pointer.c_str(),
+        std::printf("%s: %s: %s%s%s\n", f.c_str(),
+                    issue.pointer.empty() ? "(document)" : issue.pointer.c_str(),
                     issue.value.c_str(), issue.value.empty() ? "" : ": ", issue.rule.c_str());
       rc = kExitBadInput;
     }
@@ -76,13 +77,11 @@ int cmd_status(const fs::path& root, bool as_json) {
   if (fs::exists(db)) {
     catalog::Catalog cat(db);
     for (const auto& row : cat.jobs()) {
-      nlohmann::json j = {{"job_id", row.job_id},
-                          {"state", std::string(catalog::to_string(row.state))},
-                          {"time_s", row.time_s},
-                          {"end_time_s", row.end_time_s},
-                          {"updated_at", row.updated_at},
-                          {"worker", row.worker},
-                          {"message", row.message}};
+      nlohmann::json j = {
+          {"job_id", row.job_id},         {"state", std::string(catalog::to_string(row.state))},
+          {"time_s", row.time_s},         {"end_time_s", row.end_time_s},
+          {"updated_at", row.updated_at}, {"worker", row.worker},
+          {"message", row.message}};
       const fs::path status = worker::run_dir(root, row.job_id) / "status.json";
       if (fs::exists(status)) {
         try {
@@ -123,8 +122,9 @@ int cmd_status(const fs::path& root, bool as_json) {
 
 int cmd_query(const fs::path& root, const std::string& sql, bool csv, bool json) {
   const auto result = catalog::query_readonly(catalog::Catalog::default_path(root), sql);
-  std::cout << (csv ? catalog::format_csv(result)
-                    : json ? catalog::format_json(result) : catalog::format_table(result));
+  std::cout << (csv    ? catalog::format_csv(result)
+                : json ? catalog::format_json(result)
+                       : catalog::format_table(result));
   return kExitOk;
 }
 
@@ -142,16 +142,19 @@ int main(int argc, char** argv) {
   std::string sql;
   bool until_idle = false, as_json = false, as_csv = false;
 
-  auto* validate = app.add_subcommand("validate", "check manifests; print each error with its JSON pointer");
+  auto* validate =
+      app.add_subcommand("validate", "check manifests; print each error with its JSON pointer");
   validate->add_option("FILE", files, "manifest files")->required();
 
   std::string file;
-  auto* run = app.add_subcommand("run", "run one job to its end in DIR/runs/<id>/ (resumes if it can)");
+  auto* run =
+      app.add_subcommand("run", "run one job to its end in DIR/runs/<id>/ (resumes if it can)");
   run->add_option("FILE", file, "manifest")->required();
   run->add_option("--root", root, "service root (default: current folder)");
   run->add_option("--set", sets, "override one manifest value: POINTER=VALUE")->take_all();
 
-  auto* resume = app.add_subcommand("resume", "resume a run folder from its newest valid checkpoint");
+  auto* resume =
+      app.add_subcommand("resume", "resume a run folder from its newest valid checkpoint");
   resume->add_option("RUN_DIR", run_dir, "run folder")->required();
 
   auto* submit = app.add_subcommand("submit", "queue jobs under a root");
@@ -162,11 +165,13 @@ int main(int argc, char** argv) {
   work->add_option("--root", root, "service root");
   work->add_flag("--until-idle", until_idle, "exit when no job is left to claim");
 
-  auto* status = app.add_subcommand("status", "every job: state, simulated time, wall time, progress");
+  auto* status =
+      app.add_subcommand("status", "every job: state, simulated time, wall time, progress");
   status->add_option("--root", root, "service root");
   status->add_flag("--json", as_json, "JSON output");
 
-  auto* query = app.add_subcommand("query", "read-only SQL over the catalogue of every run under the root");
+  auto* query =
+      app.add_subcommand("query", "read-only SQL over the catalogue of every run under the root");
   query->add_option("SQL", sql, "one SQL statement")->required();
   query->add_option("--root", root, "service root");
   auto* csv_flag = query->add_flag("--csv", as_csv, "CSV output");
@@ -203,8 +208,9 @@ int main(int argc, char** argv) {
     if (*query) return cmd_query(root, sql, as_csv, as_json);
   } catch (const config::ManifestError& e) {
     for (const auto& issue : e.issues())
-      log().error("{}: {}: {}{}{}", e.source(), issue.pointer.empty() ? "(document)" : issue.pointer,
-                  issue.value, issue.value.empty() ? "" : ": ", issue.rule);
+      log().error("{}: {}: {}{}{}", e.source(),
+                  issue.pointer.empty() ? "(document)" : issue.pointer, issue.value,
+                  issue.value.empty() ? "" : ": ", issue.rule);
     return kExitBadInput;
   } catch (const InputError& e) {
     log().error("{}", e.what());

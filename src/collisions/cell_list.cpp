@@ -30,7 +30,9 @@ GridGeometry GridGeometry::make(const geometry::Vessel& vessel, double target,
   return g;
 }
 
-double GridGeometry::min_cell() const { return std::min({cell[0], cell[1], cell[2]}); }
+double GridGeometry::min_cell() const {
+  return std::min({cell[0], cell[1], cell[2]});
+}
 
 int GridGeometry::coord(double x, int k) const {
   const double c = std::floor(x / cell[k]);

@@ -27,7 +27,9 @@ double wrap_coordinate(double x, double length) {
   return x;
 }
 
-Vec3 to_vec(const double v[3]) { return Vec3(v[0], v[1], v[2]); }
+Vec3 to_vec(const double v[3]) {
+  return Vec3(v[0], v[1], v[2]);
+}
 void from_vec(const Vec3& a, double v[3]) {
   v[0] = a.x();
   v[1] = a.y();
@@ -122,7 +124,8 @@ void EngineState::load(const particles::ParticleStore& p, double t0, double dt, 
         if (g_.periodic[k] && 2 * (widest + 2) > g_.n[k])
           throw InputError("vessel.periodic", std::to_string(p.diameter[s]) + " m",
                            "a periodic axis must be at least twice the largest diameter plus "
-                           "six cells (" + std::to_string(g_.cell[k]) + " m)");
+                           "six cells (" +
+                               std::to_string(g_.cell[k]) + " m)");
       }
       for (int z = box_[i].lo[2]; z <= box_[i].hi[2]; ++z) register_layer(i, 2, z, true);
     }

@@ -96,17 +96,17 @@ class EngineState {
   // Per sphere, in internal order (cells in linear order, store order within a cell).
   std::vector<Flight> flight_;
   std::vector<Best> best_;
-  std::vector<double> cross_;          // next crossing time
-  std::vector<std::uint8_t> ccode_;    // which face (small: 2 axis + up; large: 4 axis + bits)
+  std::vector<double> cross_;        // next crossing time
+  std::vector<std::uint8_t> ccode_;  // which face (small: 2 axis + up; large: 4 axis + bits)
   std::vector<Box> box_;
-  std::vector<std::uint32_t> lin_;     // linear cell of a small sphere
-  std::vector<std::uint32_t> ver_;     // event counter: bumped at every velocity change
-  std::vector<std::uint32_t> last_;    // last collision partner (sphere or kWallBase + code)
-  std::vector<std::uint32_t> nev_;     // collisions in this step
-  std::vector<std::uint32_t> seen_;    // dedup stamp for large spheres
+  std::vector<std::uint32_t> lin_;   // linear cell of a small sphere
+  std::vector<std::uint32_t> ver_;   // event counter: bumped at every velocity change
+  std::vector<std::uint32_t> last_;  // last collision partner (sphere or kWallBase + code)
+  std::vector<std::uint32_t> nev_;   // collisions in this step
+  std::vector<std::uint32_t> seen_;  // dedup stamp for large spheres
   std::vector<std::uint8_t> flags_;
   std::vector<Vec3> omega_;
-  std::vector<Vec3> saved_v_;          // velocity of a frozen sphere
+  std::vector<Vec3> saved_v_;  // velocity of a frozen sphere
   std::vector<double> mass_;
   std::vector<double> tlast_;          // previous collision (τ), for the TC model
   std::vector<std::uint32_t> orig_;    // store index

@@ -71,8 +71,12 @@ GrowthResult EventEngine::set_diameter(particles::ParticleStore& p, std::size_t 
   return detail::grow_sphere(p, i, diameter_m, mass_kg, impl_->vessel);
 }
 
-void EventEngine::record_events(std::vector<EventRecord>* log) { impl_->state.set_log(log); }
+void EventEngine::record_events(std::vector<EventRecord>* log) {
+  impl_->state.set_log(log);
+}
 
-const GridGeometry& EventEngine::grid() const { return impl_->state.grid(); }
+const GridGeometry& EventEngine::grid() const {
+  return impl_->state.grid();
+}
 
 }  // namespace spoutdem::collisions

@@ -147,7 +147,8 @@ bool push_cascade(LocalGrid& grid, std::size_t i, std::vector<std::pair<std::siz
     }
   }
   for (const auto& m : moved)
-    if (!grid.contacts(m.first).empty() || grid.wall_push(m.first).squaredNorm() > 0.0) return false;
+    if (!grid.contacts(m.first).empty() || grid.wall_push(m.first).squaredNorm() > 0.0)
+      return false;
   return grid.contacts(i).empty() && grid.wall_push(i).squaredNorm() == 0.0;
 }
 
@@ -177,7 +178,8 @@ GrowthResult grow_sphere(particles::ParticleStore& p, std::size_t i, double diam
                          double mass_kg, const geometry::Vessel& v) {
   SPOUTDEM_ASSERT(i < p.size(), "set_diameter: index out of range");
   if (!(diameter_m > 0.0) || !(mass_kg > 0.0))
-    throw InputError("growth", std::to_string(diameter_m) + " m, " + std::to_string(mass_kg) + " kg",
+    throw InputError("growth",
+                     std::to_string(diameter_m) + " m, " + std::to_string(mass_kg) + " kg",
                      "diameter and mass must be positive");
   p.diameter[i] = diameter_m;
   p.mass[i] = mass_kg;

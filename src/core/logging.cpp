@@ -22,7 +22,9 @@ std::shared_ptr<spdlog::logger>& logger_ptr() {
 }
 }  // namespace
 
-spdlog::logger& log() { return *logger_ptr(); }
+spdlog::logger& log() {
+  return *logger_ptr();
+}
 
 void log_to_file(const std::filesystem::path& file) {
   try {

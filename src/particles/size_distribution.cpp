@@ -71,11 +71,13 @@ std::vector<double> sample_diameters(const config::SizeDistribution& psd, std::i
                    const auto counts = mixture_counts(mix, count);
                    std::size_t at = 0;
                    for (std::size_t c = 0; c < counts.size(); ++c)
-                     for (std::int64_t j = 0; j < counts[c]; ++j) d[at++] = mix.components[c].diameter_m;
+                     for (std::int64_t j = 0; j < counts[c]; ++j)
+                       d[at++] = mix.components[c].diameter_m;
                    // Fisher–Yates with one counter-based draw per swap: components mix in space.
                    for (std::size_t i = n; i > 1; --i) {
                      CounterRng rng(seed, RngStream::mixture, i);
-                     const auto j = static_cast<std::size_t>(rng.uniform() * static_cast<double>(i));
+                     const auto j =
+                         static_cast<std::size_t>(rng.uniform() * static_cast<double>(i));
                      std::swap(d[i - 1], d[std::min(j, i - 1)]);
                    }
                  },
@@ -89,21 +91,21 @@ std::vector<double> sample_diameters(const config::SizeDistribution& psd, std::i
 }
 
 double max_diameter(const config::SizeDistribution& psd) {
-  return std::visit(
-      Overloaded{
-          [](const config::MonoPsd& m) { return m.diameter_m; },
-          [](const config::NormalPsd& g) { return g.mean_m + g.cut_sd * g.sd_m; },
-          [](const config::MixturePsd& mix) {
-            double m = 0.0;
-            for (const auto& c : mix.components) m = std::max(m, c.diameter_m);
-            return m;
-          },
-          [](const config::ListPsd& l) {
-            return l.diameters_m.empty() ? 0.0
-                                         : *std::max_element(l.diameters_m.begin(), l.diameters_m.end());
-          },
-      },
-      psd);
+  return std::visit(Overloaded{
+                        [](const config::MonoPsd& m) { return m.diameter_m; },
+                        [](const config::NormalPsd& g) { return g.mean_m + g.cut_sd * g.sd_m; },
+                        [](const config::MixturePsd& mix) {
+                          double m = 0.0;
+                          for (const auto& c : mix.components) m = std::max(m, c.diameter_m);
+                          return m;
+                        },
+                        [](const config::ListPsd& l) {
+                          return l.diameters_m.empty() ? 0.0
+                                                       : *std::max_element(l.diameters_m.begin(),
+                                                                           l.diameters_m.end());
+                        },
+                    },
+                    psd);
 }
 
 }  // namespace spoutdem::particles

@@ -14,7 +14,8 @@ void check_supported(const config::JobConfig& job) {
   if (job.collisions.particle_particle)
     throw InputError("/collisions/particle_particle", "true",
                      "particle-particle collisions are not available in this build yet; set false");
-  if (job.gas) throw InputError("/gas", "{...}", "the gas phase is not available in this build yet");
+  if (job.gas)
+    throw InputError("/gas", "{...}", "the gas phase is not available in this build yet");
   if (job.spray) throw InputError("/spray", "{...}", "spray is not available in this build yet");
   for (int k = 0; k < 3; ++k)
     if (job.vessel.periodic[k])

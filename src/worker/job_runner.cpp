@@ -43,7 +43,10 @@ std::string format_duration(double s) {
 class Run {
  public:
   Run(const config::ParsedManifest& m, const RunOptions& opt, fs::path dir)
-      : m_(m), job_(m.config), opt_(opt), dir_(std::move(dir)),
+      : m_(m),
+        job_(m.config),
+        opt_(opt),
+        dir_(std::move(dir)),
         catalog_(catalog::Catalog::default_path(opt.root)) {}
 
   Outcome execute();
@@ -79,8 +82,9 @@ void Run::start_or_resume() {
     const auto& s = loaded->state;
     const std::uint64_t removed =
         catalog_.rollback_to(job_.id, s.next_growth_event_id, s.next_psd_sample_index);
-    log().info("{}: resuming from {} (t = {:.6g} s, step {}); {} catalogue rows past it rolled back",
-               job_.id, loaded->info.path.filename().string(), s.time_s, s.step, removed);
+    log().info(
+        "{}: resuming from {} (t = {:.6g} s, step {}); {} catalogue rows past it rolled back",
+        job_.id, loaded->info.path.filename().string(), s.time_s, s.step, removed);
     last_checkpoint_step_ = s.step;
     last_checkpoint_ = loaded->info.path.filename().string();
     sim_ = std::make_unique<sim::Simulation>(job_, std::move(loaded->state));
@@ -114,7 +118,8 @@ void Run::record_due_outputs() {
   }
   if (out.snapshot_interval_s > 0.0) {
     bool due = false;
-    while (static_cast<double>(s.next_snapshot_index) * out.snapshot_interval_s <= s.time_s + slack) {
+    while (static_cast<double>(s.next_snapshot_index) * out.snapshot_interval_s <=
+           s.time_s + slack) {
       ++s.next_snapshot_index;
       due = true;
     }
@@ -128,8 +133,9 @@ void Run::commit_and_checkpoint() {
   catalog_.append(job_.id, pending_events_, pending_samples_);
   pending_events_.clear();
   pending_samples_.clear();
-  const fs::path path = checkpoint::write_checkpoint(dir_ / "checkpoints", sim_->state(), m_.sha256,
-                                                     m_.resolved_json, job_.output.keep_checkpoints);
+  const fs::path path =
+      checkpoint::write_checkpoint(dir_ / "checkpoints", sim_->state(), m_.sha256, m_.resolved_json,
+                                   job_.output.keep_checkpoints);
   last_checkpoint_step_ = sim_->state().step;
   last_checkpoint_ = path.filename().string();
   last_wall_checkpoint_ = Clock::now();
@@ -273,7 +279,9 @@ void prepare_run_folder(const config::ParsedManifest& m, const fs::path& dir) {
 
 }  // namespace
 
-fs::path run_dir(const fs::path& root, const std::string& job_id) { return root / "runs" / job_id; }
+fs::path run_dir(const fs::path& root, const std::string& job_id) {
+  return root / "runs" / job_id;
+}
 
 Outcome run_job(const config::ParsedManifest& m, const RunOptions& options) {
   RunOptions opt = options;

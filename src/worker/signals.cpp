@@ -5,7 +5,9 @@
 namespace spoutdem::worker {
 namespace {
 volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_stop_signal(int /*sig*/) { g_stop = 1; }
+extern "C" void on_stop_signal(int /*sig*/) {
+  g_stop = 1;
+}
 }  // namespace
 
 void install_stop_handlers() {
@@ -17,8 +19,14 @@ void install_stop_handlers() {
   sigaction(SIGINT, &sa, nullptr);
 }
 
-bool stop_requested() { return g_stop != 0; }
-void request_stop() { g_stop = 1; }
-void clear_stop() { g_stop = 0; }
+bool stop_requested() {
+  return g_stop != 0;
+}
+void request_stop() {
+  g_stop = 1;
+}
+void clear_stop() {
+  g_stop = 0;
+}
 
 }  // namespace spoutdem::worker

@@ -17,7 +17,9 @@ ProcessResult cli(const std::vector<std::string>& args) {
   argv.insert(argv.end(), args.begin(), args.end());
   return run_process(argv);
 }
-fs::path broken_dir() { return source_dir() / "tests" / "data" / "manifests" / "broken"; }
+fs::path broken_dir() {
+  return source_dir() / "tests" / "data" / "manifests" / "broken";
+}
 }  // namespace
 
 TEST(Cli, EveryBrokenManifestIsRefusedWithItsPointerAndNothingIsWritten) {
@@ -70,13 +72,14 @@ TEST(Cli, QueryIsReadOnlyAndStatusReportsJobs) {
   EXPECT_EQ(q.exit_code, 0) << q.output;
   // end 0.1 s, a sample every 0.01 s from t = 0: 11 rows.
   EXPECT_NE(q.output.find("n\n11"), std::string::npos) << q.output;
-  for (const char* sql : {"DELETE FROM jobs", "DROP TABLE jobs", "INSERT INTO jobs(job_id) VALUES('x')",
-                          "UPDATE jobs SET state = 'queued'", "SELEC nonsense"}) {
+  for (const char* sql :
+       {"DELETE FROM jobs", "DROP TABLE jobs", "INSERT INTO jobs(job_id) VALUES('x')",
+        "UPDATE jobs SET state = 'queued'", "SELEC nonsense"}) {
     const auto w = cli({"query", "--root", root.path().string(), sql});
     EXPECT_EQ(w.exit_code, 2) << sql << "\n" << w.output;
   }
-  const auto after = cli({"query", "--root", root.path().string(), "--json",
-                          "SELECT job_id, state FROM jobs"});
+  const auto after =
+      cli({"query", "--root", root.path().string(), "--json", "SELECT job_id, state FROM jobs"});
   EXPECT_NE(after.output.find("\"done\""), std::string::npos) << after.output;
   const auto st = cli({"status", "--root", root.path().string(), "--json"});
   ASSERT_EQ(st.exit_code, 0) << st.output;

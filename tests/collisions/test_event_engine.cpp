@@ -18,7 +18,9 @@ namespace {
 
 constexpr double kD = 2.5e-3;  // glass bead diameter, m
 
-double total_energy(const particles::ParticleStore& p) { return p.kinetic_energy(); }
+double total_energy(const particles::ParticleStore& p) {
+  return p.kinetic_energy();
+}
 
 }  // namespace
 
@@ -87,8 +89,8 @@ TEST(EventEngine, BouncingBallApexHeights) {
   particles::ParticleStore p;
   const double h0 = 0.2, e = 0.8, dt = 1e-5, g = 9.81;
   add_sphere(p, Vec3(0.01, 0.01, h0 + 0.5 * kD), Vec3::Zero(), kD);
-  EventEngine engine(v, EngineParams{.wall = {.restitution = e, .tangential_restitution = 0.3,
-                                              .friction = 0.1}});
+  EventEngine engine(
+      v, EngineParams{.wall = {.restitution = e, .tangential_restitution = 0.3, .friction = 0.1}});
   std::vector<double> apex;
   double prev_vz = 0.0;
   for (int k = 0; k < 200000 && apex.size() < 4; ++k) {

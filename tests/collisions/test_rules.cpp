@@ -36,7 +36,8 @@ TEST(PairRule, NormalEnergyLoss) {
 TEST(PairRule, StickingEnergyLossAndMomentum) {
   // High friction: sticking. Tangential loss -1/2 (2/7) m_ab (1 - beta0^2) vt^2 on top of the
   // normal loss; spins enter the energy.
-  const config::ContactParams p{.restitution = 0.9, .tangential_restitution = 0.4, .friction = 10.0};
+  const config::ContactParams p{
+      .restitution = 0.9, .tangential_restitution = 0.4, .friction = 10.0};
   const Vec3 ra(0.003, 0, 0), rb(0, 0, 0);
   Body a{Vec3(-1.0, 0.3, 0.1), Vec3(0, 0, 0), 2.0, 0.002};
   Body b{Vec3(0.2, -0.1, 0.0), Vec3(0, 0, 0), 1.0, 0.001};
@@ -51,8 +52,8 @@ TEST(PairRule, StickingEnergyLossAndMomentum) {
   const Vec3 l0 = angular_momentum(a, ra - contact) + angular_momentum(b, rb - contact);
   const auto imp = collide_pair(a, b, n, p);
   ASSERT_TRUE(imp.sticking);
-  const double expected = -0.5 * m_ab * (1 - 0.81) * vn0 * vn0 -
-                          0.5 * (2.0 / 7.0) * m_ab * (1 - 0.16) * vt0 * vt0;
+  const double expected =
+      -0.5 * m_ab * (1 - 0.81) * vn0 * vn0 - 0.5 * (2.0 / 7.0) * m_ab * (1 - 0.16) * vt0 * vt0;
   EXPECT_NEAR(energy(a) + energy(b) - e0, expected, kTol);
   // After sticking the tangential contact velocity is -beta0 times the old one.
   const Vec3 vab1 = (a.v - b.v) - (a.radius * a.omega + b.radius * b.omega).cross(n);
@@ -67,7 +68,8 @@ TEST(PairRule, StickingSlidingSwitch) {
   // beta0 = 0.4 the switch is at mu* = (2/7)(1.4)/1.5 = 0.26667.
   const double mu_star = (2.0 / 7.0) * 1.4 / 1.5;
   for (double mu : {0.9 * mu_star, 1.1 * mu_star}) {
-    const config::ContactParams p{.restitution = 0.5, .tangential_restitution = 0.4, .friction = mu};
+    const config::ContactParams p{
+        .restitution = 0.5, .tangential_restitution = 0.4, .friction = mu};
     Body a{Vec3(-1.0, 1.0, 0), Vec3::Zero(), 1.0, 0.001};
     Body b{Vec3::Zero(), Vec3::Zero(), 1.0, 0.001};
     const auto imp = collide_pair(a, b, Vec3(1, 0, 0), p);

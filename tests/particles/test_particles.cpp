@@ -28,8 +28,8 @@ TEST(SizeDistribution, CutNormalMomentsAndBounds) {
   // 1 - 2 k phi(k)/(2 Phi(k) - 1) with k = 3). Standard error of the mean 0.2e-3/sqrt(1e5).
   EXPECT_NEAR(mean, g.mean_m, 5 * g.sd_m / std::sqrt(1e5));
   EXPECT_NEAR(sd / g.sd_m, 0.98658, 0.01);
-  EXPECT_EQ(d, sample_diameters(g, 100000, 5));      // deterministic
-  EXPECT_NE(d, sample_diameters(g, 100000, 6));      // seed matters
+  EXPECT_EQ(d, sample_diameters(g, 100000, 5));  // deterministic
+  EXPECT_NE(d, sample_diameters(g, 100000, 6));  // seed matters
 }
 
 TEST(SizeDistribution, MixtureEqualMassCounts) {

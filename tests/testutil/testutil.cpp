@@ -59,7 +59,8 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::files
   std::string out;
   std::array<char, 4096> buf{};
   ssize_t n = 0;
-  while ((n = read(fds[0], buf.data(), buf.size())) > 0) out.append(buf.data(), static_cast<std::size_t>(n));
+  while ((n = read(fds[0], buf.data(), buf.size())) > 0)
+    out.append(buf.data(), static_cast<std::size_t>(n));
   close(fds[0]);
   int status = 0;
   waitpid(pid, &status, 0);

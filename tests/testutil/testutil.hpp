@@ -23,9 +23,9 @@ class TempDir {
 };
 
 struct ProcessResult {
-  int exit_code = -1;   ///< exit status, or -1 if killed by a signal
-  int signal = 0;       ///< the signal that killed it, or 0
-  std::string output;   ///< stdout and stderr together
+  int exit_code = -1;  ///< exit status, or -1 if killed by a signal
+  int signal = 0;      ///< the signal that killed it, or 0
+  std::string output;  ///< stdout and stderr together
 };
 
 /// Runs argv (argv[0] a path) to completion, capturing output.

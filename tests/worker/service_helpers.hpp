@@ -58,9 +58,9 @@ inline void expect_same_state(const sim::SimState& a, const sim::SimState& b) {
 /// All rows of a table for a job, ordered by its key, as catalogue values.
 inline catalog::QueryResult rows(const std::filesystem::path& root, const std::string& table,
                                  const std::string& job, const std::string& order) {
-  return catalog::query_readonly(catalog::Catalog::default_path(root),
-                                 "SELECT * FROM " + table + " WHERE job_id = '" + job +
-                                     "' ORDER BY " + order);
+  return catalog::query_readonly(
+      catalog::Catalog::default_path(root),
+      "SELECT * FROM " + table + " WHERE job_id = '" + job + "' ORDER BY " + order);
 }
 
 inline void expect_same_rows(const catalog::QueryResult& a, const catalog::QueryResult& b,

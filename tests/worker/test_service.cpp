@@ -30,10 +30,12 @@ struct Reference {
   sim::SimState final_state;
   Reference() {
     const auto t0 = Clock::now();
-    const auto r = cli({"run", service_manifest("resume.json").string(), "--root", dir.path().string()});
+    const auto r =
+        cli({"run", service_manifest("resume.json").string(), "--root", dir.path().string()});
     wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
     EXPECT_EQ(r.exit_code, 0) << r.output;
-    final_state = checkpoint::read_checkpoint(newest_checkpoint(dir.path() / "runs" / "resume"), "");
+    final_state =
+        checkpoint::read_checkpoint(newest_checkpoint(dir.path() / "runs" / "resume"), "");
   }
 };
 Reference& reference() {
@@ -94,7 +96,8 @@ TEST(Service, KillNineAtRandomMomentsThenResumeIsBitForBit) {
     if (r.signal == SIGKILL) ++kills;
   }
   EXPECT_GE(kills, 3) << "the runs ended before they could be killed; lengthen resume.json";
-  const auto r = cli({"run", service_manifest("resume.json").string(), "--root", root.path().string()});
+  const auto r =
+      cli({"run", service_manifest("resume.json").string(), "--root", root.path().string()});
   ASSERT_EQ(r.exit_code, 0) << r.output;
   expect_matches_reference(root.path());
 }
@@ -130,7 +133,8 @@ TEST(Service, TruncatedNewestCheckpointFallsBackToPrevious) {
   const auto all = checkpoint::list_checkpoints(run / "checkpoints");
   ASSERT_GE(all.size(), 2u) << "need two checkpoints to fall back";
   fs::resize_file(all.back(), fs::file_size(all.back()) / 2);
-  const auto r = cli({"run", service_manifest("resume.json").string(), "--root", root.path().string()});
+  const auto r =
+      cli({"run", service_manifest("resume.json").string(), "--root", root.path().string()});
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("corrupt"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(all[all.size() - 2].filename().string()), std::string::npos) << r.output;
@@ -139,7 +143,9 @@ TEST(Service, TruncatedNewestCheckpointFallsBackToPrevious) {
 
 TEST(Service, AnotherManifestInTheRunFolderIsRefused) {
   TempDir root("spoutdem-other");
-  ASSERT_EQ(cli({"run", service_manifest("worker-1.json").string(), "--root", root.path().string()}).exit_code, 0);
+  ASSERT_EQ(cli({"run", service_manifest("worker-1.json").string(), "--root", root.path().string()})
+                .exit_code,
+            0);
   const auto r = cli({"run", service_manifest("worker-1.json").string(), "--root",
                       root.path().string(), "--set", "/run/seed=99"});
   EXPECT_EQ(r.exit_code, 2) << r.output;
@@ -149,14 +155,15 @@ TEST(Service, AnotherManifestInTheRunFolderIsRefused) {
 TEST(Service, TwoWorkersFourJobsEachRunsExactlyOnce) {
   TempDir root("spoutdem-workers");
   std::vector<std::string> submit = {"submit"};
-  for (int i = 1; i <= 4; ++i) submit.push_back(service_manifest("worker-" + std::to_string(i) + ".json").string());
+  for (int i = 1; i <= 4; ++i)
+    submit.push_back(service_manifest("worker-" + std::to_string(i) + ".json").string());
   submit.insert(submit.end(), {"--root", root.path().string()});
   ASSERT_EQ(cli(submit).exit_code, 0);
   std::vector<pid_t> pids;
   for (int w = 0; w < 2; ++w)
-    pids.push_back(spawn_process({spoutdem_binary().string(), "worker", "--root",
-                                  root.path().string(), "--until-idle"},
-                                 root.path() / ("worker" + std::to_string(w) + ".log")));
+    pids.push_back(spawn_process(
+        {spoutdem_binary().string(), "worker", "--root", root.path().string(), "--until-idle"},
+        root.path() / ("worker" + std::to_string(w) + ".log")));
   for (pid_t p : pids) EXPECT_EQ(wait_process(p).exit_code, 0);
   const auto jobs = catalog::query_readonly(catalog::Catalog::default_path(root.path()),
                                             "SELECT job_id, state FROM jobs ORDER BY job_id");
@@ -165,7 +172,9 @@ TEST(Service, TwoWorkersFourJobsEachRunsExactlyOnce) {
     EXPECT_EQ(std::get<std::string>(jobs.rows[i - 1][1]), "done");
     const std::string log = read_file(root.path() / "runs" / ("w" + std::to_string(i)) / "log.txt");
     std::size_t starts = 0;
-    for (std::size_t at = log.find("fresh start"); at != std::string::npos; at = log.find("fresh start", at + 1)) ++starts;
+    for (std::size_t at = log.find("fresh start"); at != std::string::npos;
+         at = log.find("fresh start", at + 1))
+      ++starts;
     EXPECT_EQ(starts, 1u) << "job w" << i << " started more than once:\n" << log;
     EXPECT_EQ(log.find("resuming"), std::string::npos) << log;
   }
@@ -173,10 +182,14 @@ TEST(Service, TwoWorkersFourJobsEachRunsExactlyOnce) {
 
 TEST(Service, OrphanedJobOfADeadWorkerIsResumedByAnother) {
   TempDir root("spoutdem-orphan");
-  ASSERT_EQ(cli({"submit", service_manifest("resume.json").string(), "--root", root.path().string()}).exit_code, 0);
+  ASSERT_EQ(
+      cli({"submit", service_manifest("resume.json").string(), "--root", root.path().string()})
+          .exit_code,
+      0);
   (void)reference();
-  const pid_t a = spawn_process({spoutdem_binary().string(), "worker", "--root", root.path().string()},
-                                root.path() / "a.log");
+  const pid_t a =
+      spawn_process({spoutdem_binary().string(), "worker", "--root", root.path().string()},
+                    root.path() / "a.log");
   EXPECT_TRUE(wait_for_checkpoints(root.path() / "runs" / "resume", 1));
   ::kill(a, SIGKILL);
   wait_process(a);
@@ -205,7 +218,8 @@ TEST(Service, FullDiskFailsClearlyAndKeepsEarlierCheckpoints) {
     fs::path p;
     ~Unmount() { ::umount2(p.c_str(), MNT_DETACH); }
   } unmount{dir.path()};
-  const auto r = cli({"run", service_manifest("disk.json").string(), "--root", dir.path().string()});
+  const auto r =
+      cli({"run", service_manifest("disk.json").string(), "--root", dir.path().string()});
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_TRUE(r.output.find("No space left") != std::string::npos ||
               r.output.find("cannot write") != std::string::npos)

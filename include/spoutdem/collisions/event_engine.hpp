@@ -22,13 +22,13 @@
 namespace spoutdem::collisions {
 
 struct EngineParams {
-  config::ContactParams particle{};    ///< pair collisions
-  config::ContactParams wall{};        ///< wall collisions
-  double tc_s = 0.0;                   ///< TC model duration (0: off)
+  config::ContactParams particle{};             ///< pair collisions
+  config::ContactParams wall{};                 ///< wall collisions
+  double tc_s = 0.0;                            ///< TC model duration (0: off)
   int max_events_per_particle_per_step = 1000;  ///< collisions (pair + wall) per sphere per step
   QueueKind queue = QueueKind::tournament_tree;
-  double cell_size_m = 0.0;            ///< 0: auto_cell_size of the diameters at each step
-  bool check_overlaps = true;          ///< count overlaps at the end of every advance()
+  double cell_size_m = 0.0;    ///< 0: auto_cell_size of the diameters at each step
+  bool check_overlaps = true;  ///< count overlaps at the end of every advance()
 };
 
 enum class EventKind : std::uint8_t { pair, wall, cell };
@@ -37,10 +37,10 @@ enum class EventKind : std::uint8_t { pair, wall, cell };
 /// stays where it is and acts as an immovable sphere for the others (its velocity is restored
 /// at the end of the step); the work of a step is bounded by N × cap collisions.
 struct CapHit {
-  std::size_t index = 0;        ///< store index
-  std::uint64_t id = 0;         ///< particle id
+  std::size_t index = 0;             ///< store index
+  std::uint64_t id = 0;              ///< particle id
   EventKind kind = EventKind::pair;  ///< the collision that reached the cap
-  std::int64_t partner = -1;    ///< store index of the partner; for a wall −1 − (2 axis + side)
+  std::int64_t partner = -1;  ///< store index of the partner; for a wall −1 − (2 axis + side)
   double time_s = 0.0;
 };
 
@@ -48,16 +48,16 @@ struct StepStats {
   std::uint64_t pair_events = 0;
   std::uint64_t wall_events = 0;
   std::uint64_t cell_events = 0;
-  std::uint64_t overlaps = 0;         ///< pairs + walls overlapping beyond 1e-9 σ at the end
-  std::uint64_t cap_hits = 0;         ///< spheres frozen by the event cap
-  std::uint64_t stale_events = 0;     ///< popped events invalidated by a partner's collision
-  std::uint64_t elastic_events = 0;   ///< collisions made elastic by the TC model
+  std::uint64_t overlaps = 0;             ///< pairs + walls overlapping beyond 1e-9 σ at the end
+  std::uint64_t cap_hits = 0;             ///< spheres frozen by the event cap
+  std::uint64_t stale_events = 0;         ///< popped events invalidated by a partner's collision
+  std::uint64_t elastic_events = 0;       ///< collisions made elastic by the TC model
   std::uint32_t max_particle_events = 0;  ///< most collisions of one sphere in this step
   std::size_t busiest_particle = 0;       ///< its store index
   /// Σ over pair collisions of r_ab · Δp_a (J); the collisional pressure is this / (3 V dt).
   double collision_virial_J = 0.0;
   static constexpr std::size_t kMaxCapReports = 16;
-  std::vector<CapHit> cap_reports;    ///< the first kMaxCapReports cap hits, in time order
+  std::vector<CapHit> cap_reports;  ///< the first kMaxCapReports cap hits, in time order
 
   std::uint64_t collisions() const { return pair_events + wall_events; }
 };
@@ -65,8 +65,8 @@ struct StepStats {
 /// One executed collision, for tests and tracing (record_events).
 struct EventRecord {
   double time_s;
-  std::uint32_t i;   ///< store index
-  std::uint32_t j;   ///< partner store index, or 2 axis + side for a wall
+  std::uint32_t i;  ///< store index
+  std::uint32_t j;  ///< partner store index, or 2 axis + side for a wall
   EventKind kind;
 };
 

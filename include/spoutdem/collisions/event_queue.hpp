@@ -32,7 +32,9 @@ struct Key {
   double t;
   std::uint32_t i;
 };
-inline bool before(const Key& a, const Key& b) { return a.t < b.t || (a.t == b.t && a.i < b.i); }
+inline bool before(const Key& a, const Key& b) {
+  return a.t < b.t || (a.t == b.t && a.i < b.i);
+}
 }  // namespace detail
 
 class TournamentTree {

@@ -23,7 +23,9 @@ struct alignas(64) Flight {
 };
 
 /// Position component k of f at time t (lazy advancement).
-inline double position_at(const Flight& f, int k, double t) { return f.x[k] + f.v[k] * (t - f.t); }
+inline double position_at(const Flight& f, int k, double t) {
+  return f.x[k] + f.v[k] * (t - f.t);
+}
 
 /// Minimum image of a displacement component for a periodic length L. Positions are not
 /// wrapped inside a step (a sphere keeps its straight line), so dx may be any multiple of L off.

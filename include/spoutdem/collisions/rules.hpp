@@ -11,17 +11,17 @@ namespace spoutdem::collisions {
 
 /// The kinematic state of one sphere that a collision changes.
 struct Body {
-  Vec3 v;        ///< velocity
-  Vec3 omega;    ///< angular velocity
-  double mass;   ///< m
-  double radius; ///< R
+  Vec3 v;         ///< velocity
+  Vec3 omega;     ///< angular velocity
+  double mass;    ///< m
+  double radius;  ///< R
 };
 
 /// What a collision did (for tests and diagnostics).
 struct Impulse {
   Vec3 j = Vec3::Zero();  ///< impulse on b (on the wall for a wall collision, i.e. -J on a)
   bool sticking = false;
-  double vn0 = 0.0;       ///< n . v_ab before the collision (negative when approaching)
+  double vn0 = 0.0;  ///< n . v_ab before the collision (negative when approaching)
 };
 
 /// Pair collision of a and b with unit normal n = (r_a - r_b)/|r_a - r_b|; updates both bodies.

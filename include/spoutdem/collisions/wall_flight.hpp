@@ -19,7 +19,7 @@ struct FlightCounters {
 
 struct WallFlightParams {
   config::ContactParams wall;
-  double tc_s = 0.0;                 ///< TC model: a collision within tc of the last is elastic
+  double tc_s = 0.0;  ///< TC model: a collision within tc of the last is elastic
   int max_events_per_particle = 1000;
 };
 

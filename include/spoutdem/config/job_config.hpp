@@ -15,9 +15,9 @@
 namespace spoutdem::config {
 
 struct RunConfig {
-  double end_time_s = 0.0;          ///< simulated time at which the run ends
-  std::uint64_t seed = 0;           ///< key of every counter-based random stream
-  double wall_time_limit_s = 0.0;   ///< stop (checkpoint, exit 3) after this wall time; 0 = none
+  double end_time_s = 0.0;         ///< simulated time at which the run ends
+  std::uint64_t seed = 0;          ///< key of every counter-based random stream
+  double wall_time_limit_s = 0.0;  ///< stop (checkpoint, exit 3) after this wall time; 0 = none
 };
 
 struct SpoutConfig {
@@ -49,7 +49,7 @@ struct GridConfig {
 
 struct GasConfig {
   DensityModel density_model = DensityModel::constant;
-  double density_kg_m3 = 1.2;            ///< constant model; reference density otherwise
+  double density_kg_m3 = 1.2;  ///< constant model; reference density otherwise
   double viscosity_Pa_s = 1.8e-5;
   double outlet_pressure_Pa = 101325.0;  ///< prescribed pressure at the top outlet
   double temperature_K = 293.15;         ///< isothermal ideal gas
@@ -59,11 +59,11 @@ struct GasConfig {
   double ramp_time_s = 0.0;              ///< inflow ramps linearly from 0 over this time
   DragModel drag = DragModel::koch_hill;
   MappingKernel kernel = MappingKernel::trilinear;
-  double min_void_fraction = 0.3;        ///< floor of eps_f after mapping (counted when clipped)
+  double min_void_fraction = 0.3;  ///< floor of eps_f after mapping (counted when clipped)
   GridConfig grid;
   ConvectionScheme convection = ConvectionScheme::tvd;
   WallCondition walls = WallCondition::no_slip;
-  double pressure_tolerance = 1e-8;      ///< relative residual of the pressure solve
+  double pressure_tolerance = 1e-8;  ///< relative residual of the pressure solve
   int pressure_max_iterations = 500;
 };
 
@@ -98,10 +98,10 @@ struct Box {
 };
 
 struct InsertionConfig {
-  Box region;                                 ///< defaults to the whole vessel
-  Vec3 velocity_m_s = Vec3::Zero();           ///< mean initial velocity
-  double velocity_sd_m_s = 0.0;               ///< Gaussian spread per component
-  double gap_fraction = 0.02;                 ///< lattice spacing = (1 + gap) * largest diameter
+  Box region;                        ///< defaults to the whole vessel
+  Vec3 velocity_m_s = Vec3::Zero();  ///< mean initial velocity
+  double velocity_sd_m_s = 0.0;      ///< Gaussian spread per component
+  double gap_fraction = 0.02;        ///< lattice spacing = (1 + gap) * largest diameter
 };
 
 struct ParticlesConfig {
@@ -122,19 +122,19 @@ struct CollisionsConfig {
   bool particle_particle = true;  ///< pair collisions (the hard-sphere event loop)
   ContactParams particle;
   ContactParams wall;
-  double tc_s = 0.0;              ///< TC model (Luding & McNamara): elastic within tc of the last
+  double tc_s = 0.0;  ///< TC model (Luding & McNamara): elastic within tc of the last
   int max_events_per_particle_per_step = 1000;
 };
 
 struct NozzleConfig {
   Vec3 position_m = Vec3::Zero();
-  Vec3 direction = Vec3::UnitZ();   ///< normalised at parse
+  Vec3 direction = Vec3::UnitZ();  ///< normalised at parse
   double cone_half_angle_rad = 0.0;
   double mass_rate_kg_s = 0.0;
   double droplet_diameter_m = 0.0;
   double droplet_density_kg_m3 = 1000.0;
   double start_time_s = 0.0;
-  double stop_time_s = 0.0;          ///< defaults to run.end_time_s
+  double stop_time_s = 0.0;  ///< defaults to run.end_time_s
 };
 
 enum class DiameterRule { constant_density, additive_volume };
@@ -147,9 +147,9 @@ struct SprayConfig {
 enum class StabilityAction { warn, refuse };
 
 struct NumericsConfig {
-  double flow_dt_s = 1e-4;       ///< flow step (the maximum when adaptive)
-  bool adaptive_dt = false;      ///< gas CFL controls the step below flow_dt_s
-  double cfl = 0.5;              ///< gas CFL limit
+  double flow_dt_s = 1e-4;   ///< flow step (the maximum when adaptive)
+  bool adaptive_dt = false;  ///< gas CFL controls the step below flow_dt_s
+  double cfl = 0.5;          ///< gas CFL limit
   StabilityAction stability = StabilityAction::warn;
   int threads = 1;
 };
@@ -158,9 +158,9 @@ struct OutputConfig {
   double checkpoint_interval_s = 0.0;       ///< simulated time between checkpoints; 0 = only at end
   double checkpoint_wall_interval_s = 0.0;  ///< wall time between checkpoints; 0 = none
   int keep_checkpoints = 3;
-  double snapshot_interval_s = 0.0;         ///< ParaView snapshots; 0 = none
-  double psd_sample_interval_s = 0.0;       ///< psd_samples rows; 0 = none
-  double progress_interval_wall_s = 5.0;    ///< progress log lines and status.json refresh
+  double snapshot_interval_s = 0.0;       ///< ParaView snapshots; 0 = none
+  double psd_sample_interval_s = 0.0;     ///< psd_samples rows; 0 = none
+  double progress_interval_wall_s = 5.0;  ///< progress log lines and status.json refresh
 };
 
 struct JobConfig {

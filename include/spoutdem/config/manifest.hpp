@@ -1,6 +1,6 @@
-// Manifest parsing: JSON text (schemas/job.schema.json) -> immutable JobConfig, with defaults filled
-// in, --set overrides applied and semantic checks run. Every problem is reported with its JSON
-// pointer, the offending value and the rule; nothing is written by this module.
+// Manifest parsing: JSON text (schemas/job.schema.json) -> immutable JobConfig, with defaults
+// filled in, --set overrides applied and semantic checks run. Every problem is reported with its
+// JSON pointer, the offending value and the rule; nothing is written by this module.
 #pragma once
 
 #include <filesystem>

@@ -12,7 +12,8 @@ namespace spoutdem {
 /// The process logger (console sink on stderr at first).
 spdlog::logger& log();
 
-/// Adds a file sink (appending) for a run's log.txt; returns false with errno kept if it cannot open.
+/// Adds a file sink (appending) for a run's log.txt; returns false with errno kept if it cannot
+/// open.
 void log_to_file(const std::filesystem::path& file);
 /// Removes every file sink (the console sink stays).
 void log_close_files();

@@ -11,7 +11,7 @@
 namespace spoutdem::geometry {
 
 struct Vessel {
-  Vec3 size = Vec3::Zero();                    ///< Lx, Ly, Lz
+  Vec3 size = Vec3::Zero();  ///< Lx, Ly, Lz
   std::array<bool, 3> periodic = {false, false, false};
   bool has_spout = false;
   double spout_x_min_m = 0.0, spout_x_max_m = 0.0;

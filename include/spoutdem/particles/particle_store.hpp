@@ -14,13 +14,13 @@
 namespace spoutdem::particles {
 
 // X(member, element type, HDF5 dataset name, in ParaView snapshots)
-#define SPOUTDEM_PARTICLE_FIELDS(X)                                   \
-  X(id, std::uint64_t, "id", true)                                    \
-  X(position, ::spoutdem::Vec3, "position_m", true)                   \
-  X(velocity, ::spoutdem::Vec3, "velocity_m_s", true)                 \
+#define SPOUTDEM_PARTICLE_FIELDS(X)                                      \
+  X(id, std::uint64_t, "id", true)                                       \
+  X(position, ::spoutdem::Vec3, "position_m", true)                      \
+  X(velocity, ::spoutdem::Vec3, "velocity_m_s", true)                    \
   X(angular_velocity, ::spoutdem::Vec3, "angular_velocity_rad_s", false) \
-  X(diameter, double, "diameter_m", true)                             \
-  X(mass, double, "mass_kg", false)                                   \
+  X(diameter, double, "diameter_m", true)                                \
+  X(mass, double, "mass_kg", false)                                      \
   X(last_collision_time, double, "last_collision_time_s", false)
 
 /// Describes one field for generic code (checkpoint, snapshot writers).
@@ -35,8 +35,12 @@ class ParticleStore {
   SPOUTDEM_PARTICLE_FIELDS(SPOUTDEM_DECLARE_FIELD)
 #undef SPOUTDEM_DECLARE_FIELD
 
-  std::size_t size() const { return id.size(); }
-  bool empty() const { return id.empty(); }
+  std::size_t size() const {
+    return id.size();
+  }
+  bool empty() const {
+    return id.empty();
+  }
 
   /// Resizes every field (new elements value-initialised: zero).
   void resize(std::size_t n);

@@ -11,16 +11,16 @@
 namespace spoutdem::sim {
 
 // X(member, type): every scalar of the run state.
-#define SPOUTDEM_STATE_SCALARS(X)                                                      \
-  X(time_s, double)                  /* simulated time at the end of the last step */  \
-  X(step, std::uint64_t)             /* flow steps completed */                        \
-  X(next_checkpoint_index, std::uint64_t) /* next simulated-time checkpoint k*interval */ \
-  X(next_snapshot_index, std::uint64_t)   /* next snapshot k*interval */               \
-  X(next_psd_sample_index, std::uint64_t) /* next psd_samples row k*interval */        \
-  X(next_growth_event_id, std::uint64_t)  /* id of the next growth event */            \
-  X(wall_collisions, std::uint64_t)       /* wall events executed */                   \
-  X(pair_collisions, std::uint64_t)       /* particle-particle events executed */      \
-  X(overlaps_detected, std::uint64_t)     /* overlap diagnostic, must stay 0 */        \
+#define SPOUTDEM_STATE_SCALARS(X)                                                          \
+  X(time_s, double)                       /* simulated time at the end of the last step */ \
+  X(step, std::uint64_t)                  /* flow steps completed */                       \
+  X(next_checkpoint_index, std::uint64_t) /* next simulated-time checkpoint k*interval */  \
+  X(next_snapshot_index, std::uint64_t)   /* next snapshot k*interval */                   \
+  X(next_psd_sample_index, std::uint64_t) /* next psd_samples row k*interval */            \
+  X(next_growth_event_id, std::uint64_t)  /* id of the next growth event */                \
+  X(wall_collisions, std::uint64_t)       /* wall events executed */                       \
+  X(pair_collisions, std::uint64_t)       /* particle-particle events executed */          \
+  X(overlaps_detected, std::uint64_t)     /* overlap diagnostic, must stay 0 */            \
   X(event_cap_hits, std::uint64_t)        /* steps where the per-particle event cap hit */
 
 struct SimState {
