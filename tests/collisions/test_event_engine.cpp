@@ -192,7 +192,9 @@ TEST(EventEngine, EqualsBruteForceWithLargeSpheres) {
 }
 
 TEST(EventEngine, EqualsBruteForceWithLargeSpheresPeriodic) {
-  const geometry::Vessel v = box(12 * kD, 12 * kD, 12 * kD, true);
+  // A periodic axis must hold twice the largest diameter plus six cells (cell neighbours are
+  // then nearest images): 20 σ for the 5 σ spheres.
+  const geometry::Vessel v = box(20 * kD, 20 * kD, 20 * kD, true);
   compare_with_brute_force(v, mixture(v), rough_params(), 2000, 1e-12, 1e-12);
 }
 
