@@ -1,6 +1,7 @@
 #include "spoutdem/collisions/wall_flight.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace spoutdem::collisions {
@@ -59,6 +60,12 @@ FlightCounters advance_with_walls(particles::ParticleStore& p, const geometry::V
       p.last_collision_time[i] = t;
       ++events;
       ++c.wall_events;
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!vessel.periodic[k]) continue;
+      const double len = vessel.size[k];
+      x[k] -= len * std::floor(x[k] / len);
+      if (!(x[k] < len)) x[k] = 0.0;  // x a hair below 0 wraps to len by round-off
     }
     p.position[i] = x;
     p.velocity[i] = body.v;

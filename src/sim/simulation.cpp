@@ -1,9 +1,13 @@
 #include "spoutdem/sim/simulation.hpp"
 
 #include <cmath>
+#include <string>
+
+#include <spdlog/fmt/fmt.h>
 
 #include "spoutdem/collisions/wall_flight.hpp"
 #include "spoutdem/core/error.hpp"
+#include "spoutdem/core/logging.hpp"
 #include "spoutdem/particles/insertion.hpp"
 
 namespace spoutdem::sim {
@@ -11,16 +15,9 @@ namespace spoutdem::sim {
 void check_supported(const config::JobConfig& job) {
   // Capabilities that later issues bring (pair collisions #3, gas #4/#5, spray #6). A manifest
   // that asks for them is refused up front rather than run without them.
-  if (job.collisions.particle_particle)
-    throw InputError("/collisions/particle_particle", "true",
-                     "particle-particle collisions are not available in this build yet; set false");
   if (job.gas)
     throw InputError("/gas", "{...}", "the gas phase is not available in this build yet");
   if (job.spray) throw InputError("/spray", "{...}", "spray is not available in this build yet");
-  for (int k = 0; k < 3; ++k)
-    if (job.vessel.periodic[k])
-      throw InputError("/vessel/periodic", "true",
-                       "periodic boundaries are not available in this build yet");
 }
 
 SimState initial_state(const config::JobConfig& job) {
@@ -29,8 +26,37 @@ SimState initial_state(const config::JobConfig& job) {
   return s;
 }
 
+namespace {
+
+collisions::EngineParams engine_params(const config::JobConfig& job) {
+  collisions::EngineParams p;
+  p.particle = job.collisions.particle;
+  p.wall = job.collisions.wall;
+  p.tc_s = job.collisions.tc_s;
+  p.max_events_per_particle_per_step = job.collisions.max_events_per_particle_per_step;
+  return p;
+}
+
+const char* kind_name(collisions::EventKind k) {
+  switch (k) {
+    case collisions::EventKind::pair:
+      return "pair collision";
+    case collisions::EventKind::wall:
+      return "wall collision";
+    case collisions::EventKind::cell:
+      return "cell crossing";
+  }
+  return "event";
+}
+
+}  // namespace
+
+Simulation::~Simulation() = default;
+
 Simulation::Simulation(const config::JobConfig& job, SimState state)
     : job_(job), vessel_(geometry::Vessel::from_config(job.vessel)), state_(std::move(state)) {
+  if (job_.collisions.particle_particle)
+    engine_ = std::make_unique<collisions::EventEngine>(vessel_, engine_params(job_));
   // Steps needed to reach end_time; the relative slack keeps end_time/dt = integer from adding a
   // sliver step through round-off.
   const double n = job_.run.end_time_s / job_.numerics.flow_dt_s;
@@ -53,17 +79,57 @@ void Simulation::step() {
   // 1. gas: none yet.  2. particles: external kick, then event-driven free flight.
   const Vec3 dv = dt * job_.gravity_m_s2;
   for (auto& v : p.velocity) v += dv;
-  const collisions::WallFlightParams params{
-      .wall = job_.collisions.wall,
-      .tc_s = job_.collisions.tc_s,
-      .max_events_per_particle = job_.collisions.max_events_per_particle_per_step};
-  const auto c = collisions::advance_with_walls(p, vessel_, params, t0, dt);
+  if (engine_) {
+    last_stats_ = engine_->advance(p, t0, dt);
+  } else {
+    const collisions::WallFlightParams params{
+        .wall = job_.collisions.wall,
+        .tc_s = job_.collisions.tc_s,
+        .max_events_per_particle = job_.collisions.max_events_per_particle_per_step};
+    const auto c = collisions::advance_with_walls(p, vessel_, params, t0, dt);
+    last_stats_ = collisions::StepStats{};
+    last_stats_.wall_events = c.wall_events;
+    last_stats_.cap_hits = c.cap_hits;
+  }
+  const collisions::StepStats& c = last_stats_;
   state_.wall_collisions += c.wall_events;
-  if (c.cap_hits > 0) ++state_.event_cap_hits;
+  state_.pair_collisions += c.pair_events;
+  state_.overlaps_detected += c.overlaps;
+  if (c.overlaps > 0)
+    log().warn("step {} (t = {:.6g} s): {} overlapping pairs or wall contacts after the step",
+               state_.step + 1, t1, c.overlaps);
+  if (c.cap_hits > 0) {
+    ++state_.event_cap_hits;
+    // Say what caused it, for the first few steps where it happens (then once per 1000).
+    if (cap_reports_logged_ < 10 || state_.event_cap_hits % 1000 == 0) {
+      std::string what;
+      for (const auto& h : c.cap_reports) {
+        if (!what.empty()) what += "; ";
+        what += fmt::format("particle {} at t = {:.9g} s ({}", h.id, h.time_s, kind_name(h.kind));
+        what += h.partner >= 0
+                    ? fmt::format(" with particle {})", p.id[static_cast<std::size_t>(h.partner)])
+                    : fmt::format(" with wall {})", -1 - h.partner);
+      }
+      log().warn(
+          "step {}: {} particle(s) reached the cap of {} collisions per step and were frozen for "
+          "the rest of it (most: {} events); {} (raise /collisions/tc_s or "
+          "/collisions/max_events_per_particle_per_step)",
+          state_.step + 1, c.cap_hits, job_.collisions.max_events_per_particle_per_step,
+          c.max_particle_events, what.empty() ? "wall flight" : what);
+      ++cap_reports_logged_;
+    }
+  }
   // 3. spray, 4. coupling: none yet.
 
   state_.step += 1;
   state_.time_s = t1;
+}
+
+collisions::GrowthResult Simulation::set_diameter(std::size_t i, double diameter_m,
+                                                  double mass_kg) {
+  if (engine_) return engine_->set_diameter(state_.particles, i, diameter_m, mass_kg);
+  collisions::EventEngine probe(vessel_, engine_params(job_));
+  return probe.set_diameter(state_.particles, i, diameter_m, mass_kg);
 }
 
 }  // namespace spoutdem::sim

@@ -3,3 +3,6 @@ target_link_libraries(bench_catalog PRIVATE spoutdem::catalog benchmark::benchma
 
 add_executable(bench_checkpoint bench_checkpoint.cpp)
 target_link_libraries(bench_checkpoint PRIVATE spoutdem::checkpoint benchmark::benchmark_main spoutdem_warnings)
+
+add_executable(bench_collisions bench_collisions.cpp)
+target_link_libraries(bench_collisions PRIVATE spoutdem::collisions benchmark::benchmark_main spoutdem_warnings)

@@ -1,11 +1,14 @@
 // The coupled step (DESIGN.md §2), owned here and only here. Today's scene is the particle phase
-// in a closed vessel: an external kick (gravity) at the start of each flow step, then free flight
-// with exact wall events to the end of the step. Gas, coupling and spray slot into step() in the
-// order of §2 as they arrive. Times in s.
+// in a closed or periodic vessel: an external kick (gravity) at the start of each flow step, then
+// event-driven hard-sphere free flight (collisions::EventEngine: pair, wall and cell events in
+// time order) to the end of the step; without pair collisions the O(N) exact wall flight.
+// Gas, coupling and spray slot into step() in the order of §2 as they arrive. Times in s.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 
+#include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/config/job_config.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/sim/sim_state.hpp"
@@ -22,6 +25,9 @@ SimState initial_state(const config::JobConfig& job);
 class Simulation {
  public:
   Simulation(const config::JobConfig& job, SimState state);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
 
   /// Advances one flow step (the last one is shortened to land on run.end_time_s exactly).
   void step();
@@ -35,12 +41,21 @@ class Simulation {
   std::uint64_t total_steps() const { return total_steps_; }
   /// Simulated time at the end of step k (k * dt, the last step clipped to end_time_s).
   double time_of_step(std::uint64_t k) const;
+  /// Collision statistics of the last step (zeros before the first, or without pair collisions
+  /// except wall_events and cap_hits).
+  const collisions::StepStats& last_step_stats() const { return last_stats_; }
+  /// Growth between steps: sets particle i's diameter and mass, resolving any contact it creates
+  /// (collisions::EventEngine::set_diameter); the next step re-predicts every event.
+  collisions::GrowthResult set_diameter(std::size_t i, double diameter_m, double mass_kg);
 
  private:
   const config::JobConfig& job_;
   geometry::Vessel vessel_;
   SimState state_;
   std::uint64_t total_steps_ = 0;
+  std::unique_ptr<collisions::EventEngine> engine_;  ///< null without pair collisions
+  collisions::StepStats last_stats_;
+  std::uint64_t cap_reports_logged_ = 0;
 };
 
 }  // namespace spoutdem::sim
