@@ -2,7 +2,8 @@
 // that the engine must not inherit as overlaps. Resolution, deterministic (fixed pass order,
 // neighbours in store-index order, FIFO cascade):
 //  1. move the grown sphere along Σ δ_k n_k (overlap depth times contact normal, walls included),
-//     up to 8 Jacobi passes while the total overlap keeps shrinking (a sphere in a gas);
+//     at most its deepest single overlap per pass, up to 8 Jacobi passes while each halves the
+//     total overlap (a sphere in a gas); a pass that increases it is undone;
 //  2. if it is caged (a packed bed), push the overlapping neighbours outwards along the contact
 //     normal, cascading to the spheres they then overlap (at most 4096 moves; a sphere pushed
 //     against a wall stays and pushes its pusher back instead);
@@ -187,18 +188,36 @@ GrowthResult grow_sphere(particles::ParticleStore& p, std::size_t i, double diam
   res.diameter_m = diameter_m;
   LocalGrid grid(p, v);
 
-  // 1. Move the grown sphere itself.
+  // 1. Move the grown sphere itself, never farther per pass than its deepest single overlap:
+  // that clears one contact exactly, while a sphere overlapping many neighbours all around
+  // (whose weighted normals need not cancel) is not thrown across the box. A pass that does
+  // not halve the total overlap ends the search (caged); one that increases it is undone.
   const Vec3 start = p.position[i];
+  Vec3 last = start;  // position before the latest pass
   double depth = kNever;
-  for (int pass = 0; pass < kJacobiPasses; ++pass) {
+  for (int pass = 0; pass <= kJacobiPasses; ++pass) {
     const auto contacts = grid.contacts(i);
     const Vec3 wall = grid.wall_push(i);
     const double now = total_depth(contacts, wall);
     if (now == 0.0) break;
-    if (!(now < 0.5 * depth)) break;  // no longer converging: caged
+    if (!(now < 0.5 * depth)) {  // no longer converging: caged
+      if (!(now < depth)) {      // and that pass made it worse: undo it
+        grid.place(i, last);
+        res.passes = pass - 1;
+      }
+      break;
+    }
     depth = now;
+    if (pass == kJacobiPasses) break;
+    last = p.position[i];
     Vec3 d = wall;
-    for (const auto& c : contacts) d += c.depth * c.n;
+    double deepest = wall.lpNorm<Eigen::Infinity>();
+    for (const auto& c : contacts) {
+      d += c.depth * c.n;
+      deepest = std::max(deepest, c.depth);
+    }
+    const double len = d.norm();
+    if (len > deepest) d *= deepest / len;
     grid.move(i, d);
     res.passes = pass + 1;
   }

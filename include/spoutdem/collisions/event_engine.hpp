@@ -95,8 +95,10 @@ class EventEngine {
 
   /// Growth between steps: sets sphere i's diameter and mass. If it now overlaps neighbours or
   /// walls it is moved along the sum of the contact normals weighted by the overlaps (Jacobi
-  /// passes, in store order, deterministic) until it is clear; if 32 passes do not clear it
-  /// (no room), its diameter is capped at the largest that fits there. O(N) per pass.
+  /// passes, each at most the deepest overlap, in store order, deterministic) until it is
+  /// clear; if it is caged, its neighbours are pushed outwards (a bounded cascade); if that
+  /// fails too (no room), its diameter is capped at the largest that fits there (mass kept).
+  /// See growth.cpp. O(N) to set up, then local.
   GrowthResult set_diameter(particles::ParticleStore& p, std::size_t i, double diameter_m,
                             double mass_kg);
 
