@@ -202,6 +202,12 @@ CollisionsConfig read_collisions(ObjectReader r) {
   c.tc_s = r.number("tc_s", Range::non_negative(), d.tc_s);
   c.max_events_per_particle_per_step = static_cast<int>(r.integer(
       "max_events_per_particle_per_step", 1, kIntMax, d.max_events_per_particle_per_step));
+  c.neighbour_search = r.choice("neighbour_search",
+                                {{"auto", NeighbourSearch::automatic},
+                                 {"cell_crossings", NeighbourSearch::cell_crossings},
+                                 {"neighbour_lists", NeighbourSearch::neighbour_lists}},
+                                d.neighbour_search);
+  c.skin_fraction = r.number("skin_fraction", Range::closed(1e-3, 2.0), d.skin_fraction);
   r.finish();
   return c;
 }

@@ -34,6 +34,18 @@ collisions::EngineParams engine_params(const config::JobConfig& job) {
   p.wall = job.collisions.wall;
   p.tc_s = job.collisions.tc_s;
   p.max_events_per_particle_per_step = job.collisions.max_events_per_particle_per_step;
+  p.skin_fraction = job.collisions.skin_fraction;
+  switch (job.collisions.neighbour_search) {
+    case config::NeighbourSearch::automatic:
+      p.search = collisions::Search::automatic;
+      break;
+    case config::NeighbourSearch::cell_crossings:
+      p.search = collisions::Search::cell_crossings;
+      break;
+    case config::NeighbourSearch::neighbour_lists:
+      p.search = collisions::Search::neighbour_lists;
+      break;
+  }
   return p;
 }
 

@@ -62,7 +62,8 @@ double time_for(double collisions_per_sphere, double phi) {
   return collisions_per_sphere / rate;
 }
 
-void elastic_gas(benchmark::State& st, collisions::QueueKind queue) {
+void elastic_gas(benchmark::State& st, collisions::QueueKind queue,
+                 collisions::Search search = collisions::Search::automatic) {
   const auto n_req = static_cast<double>(st.range(0));
   const double phi = static_cast<double>(st.range(1)) / 1000.0;
   const int side = static_cast<int>(std::lround(std::cbrt(n_req)));
@@ -71,6 +72,7 @@ void elastic_gas(benchmark::State& st, collisions::QueueKind queue) {
   EngineParams ep;
   ep.particle = {.restitution = 1.0, .tangential_restitution = -1.0, .friction = 0.0};
   ep.queue = queue;
+  ep.search = search;
   ep.check_overlaps = false;
   EventEngine engine(v, ep);
   const double dt = time_for(static_cast<double>(st.range(2)), phi);
@@ -105,6 +107,15 @@ BENCHMARK(BM_ElasticGas)
     ->UseRealTime()
     ->MinTime(2.0);
 
+void BM_ElasticGasCellCrossings(benchmark::State& st) {
+  elastic_gas(st, collisions::QueueKind::tournament_tree, collisions::Search::cell_crossings);
+}
+BENCHMARK(BM_ElasticGasCellCrossings)
+    ->ArgsProduct({{10000, 100000}, {100, 300, 500}, {2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
 void BM_QueueTournament(benchmark::State& st) {
   elastic_gas(st, collisions::QueueKind::tournament_tree);
 }
@@ -130,7 +141,7 @@ BENCHMARK(BM_QueueLazyHeap)
     ->UseRealTime()
     ->MinTime(2.0);
 
-void BM_SettlingBed(benchmark::State& st) {
+void settling_bed(benchmark::State& st, collisions::Search search) {
   const auto n = static_cast<std::size_t>(st.range(0));
   geometry::Vessel v;
   v.size = Vec3(0.154, 0.014, 0.6);
@@ -149,6 +160,7 @@ void BM_SettlingBed(benchmark::State& st) {
   ep.particle = {.restitution = 0.9, .tangential_restitution = 0.33, .friction = 0.1};
   ep.wall = ep.particle;
   ep.tc_s = 1e-5;
+  ep.search = search;
   ep.check_overlaps = false;
   EventEngine engine(v, ep);
   const double dt = 1e-4;
@@ -179,6 +191,17 @@ void BM_SettlingBed(benchmark::State& st) {
   st.counters["cap_hits"] = static_cast<double>(cap);
   st.counters["overlaps"] = static_cast<double>(engine.count_overlaps(p));
 }
+void BM_SettlingBed(benchmark::State& st) {
+  settling_bed(st, collisions::Search::automatic);
+}
+void BM_SettlingBedCellCrossings(benchmark::State& st) {
+  settling_bed(st, collisions::Search::cell_crossings);
+}
 BENCHMARK(BM_SettlingBed)->Arg(30000)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_SettlingBedCellCrossings)
+    ->Arg(30000)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(1);
 
 }  // namespace

@@ -21,6 +21,18 @@
 
 namespace spoutdem::collisions {
 
+/// How candidate partners are found (measured in bench_collisions; see the README):
+///  - cell_crossings: a cell list of edge ≈ the largest "small" diameter, cell-face crossings as
+///    events, large spheres registered in every cell they cover (size ratios up to 10 and more);
+///  - neighbour_lists: Donev-style bounding neighbourhoods of diameter skin_fraction × d_max,
+///    rebuilt when a sphere's centre leaves its own (engine_nlist.hpp); ~8 candidates per
+///    prediction in a dense bed instead of 30–80, but every cell must hold the largest sphere;
+///  - automatic: per step, neighbour lists if the size distribution has no "large" spheres
+///    (auto_cell_size = the largest diameter) and the mean speed × dt is below the skin
+///    (few rebuilds), else cell crossings. Both execute the same events (each equals the
+///    brute-force search); the choice is a function of the step's input state only.
+enum class Search : std::uint8_t { automatic, cell_crossings, neighbour_lists };
+
 struct EngineParams {
   config::ContactParams particle{};             ///< pair collisions
   config::ContactParams wall{};                 ///< wall collisions
@@ -29,6 +41,8 @@ struct EngineParams {
   QueueKind queue = QueueKind::tournament_tree;
   double cell_size_m = 0.0;    ///< 0: auto_cell_size of the diameters at each step
   bool check_overlaps = true;  ///< count overlaps at the end of every advance()
+  Search search = Search::automatic;
+  double skin_fraction = 0.1;  ///< neighbourhood diameter / largest sphere diameter
 };
 
 enum class EventKind : std::uint8_t { pair, wall, cell };
@@ -47,7 +61,7 @@ struct CapHit {
 struct StepStats {
   std::uint64_t pair_events = 0;
   std::uint64_t wall_events = 0;
-  std::uint64_t cell_events = 0;
+  std::uint64_t cell_events = 0;          ///< cell crossings, or neighbourhood rebuilds
   std::uint64_t overlaps = 0;             ///< pairs + walls overlapping beyond 1e-9 σ at the end
   std::uint64_t cap_hits = 0;             ///< spheres frozen by the event cap
   std::uint64_t stale_events = 0;         ///< popped events invalidated by a partner's collision

@@ -118,12 +118,17 @@ struct ContactParams {
   double friction = 0.10;                ///< mu
 };
 
+/// How the event engine finds candidate partners (collisions::Search; README "Benchmarks").
+enum class NeighbourSearch { automatic, cell_crossings, neighbour_lists };
+
 struct CollisionsConfig {
   bool particle_particle = true;  ///< pair collisions (the hard-sphere event loop)
   ContactParams particle;
   ContactParams wall;
   double tc_s = 0.0;  ///< TC model (Luding & McNamara): elastic within tc of the last
   int max_events_per_particle_per_step = 1000;
+  NeighbourSearch neighbour_search = NeighbourSearch::automatic;
+  double skin_fraction = 0.1;  ///< neighbourhood diameter / largest particle diameter
 };
 
 struct NozzleConfig {
