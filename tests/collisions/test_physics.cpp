@@ -262,7 +262,7 @@ TEST(Physics, HomogeneousCoolingFollowsHaffsLaw) {
   double worst_c = 0.0, worst_t = 0.0, c = 0.0;
   const double dt = 1e-3;
   int k = 0;
-  for (; c < 10.0; ++k) {
+  for (; c < 10.0 && k < 1000; ++k) {
     const StepStats s = engine.advance(p, k * dt, dt);
     ASSERT_EQ(s.overlaps, 0u);
     ASSERT_EQ(s.cap_hits, 0u);
@@ -282,14 +282,17 @@ TEST(Physics, HomogeneousCoolingFollowsHaffsLaw) {
       "Haff: %d steps, T/T0 = %.4f at c = %.2f; worst deviation per collision %.4f, in "
       "time %.4f\n",
       k, temperature(p) / t0, c, worst_c, worst_t);
+  ASSERT_GE(c, 10.0);
   // Per collision: the homogeneous cooling state is not Maxwellian (Sonine a2 ≈ −0.015 at e 0.9,
-  // van Noije & Ernst 1998), which changes the loss per collision by ~a2/4 ≈ 0.4 %; the
-  // collision-by-collision noise of the cumulative loss is ~1/sqrt(7e4 collisions) of the
-  // 28 % lost ≈ 0.1 %; velocity correlations at φ = 0.03 and the onset of clustering by c = 10
-  // are below 1 %. 1.5 % bounds the sum.
+  // van Noije & Ernst 1998), which changes the loss per collision by ~a2/4 ≈ 0.4 %; the lattice
+  // start biases the first collisions towards fast-approaching neighbours (measured: 0.4 % extra
+  // loss by c ≈ 2, shrinking later); the collision-by-collision noise of the cumulative loss is
+  // ~1/sqrt(7e4 collisions) of the 47 % lost ≈ 0.2 %; velocity correlations at φ = 0.03 and
+  // the onset of clustering by c = 10 are below 1 %. 1.5 % bounds the sum.
   EXPECT_LT(worst_c, 0.015);
   // In time: also the Enskog frequency with Carnahan–Starling g(σ) at φ = 0.03 (good to ~1 %
-  // at low density) and a2's effect on the frequency (a2/16); 3 %.
+  // at low density), a2's effect on the frequency (a2/16), and the lattice start, which has no
+  // pair near contact until the positions randomise (a lag of ~1 % here); 3 %.
   EXPECT_LT(worst_t, 0.03);
 }
 
@@ -311,8 +314,9 @@ TEST(Physics, ElasticGasConservesEnergyAndMatchesCarnahanStarling) {
   const double e_start = p.kinetic_energy();
   const double kT = temperature(p);
   const double omega = enskog_frequency(phi, kD, kT, p.mass[0]);
-  // Equilibrate: ~25 collisions per sphere melt the simple cubic start.
-  const double dt = 2.0 / omega;  // ~1 collision per sphere per step
+  // dt = 2/ω: ~N pair events, ~2 collisions per sphere, per step. Equilibrate for 25 steps
+  // (~50 collisions per sphere), which melts the simple cubic start.
+  const double dt = 2.0 / omega;
   int k = 0;
   std::uint64_t collisions = 0;
   for (; k < 25; ++k) {
@@ -320,7 +324,7 @@ TEST(Physics, ElasticGasConservesEnergyAndMatchesCarnahanStarling) {
     ASSERT_EQ(s.overlaps, 0u);
     collisions += s.pair_events;
   }
-  // Measure in 10 blocks of 25 steps (≥ 25 collisions per sphere each, far beyond the pressure's
+  // Measure in 10 blocks of 25 steps (~50 collisions per sphere each, far beyond the pressure's
   // correlation time of a few collisions), for the statistical error of the mean.
   constexpr int kBlocks = 10, kSteps = 25;
   std::vector<double> z(kBlocks);
@@ -356,8 +360,9 @@ TEST(Physics, ElasticGasConservesEnergyAndMatchesCarnahanStarling) {
   // correction for N = 4096 is O(1/N); 2 % is the criterion.
   EXPECT_NEAR(mean / z_cs, 1.0, 0.02);
   // Sharper: Kolafa, Labík & Malijevský (PCCP 6 (2004) 2335), Z = (1 + φ + φ² − 2/3 φ³ (1 + φ))
-  // /(1 − φ)³ = 3.9843, fits the simulation data to ~1e-4 here: within 0.5 % (≫ the 0.05 %
-  // statistical error above plus the O(1/N) finite-size shift) catches a wrong virial factor.
+  // /(1 − φ)³ = 3.9843, fits the simulation data to better than 0.1 % here: within 0.5 % (≫ the
+  // 0.05 % statistical error above plus the O(1/N) finite-size shift) catches a wrong virial
+  // factor.
   const double z_klm =
       (1 + phi + phi * phi - 2.0 / 3.0 * phi * phi * phi * (1 + phi)) / std::pow(1 - phi, 3);
   std::printf("Kolafa–Labík–Malijevský %.4f, ratio %.4f\n", z_klm, mean / z_klm);
@@ -444,7 +449,7 @@ TEST(Physics, PouredColumnComesToRest) {
   EXPECT_LT(v_rms, 10 * g * dt);
   // Neither sinks nor stalls: the bed stays on the floor (no sphere below it, asserted above),
   // all steps ran, and its height holds still over the last 0.05 s: within 1e-2 d (measured
-  // 3e-3 d of slow compaction under the kicks; a bed sinking through the floor or through
+  // 5e-3 d of slow compaction under the kicks; a bed sinking through the floor or through
   // itself would move by diameters).
   EXPECT_GE(zmin, -1e-9 * kD);
   EXPECT_LT(std::abs(zc - z_late), 1e-2 * kD);
