@@ -230,3 +230,36 @@ TEST(Service, FullDiskFailsClearlyAndKeepsEarlierCheckpoints) {
   for (const auto& e : fs::directory_iterator(dir.path() / "runs" / "disk" / "checkpoints"))
     EXPECT_EQ(e.path().extension(), ".h5") << "temporary left behind: " << e.path();
 }
+
+TEST(Service, CollidingSpheresInAPeriodicBoxResumeBitForBit) {
+  // Pair collisions (event engine), periodic x, walls in y and z, TC model: SIGKILL after the
+  // first checkpoint, SIGTERM after a later one, then `resume`; the final state and every
+  // catalogue row equal the uninterrupted run's. The event queue and neighbour structures are
+  // rebuilt from the checkpointed state at every step, so nothing of them needs saving.
+  const fs::path manifest = service_manifest("collide.json");
+  TempDir ref("spoutdem-collide-ref"), root("spoutdem-collide");
+  ASSERT_EQ(cli({"run", manifest.string(), "--root", ref.path().string()}).exit_code, 0);
+  const fs::path run = root.path() / "runs" / "collide";
+  const std::vector<std::string> argv = {spoutdem_binary().string(), "run", manifest.string(),
+                                         "--root", root.path().string()};
+  pid_t pid = spawn_process(argv, root.path() / "a.log");
+  EXPECT_TRUE(wait_for_checkpoints(run, 1));
+  ::kill(pid, SIGKILL);
+  (void)wait_process(pid);
+  const std::size_t have = checkpoint::list_checkpoints(run / "checkpoints").size();
+  pid = spawn_process(argv, root.path() / "b.log");
+  EXPECT_TRUE(wait_for_checkpoints(run, std::min<std::size_t>(have + 1, 3)));
+  ::kill(pid, SIGTERM);
+  const auto r = wait_process(pid);
+  EXPECT_TRUE(r.exit_code == 3 || r.exit_code == 0) << read_file(root.path() / "b.log");
+  const auto done = cli({"resume", run.string()});
+  ASSERT_EQ(done.exit_code, 0) << done.output;
+  const auto a =
+      checkpoint::read_checkpoint(newest_checkpoint(ref.path() / "runs" / "collide"), "");
+  const auto b = checkpoint::read_checkpoint(newest_checkpoint(run), "");
+  EXPECT_GT(a.pair_collisions, 0u);
+  EXPECT_EQ(a.overlaps_detected, 0u);
+  expect_same_state(a, b);
+  expect_same_rows(rows(ref.path(), "psd_samples", "collide", "sample_index"),
+                   rows(root.path(), "psd_samples", "collide", "sample_index"), "psd_samples");
+}
