@@ -133,6 +133,20 @@ void check_particles(const JobConfig& job, Issues& issues) {
       region_ok = false;
     }
   }
+  // The event engine's neighbour search needs every periodic axis to hold at least four
+  // neighbourhoods of the largest sphere (cell neighbours are then nearest images).
+  if (job.collisions.particle_particle) {
+    const double need = 4.0 * (1.0 + job.collisions.skin_fraction) * dmax.value;
+    for (int k = 0; k < 3; ++k) {
+      if (v.periodic[static_cast<std::size_t>(k)] && extent[k] < need) {
+        issues.add("/vessel/periodic/" + std::string(kAxis[static_cast<std::size_t>(k)]), "true",
+                   "a periodic " + std::string(kExtentName[static_cast<std::size_t>(k)]) + " of " +
+                       mm(extent[k]) + " is too short for pair collisions: it must be at least " +
+                       "4 x (1 + skin_fraction) x the largest diameter = " + mm(need));
+        region_ok = false;
+      }
+    }
+  }
   if (!region_ok) return;
   const Vec3 len = region.max_m - region.min_m;
   for (int k = 0; k < 3; ++k) {
