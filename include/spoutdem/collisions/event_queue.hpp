@@ -10,10 +10,10 @@
 //  - IndexedHeap: binary min-heap with a position index (decrease/increase key in place).
 //  - LazyHeap: std::push_heap of (time, index, stamp); a re-keyed particle leaves its old entry
 //    behind, dropped when it surfaces (the textbook "binary heap with lazy deletion").
-// Measured by bench_collisions (BM_Queue*, elastic gas, one core, AMD EPYC, GCC 12 -O3): the
-// tournament tree is the fastest at every N and packing fraction measured, 3–12 % ahead of the
-// indexed heap and 10–25 % ahead of the lazy heap (whose stale entries double the heap size and
-// cost a log-depth pop each); it is the default. See the README table for the numbers.
+// Measured by bench_collisions (BM_Queue*, elastic gas of 1e5 spheres at packing fraction 0.3,
+// one core, GCC 12 -O3): tournament tree 167 k, indexed heap 172 k (level, within noise), lazy
+// heap 153 k collisions/s; the queue is a small share of the cost (predictions dominate). The
+// tournament tree is the default (no allocation in the loop, simplest invariant).
 // Times in s.
 #pragma once
 
