@@ -63,7 +63,7 @@ double time_for(double collisions_per_sphere, double phi) {
 }
 
 void elastic_gas(benchmark::State& st, collisions::QueueKind queue,
-                 collisions::Search search = collisions::Search::automatic) {
+                 collisions::Search search = collisions::Search::automatic, double skin = 0.1) {
   const auto n_req = static_cast<double>(st.range(0));
   const double phi = static_cast<double>(st.range(1)) / 1000.0;
   const int side = static_cast<int>(std::lround(std::cbrt(n_req)));
@@ -73,6 +73,7 @@ void elastic_gas(benchmark::State& st, collisions::QueueKind queue,
   ep.particle = {.restitution = 1.0, .tangential_restitution = -1.0, .friction = 0.0};
   ep.queue = queue;
   ep.search = search;
+  ep.skin_fraction = skin;
   ep.check_overlaps = false;
   EventEngine engine(v, ep);
   const double dt = time_for(static_cast<double>(st.range(2)), phi);
@@ -112,6 +113,17 @@ void BM_ElasticGasCellCrossings(benchmark::State& st) {
 }
 BENCHMARK(BM_ElasticGasCellCrossings)
     ->ArgsProduct({{10000, 100000}, {100, 300, 500}, {2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// Neighbour lists forced on the gas, skin (percent of d) as the fourth argument.
+void BM_ElasticGasNeighbourLists(benchmark::State& st) {
+  elastic_gas(st, collisions::QueueKind::tournament_tree, collisions::Search::neighbour_lists,
+              static_cast<double>(st.range(3)) / 100.0);
+}
+BENCHMARK(BM_ElasticGasNeighbourLists)
+    ->ArgsProduct({{100000}, {300}, {2}, {10, 30, 60}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
