@@ -1,0 +1,44 @@
+// The pressure-correction equation of the gas step: a symmetric positive definite system
+//   sum_links K_l (x_a - x_b) + D_c x_c = rhs_c
+// over the cells (K_l = eps_f^2 / (a h^2) per face, D_c the outlet's Dirichlet part), solved with
+// Eigen's preconditioned conjugate gradient. The pattern is assembled once; the values change
+// every step. Without any Dirichlet part the system is singular: the solver pins cell 0 and
+// removes the mean of the right-hand side. Units follow the caller (x in Pa).
+#pragma once
+
+#include <memory>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace spoutdem::gas {
+
+enum class Preconditioner { jacobi, incomplete_cholesky };
+
+struct PressureSolveStats {
+  int iterations = 0;
+  double relative_residual = 0.0;  ///< |A x - b| / |b| at exit
+  double seconds = 0.0;            ///< wall time of preconditioner set-up and solve
+  bool converged = true;
+};
+
+class PressureSolver {
+ public:
+  /// links: the cell pairs (a, b) coupled by a face; singular: no Dirichlet part exists.
+  PressureSolver(int cells, std::vector<std::pair<int, int>> links, bool singular,
+                 Preconditioner preconditioner, double tolerance, int max_iterations);
+  ~PressureSolver();
+  PressureSolver(PressureSolver&&) noexcept;
+  PressureSolver& operator=(PressureSolver&&) noexcept;
+
+  /// Solves for x (its content is the initial guess) with link coefficients K (one per link),
+  /// diagonal additions D (one per cell) and right-hand side rhs (may be modified if singular).
+  PressureSolveStats solve(std::span<const double> link_coeff, std::span<const double> diag,
+                           std::span<double> rhs, std::span<double> x);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace spoutdem::gas

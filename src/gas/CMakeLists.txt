@@ -1,0 +1,2 @@
+spoutdem_module(gas SOURCES gas_solver.cpp pressure_solver.cpp
+  DEPS spoutdem::grid spoutdem::geometry spoutdem::config spoutdem::core)

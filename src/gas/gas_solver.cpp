@@ -1,0 +1,521 @@
+#include "spoutdem/gas/gas_solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "spoutdem/core/error.hpp"
+#include "spoutdem/geometry/vessel.hpp"
+
+namespace spoutdem::gas {
+
+namespace {
+
+int wrap(int i, int n) {
+  return ((i % n) + n) % n;
+}
+
+/// How a ghost value follows from the interior next to one side of an axis.
+enum class Ghost { wrap, even, odd, copy };
+
+/// Fills the two ghost layers of f along axis a. staggered: the points along a are faces
+/// 0..N (N = interior - 1), so reflections are about the boundary face, not between points.
+void fill_axis(grid::Field& f, int a, Ghost lo, Ghost hi, bool staggered) {
+  const auto& in = f.interior();
+  const int g = grid::Field::ghosts;
+  const int n = in[a];
+  const int period = staggered ? n - 1 : n;  // faces: N = n - 1 intervals
+  std::array<int, 3> lo_b{}, hi_b{};
+  for (int b = 0; b < 3; ++b) {
+    lo_b[b] = -g;
+    hi_b[b] = in[b] + g - 1;
+  }
+  lo_b[a] = hi_b[a] = 0;
+  const auto set = [&](std::array<int, 3> p, int ghost, int src, double sign) {
+    std::array<int, 3> q = p;
+    p[a] = ghost;
+    q[a] = src;
+    f[f.index(p)] = sign * f[f.index(q)];
+  };
+  for (int k = lo_b[2]; k <= hi_b[2]; ++k)
+    for (int j = lo_b[1]; j <= hi_b[1]; ++j)
+      for (int i = lo_b[0]; i <= hi_b[0]; ++i) {
+        const std::array<int, 3> p = {i, j, k};
+        for (int s = 1; s <= g; ++s) {
+          // low side: ghost -s
+          switch (lo) {
+            case Ghost::wrap:
+              set(p, -s, wrap(-s, std::max(period, 1)), 1.0);
+              break;
+            case Ghost::even:
+              set(p, -s, staggered ? s : s - 1, 1.0);
+              break;
+            case Ghost::odd:
+              set(p, -s, staggered ? s : s - 1, -1.0);
+              break;
+            case Ghost::copy:
+              set(p, -s, 0, 1.0);
+              break;
+          }
+          const int top = n - 1;
+          switch (hi) {
+            case Ghost::wrap:
+              set(p, top + s, wrap(top + s, std::max(period, 1)), 1.0);
+              break;
+            case Ghost::even:
+              set(p, top + s, staggered ? top - s : top - s + 1, 1.0);
+              break;
+            case Ghost::odd:
+              set(p, top + s, staggered ? top - s : top - s + 1, -1.0);
+              break;
+            case Ghost::copy:
+              set(p, top + s, top, 1.0);
+              break;
+          }
+        }
+      }
+}
+
+/// Bounded face value of phi between L and R for mass flux F (van Leer limiter, or upwind).
+inline double face_value(double f, double ll, double l, double r, double rr, bool tvd) {
+  const double up = f >= 0.0 ? l : r;
+  if (!tvd) return up;
+  const double down = f >= 0.0 ? r : l;
+  const double upup = f >= 0.0 ? ll : rr;
+  const double d = down - up, q = up - upup;
+  if (q * d <= 0.0) return up;
+  return up + q * d / (q + d);
+}
+
+}  // namespace
+
+GasParams GasParams::from_config(const config::GasConfig& gas, const Vec3& gravity_m_s2) {
+  if (gas.density_model != config::DensityModel::constant)
+    throw InputError("/gas/density_model", "ideal_gas",
+                     "the ideal-gas density is not implemented yet; use constant");
+  return GasParams{.density_kg_m3 = gas.density_kg_m3,
+                   .viscosity_Pa_s = gas.viscosity_Pa_s,
+                   .outlet_pressure_Pa = gas.outlet_pressure_Pa,
+                   .background_velocity_m_s = gas.background_velocity_m_s,
+                   .spout_velocity_m_s = gas.spout_velocity_m_s,
+                   .ramp_time_s = gas.ramp_time_s,
+                   .convection = gas.convection,
+                   .walls = gas.walls,
+                   .pressure_tolerance = gas.pressure_tolerance,
+                   .pressure_max_iterations = gas.pressure_max_iterations,
+                   .gravity_m_s2 = gravity_m_s2};
+}
+
+GasSolver GasSolver::from_config(const config::JobConfig& job) {
+  if (!job.gas) throw InputError("/gas", "", "the scene has no gas phase");
+  return GasSolver(grid::StaggeredGrid(geometry::Vessel::from_config(job.vessel), job.gas->grid),
+                   GasParams::from_config(*job.gas, job.gravity_m_s2));
+}
+
+GasSolver::GasSolver(grid::StaggeredGrid grid, GasParams params)
+    : grid_(std::move(grid)), params_(std::move(params)) {
+  for (int a = 0; a < 2; ++a) collapsed_[a] = grid_.n(a) == 1;
+  outlet_ = !grid_.periodic(2);
+  u_ = ustar_ = coef_ = mflux_ = grid_.make_face_fields();
+  p_ = dp_ = div_ = residual_ = grid_.make_cell_field();
+  eps_o_ = eps_n_ = grid_.make_cell_field(1.0);
+  for (int d = 0; d < 3; ++d) {
+    const int nd = grid_.n(d);
+    if (grid_.periodic(d))
+      unknown_range_[d] = {0, nd - 1};
+    else if (collapsed_[d])
+      unknown_range_[d] = {1, 0};  // walls only
+    else
+      unknown_range_[d] = {1, d == 2 ? nd : nd - 1};  // the top face is the outlet
+  }
+  // Hydrostatic start: -grad p + rho g = 0 with p = p_out at the top.
+  const double h = grid_.size()[2];
+  for (int k = 0; k < grid_.n(2); ++k)
+    for (int j = 0; j < grid_.n(1); ++j)
+      for (int i = 0; i < grid_.n(0); ++i) {
+        const Vec3 r = grid_.cell_centre(i, j, k);
+        p_(i, j, k) =
+            params_.outlet_pressure_Pa +
+            (outlet_ ? -params_.density_kg_m3 * params_.gravity_m_s2.z() * (h - r.z()) : 0.0);
+      }
+  fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);
+  build_links();
+}
+
+void GasSolver::build_links() {
+  std::vector<std::pair<int, int>> links;
+  const auto& n = grid_.cells();
+  for (int d = 0; d < 3; ++d) {
+    if (n[d] == 1) continue;  // a collapsed or one-cell periodic axis couples nothing
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          std::array<int, 3> c = {i, j, k};
+          if (c[d] == n[d] - 1 && !grid_.periodic(d)) continue;
+          std::array<int, 3> nb = c;
+          nb[d] = wrap(c[d] + 1, n[d]);
+          std::array<int, 3> face = c;
+          face[d] = c[d] + 1;
+          if (face[d] == n[d] && grid_.periodic(d)) face[d] = 0;
+          links.emplace_back(grid_.cell_id(c[0], c[1], c[2]), grid_.cell_id(nb[0], nb[1], nb[2]));
+          link_faces_.push_back({d, u_[d].index(face)});
+        }
+  }
+  const int cells = grid_.cell_count();
+  link_coeff_.assign(links.size(), 0.0);
+  diag_.assign(static_cast<std::size_t>(cells), 0.0);
+  rhs_.assign(static_cast<std::size_t>(cells), 0.0);
+  x_.assign(static_cast<std::size_t>(cells), 0.0);
+  pressure_solver_.emplace(cells, std::move(links), !outlet_, params_.preconditioner,
+                           params_.pressure_tolerance, params_.pressure_max_iterations);
+}
+
+double GasSolver::inflow_velocity(int i, int j, double t) const {
+  const double ramp = params_.ramp_time_s > 0.0 ? std::min(1.0, t / params_.ramp_time_s) : 1.0;
+  const double f = grid_.spout_fraction(i, j);
+  return ramp * (f * params_.spout_velocity_m_s + (1.0 - f) * params_.background_velocity_m_s);
+}
+
+void GasSolver::fill_cell_ghosts(grid::Field& f) const {
+  for (int a = 0; a < 3; ++a) {
+    const Ghost g = (grid_.periodic(a) || collapsed_[a]) ? Ghost::wrap : Ghost::even;
+    fill_axis(f, a, g, g, false);
+  }
+}
+
+void GasSolver::fill_pressure_ghosts(grid::Field& f, double outlet_value) const {
+  fill_cell_ghosts(f);
+  if (!outlet_) return;
+  // Prescribed value at the top face: ghost = 2 p_out - interior mirror.
+  const auto& in = f.interior();
+  const int g = grid::Field::ghosts, nz = in[2];
+  for (int s = 1; s <= g; ++s)
+    for (int j = -g; j < in[1] + g; ++j)
+      for (int i = -g; i < in[0] + g; ++i)
+        f(i, j, nz - 1 + s) = 2.0 * outlet_value - f(i, j, nz - s);
+}
+
+void GasSolver::fill_velocity_ghosts(int d, grid::Field& f) const {
+  const bool no_slip = params_.walls == config::WallCondition::no_slip;
+  for (int a = 0; a < 3; ++a) {
+    Ghost lo, hi;
+    if (grid_.periodic(a) || (collapsed_[a] && a != d)) {
+      lo = hi = Ghost::wrap;
+    } else if (a == d) {
+      // Normal component: walls are odd about the wall face; inflow and outlet zero-gradient.
+      lo = a == 2 ? Ghost::copy : Ghost::odd;
+      hi = a == 2 ? Ghost::copy : Ghost::odd;
+    } else if (a == 2) {
+      lo = Ghost::odd;   // no tangential inflow
+      hi = Ghost::even;  // outlet: no shear
+    } else {
+      lo = hi = no_slip ? Ghost::odd : Ghost::even;
+    }
+    fill_axis(f, a, lo, hi, a == d);
+  }
+}
+
+void GasSolver::sync_periodic_faces(int d, grid::Field& f) const {
+  if (!grid_.periodic(d)) return;
+  const auto& in = f.interior();
+  std::array<int, 3> p{};
+  const int nd = grid_.n(d);
+  for (p[2] = 0; p[2] < in[2]; ++p[2])
+    for (p[1] = 0; p[1] < in[1]; ++p[1])
+      for (p[0] = 0; p[0] < in[0]; ++p[0]) {
+        if (p[d] != nd) continue;
+        std::array<int, 3> q = p;
+        q[d] = 0;
+        f[f.index(p)] = f[f.index(q)];
+      }
+}
+
+double GasSolver::face_eps(int d, const grid::Field& eps, std::size_t cell_right) const {
+  return 0.5 * (eps[cell_right] + eps[cell_right - static_cast<std::size_t>(eps.stride(d))]);
+}
+
+void GasSolver::set_boundary_faces(double t, const grid::Field& eps) {
+  for (int d = 0; d < 3; ++d) {
+    if (grid_.periodic(d)) continue;
+    grid::Field& u = ustar_[d];
+    const auto& in = u.interior();
+    const int nd = grid_.n(d);
+    std::array<int, 3> p{};
+    for (p[2] = 0; p[2] < in[2]; ++p[2])
+      for (p[1] = 0; p[1] < in[1]; ++p[1])
+        for (p[0] = 0; p[0] < in[0]; ++p[0]) {
+          if (p[d] == 0 && d == 2) {
+            // Inflow: the superficial velocity U gives eps_f w = U at the floor.
+            const double e = eps(p[0], p[1], 0);
+            u[u.index(p)] = inflow_velocity(p[0], p[1], t) / e;
+          } else if (p[d] == 0 || (p[d] == nd && d != 2) || collapsed_[d]) {
+            u[u.index(p)] = 0.0;
+          }
+        }
+  }
+}
+
+void GasSolver::continuity_residual(double dt, const grid::FaceFields& u, grid::Field& out) const {
+  const auto& n = grid_.cells();
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const std::size_t c = eps_n_.index(i, j, k);
+        double r = (eps_n_[c] - eps_o_[c]) / dt;
+        for (int d = 0; d < 3; ++d) {
+          const std::size_t f = u[d].index(i, j, k);
+          const std::size_t f1 = f + static_cast<std::size_t>(u[d].stride(d));
+          const std::size_t c1 = c + static_cast<std::size_t>(eps_n_.stride(d));
+          // Face eps: mean of the two cells; ghosts make boundary faces take the inner cell's.
+          const double e0 = face_eps(d, eps_n_, c), e1 = face_eps(d, eps_n_, c1);
+          r += (e1 * u[d][f1] - e0 * u[d][f]) / grid_.h(d);
+        }
+        out[c] = r;
+      }
+}
+
+double GasSolver::stable_dt(double cfl) const {
+  double dt = std::numeric_limits<double>::infinity();
+  double inv_h2 = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    if (!collapsed_[d] && grid_.n(d) > 1) inv_h2 += 1.0 / (grid_.h(d) * grid_.h(d));
+    double umax = 0.0;
+    for (double v : u_[d].data()) umax = std::max(umax, std::abs(v));
+    if (umax > 0.0) dt = std::min(dt, cfl * grid_.h(d) / umax);
+  }
+  // Explicit stress: rho dt mu sum 4/h^2 / rho <= 2 (with the cross terms of the full tensor, a
+  // factor 4/3 more than the Laplacian alone).
+  if (inv_h2 > 0.0 && params_.viscosity_Pa_s > 0.0)
+    dt = std::min(dt, 0.5 * params_.density_kg_m3 / (params_.viscosity_Pa_s * inv_h2 * 4.0 / 3.0));
+  return dt;
+}
+
+GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SPOUTDEM_ASSERT(dt > 0.0, "flow step must be positive");
+  GasStepStats st;
+  const auto& n = grid_.cells();
+  const double rho = params_.density_kg_m3, mu = params_.viscosity_Pa_s;
+  const bool tvd = params_.convection == config::ConvectionScheme::tvd;
+  const double t_new = time_s_ + dt;
+
+  // eps_f at both levels, with ghosts.
+  const auto copy_interior = [&](const grid::Field& src, grid::Field& dst) {
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) dst(i, j, k) = src(i, j, k);
+    fill_cell_ghosts(dst);
+  };
+  copy_interior(in.eps_old, eps_o_);
+  copy_interior(in.eps_new, eps_n_);
+  fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);  // p may have been set from outside
+
+  // Old velocities with ghosts; mass fluxes rho eps^n u^n on every face with both cells known.
+  for (int d = 0; d < 3; ++d) fill_velocity_ghosts(d, u_[d]);
+  for (int d = 0; d < 3; ++d) {
+    grid::Field& m = mflux_[d];
+    const auto& ext = m.interior();
+    const int g = grid::Field::ghosts;
+    std::array<int, 3> p{};
+    for (p[2] = -g; p[2] < ext[2] + g; ++p[2])
+      for (p[1] = -g; p[1] < ext[1] + g; ++p[1])
+        for (p[0] = -g; p[0] < ext[0] + g; ++p[0]) {
+          const std::size_t f = m.index(p);
+          if (p[d] < 1 - g || p[d] > n[d] + 1) {  // a cell of the pair lies outside
+            m[f] = 0.0;
+            continue;
+          }
+          m[f] = rho * face_eps(d, eps_o_, eps_o_.index(p)) * u_[d][f];
+        }
+  }
+  // Cell divergence of u^n (for the -(2/3) mu div u part of the stress), cells -1..n.
+  for (int k = -1; k <= n[2]; ++k)
+    for (int j = -1; j <= n[1]; ++j)
+      for (int i = -1; i <= n[0]; ++i) {
+        double dv = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          const std::size_t f = u_[d].index(i, j, k);
+          dv += (u_[d][f + static_cast<std::size_t>(u_[d].stride(d))] - u_[d][f]) / grid_.h(d);
+        }
+        div_(i, j, k) = dv;
+      }
+
+  // Momentum predictor u* on the unknown faces of each family.
+  for (int d = 0; d < 3; ++d) {
+    ustar_[d] = u_[d];
+    const grid::Field& u = u_[d];
+    grid::Field& us = ustar_[d];
+    grid::Field& cf = coef_[d];
+    const grid::Field& beta = in.beta[d];
+    const grid::Field& vp = in.particle_velocity[d];
+    const std::ptrdiff_t sd = u.stride(d);
+    const std::ptrdiff_t cd = eps_n_.stride(d);
+    const double hd = grid_.h(d);
+    const double gd = params_.gravity_m_s2[d];
+    const auto& ext = u.interior();
+    const auto [lo, hi] = unknown_range_[d];
+    std::array<int, 3> p{};
+    for (p[2] = 0; p[2] < ext[2]; ++p[2])
+      for (p[1] = 0; p[1] < ext[1]; ++p[1])
+        for (p[0] = 0; p[0] < ext[0]; ++p[0]) {
+          if (p[d] < lo || p[d] > hi) continue;
+          const std::size_t f = u.index(p);
+          const std::size_t cr = eps_n_.index(p), cl = cr - static_cast<std::size_t>(cd);
+          const double up = u[f];
+          // Along d: CV faces at the cell centres cl (west) and cr (east).
+          const double fe = 0.5 * (mflux_[d][f] + mflux_[d][f + sd]);
+          const double fw = 0.5 * (mflux_[d][f - sd] + mflux_[d][f]);
+          const double pe = face_value(fe, u[f - sd], up, u[f + sd], u[f + 2 * sd], tvd);
+          const double pw = face_value(fw, u[f - 2 * sd], u[f - sd], up, u[f + sd], tvd);
+          double conv = (fe * (pe - up) - fw * (pw - up)) / hd;
+          const double sig_e = mu * (2.0 * (u[f + sd] - up) / hd - (2.0 / 3.0) * div_[cr]);
+          const double sig_w = mu * (2.0 * (up - u[f - sd]) / hd - (2.0 / 3.0) * div_[cl]);
+          double visc = (eps_o_[cr] * sig_e - eps_o_[cl] * sig_w) / hd;
+          for (int t = 0; t < 3; ++t) {
+            if (t == d || collapsed_[t]) continue;
+            const grid::Field& ut = u_[t];
+            const grid::Field& mt = mflux_[t];
+            const std::ptrdiff_t sto = u.stride(t);
+            const std::ptrdiff_t tt = ut.stride(t), td = ut.stride(d);
+            const std::ptrdiff_t ct = eps_n_.stride(t);
+            const double ht = grid_.h(t);
+            const std::size_t b = ut.index(p);  // t-face at p[t], cell p[d] along d
+            const double fn = 0.5 * (mt[b + tt] + mt[b + tt - td]);
+            const double fs = 0.5 * (mt[b] + mt[b - td]);
+            const double pn = face_value(fn, u[f - sto], up, u[f + sto], u[f + 2 * sto], tvd);
+            const double ps = face_value(fs, u[f - 2 * sto], u[f - sto], up, u[f + sto], tvd);
+            conv += (fn * (pn - up) - fs * (ps - up)) / ht;
+            const double en = 0.25 * (eps_o_[cr] + eps_o_[cl] + eps_o_[cr + ct] + eps_o_[cl + ct]);
+            const double es = 0.25 * (eps_o_[cr] + eps_o_[cl] + eps_o_[cr - ct] + eps_o_[cl - ct]);
+            const double sig_n =
+                mu * ((u[f + sto] - up) / ht + (ut[b + tt] - ut[b + tt - td]) / hd);
+            const double sig_s = mu * ((up - u[f - sto]) / ht + (ut[b] - ut[b - td]) / hd);
+            visc += (en * sig_n - es * sig_s) / ht;
+          }
+          const double e = face_eps(d, eps_n_, cr);
+          const double a = rho * e / dt + beta[f];
+          const double grad_p = (p_[cr] - p_[cl]) / hd;
+          us[f] =
+              (rho * e * up / dt - conv + visc - e * grad_p + e * rho * gd + beta[f] * vp[f]) / a;
+          cf[f] = e / a;
+        }
+    sync_periodic_faces(d, us);
+  }
+  set_boundary_faces(t_new, eps_n_);
+
+  // Pressure correction: L p' = -R*, L = -div(eps coef grad), coef = eps/a.
+  continuity_residual(dt, ustar_, residual_);
+  {
+    double s2 = 0.0;
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const double r = residual_(i, j, k);
+          rhs_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] = -r;
+          s2 += r * r;
+        }
+    st.rms_predictor_imbalance_s = std::sqrt(s2 / grid_.cell_count());
+  }
+  // Link coefficients: eps_face * coef / h^2 (eps_face recomputed from the cell pair).
+  {
+    std::size_t l = 0;
+    for (int d = 0; d < 3; ++d) {
+      if (n[d] == 1) continue;
+      const double h2 = grid_.h(d) * grid_.h(d);
+      for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+          for (int i = 0; i < n[0]; ++i) {
+            std::array<int, 3> c = {i, j, k};
+            if (c[d] == n[d] - 1 && !grid_.periodic(d)) continue;
+            std::array<int, 3> fi = c;
+            fi[d] = c[d] + 1;
+            const std::size_t cr = eps_n_.index(fi);  // the cell right of the face (ghost if wrap)
+            const double e = face_eps(d, eps_n_, cr);
+            link_coeff_[l] = e * coef_[d][link_faces_[l].face] / h2;
+            ++l;
+          }
+    }
+  }
+  std::fill(diag_.begin(), diag_.end(), 0.0);
+  if (outlet_) {
+    const double hz = grid_.h(2);
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const std::size_t f = u_[2].index(i, j, n[2]);
+        const double e = eps_n_(i, j, n[2] - 1);
+        diag_[static_cast<std::size_t>(grid_.cell_id(i, j, n[2] - 1))] =
+            e * coef_[2][f] / (hz * 0.5 * hz);
+      }
+  }
+  std::fill(x_.begin(), x_.end(), 0.0);  // p' = 0: the old pressure is the initial guess
+  st.pressure = pressure_solver_->solve(link_coeff_, diag_, rhs_, x_);
+  if (!st.pressure.converged)
+    throw RuntimeError("gas: pressure solve did not converge in " +
+                       std::to_string(st.pressure.iterations) + " iterations (residual " +
+                       std::to_string(st.pressure.relative_residual) + ")");
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const double v = x_[static_cast<std::size_t>(grid_.cell_id(i, j, k))];
+        dp_(i, j, k) = v;
+        p_(i, j, k) += v;
+      }
+  fill_pressure_ghosts(dp_, 0.0);
+  fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);
+
+  // Velocity correction on the unknown faces.
+  for (int d = 0; d < 3; ++d) {
+    grid::Field& u = u_[d];
+    u = ustar_[d];
+    const std::ptrdiff_t cd = eps_n_.stride(d);
+    const auto& ext = u.interior();
+    const auto [lo, hi] = unknown_range_[d];
+    std::array<int, 3> p{};
+    for (p[2] = 0; p[2] < ext[2]; ++p[2])
+      for (p[1] = 0; p[1] < ext[1]; ++p[1])
+        for (p[0] = 0; p[0] < ext[0]; ++p[0]) {
+          if (p[d] < lo || p[d] > hi) continue;
+          const std::size_t f = u.index(p);
+          const std::size_t cr = dp_.index(p), cl = cr - static_cast<std::size_t>(cd);
+          u[f] -= coef_[d][f] * (dp_[cr] - dp_[cl]) / grid_.h(d);
+        }
+    sync_periodic_faces(d, u);
+    fill_velocity_ghosts(d, u);
+  }
+
+  // Diagnostics.
+  continuity_residual(dt, u_, residual_);
+  double s2 = 0.0, vol_rate = 0.0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const double r = residual_(i, j, k);
+        st.max_cell_imbalance_s = std::max(st.max_cell_imbalance_s, std::abs(r));
+        s2 += r * r;
+        vol_rate += (eps_n_(i, j, k) - eps_o_(i, j, k)) / dt;
+      }
+  st.rms_cell_imbalance_s = std::sqrt(s2 / grid_.cell_count());
+  const double vc = grid_.cell_volume();
+  st.storage_kg_s = rho * vol_rate * vc;
+  if (outlet_) {
+    const double area = grid_.h(0) * grid_.h(1);
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        st.inflow_kg_s += rho * eps_n_(i, j, 0) * u_[2](i, j, 0) * area;
+        st.outflow_kg_s += rho * eps_n_(i, j, n[2] - 1) * u_[2](i, j, n[2]) * area;
+      }
+  }
+  st.global_imbalance_kg_s = st.storage_kg_s + st.outflow_kg_s - st.inflow_kg_s;
+  for (int d = 0; d < 3; ++d) {
+    double umax = 0.0;
+    for (double v : u_[d].data()) umax = std::max(umax, std::abs(v));
+    st.max_cfl = std::max(st.max_cfl, umax * dt / grid_.h(d));
+  }
+  time_s_ = t_new;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return st;
+}
+
+}  // namespace spoutdem::gas

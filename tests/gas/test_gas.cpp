@@ -1,0 +1,170 @@
+// Verification of the gas solver (issue 4): plane Poiseuille flow against its parabola, mass
+// conservation per cell and globally to the pressure-solver tolerance (also with a moving eps_f
+// field), and the pressure drop of a frozen porous bed against -dp/dz = beta U / eps_f^2.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "spoutdem/core/error.hpp"
+#include "spoutdem/gas/gas_solver.hpp"
+#include "spoutdem/geometry/vessel.hpp"
+
+using namespace spoutdem;
+using namespace spoutdem::gas;
+using grid::FaceFields;
+using grid::Field;
+using grid::GridSpec;
+using grid::StaggeredGrid;
+
+namespace {
+
+/// The particle side of a step with no particles: eps_f = 1, beta = 0, v_p = 0.
+struct Phase {
+  Field eps_old, eps_new;
+  FaceFields beta, vp;
+  explicit Phase(const StaggeredGrid& g, double eps = 1.0, double b = 0.0)
+      : eps_old(g.make_cell_field(eps)),
+        eps_new(g.make_cell_field(eps)),
+        beta(g.make_face_fields(b)),
+        vp(g.make_face_fields(0.0)) {}
+  GasStepInput input() const {
+    return {.eps_old = eps_old, .eps_new = eps_new, .beta = beta, .particle_velocity = vp};
+  }
+};
+
+/// Koch & Hill (2001) drag coefficient, DESIGN.md §1.3 (corrected form), kg/(m^3 s).
+double koch_hill_beta(double eps_f, double rho, double mu, double d, double slip) {
+  const double ep = 1.0 - eps_f;
+  const double f0 =
+      ep < 0.4 ? (1 + 3 * std::sqrt(ep / 2) + 135.0 / 64 * ep * std::log(ep) + 16.14 * ep) /
+                     (1 + 0.681 * ep - 8.48 * ep * ep + 8.16 * ep * ep * ep)
+               : 10 * ep / (eps_f * eps_f * eps_f);
+  const double f3 = 0.0673 + 0.212 * ep + 0.0232 / std::pow(eps_f, 5);
+  const double re = eps_f * rho * slip * d / mu;
+  return 18 * mu * eps_f * eps_f * ep / (d * d) * (f0 + 0.5 * f3 * re);
+}
+
+}  // namespace
+
+// Plane Poiseuille flow driven by gravity between no-slip walls at x = 0 and x = L, periodic in
+// z (the flow direction), one cell in y (a 2-D run). Steady state of rho dw/dt = mu w'' + rho g:
+//   w(x) = (rho g / (2 mu)) x (L - x)   (g = -9.81: downward flow).
+// 20 cells across, run to t = 1.5 L^2/nu (slowest mode decayed by exp(-pi^2 1.5) = 4e-7).
+// The MAC scheme is exact for a parabola in the interior; the wall ghost (odd reflection) has an
+// O(h^2) error, measured 0.25 % of w_max at 20 cells (1/nx^2): tolerance 1 % as the issue asks.
+TEST(GasVerification, PlanePoiseuilleWithinOnePercent) {
+  const double L = 0.01, rho = 1.0, mu = 1e-3, g = -9.81;
+  const int nx = 20;
+  const StaggeredGrid grid(GridSpec{.cells = {nx, 1, 4},
+                                    .size_m = Vec3(L, L / nx, 4 * L / nx),
+                                    .periodic = {false, false, true}});
+  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
+                                   .viscosity_Pa_s = mu,
+                                   .convection = config::ConvectionScheme::tvd,
+                                   .gravity_m_s2 = Vec3(0, 0, g)});
+  const Phase phase(grid);
+  const double dt = 0.9 * solver.stable_dt(0.5);
+  const double t_end = 1.5 * L * L / (mu / rho);
+  while (solver.time() < t_end) solver.step(dt, phase.input());
+  const double wmax = std::abs(rho * g / (8 * mu) * L * L);
+  double err = 0.0;
+  for (int k = 0; k < 4; ++k)
+    for (int i = 0; i < nx; ++i) {
+      const double x = (i + 0.5) * L / nx;
+      const double exact = rho * g / (2 * mu) * x * (L - x);
+      err = std::max(err, std::abs(solver.velocity(2)(i, 0, k) - exact) / wmax);
+      EXPECT_NEAR(solver.velocity(0)(i, 0, k), 0.0, 1e-12 * wmax);
+    }
+  RecordProperty("max_error_fraction", std::to_string(err));
+  std::printf("Poiseuille: max |w - w_exact| / w_max = %.3e at %d cells\n", err, nx);
+  EXPECT_LT(err, 0.01);
+}
+
+// Frozen porous column: eps_f = 0.4 everywhere, a uniform Koch-Hill beta for 2.5 mm spheres at
+// the slip of the expected solution, v_p = 0, no gravity, inflow U = 1 m/s superficial. In the
+// steady, uniform state u = U/eps_f (continuity), convection and stress vanish and the momentum
+// equation 0 = -eps_f dp/dz - beta (u - 0) gives -dp/dz = beta u / eps_f = beta U / eps_f^2
+// (DESIGN.md §6 "packed bed"). The discrete balance has the same form, so the match is to the
+// pressure-solver tolerance; 1 % is the issue's acceptance bound.
+TEST(GasVerification, FrozenPorousBedPressureDrop) {
+  const double eps = 0.4, rho = 1.2, mu = 1.8e-5, d = 2.5e-3, U = 1.0;
+  const int nz = 40;
+  const StaggeredGrid grid(GridSpec{
+      .cells = {2, 2, nz}, .size_m = Vec3(0.01, 0.01, 0.2), .periodic = {true, true, false}});
+  const double beta = koch_hill_beta(eps, rho, mu, d, U / eps);
+  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
+                                   .viscosity_Pa_s = mu,
+                                   .outlet_pressure_Pa = 1e5,
+                                   .background_velocity_m_s = U,
+                                   .gravity_m_s2 = Vec3::Zero()});
+  const Phase phase(grid, eps, beta);
+  for (int s = 0; s < 200; ++s) solver.step(1e-4, phase.input());
+  const double expected = beta * U / (eps * eps);
+  const double z0 = grid.cell_centre(0, 0, 5).z(), z1 = grid.cell_centre(0, 0, nz - 5).z();
+  const double measured =
+      -(solver.pressure()(0, 0, nz - 5) - solver.pressure()(0, 0, 5)) / (z1 - z0);
+  std::printf("porous bed: beta = %.1f kg/(m^3 s), -dp/dz = %.2f Pa/m, beta U/eps^2 = %.2f Pa/m\n",
+              beta, measured, expected);
+  EXPECT_NEAR(measured / expected, 1.0, 0.01);
+  EXPECT_NEAR(solver.velocity(2)(1, 1, nz / 2), U / eps, 1e-6 * U / eps);
+  // The outlet pressure closes the profile: p at the top face is p_out.
+  const double p_top = solver.pressure()(0, 0, nz - 1) - 0.5 * grid.h(2) * measured;
+  EXPECT_NEAR(p_top, 1e5, 1e-6 * expected * 0.2);
+}
+
+// A bubble of solids (eps_f down to 0.6) rising through a 2-D column with a spout jet and
+// background inflow. Every step the continuity residual d(eps)/dt + div(eps u) of each cell must
+// be the pressure solver's residual: |R|_2 <= tol |R*|_2 (R* before the projection), and the gas
+// mass balance storage + out - in must close to the same tolerance.
+TEST(GasVerification, MassConservedWithMovingVoidFraction) {
+  config::VesselConfig vc{
+      .width_m = 0.06,
+      .depth_m = 0.005,
+      .height_m = 0.12,
+      .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.005, .center_x_m = 0.03}};
+  const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{12, 1, 24});
+  const double tol = 1e-10;
+  GasSolver solver(grid, GasParams{.background_velocity_m_s = 0.5,
+                                   .spout_velocity_m_s = 5.0,
+                                   .pressure_tolerance = tol});
+  Phase phase(grid, 1.0, 50.0);
+  const auto eps_at = [&](double t, int i, int k) {
+    const Vec3 r = grid.cell_centre(i, 0, k);
+    const double zc = 0.03 + 0.5 * t, dx = r.x() - 0.03, dz = r.z() - zc;
+    return 1.0 - 0.4 * std::exp(-(dx * dx + dz * dz) / (0.012 * 0.012));
+  };
+  const double dt = 2e-4;
+  double mass = 0.0, inflow = 0.0, outflow = 0.0;
+  for (int k = 0; k < 24; ++k)
+    for (int i = 0; i < 12; ++i) phase.eps_new(i, 0, k) = eps_at(0.0, i, k);
+  for (int k = 0; k < 24; ++k)
+    for (int i = 0; i < 12; ++i) mass += eps_at(0.0, i, k);
+  const double mass0 = mass * 1.2 * grid.cell_volume();
+  for (int s = 0; s < 100; ++s) {
+    phase.eps_old = phase.eps_new;
+    for (int k = 0; k < 24; ++k)
+      for (int i = 0; i < 12; ++i) phase.eps_new(i, 0, k) = eps_at((s + 1) * dt, i, k);
+    const GasStepStats st = solver.step(dt, phase.input());
+    ASSERT_TRUE(st.pressure.converged);
+    ASSERT_LE(st.rms_cell_imbalance_s, 1.01 * tol * st.rms_predictor_imbalance_s + 1e-300)
+        << "step " << s;
+    EXPECT_LE(std::abs(st.global_imbalance_kg_s), 1e-8 * st.inflow_kg_s) << "step " << s;
+    inflow += st.inflow_kg_s * dt;
+    outflow += st.outflow_kg_s * dt;
+  }
+  double mass1 = 0.0;
+  for (int k = 0; k < 24; ++k)
+    for (int i = 0; i < 12; ++i) mass1 += eps_at(100 * dt, i, k);
+  mass1 *= 1.2 * grid.cell_volume();
+  // The slot carries u_sp over its area, the rest u_bg: 0.01 * 5 + 0.05 * 0.5 m^2/s per depth.
+  EXPECT_NEAR(inflow / (100 * dt), 1.2 * 0.005 * (0.01 * 5.0 + 0.05 * 0.5), 1e-12);
+  EXPECT_NEAR(mass1 - mass0, inflow - outflow, 1e-8 * inflow);
+  EXPECT_LT(solver.stable_dt(0.5), 1.0);
+}
+
+TEST(GasSolver, RefusesIdealGasForNow) {
+  config::GasConfig gas;
+  gas.density_model = config::DensityModel::ideal_gas;
+  EXPECT_THROW(GasParams::from_config(gas, Vec3::Zero()), InputError);
+}
