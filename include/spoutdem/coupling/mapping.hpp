@@ -1,0 +1,81 @@
+// Particle–grid mapping (DESIGN.md §1.5): one kernel D maps particle volume to the solid fraction
+// at cell centres and particle reaction forces to each staggered face family, and the same weights
+// interpolate gas velocity (and any face or cell field) back to the particle, so the momentum a
+// particle receives is exactly the momentum taken from the gas. Every kernel is a partition of
+// unity over the nodes of its family that carry unknowns, walls included:
+//
+//   the particle is smeared over an axis-aligned box of side s centred on it (per axis an
+//   interval [x − s/2, x + s/2]); a node's weight is the overlap of that box with the node's
+//   control box, divided by s³. Control boxes tile the domain exactly: cells are their own; a
+//   face's box spans half a cell on each side, the two faces on a wall have no unknown and their
+//   half cells are merged into the neighbouring interior face. The part of the box beyond a wall
+//   is folded back inside (mirror), so nothing is lost; on a periodic axis it wraps.
+//
+// Kernels (config::MappingKernel): trilinear, s = h per axis (the box overlap of a cell-sized
+// cube is exactly the trilinear "cloud-in-cell" tent); cube, s = the particle's volume-equivalent
+// edge (π/6)^(1/3) d_p (the particle's own overlap with the cells, sharp when d_p < h); smooth,
+// s = 3 h (a wide trapezoid spreading over 3–4 nodes per axis, for cells not much larger than the
+// particles). A collapsed axis (one cell) has a single node of weight 1 and no normal faces.
+// Lengths in m.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "spoutdem/config/job_config.hpp"
+#include "spoutdem/core/vec3.hpp"
+#include "spoutdem/grid/field.hpp"
+#include "spoutdem/grid/staggered_grid.hpp"
+#include "spoutdem/particles/particle_store.hpp"
+
+namespace spoutdem::coupling {
+
+/// The nodes and weights of one particle for one family: per axis up to kMax nodes.
+struct Stencil {
+  static constexpr int kMax = 8;
+  std::array<int, 3> count = {0, 0, 0};
+  std::array<std::array<int, kMax>, 3> node{};
+  std::array<std::array<double, kMax>, 3> weight{};
+
+  /// Calls f(i, j, k, w) for every node with a nonzero weight.
+  template <class F>
+  void for_each(F&& f) const {
+    for (int c = 0; c < count[2]; ++c)
+      for (int b = 0; b < count[1]; ++b)
+        for (int a = 0; a < count[0]; ++a)
+          f(node[0][a], node[1][b], node[2][c], weight[0][a] * weight[1][b] * weight[2][c]);
+  }
+};
+
+class Mapper {
+ public:
+  Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel);
+
+  /// family −1: cell centres; 0, 1, 2: the faces normal to that axis. The face family normal to a
+  /// collapsed axis has no unknowns: its stencil is empty.
+  Stencil stencil(int family, const Vec3& x, double d_p) const;
+
+  /// Solid volume fraction ε_p at cell centres (Σ V_p D / V_cell), written into eps_p.
+  void solid_fraction(const particles::ParticleStore& p, grid::Field& eps_p) const;
+
+  /// Adds value × weight to every node of the family (spreads a particle quantity; divide by the
+  /// cell volume for a density). Keeps a periodic family's duplicate face in step.
+  void spread(int family, const Vec3& x, double d_p, double value, grid::Field& f) const;
+  /// Σ weight × f over the nodes (interpolation with the same weights).
+  double gather(int family, const Vec3& x, double d_p, const grid::Field& f) const;
+  /// The gas velocity at a particle: each component gathered from its face family.
+  Vec3 velocity(const grid::FaceFields& u, const Vec3& x, double d_p) const;
+
+ private:
+  void axis_weights(int family, int axis, double x, double d_p, Stencil& s) const;
+  double box_side(int axis, double d_p) const;
+
+  const grid::StaggeredGrid& grid_;
+  config::MappingKernel kernel_;
+};
+
+/// Gas volume fraction ε_f = 1 − ε_p clipped below at min_eps_f; returns how many cells were
+/// clipped (a diagnostic: the particles are packed denser than the floor allows there).
+std::int64_t void_fraction(const grid::Field& eps_p, double min_eps_f, grid::Field& eps_f);
+
+}  // namespace spoutdem::coupling

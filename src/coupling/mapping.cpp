@@ -1,0 +1,182 @@
+#include "spoutdem/coupling/mapping.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "spoutdem/core/error.hpp"
+
+namespace spoutdem::coupling {
+namespace {
+
+/// Adds weight w to node k of one axis of s (merging a node already listed).
+void add(Stencil& s, int axis, int k, double w) {
+  if (!(w > 0.0)) return;
+  int& n = s.count[axis];
+  for (int m = 0; m < n; ++m) {
+    if (s.node[axis][m] == k) {
+      s.weight[axis][m] += w;
+      return;
+    }
+  }
+  if (n == Stencil::kMax)
+    throw RuntimeError("mapping: a particle covers more than " + std::to_string(Stencil::kMax) +
+                       " grid nodes along one axis; use a finer kernel or coarser cells");
+  s.node[axis][n] = k;
+  s.weight[axis][n] = w;
+  ++n;
+}
+
+/// Overlaps of the piece [p, q] ⊂ [0, L] with control intervals [k h, (k + 1) h], k = 0..m−1,
+/// added to nodes k + shift (mod m if wrap).
+void overlap_cells(Stencil& s, int axis, double p, double q, double h, int m, int shift,
+                   bool wrap) {
+  if (!(q > p)) return;
+  const int k0 = std::clamp(static_cast<int>(std::floor(p / h)), 0, m - 1);
+  const int k1 = std::clamp(static_cast<int>(std::floor(q / h)), 0, m - 1);
+  for (int k = k0; k <= k1; ++k) {
+    const double lo = k * h, hi = k == m - 1 ? m * h : (k + 1) * h;
+    const double w = std::min(q, hi) - std::max(p, lo);
+    int node = k + shift;
+    if (wrap) node = ((node % m) + m) % m;
+    add(s, axis, node, w);
+  }
+}
+
+}  // namespace
+
+Mapper::Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel)
+    : grid_(grid), kernel_(kernel) {}
+
+double Mapper::box_side(int axis, double d_p) const {
+  const double h = grid_.h(axis);
+  double s = h;
+  switch (kernel_) {
+    case config::MappingKernel::trilinear:
+      s = h;
+      break;
+    case config::MappingKernel::cube:
+      s = std::cbrt(std::numbers::pi / 6.0) * d_p;
+      break;
+    case config::MappingKernel::smooth:
+      s = 3.0 * h;
+      break;
+  }
+  return std::min(s, grid_.n(axis) * h);  // at most the whole axis: one fold at each wall
+}
+
+void Mapper::axis_weights(int family, int axis, double x, double d_p, Stencil& st) const {
+  const int n = grid_.n(axis);
+  const double h = grid_.h(axis);
+  const double length = n * h;
+  const bool normal = family == axis;
+  if (grid_.collapsed(axis)) {
+    if (!normal) add(st, axis, 0, 1.0);
+    return;  // the faces normal to a collapsed axis carry no unknown
+  }
+  const double side = box_side(axis, d_p);
+  const double a = x - 0.5 * side, b = x + 0.5 * side;
+  if (grid_.periodic(axis)) {
+    // Normal faces: face k's control interval is [(k − ½) h, (k + ½) h]; shifting by h/2 makes it
+    // [k h, (k + 1) h] like a cell's. Split the wrapped interval at multiples of L.
+    const double off = normal ? 0.5 * h : 0.0;
+    double p = a + off, q = b + off;
+    const double base = length * std::floor(p / length);
+    p -= base;
+    q -= base;
+    overlap_cells(st, axis, p, std::min(q, length), h, n, 0, true);
+    if (q > length) overlap_cells(st, axis, 0.0, q - length, h, n, 0, true);
+  } else {
+    // Pieces inside [0, L]: the box itself and its parts beyond a wall folded back (mirror).
+    const double pieces[3][2] = {{std::max(a, 0.0), std::min(b, length)},
+                                 {0.0, a < 0.0 ? std::min(-a, length) : 0.0},
+                                 {b > length ? std::max(2.0 * length - b, 0.0) : length, length}};
+    for (const auto& pc : pieces) {
+      if (!(pc[1] > pc[0])) continue;
+      if (!normal) {
+        overlap_cells(st, axis, pc[0], pc[1], h, n, 0, false);
+      } else if (n == 2) {
+        add(st, axis, 1, pc[1] - pc[0]);  // the one interior face owns the whole axis
+      } else {
+        // Interior faces 1..n−1; face k owns [(k − ½) h, (k + ½) h], the end faces also the half
+        // cell next to the wall: shifted by h/2 these are cells 0..n−1 with cells 0 and n−1
+        // merged into their neighbours (faces 1 and n−1).
+        Stencil tmp;
+        overlap_cells(tmp, axis, pc[0] + 0.5 * h, std::min(pc[1] + 0.5 * h, length + 0.5 * h), h,
+                      n + 1, 0, false);
+        for (int m = 0; m < tmp.count[axis]; ++m)
+          add(st, axis, std::clamp(tmp.node[axis][m], 1, n - 1), tmp.weight[axis][m]);
+      }
+    }
+  }
+  for (int m = 0; m < st.count[axis]; ++m) st.weight[axis][m] /= side;
+}
+
+Stencil Mapper::stencil(int family, const Vec3& x, double d_p) const {
+  SPOUTDEM_ASSERT(family >= -1 && family <= 2, "mapping family out of range");
+  Stencil s;
+  for (int axis = 0; axis < 3; ++axis) {
+    axis_weights(family, axis, x[axis], d_p, s);
+    if (s.count[axis] == 0) {
+      s.count = {0, 0, 0};
+      return s;
+    }
+  }
+  return s;
+}
+
+void Mapper::solid_fraction(const particles::ParticleStore& p, grid::Field& eps_p) const {
+  eps_p.fill(0.0);
+  const double inv_cell = 1.0 / grid_.cell_volume();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double d = p.diameter[i];
+    const double vp = std::numbers::pi / 6.0 * d * d * d;
+    stencil(-1, p.position[i], d).for_each([&](int a, int b, int c, double w) {
+      eps_p(a, b, c) += vp * w * inv_cell;
+    });
+  }
+}
+
+void Mapper::spread(int family, const Vec3& x, double d_p, double value, grid::Field& f) const {
+  const bool dup = family >= 0 && grid_.periodic(family);
+  const int last = family >= 0 ? grid_.n(family) : 0;
+  stencil(family, x, d_p).for_each([&](int a, int b, int c, double w) {
+    f(a, b, c) += value * w;
+    if (dup) {
+      std::array<int, 3> k = {a, b, c};
+      if (k[family] == 0) {
+        k[family] = last;
+        f(k[0], k[1], k[2]) += value * w;  // the periodic duplicate of face 0
+      }
+    }
+  });
+}
+
+double Mapper::gather(int family, const Vec3& x, double d_p, const grid::Field& f) const {
+  double sum = 0.0;
+  stencil(family, x, d_p).for_each([&](int a, int b, int c, double w) { sum += w * f(a, b, c); });
+  return sum;
+}
+
+Vec3 Mapper::velocity(const grid::FaceFields& u, const Vec3& x, double d_p) const {
+  return Vec3(gather(0, x, d_p, u[0]), gather(1, x, d_p, u[1]), gather(2, x, d_p, u[2]));
+}
+
+std::int64_t void_fraction(const grid::Field& eps_p, double min_eps_f, grid::Field& eps_f) {
+  std::int64_t clipped = 0;
+  const auto& n = eps_p.interior();
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        double e = 1.0 - eps_p(i, j, k);
+        if (e < min_eps_f) {
+          e = min_eps_f;
+          ++clipped;
+        }
+        eps_f(i, j, k) = e;
+      }
+  return clipped;
+}
+
+}  // namespace spoutdem::coupling

@@ -1,0 +1,159 @@
+// Particle–grid mapping: every kernel is a partition of unity over the nodes with unknowns of
+// every family, at walls, on periodic and collapsed axes (so mapped volume and spread forces are
+// conserved to round-off and the momentum a particle gets equals what the gas gives); the
+// trilinear kernel interpolates linear fields exactly away from walls; the void fraction is
+// clipped at its floor and the clipped cells are counted.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "spoutdem/core/rng.hpp"
+#include "spoutdem/coupling/mapping.hpp"
+
+using namespace spoutdem;
+using config::MappingKernel;
+
+namespace {
+
+grid::StaggeredGrid make_grid(std::array<bool, 3> periodic, std::array<int, 3> cells = {6, 5, 7}) {
+  grid::GridSpec spec;
+  spec.cells = cells;
+  spec.size_m = Vec3(0.06, 0.04, 0.09);
+  spec.periodic = periodic;
+  return grid::StaggeredGrid(spec);
+}
+
+constexpr MappingKernel kKernels[] = {MappingKernel::trilinear, MappingKernel::cube,
+                                      MappingKernel::smooth};
+
+/// Positions covering the interior and the first and last half cell next to every boundary.
+Vec3 random_position(const grid::StaggeredGrid& g, std::uint64_t k) {
+  CounterRng r(5, RngStream::test, k);
+  Vec3 x;
+  for (int a = 0; a < 3; ++a) {
+    const double u = r.uniform();
+    x[a] = u < 0.2   ? 0.5 * g.h(a) * r.uniform()
+           : u < 0.4 ? g.size()[a] - 0.5 * g.h(a) * r.uniform()
+                     : g.size()[a] * r.uniform();
+  }
+  return x;
+}
+
+void expect_partition_of_unity(const grid::StaggeredGrid& g) {
+  for (MappingKernel kernel : kKernels) {
+    const coupling::Mapper m(g, kernel);
+    for (std::uint64_t k = 0; k < 2000; ++k) {
+      const Vec3 x = random_position(g, k);
+      const double d = 0.002 + 0.01 * static_cast<double>(k % 7) / 7.0;
+      for (int family = -1; family < 3; ++family) {
+        if (family >= 0 && g.collapsed(family)) {
+          EXPECT_EQ(m.stencil(family, x, d).count[0], 0);
+          continue;
+        }
+        double sum = 0.0;
+        m.stencil(family, x, d).for_each([&](int i, int j, int l, double w) {
+          EXPECT_GE(w, 0.0);
+          const std::array<int, 3> ijk = {i, j, l};
+          for (int a = 0; a < 3; ++a) {
+            const int lo = (a == family && !g.periodic(a)) ? 1 : 0;
+            const int hi = g.n(a) - 1;
+            EXPECT_GE(ijk[a], lo) << "a node without an unknown, axis " << a;
+            EXPECT_LE(ijk[a], hi);
+          }
+          sum += w;
+        });
+        EXPECT_NEAR(sum, 1.0, 1e-13) << "kernel " << static_cast<int>(kernel) << " family "
+                                     << family << " at " << x.transpose();
+      }
+    }
+  }
+}
+
+}  // namespace
+
+TEST(Mapping, PartitionOfUnityInAClosedBox) {
+  expect_partition_of_unity(make_grid({false, false, false}));
+}
+TEST(Mapping, PartitionOfUnityPeriodic) {
+  expect_partition_of_unity(make_grid({true, true, false}));
+}
+TEST(Mapping, PartitionOfUnityTwoDimensional) {
+  expect_partition_of_unity(make_grid({false, false, false}, {8, 1, 10}));
+}
+
+TEST(Mapping, SolidVolumeIsConserved) {
+  // Σ_cells ε_p V_cell = Σ V_p to round-off, particles touching walls included.
+  for (auto periodic :
+       {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, true}}) {
+    const grid::StaggeredGrid g = make_grid(periodic);
+    particles::ParticleStore p;
+    p.resize(500);
+    double total = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      p.position[i] = random_position(g, 10000 + i);
+      p.diameter[i] = 0.003;
+      total += std::numbers::pi / 6.0 * std::pow(p.diameter[i], 3);
+    }
+    for (MappingKernel kernel : kKernels) {
+      grid::Field eps = g.make_cell_field();
+      coupling::Mapper(g, kernel).solid_fraction(p, eps);
+      double mapped = 0.0;
+      for (int k = 0; k < g.n(2); ++k)
+        for (int j = 0; j < g.n(1); ++j)
+          for (int i = 0; i < g.n(0); ++i) mapped += eps(i, j, k) * g.cell_volume();
+      EXPECT_NEAR(mapped, total, 1e-12 * total);
+    }
+  }
+}
+
+TEST(Mapping, SpreadThenGatherIsTheSameWeights) {
+  // A force spread to the faces sums to the force (exact exchange), and gathering a uniform
+  // field returns it: the same weights both ways.
+  const grid::StaggeredGrid g = make_grid({true, false, false});
+  const coupling::Mapper m(g, MappingKernel::smooth);
+  for (int family = 0; family < 3; ++family) {
+    grid::Field f = g.make_face_field(family);
+    const Vec3 x = random_position(g, 77 + static_cast<std::uint64_t>(family));
+    m.spread(family, x, 0.003, 2.5, f);
+    double sum = 0.0;
+    const auto e = g.face_extent(family);
+    for (int k = 0; k < e[2]; ++k)
+      for (int j = 0; j < e[1]; ++j)
+        for (int i = 0; i < e[0]; ++i) {
+          const std::array<int, 3> ijk = {i, j, k};
+          if (g.periodic(family) && ijk[family] == g.n(family)) continue;  // duplicate of face 0
+          sum += f(i, j, k);
+        }
+    EXPECT_NEAR(sum, 2.5, 1e-13);
+    grid::Field one = g.make_face_field(family, 1.0);
+    EXPECT_NEAR(m.gather(family, x, 0.003, one), 1.0, 1e-13);
+  }
+}
+
+TEST(Mapping, TrilinearInterpolatesLinearFieldsExactlyInside) {
+  const grid::StaggeredGrid g = make_grid({false, false, false});
+  const coupling::Mapper m(g, MappingKernel::trilinear);
+  grid::Field f = g.make_cell_field();
+  auto linear = [](const Vec3& x) { return 1.0 + 3.0 * x.x() - 2.0 * x.y() + 5.0 * x.z(); };
+  for (int k = 0; k < g.n(2); ++k)
+    for (int j = 0; j < g.n(1); ++j)
+      for (int i = 0; i < g.n(0); ++i) f(i, j, k) = linear(g.cell_centre(i, j, k));
+  for (std::uint64_t s = 0; s < 200; ++s) {
+    CounterRng r(9, RngStream::test, s);
+    Vec3 x;
+    for (int a = 0; a < 3; ++a)
+      x[a] = g.h(a) * (0.5 + (g.n(a) - 1) * r.uniform());  // between centres
+    EXPECT_NEAR(m.gather(-1, x, 0.002, f), linear(x), 1e-12);
+  }
+}
+
+TEST(Mapping, VoidFractionIsClippedAndCounted) {
+  const grid::StaggeredGrid g = make_grid({false, false, false}, {2, 2, 2});
+  grid::Field eps_p = g.make_cell_field(0.2), eps_f = g.make_cell_field();
+  eps_p(1, 1, 1) = 0.75;
+  eps_p(0, 1, 0) = 0.71;
+  EXPECT_EQ(coupling::void_fraction(eps_p, 0.3, eps_f), 2);
+  EXPECT_DOUBLE_EQ(eps_f(1, 1, 1), 0.3);
+  EXPECT_DOUBLE_EQ(eps_f(0, 0, 0), 0.8);
+}
