@@ -1,3 +1,3 @@
 spoutdem_module(coupling
-  SOURCES mapping.cpp
-  DEPS spoutdem::grid spoutdem::particles spoutdem::config spoutdem::core)
+  SOURCES mapping.cpp exchange.cpp
+  DEPS spoutdem::grid spoutdem::closures spoutdem::particles spoutdem::config spoutdem::core)

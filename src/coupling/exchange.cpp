@@ -1,0 +1,142 @@
+#include "spoutdem/coupling/exchange.hpp"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "spoutdem/closures/drag.hpp"
+#include "spoutdem/core/error.hpp"
+
+namespace spoutdem::coupling {
+namespace {
+
+/// The faces of family d that carry an unknown, as (i, j, k) ranges.
+template <class F>
+void for_each_unknown_face(const grid::StaggeredGrid& g, int d, F&& f) {
+  if (g.collapsed(d)) return;
+  const auto e = g.face_extent(d);
+  std::array<int, 3> lo = {0, 0, 0}, hi = {e[0], e[1], e[2]};
+  if (g.periodic(d)) {
+    hi[d] = g.n(d);  // face n duplicates face 0
+  } else {
+    lo[d] = 1;
+    hi[d] = g.n(d);  // faces 1..n−1
+  }
+  for (int k = lo[2]; k < hi[2]; ++k)
+    for (int j = lo[1]; j < hi[1]; ++j)
+      for (int i = lo[0]; i < hi[0]; ++i) f(i, j, k);
+}
+
+}  // namespace
+
+Exchange::Exchange(const grid::StaggeredGrid& grid, const Mapper& mapper, GasProperties gas)
+    : grid_(grid), mapper_(mapper), gas_(gas) {}
+
+ExchangePlan Exchange::prepare(const particles::ParticleStore& p, const grid::Field& eps_f,
+                               const grid::FaceFields& u, const std::vector<Vec3>& accel, double dt,
+                               grid::FaceFields& beta, grid::FaceFields& particle_velocity) const {
+  SPOUTDEM_ASSERT(accel.size() == p.size(), "one acceleration per particle");
+  if (!(dt > 0.0)) throw InputError("exchange", std::to_string(dt), "flow step must be positive");
+  ExchangePlan plan;
+  plan.dt_s = dt;
+  plan.tau_s.resize(p.size());
+  plan.one_minus_e.resize(p.size());
+  plan.accel_m_s2 = accel;
+  grid::FaceFields momentum;
+  for (int d = 0; d < 3; ++d) {
+    beta[d] = grid_.make_face_field(d);
+    momentum[d] = grid_.make_face_field(d);
+    particle_velocity[d] = grid_.make_face_field(d);
+  }
+  const double inv_cell = 1.0 / grid_.cell_volume();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3& x = p.position[i];
+    const double d_p = p.diameter[i];
+    const double ef = mapper_.gather(-1, x, d_p, eps_f);
+    const Vec3 slip = mapper_.velocity(u, x, d_p) - p.velocity[i];
+    const closures::DragState s{.eps_f = ef,
+                                .d_p = d_p,
+                                .slip = slip.norm(),
+                                .rho_f = gas_.density_kg_m3,
+                                .mu_f = gas_.viscosity_Pa_s};
+    const double k = closures::particle_drag_coefficient(gas_.drag, s);
+    const double m = p.mass[i];
+    const double tau = k > 0.0 ? m / k : std::numeric_limits<double>::infinity();
+    const double x_rel = dt / tau;
+    const double ome = -std::expm1(-x_rel);  // 1 − E, accurate for small Δt/τ
+    plan.tau_s[i] = tau;
+    plan.one_minus_e[i] = ome;
+    const double k_eff = m * ome / dt;
+    // m a (τ (1 − E) − Δt) / Δt = m a (ome / x − 1), finite as τ → ∞ (→ 0) and τ → 0 (→ −m a).
+    const double c = x_rel > 0.0 ? ome / x_rel - 1.0 : 0.0;
+    const Vec3 extra = m * c * accel[i];
+    for (int d = 0; d < 3; ++d) {
+      const double mom = k_eff * p.velocity[i][d] - extra[d];
+      mapper_.spread(d, x, d_p, k_eff * inv_cell, beta[d]);
+      mapper_.spread(d, x, d_p, mom * inv_cell, momentum[d]);
+    }
+  }
+  for (int d = 0; d < 3; ++d) {
+    auto& b = beta[d].data();
+    auto& mo = momentum[d].data();
+    auto& v = particle_velocity[d].data();
+    for (std::size_t f = 0; f < b.size(); ++f) v[f] = b[f] > 0.0 ? mo[f] / b[f] : 0.0;
+  }
+  return plan;
+}
+
+Vec3 Exchange::apply(particles::ParticleStore& p, const ExchangePlan& plan,
+                     const grid::FaceFields& u) const {
+  SPOUTDEM_ASSERT(plan.tau_s.size() == p.size(), "exchange plan of another particle set");
+  Vec3 total = Vec3::Zero();
+  const double dt = plan.dt_s;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3& a = plan.accel_m_s2[i];
+    const Vec3 v0 = p.velocity[i];
+    const double ome = plan.one_minus_e[i];
+    const double tau = plan.tau_s[i];
+    Vec3 v1;
+    if (std::isinf(tau)) {
+      v1 = v0 + dt * a;  // no drag
+    } else {
+      const Vec3 uf = mapper_.velocity(u, p.position[i], p.diameter[i]);
+      // v∞ + (v0 − v∞) E = v0 + (1 − E)(v∞ − v0), v∞ = u + a τ.
+      v1 = v0 + ome * (uf + tau * a - v0);
+    }
+    p.velocity[i] = v1;
+    total += p.mass[i] * (v1 - v0) - p.mass[i] * dt * a;
+  }
+  return total;
+}
+
+Vec3 Exchange::gas_impulse(const grid::FaceFields& beta, const grid::FaceFields& vp,
+                           const grid::FaceFields& u, double dt) const {
+  Vec3 total = Vec3::Zero();
+  const double vol = grid_.cell_volume();
+  for (int d = 0; d < 3; ++d)
+    for_each_unknown_face(grid_, d, [&](int i, int j, int k) {
+      total[d] += beta[d](i, j, k) * (u[d](i, j, k) - vp[d](i, j, k)) * vol * dt;
+    });
+  return total;
+}
+
+grid::FaceFields pressure_gradient(const grid::StaggeredGrid& g, const grid::Field& p) {
+  grid::FaceFields out = g.make_face_fields();
+  for (int d = 0; d < 3; ++d)
+    for_each_unknown_face(g, d, [&](int i, int j, int k) {
+      std::array<int, 3> lo = {i, j, k};
+      lo[d] -= 1;
+      if (lo[d] < 0) lo[d] += g.n(d);  // periodic: face 0 between cells n−1 and 0
+      out[d](i, j, k) = (p(i, j, k) - p(lo[0], lo[1], lo[2])) / g.h(d);
+      if (g.periodic(d)) {
+        std::array<int, 3> dup = {i, j, k};
+        if (dup[d] == 0) {
+          dup[d] = g.n(d);
+          out[d](dup[0], dup[1], dup[2]) = out[d](i, j, k);
+        }
+      }
+    });
+  return out;
+}
+
+}  // namespace spoutdem::coupling

@@ -1,0 +1,147 @@
+// Momentum exchange: the drag impulse the particles receive equals the one the gas gives to
+// round-off, for any end-of-step gas field; a particle far stiffer than the flow step
+// (τ_p/Δt = 1e-3) lands on its slip velocity in one step and stays there (no oscillation); a
+// sphere settling in still air reaches the drag law's terminal velocity.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "spoutdem/closures/drag.hpp"
+#include "spoutdem/core/rng.hpp"
+#include "spoutdem/coupling/exchange.hpp"
+
+using namespace spoutdem;
+
+namespace {
+
+grid::StaggeredGrid make_grid(std::array<bool, 3> periodic) {
+  grid::GridSpec spec;
+  spec.cells = {6, 4, 8};
+  spec.size_m = Vec3(0.06, 0.04, 0.08);
+  spec.periodic = periodic;
+  return grid::StaggeredGrid(spec);
+}
+
+void add_particle(particles::ParticleStore& p, const Vec3& x, const Vec3& v, double d,
+                  double rho = 2500.0) {
+  const std::size_t i = p.size();
+  p.resize(i + 1);
+  p.id[i] = i;
+  p.position[i] = x;
+  p.velocity[i] = v;
+  p.diameter[i] = d;
+  p.mass[i] = particles::sphere_mass(d, rho);
+}
+
+grid::FaceFields random_faces(const grid::StaggeredGrid& g, std::uint64_t seed, double scale) {
+  grid::FaceFields f = g.make_face_fields();
+  for (int d = 0; d < 3; ++d) {
+    auto& v = f[d].data();
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      CounterRng r(seed, RngStream::test, 1000000 * static_cast<std::uint64_t>(d) + k);
+      v[k] = scale * r.normal();
+    }
+  }
+  return f;
+}
+
+}  // namespace
+
+TEST(Exchange, ParticlesReceiveWhatTheGasGivesToRoundOff) {
+  for (auto periodic :
+       {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, false}}) {
+    const grid::StaggeredGrid g = make_grid(periodic);
+    const coupling::Mapper m(g, config::MappingKernel::smooth);
+    const coupling::Exchange ex(g, m, {});
+    particles::ParticleStore p;
+    std::vector<Vec3> accel;
+    for (std::uint64_t k = 0; k < 400; ++k) {
+      CounterRng r(3, RngStream::test, k);
+      const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
+                   g.size().z() * r.uniform());
+      // 0.1–3 mm: response times from ~0.03 s down to 1e-4 s, against Δt = 1e-3 s.
+      add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
+      accel.push_back(Vec3(0.0, 0.0, -9.81) + 3.0 * Vec3(r.normal(), r.normal(), r.normal()));
+    }
+    grid::Field eps = g.make_cell_field(0.7);
+    grid::FaceFields beta, vp;
+    const auto u0 = random_faces(g, 1, 2.0);
+    const auto plan = ex.prepare(p, eps, u0, accel, 1e-3, beta, vp);
+    const auto u1 = random_faces(g, 2, 2.0);  // whatever the gas solve produced
+    const Vec3 gas = ex.gas_impulse(beta, vp, u1, 1e-3);
+    double scale = 0.0;
+    particles::ParticleStore before = p;
+    const Vec3 got = ex.apply(p, plan, u1);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      scale += p.mass[i] * ((p.velocity[i] - before.velocity[i]).norm() + 1e-3 * accel[i].norm());
+    EXPECT_LT((got - gas).norm(), 1e-12 * scale)
+        << "particles " << got.transpose() << " gas " << gas.transpose();
+    EXPECT_GT(got.norm(), 1e-3 * scale);  // a real exchange, not two zeros
+  }
+}
+
+TEST(Exchange, StiffParticleLandsOnItsSlipVelocityWithoutOscillation) {
+  // A viscous "gas" makes τ_p = 1e-3 Δt for a 100 µm sphere: after one step v = u + g τ to
+  // round-off (E = e^−1000 = 0), and every later step keeps it there.
+  const grid::StaggeredGrid g = make_grid({false, false, false});
+  const coupling::Mapper m(g, config::MappingKernel::trilinear);
+  const double d = 1e-4, rho_p = 2500.0;
+  const double mass = particles::sphere_mass(d, rho_p);
+  const double dt = 1e-3;
+  const double mu = mass / (3.0 * std::numbers::pi * d * 1e-3 * dt);  // Stokes: τ = m/(3π μ d)
+  const coupling::Exchange ex(
+      g, m,
+      {.density_kg_m3 = 1.2, .viscosity_Pa_s = mu, .drag = config::DragModel::schiller_naumann});
+  particles::ParticleStore p;
+  add_particle(p, Vec3(0.03, 0.02, 0.04), Vec3(0.0, 0.0, 5.0), d, rho_p);
+  grid::Field eps = g.make_cell_field(1.0);
+  grid::FaceFields u = g.make_face_fields(0.0), beta, vp;
+  for (auto& f : u[2].data()) f = 0.5;  // upward gas at 0.5 m/s
+  const std::vector<Vec3> accel = {Vec3(0.0, 0.0, -9.81)};
+  for (int step = 0; step < 5; ++step) {
+    const auto plan = ex.prepare(p, eps, u, accel, dt, beta, vp);
+    ex.apply(p, plan, u);
+    const double tau = plan.tau_s[0];
+    EXPECT_NEAR(tau / dt, 1e-3, 1e-4);  // Re ≈ 0: Schiller–Naumann = Stokes
+    EXPECT_NEAR(p.velocity[0].z(), 0.5 - 9.81 * tau, 1e-12) << "step " << step;
+    EXPECT_NEAR(p.velocity[0].x(), 0.0, 1e-15);
+  }
+}
+
+TEST(Exchange, SettlingSphereReachesTheTerminalVelocity) {
+  // 1.5 mm glass in still air, Koch–Hill, Δt = 1e-3 s: after 3 s (≈ 5 response times at the
+  // terminal state, τ ≈ u_t/g ≈ 0.6 s) within 1 % of the closed-form 6.03 m/s; the β of each
+  // step is evaluated at the previous slip, which converges to the terminal slip.
+  const grid::StaggeredGrid g = make_grid({false, false, false});
+  const coupling::Mapper m(g, config::MappingKernel::trilinear);
+  const coupling::Exchange ex(g, m, {});
+  particles::ParticleStore p;
+  add_particle(p, Vec3(0.03, 0.02, 0.04), Vec3::Zero(), 0.0015, 2505.0);
+  grid::Field eps = g.make_cell_field(1.0 - 1e-12);
+  grid::FaceFields u = g.make_face_fields(0.0), beta, vp;
+  const double g_eff = 9.81 * (1.0 - 1.2 / 2505.0);  // buoyancy of the still air
+  const std::vector<Vec3> accel = {Vec3(0.0, 0.0, -g_eff)};
+  for (int step = 0; step < 10000; ++step) {
+    const auto plan = ex.prepare(p, eps, u, accel, 1e-3, beta, vp);
+    ex.apply(p, plan, u);
+  }
+  const double ut =
+      closures::terminal_velocity_koch_hill_closed_form(0.0015, 2505.0, 1.2, 1.8e-5, 9.81);
+  EXPECT_NEAR(-p.velocity[0].z() / ut, 1.0, 0.01);
+}
+
+TEST(Exchange, PressureGradientOfALinearField) {
+  const grid::StaggeredGrid g = make_grid({false, true, false});
+  grid::Field pf = g.make_cell_field();
+  for (int k = 0; k < g.n(2); ++k)
+    for (int j = 0; j < g.n(1); ++j)
+      for (int i = 0; i < g.n(0); ++i) {
+        const Vec3 c = g.cell_centre(i, j, k);
+        pf(i, j, k) = 1e5 + 40.0 * c.x() - 12000.0 * c.z();
+      }
+  const auto grad = coupling::pressure_gradient(g, pf);
+  EXPECT_NEAR(grad[0](3, 1, 2), 40.0, 1e-6);
+  EXPECT_NEAR(grad[2](2, 1, 5), -12000.0, 1e-6);
+  EXPECT_NEAR(grad[1](2, 0, 2), 0.0, 1e-9);  // periodic y: p does not vary along it
+}
