@@ -449,7 +449,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
             e * coef_[2][f] / (hz * 0.5 * hz);
       }
   }
-  std::fill(x_.begin(), x_.end(), 0.0);  // p' = 0: the old pressure is the initial guess
+  // Initial guess: the previous step's correction (x_ is kept), i.e. p extrapolated in time.
   st.pressure = pressure_solver_->solve(link_coeff_, diag_, rhs_, x_);
   if (!st.pressure.converged)
     throw RuntimeError("gas: pressure solve did not converge in " +

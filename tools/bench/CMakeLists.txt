@@ -6,3 +6,6 @@ target_link_libraries(bench_checkpoint PRIVATE spoutdem::checkpoint benchmark::b
 
 add_executable(bench_collisions bench_collisions.cpp)
 target_link_libraries(bench_collisions PRIVATE spoutdem::collisions benchmark::benchmark_main spoutdem_warnings)
+
+add_executable(bench_gas bench_gas.cpp)
+target_link_libraries(bench_gas PRIVATE spoutdem::gas benchmark::benchmark_main spoutdem_warnings)

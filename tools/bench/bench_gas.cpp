@@ -1,0 +1,54 @@
+// Gas-phase cost, one core (issue 4 figures): the flat bed of DESIGN.md §7 with no particles
+// (0.154 x 0.014 x 1.0 m, 14 mm slot at u_sp = 40 m/s, distributor at 2 m/s), grid 30 x 3 x 200
+// refined r times in each direction. Each benchmark first runs 300 steps of flow_dt = 0.5 of the
+// stable step (CFL 0.5) so the jet is developing, then measures steps.
+//   BM_FlatBedGas/r/pc : pc = 0 Jacobi-preconditioned CG, 1 incomplete Cholesky.
+// Counters: cell_updates/s, pressure_ms per step, iterations per pressure solve.
+#include <benchmark/benchmark.h>
+
+#include "spoutdem/gas/gas_solver.hpp"
+#include "spoutdem/geometry/vessel.hpp"
+
+namespace {
+
+using namespace spoutdem;
+
+void BM_FlatBedGas(benchmark::State& state) {
+  const int r = static_cast<int>(state.range(0));
+  const auto pc =
+      state.range(1) == 0 ? gas::Preconditioner::jacobi : gas::Preconditioner::incomplete_cholesky;
+  config::VesselConfig vc{
+      .width_m = 0.154,
+      .depth_m = 0.014,
+      .height_m = 1.0,
+      .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
+  const grid::StaggeredGrid g(geometry::Vessel::from_config(vc),
+                              config::GridConfig{.nx = 30 * r, .ny = 3 * r, .nz = 200 * r});
+  gas::GasSolver solver(g, gas::GasParams{.background_velocity_m_s = 2.0,
+                                          .spout_velocity_m_s = 40.0,
+                                          .pressure_tolerance = 1e-8,
+                                          .preconditioner = pc});
+  const grid::Field eps = g.make_cell_field(1.0);
+  const grid::FaceFields beta = g.make_face_fields(0.0), vp = g.make_face_fields(0.0);
+  const gas::GasStepInput in{.eps_old = eps, .eps_new = eps, .beta = beta, .particle_velocity = vp};
+  const double dt = std::min(1e-4, 0.5 * g.h(2) / 40.0);
+  for (int s = 0; s < 300; ++s) solver.step(dt, in);
+  double p_seconds = 0.0, iterations = 0.0, steps = 0.0;
+  for (auto _ : state) {
+    const gas::GasStepStats st = solver.step(dt, in);
+    p_seconds += st.pressure.seconds;
+    iterations += st.pressure.iterations;
+    steps += 1.0;
+  }
+  state.counters["cells"] = g.cell_count();
+  state.counters["cell_updates/s"] =
+      benchmark::Counter(steps * g.cell_count(), benchmark::Counter::kIsRate);
+  state.counters["pressure_ms"] = 1e3 * p_seconds / steps;
+  state.counters["iterations"] = iterations / steps;
+}
+BENCHMARK(BM_FlatBedGas)
+    ->ArgsProduct({{1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+
+}  // namespace
