@@ -122,6 +122,16 @@ class Reader {
     read(d.get(), path, type, v.data(), v.size() * sizeof(T));
   }
 
+  /// A grid array: rank 1, any length of its own.
+  void array(hid_t group, const char* name, std::vector<double>& v) {
+    const hid_t type = h5::native_type<double>();
+    const std::string path = std::string("/gas/") + name;
+    hsize_t rows = 0;
+    Handle d = open(group, name, type, true, 1, &rows);
+    v.resize(static_cast<std::size_t>(rows));
+    read(d.get(), path, type, v.data(), v.size() * sizeof(double));
+  }
+
   std::string manifest() {
     if (H5Lexists(file_, "manifest", H5P_DEFAULT) <= 0) throw Bad{"dataset /manifest missing"};
     Handle d = h5::dataset(H5Dopen2(file_, "manifest", H5P_DEFAULT), "opening /manifest");
@@ -196,6 +206,12 @@ sim::SimState read_checkpoint(const fs::path& file, const std::string& expected_
       state.particles.for_each_field([&](const particles::FieldInfo& fi, auto& v) {
         r.field(g.get(), fi.h5_name, v, state.particles, n);
       });
+    }
+    {
+      if (H5Lexists(root, "gas", H5P_DEFAULT) <= 0) throw Bad{"group /gas missing"};
+      Handle g = h5::group(H5Gopen2(root, "gas", H5P_DEFAULT), "opening /gas");
+      state.for_each_array(
+          [&](const char* name, std::vector<double>& v) { r.array(g.get(), name, v); });
     }
     // The root attributes duplicate two scalars for tools; they must agree bit for bit.
     if (std::memcmp(&out.time_s, &state.time_s, sizeof(double)) != 0 || out.step != state.step)

@@ -89,6 +89,8 @@ std::size_t payload_bytes(const sim::SimState& state, const std::string& manifes
   std::size_t bytes = manifest_json.size();
   state.particles.for_each_field(
       [&](const particles::FieldInfo&, const auto& v) { bytes += v.size() * sizeof(v[0]); });
+  state.for_each_array(
+      [&](const char*, const std::vector<double>& v) { bytes += v.size() * sizeof(double); });
   return bytes;
 }
 
@@ -115,6 +117,11 @@ h5::Image build_file(const fs::path& tmp, const sim::SimState& state,
       state.particles.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
         write_field(g.get(), info.h5_name, v);
       });
+    }
+    {
+      Handle g = create_group(root, "gas");
+      state.for_each_array(
+          [&](const char* name, const std::vector<double>& v) { write_field(g.get(), name, v); });
     }
     h5::write_attribute(root, "complete", 1);  // last: a file without it was never finished
   });

@@ -71,6 +71,9 @@ inline std::string state_layout() {
     using T = typename std::decay_t<decltype(v)>::value_type;
     out += layout_entry<T>("particles/" + std::string(f.h5_name));
   });
+  s.for_each_array([&](const char* name, const std::vector<double>&) {
+    out += layout_entry<double>(std::string("gas/") + name);
+  });
   return out;
 }
 

@@ -31,6 +31,13 @@ inline sim::SimState random_state(std::size_t n, std::uint64_t seed) {
   s.particles.resize(n);
   s.particles.for_each_field(
       [&](const particles::FieldInfo&, auto& v) { fill(v.data(), v.size() * sizeof(v[0])); });
+  // Grid arrays of different lengths (one empty: a scene without that array).
+  std::size_t len = n / 2 + 7;
+  s.for_each_array([&](const char*, std::vector<double>& v) {
+    v.resize(len);
+    fill(v.data(), v.size() * sizeof(double));
+    len = len > 11 ? len - 11 : 0;
+  });
   if (n >= 3) {  // special values that a lossy path would change
     s.particles.diameter[0] = -0.0;
     const std::uint64_t nan_bits = 0x7ff4000000c0ffeeULL;  // signalling NaN with a payload
@@ -40,12 +47,15 @@ inline sim::SimState random_state(std::size_t n, std::uint64_t seed) {
   return s;
 }
 
-/// (pointer, bytes) of every scalar and every field of s, in declaration order.
+/// (pointer, bytes) of every scalar, particle field and grid array of s, in declaration order.
 inline std::vector<std::pair<const void*, std::size_t>> raw_parts(const sim::SimState& s) {
   std::vector<std::pair<const void*, std::size_t>> out;
   s.for_each_scalar([&](const char*, const auto& v) { out.emplace_back(&v, sizeof v); });
   s.particles.for_each_field([&](const particles::FieldInfo&, const auto& v) {
     out.emplace_back(v.data(), v.size() * sizeof(v[0]));
+  });
+  s.for_each_array([&](const char*, const std::vector<double>& v) {
+    out.emplace_back(v.data(), v.size() * sizeof(double));
   });
   return out;
 }

@@ -124,15 +124,17 @@ TEST(Checkpoint, FileHoldsEveryScalarFieldAndContractName) {
   const sim::SimState s = random_state(100000, 3);  // > one 64 Ki-row chunk
   const fs::path p = write_checkpoint(tmp.path(), s, kSha, kManifest, 1);
 
-  std::set<std::string> fields, scalars;
+  std::set<std::string> fields, scalars, arrays;
   s.particles.for_each_field(
       [&](const particles::FieldInfo& f, const auto&) { fields.insert(std::string(f.h5_name)); });
   s.for_each_scalar([&](const char* name, const auto&) { scalars.insert(name); });
+  s.for_each_array([&](const char* name, const auto&) { arrays.insert(name); });
 
   h5::silence_errors();
   h5::Handle f = h5::file(H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), p.string());
   EXPECT_EQ(group_members(f.get(), "particles"), fields);
   EXPECT_EQ(group_members(f.get(), "sim"), scalars);
+  EXPECT_EQ(group_members(f.get(), "gas"), arrays);
   for (const char* a : {"format_version", "time_s", "step", "manifest_sha256", "complete"})
     EXPECT_TRUE(h5::has_attribute(f.get(), a)) << a;
   for (const char* name : {"id", "position_m", "velocity_m_s", "angular_velocity_rad_s",
@@ -283,6 +285,11 @@ TEST_F(Corruption, BitFlipInUnfilteredDatasetIsCaughtBySha256) {
 TEST_F(Corruption, BitFlipInManifestIsCaughtBySha256) {
   test::flip_byte(newest_, middle_of_dataset(newest_, "/manifest"));
   expect_fallback("sha256 mismatch in dataset /manifest");
+}
+
+TEST_F(Corruption, BitFlipInAGasArrayFallsBack) {
+  test::flip_byte(newest_, middle_of_dataset(newest_, "/gas/u_x_m_s"));
+  expect_fallback("");
 }
 
 TEST_F(Corruption, IncompleteNewestFallsBack) {

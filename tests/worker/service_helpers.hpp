@@ -50,6 +50,14 @@ inline void expect_same_state(const sim::SimState& a, const sim::SimState& b) {
   };
   a.particles.for_each_field(collect(fa));
   b.particles.for_each_field(collect(fb));
+  auto collect_arrays = [](auto& out) {
+    return [&out](const char* name, const std::vector<double>& v) {
+      const auto* p = reinterpret_cast<const char*>(v.data());
+      out.emplace_back(std::string(name), std::vector<char>(p, p + v.size() * sizeof(double)));
+    };
+  };
+  a.for_each_array(collect_arrays(fa));
+  b.for_each_array(collect_arrays(fb));
   ASSERT_EQ(fa.size(), fb.size());
   for (std::size_t i = 0; i < fa.size(); ++i)
     EXPECT_TRUE(fa[i].second == fb[i].second) << "field " << fa[i].first << " differs";

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "spoutdem/particles/particle_store.hpp"
 
@@ -23,12 +24,44 @@ namespace spoutdem::sim {
   X(overlaps_detected, std::uint64_t)     /* overlap diagnostic, must stay 0 */            \
   X(event_cap_hits, std::uint64_t)        /* steps where the per-particle event cap hit */
 
+// X(member): every grid array of the run state, flattened with the ghost layers of the grid
+// fields (grid::Field::data()); empty in a scene without gas. The checkpoint writes each as
+// /gas/<h5_name>. u_* are the face velocities, p the cell pressure, eps_f_prev the void fraction
+// the last gas step ended with (its d(eps_f)/dt needs it), p_correction the pressure solver's warm
+// start.
+// X(member, h5_name): h5_name is the dataset under /gas (SI unit suffix).
+#define SPOUTDEM_STATE_ARRAYS(X)  \
+  X(gas_u_x, "u_x_m_s")           \
+  X(gas_u_y, "u_y_m_s")           \
+  X(gas_u_z, "u_z_m_s")           \
+  X(gas_p, "p_Pa")                \
+  X(gas_eps_f_prev, "eps_f_prev") \
+  X(gas_p_correction, "p_correction_Pa")
+
 struct SimState {
 #define SPOUTDEM_DECLARE_SCALAR(member, type) type member{};
   SPOUTDEM_STATE_SCALARS(SPOUTDEM_DECLARE_SCALAR)
 #undef SPOUTDEM_DECLARE_SCALAR
 
+#define SPOUTDEM_DECLARE_ARRAY(member, h5_name) std::vector<double> member;
+  SPOUTDEM_STATE_ARRAYS(SPOUTDEM_DECLARE_ARRAY)
+#undef SPOUTDEM_DECLARE_ARRAY
+
   particles::ParticleStore particles;
+
+  /// Calls f(h5_name, std::vector<double>&) for every grid array, in declaration order.
+  template <class F>
+  void for_each_array(F&& f) {
+#define SPOUTDEM_VISIT_ARRAY(member, h5_name) f(h5_name, member);
+    SPOUTDEM_STATE_ARRAYS(SPOUTDEM_VISIT_ARRAY)
+#undef SPOUTDEM_VISIT_ARRAY
+  }
+  template <class F>
+  void for_each_array(F&& f) const {
+#define SPOUTDEM_VISIT_ARRAY(member, h5_name) f(h5_name, member);
+    SPOUTDEM_STATE_ARRAYS(SPOUTDEM_VISIT_ARRAY)
+#undef SPOUTDEM_VISIT_ARRAY
+  }
 
   /// Calls f(name, member&) for every scalar, in declaration order.
   template <class F>
