@@ -26,56 +26,67 @@ void fill_axis(grid::Field& f, int a, Ghost lo, Ghost hi, bool staggered) {
   const auto& in = f.interior();
   const int g = grid::Field::ghosts;
   const int n = in[a];
-  const int period = staggered ? n - 1 : n;  // faces: N = n - 1 intervals
-  std::array<int, 3> lo_b{}, hi_b{};
-  for (int b = 0; b < 3; ++b) {
-    lo_b[b] = -g;
-    hi_b[b] = in[b] + g - 1;
+  const int period = std::max(staggered ? n - 1 : n, 1);  // faces: N = n - 1 intervals
+  const int top = n - 1;
+  // Source point and sign of each ghost layer, then one pass over the plane p[a] = 0.
+  std::array<int, 2 * grid::Field::ghosts> dst{}, src{};
+  std::array<double, 2 * grid::Field::ghosts> sign{};
+  for (int s = 1; s <= g; ++s) {
+    const int i = s - 1, j = g + s - 1;
+    dst[i] = -s;
+    dst[j] = top + s;
+    switch (lo) {
+      case Ghost::wrap:
+        src[i] = wrap(-s, period), sign[i] = 1.0;
+        break;
+      case Ghost::even:
+        src[i] = staggered ? s : s - 1, sign[i] = 1.0;
+        break;
+      case Ghost::odd:
+        src[i] = staggered ? s : s - 1, sign[i] = -1.0;
+        break;
+      case Ghost::copy:
+        src[i] = 0, sign[i] = 1.0;
+        break;
+    }
+    switch (hi) {
+      case Ghost::wrap:
+        src[j] = wrap(top + s, period), sign[j] = 1.0;
+        break;
+      case Ghost::even:
+        src[j] = staggered ? top - s : top - s + 1, sign[j] = 1.0;
+        break;
+      case Ghost::odd:
+        src[j] = staggered ? top - s : top - s + 1, sign[j] = -1.0;
+        break;
+      case Ghost::copy:
+        src[j] = top, sign[j] = 1.0;
+        break;
+    }
   }
-  lo_b[a] = hi_b[a] = 0;
-  const auto set = [&](std::array<int, 3> p, int ghost, int src, double sign) {
-    std::array<int, 3> q = p;
-    p[a] = ghost;
-    q[a] = src;
-    f[f.index(p)] = sign * f[f.index(q)];
-  };
-  for (int k = lo_b[2]; k <= hi_b[2]; ++k)
-    for (int j = lo_b[1]; j <= hi_b[1]; ++j)
-      for (int i = lo_b[0]; i <= hi_b[0]; ++i) {
-        const std::array<int, 3> p = {i, j, k};
-        for (int s = 1; s <= g; ++s) {
-          // low side: ghost -s
-          switch (lo) {
-            case Ghost::wrap:
-              set(p, -s, wrap(-s, std::max(period, 1)), 1.0);
-              break;
-            case Ghost::even:
-              set(p, -s, staggered ? s : s - 1, 1.0);
-              break;
-            case Ghost::odd:
-              set(p, -s, staggered ? s : s - 1, -1.0);
-              break;
-            case Ghost::copy:
-              set(p, -s, 0, 1.0);
-              break;
-          }
-          const int top = n - 1;
-          switch (hi) {
-            case Ghost::wrap:
-              set(p, top + s, wrap(top + s, std::max(period, 1)), 1.0);
-              break;
-            case Ghost::even:
-              set(p, top + s, staggered ? top - s : top - s + 1, 1.0);
-              break;
-            case Ghost::odd:
-              set(p, top + s, staggered ? top - s : top - s + 1, -1.0);
-              break;
-            case Ghost::copy:
-              set(p, top + s, top, 1.0);
-              break;
-          }
-        }
-      }
+  const std::ptrdiff_t sa = f.stride(a);
+  const int b1 = a == 0 ? 1 : 0, b2 = a == 2 ? 1 : 2;  // the two other axes
+  std::array<int, 3> p{};
+  double* v = f.data().data();
+  for (p[b2] = -g; p[b2] < in[b2] + g; ++p[b2])
+    for (p[b1] = -g; p[b1] < in[b1] + g; ++p[b1]) {
+      p[a] = 0;
+      const std::ptrdiff_t base = static_cast<std::ptrdiff_t>(f.index(p));
+      for (std::size_t l = 0; l < dst.size(); ++l)
+        v[base + dst[l] * sa] = sign[l] * v[base + src[l] * sa];
+    }
+}
+
+/// Largest |value| over the interior points of f.
+double max_abs_interior(const grid::Field& f) {
+  const auto& in = f.interior();
+  double m = 0.0;
+  for (int k = 0; k < in[2]; ++k)
+    for (int j = 0; j < in[1]; ++j) {
+      const std::size_t b = f.index(0, j, k);
+      for (int i = 0; i < in[0]; ++i) m = std::max(m, std::abs(f[b + static_cast<std::size_t>(i)]));
+    }
+  return m;
 }
 
 /// Bounded face value of phi between L and R for mass flux F (van Leer limiter, or upwind).
@@ -168,8 +179,12 @@ void GasSolver::build_links() {
   diag_.assign(static_cast<std::size_t>(cells), 0.0);
   rhs_.assign(static_cast<std::size_t>(cells), 0.0);
   x_.assign(static_cast<std::size_t>(cells), 0.0);
-  pressure_solver_.emplace(cells, std::move(links), !outlet_, params_.preconditioner,
-                           params_.pressure_tolerance, params_.pressure_max_iterations);
+  std::vector<int> axis;
+  axis.reserve(link_faces_.size());
+  for (const auto& lf : link_faces_) axis.push_back(lf.d);
+  pressure_solver_.emplace(grid_.cells(), std::move(links), std::move(axis), !outlet_,
+                           params_.preconditioner, params_.pressure_tolerance,
+                           params_.pressure_max_iterations);
 }
 
 double GasSolver::inflow_velocity(int i, int j, double t) const {
@@ -281,8 +296,11 @@ double GasSolver::stable_dt(double cfl) const {
   double inv_h2 = 0.0;
   for (int d = 0; d < 3; ++d) {
     if (!collapsed_[d] && grid_.n(d) > 1) inv_h2 += 1.0 / (grid_.h(d) * grid_.h(d));
-    double umax = 0.0;
-    for (double v : u_[d].data()) umax = std::max(umax, std::abs(v));
+    double umax = max_abs_interior(u_[d]);
+    // The floor's inflow may start or ramp up within the next step.
+    if (d == 2 && outlet_)
+      umax = std::max(
+          {umax, std::abs(params_.spout_velocity_m_s), std::abs(params_.background_velocity_m_s)});
     if (umax > 0.0) dt = std::min(dt, cfl * grid_.h(d) / umax);
   }
   // Explicit stress: rho dt mu sum 4/h^2 / rho <= 2 (with the cross terms of the full tensor, a
@@ -463,7 +481,6 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
         p_(i, j, k) += v;
       }
   fill_pressure_ghosts(dp_, 0.0);
-  fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);
 
   // Velocity correction on the unknown faces.
   for (int d = 0; d < 3; ++d) {
@@ -482,7 +499,6 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
           u[f] -= coef_[d][f] * (dp_[cr] - dp_[cl]) / grid_.h(d);
         }
     sync_periodic_faces(d, u);
-    fill_velocity_ghosts(d, u);
   }
 
   // Diagnostics.
@@ -509,8 +525,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   }
   st.global_imbalance_kg_s = st.storage_kg_s + st.outflow_kg_s - st.inflow_kg_s;
   for (int d = 0; d < 3; ++d) {
-    double umax = 0.0;
-    for (double v : u_[d].data()) umax = std::max(umax, std::abs(v));
+    const double umax = max_abs_interior(u_[d]);
     st.max_cfl = std::max(st.max_cfl, umax * dt / grid_.h(d));
   }
   time_s_ = t_new;

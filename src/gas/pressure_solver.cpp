@@ -1,16 +1,237 @@
 // The only translation unit with Eigen's sparse module (it is heavy to compile).
 #include "spoutdem/gas/pressure_solver.hpp"
 
+#include <Eigen/Dense>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <tuple>
 
 #include "spoutdem/core/error.hpp"
 
 namespace spoutdem::gas {
 
 using SpMat = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+namespace {
+
+/// One level of the aggregation hierarchy: the link form of the operator and its CSR rows.
+struct Level {
+  std::array<int, 3> dims{};
+  int n = 0;
+  std::vector<std::pair<int, int>> links;
+  std::vector<int> axis;
+  std::vector<double> k, d;  // link coefficients, Dirichlet diagonal
+  std::vector<int> row_ptr, col, link_pos_ab, link_pos_ba;
+  std::vector<double> val, diag;            // off-diagonal values, full diagonal
+  std::vector<int> agg;                     // cell -> cell of the next level
+  std::vector<int> link_to_coarse;          // link -> link of the next level, or -1
+  std::array<double, 3> ratio = {1, 1, 1};  // coarsening ratio to the next level per axis
+  std::vector<double> x, b, r;
+
+  void build_rows() {
+    std::vector<int> count(static_cast<std::size_t>(n) + 1, 0);
+    for (auto [p, q] : links) {
+      ++count[static_cast<std::size_t>(p) + 1];
+      ++count[static_cast<std::size_t>(q) + 1];
+    }
+    row_ptr.assign(static_cast<std::size_t>(n) + 1, 0);
+    for (int i = 0; i < n; ++i)
+      row_ptr[i + 1] = row_ptr[i] + count[static_cast<std::size_t>(i) + 1];
+    col.assign(static_cast<std::size_t>(row_ptr[n]), 0);
+    val.assign(col.size(), 0.0);
+    std::vector<int> fill(row_ptr.begin(), row_ptr.end() - 1);
+    link_pos_ab.resize(links.size());
+    link_pos_ba.resize(links.size());
+    for (std::size_t l = 0; l < links.size(); ++l) {
+      const auto [p, q] = links[l];
+      link_pos_ab[l] = fill[static_cast<std::size_t>(p)]++;
+      col[static_cast<std::size_t>(link_pos_ab[l])] = q;
+      link_pos_ba[l] = fill[static_cast<std::size_t>(q)]++;
+      col[static_cast<std::size_t>(link_pos_ba[l])] = p;
+    }
+    diag.assign(static_cast<std::size_t>(n), 0.0);
+    k.assign(links.size(), 0.0);
+    d.assign(static_cast<std::size_t>(n), 0.0);
+    x.assign(static_cast<std::size_t>(n), 0.0);
+    b = r = x;
+  }
+  void set_values() {
+    for (int c = 0; c < n; ++c) diag[static_cast<std::size_t>(c)] = d[static_cast<std::size_t>(c)];
+    for (std::size_t l = 0; l < links.size(); ++l) {
+      const auto [p, q] = links[l];
+      diag[static_cast<std::size_t>(p)] += k[l];
+      diag[static_cast<std::size_t>(q)] += k[l];
+      val[static_cast<std::size_t>(link_pos_ab[l])] = -k[l];
+      val[static_cast<std::size_t>(link_pos_ba[l])] = -k[l];
+    }
+  }
+  double row_dot(int i, const std::vector<double>& v) const {
+    double s = 0.0;
+    for (int p = row_ptr[i]; p < row_ptr[i + 1]; ++p)
+      s += val[static_cast<std::size_t>(p)] *
+           v[static_cast<std::size_t>(col[static_cast<std::size_t>(p)])];
+    return s;
+  }
+  void gauss_seidel(bool forward) {
+    if (forward) {
+      for (int i = 0; i < n; ++i)
+        x[static_cast<std::size_t>(i)] =
+            (b[static_cast<std::size_t>(i)] - row_dot(i, x)) / diag[static_cast<std::size_t>(i)];
+    } else {
+      for (int i = n - 1; i >= 0; --i)
+        x[static_cast<std::size_t>(i)] =
+            (b[static_cast<std::size_t>(i)] - row_dot(i, x)) / diag[static_cast<std::size_t>(i)];
+    }
+  }
+};
+
+}  // namespace
+
+/// Aggregation multigrid over the cell grid, applied as one symmetric V-cycle (a fixed SPD
+/// preconditioner for CG: forward Gauss-Seidel before, backward after the coarse correction).
+class Multigrid {
+ public:
+  Multigrid(std::array<int, 3> dims, std::vector<std::pair<int, int>> links,
+            const std::vector<int>& axis) {
+    Level l0;
+    l0.dims = dims;
+    l0.n = dims[0] * dims[1] * dims[2];
+    l0.links = std::move(links);
+    l0.axis = axis;
+    l0.build_rows();
+    levels_.push_back(std::move(l0));
+    while (levels_.back().n > kCoarsest) coarsen();
+    const int nc = levels_.back().n;
+    coarse_.resize(nc, nc);
+  }
+
+  /// Sets the fine coefficients and restricts them down the hierarchy.
+  void set(std::span<const double> k, std::span<const double> d) {
+    Level& f = levels_[0];
+    std::copy(k.begin(), k.end(), f.k.begin());
+    std::copy(d.begin(), d.end(), f.d.begin());
+    for (std::size_t l = 0; l + 1 < levels_.size(); ++l) {
+      Level& a = levels_[l];
+      Level& c = levels_[l + 1];
+      std::fill(c.k.begin(), c.k.end(), 0.0);
+      std::fill(c.d.begin(), c.d.end(), 0.0);
+      for (std::size_t i = 0; i < a.links.size(); ++i) {
+        const int cl = a.link_to_coarse[i];
+        if (cl >= 0)
+          c.k[static_cast<std::size_t>(cl)] +=
+              a.k[i] / a.ratio[static_cast<std::size_t>(a.axis[i])];
+      }
+      for (int i = 0; i < a.n; ++i)
+        c.d[static_cast<std::size_t>(a.agg[static_cast<std::size_t>(i)])] +=
+            a.d[static_cast<std::size_t>(i)] / a.ratio[2];
+    }
+    for (Level& l : levels_) l.set_values();
+    const Level& c = levels_.back();
+    coarse_.setZero();
+    for (int i = 0; i < c.n; ++i) {
+      coarse_(i, i) = c.diag[static_cast<std::size_t>(i)];
+      for (int p = c.row_ptr[i]; p < c.row_ptr[i + 1]; ++p)
+        coarse_(i, c.col[static_cast<std::size_t>(p)]) += c.val[static_cast<std::size_t>(p)];
+    }
+    llt_.compute(coarse_);
+  }
+
+  /// z = M^-1 r (one V-cycle from zero).
+  void apply(const double* r, double* z) {
+    Level& f = levels_[0];
+    std::copy(r, r + f.n, f.b.begin());
+    cycle(0);
+    std::copy(f.x.begin(), f.x.end(), z);
+  }
+
+  /// y = A x on the fine level.
+  void multiply(const double* x, double* y) const {
+    const Level& f = levels_[0];
+    for (int i = 0; i < f.n; ++i) {
+      double s = f.diag[static_cast<std::size_t>(i)] * x[i];
+      for (int p = f.row_ptr[i]; p < f.row_ptr[i + 1]; ++p)
+        s += f.val[static_cast<std::size_t>(p)] * x[f.col[static_cast<std::size_t>(p)]];
+      y[i] = s;
+    }
+  }
+  int levels() const { return static_cast<int>(levels_.size()); }
+
+ private:
+  static constexpr int kCoarsest = 100;
+
+  void coarsen() {
+    const Level& f = levels_.back();
+    Level c;
+    Level& fm = levels_.back();
+    for (int a = 0; a < 3; ++a) {
+      const int r = f.dims[a] >= 2 ? 2 : 1;
+      fm.ratio[static_cast<std::size_t>(a)] = r;
+      c.dims[a] = f.dims[a] / r;
+    }
+    c.n = c.dims[0] * c.dims[1] * c.dims[2];
+    fm.agg.resize(static_cast<std::size_t>(f.n));
+    for (int k = 0; k < f.dims[2]; ++k)
+      for (int j = 0; j < f.dims[1]; ++j)
+        for (int i = 0; i < f.dims[0]; ++i) {
+          const int ci = std::min(i / static_cast<int>(f.ratio[0]), c.dims[0] - 1);
+          const int cj = std::min(j / static_cast<int>(f.ratio[1]), c.dims[1] - 1);
+          const int ck = std::min(k / static_cast<int>(f.ratio[2]), c.dims[2] - 1);
+          fm.agg[static_cast<std::size_t>(i + f.dims[0] * (j + f.dims[1] * k))] =
+              ci + c.dims[0] * (cj + c.dims[1] * ck);
+        }
+    std::map<std::tuple<int, int, int>, int> index;
+    fm.link_to_coarse.assign(f.links.size(), -1);
+    for (std::size_t l = 0; l < f.links.size(); ++l) {
+      int p = fm.agg[static_cast<std::size_t>(f.links[l].first)];
+      int q = fm.agg[static_cast<std::size_t>(f.links[l].second)];
+      if (p == q) continue;
+      if (p > q) std::swap(p, q);
+      const auto key = std::make_tuple(p, q, f.axis[l]);
+      auto it = index.find(key);
+      if (it == index.end()) {
+        it = index.emplace(key, static_cast<int>(c.links.size())).first;
+        c.links.emplace_back(p, q);
+        c.axis.push_back(f.axis[l]);
+      }
+      fm.link_to_coarse[l] = it->second;
+    }
+    c.build_rows();
+    levels_.push_back(std::move(c));
+  }
+
+  void cycle(std::size_t l) {
+    Level& a = levels_[l];
+    if (l + 1 == levels_.size()) {
+      Eigen::Map<const Eigen::VectorXd> b(a.b.data(), a.n);
+      Eigen::Map<Eigen::VectorXd>(a.x.data(), a.n) = llt_.solve(b);
+      return;
+    }
+    std::fill(a.x.begin(), a.x.end(), 0.0);
+    a.gauss_seidel(true);
+    for (int i = 0; i < a.n; ++i)
+      a.r[static_cast<std::size_t>(i)] =
+          a.b[static_cast<std::size_t>(i)] -
+          a.diag[static_cast<std::size_t>(i)] * a.x[static_cast<std::size_t>(i)] -
+          a.row_dot(i, a.x);
+    Level& c = levels_[l + 1];
+    std::fill(c.b.begin(), c.b.end(), 0.0);
+    for (int i = 0; i < a.n; ++i)
+      c.b[static_cast<std::size_t>(a.agg[static_cast<std::size_t>(i)])] +=
+          a.r[static_cast<std::size_t>(i)];
+    cycle(l + 1);
+    for (int i = 0; i < a.n; ++i)
+      a.x[static_cast<std::size_t>(i)] +=
+          c.x[static_cast<std::size_t>(a.agg[static_cast<std::size_t>(i)])];
+    a.gauss_seidel(false);
+  }
+
+  std::vector<Level> levels_;
+  Eigen::MatrixXd coarse_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+};
 
 struct PressureSolver::Impl {
   int n = 0;
@@ -30,6 +251,46 @@ struct PressureSolver::Impl {
       Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>
       cg_ic;
   bool analysed = false;
+  std::unique_ptr<Multigrid> mg;
+  Eigen::VectorXd r, z, dir, ap;
+
+  PressureSolveStats pcg_multigrid(std::span<const double> k, std::span<const double> d,
+                                   const Eigen::Map<Eigen::VectorXd>& b,
+                                   Eigen::Map<Eigen::VectorXd>& x) {
+    mg->set(k, d);
+    r.resize(n);
+    z.resize(n);
+    dir.resize(n);
+    ap.resize(n);
+    mg->multiply(x.data(), ap.data());
+    r = b - ap;
+    const double target = tolerance * b.norm();
+    PressureSolveStats s;
+    s.converged = false;
+    if (r.norm() <= target) {
+      s.converged = true;
+      return s;
+    }
+    mg->apply(r.data(), z.data());
+    dir = z;
+    double rz = r.dot(z);
+    for (int it = 1; it <= max_iterations; ++it) {
+      mg->multiply(dir.data(), ap.data());
+      const double alpha = rz / dir.dot(ap);
+      x += alpha * dir;
+      r -= alpha * ap;
+      s.iterations = it;
+      if (r.norm() <= target) {
+        s.converged = true;
+        break;
+      }
+      mg->apply(r.data(), z.data());
+      const double rz_new = r.dot(z);
+      dir = z + (rz_new / rz) * dir;
+      rz = rz_new;
+    }
+    return s;
+  }
 
   int position(int row, int col) const {
     // Column-major: the entries of column col, rows sorted.
@@ -42,11 +303,18 @@ struct PressureSolver::Impl {
   }
 };
 
-PressureSolver::PressureSolver(int cells, std::vector<std::pair<int, int>> links, bool singular,
+PressureSolver::PressureSolver(std::array<int, 3> dims, std::vector<std::pair<int, int>> links,
+                               std::vector<int> link_axis, bool singular,
                                Preconditioner preconditioner, double tolerance, int max_iterations)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  const int cells = dims[0] * dims[1] * dims[2];
   m.n = cells;
+  if (preconditioner == Preconditioner::multigrid && singular)
+    preconditioner = Preconditioner::incomplete_cholesky;
+  if (preconditioner == Preconditioner::multigrid) {
+    m.mg = std::make_unique<Multigrid>(dims, links, link_axis);
+  }
   m.links = std::move(links);
   m.singular = singular;
   m.preconditioner = preconditioner;
@@ -118,6 +386,8 @@ PressureSolveStats PressureSolver::solve(std::span<const double> link_coeff,
   const double bnorm = b.norm();
   if (bnorm == 0.0) {
     xv.setZero();
+  } else if (m.mg) {
+    s = m.pcg_multigrid(link_coeff, diag, b, xv);
   } else if (m.preconditioner == Preconditioner::jacobi) {
     m.cg_jacobi.compute(m.a);
     const Eigen::VectorXd guess = xv;

@@ -168,3 +168,47 @@ TEST(GasSolver, RefusesIdealGasForNow) {
   gas.density_model = config::DensityModel::ideal_gas;
   EXPECT_THROW(GasParams::from_config(gas, Vec3::Zero()), InputError);
 }
+
+// The flat bed of DESIGN.md §7 without particles, as a 2-D run (30 x 1 x 200 cells of ~5 mm):
+// the 14 mm slot at u_sp = 40 m/s, the distributor at 2 m/s, adaptive step at CFL 0.5 under
+// 1e-4 s. Over 0.05 s (the jet head passes z = 0.5 m) the jet must stay bounded (max CFL under the
+// limit set by the step), the mass balance must close, and the centreline velocity must fall with
+// height (a free jet).
+TEST(GasVerification, FlatBedJetStable) {
+  config::VesselConfig vc{
+      .width_m = 0.154,
+      .depth_m = 0.014,
+      .height_m = 1.0,
+      .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
+  const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{30, 1, 200});
+  GasSolver solver(grid, GasParams{.background_velocity_m_s = 2.0,
+                                   .spout_velocity_m_s = 40.0,
+                                   .pressure_tolerance = 1e-8,
+                                   .preconditioner = Preconditioner::multigrid});
+  const Phase phase(grid);
+  int steps = 0, iterations = 0;
+  double max_cfl = 0.0, worst_balance = 0.0;
+  while (solver.time() < 0.05) {
+    const double dt = std::min(1e-4, solver.stable_dt(0.5));
+    const GasStepStats st = solver.step(dt, phase.input());
+    ++steps;
+    iterations += st.pressure.iterations;
+    max_cfl = std::max(max_cfl, st.max_cfl);
+    worst_balance = std::max(worst_balance, std::abs(st.global_imbalance_kg_s) / st.inflow_kg_s);
+  }
+  const int ic = 15;  // the slot covers cells 13..16 (partly); the centre line is at x = 0.077
+  const auto centre = [&](double z) {
+    const int k = static_cast<int>(z / grid.h(2));
+    return 0.5 * (solver.velocity(2)(ic - 1, 0, k) + solver.velocity(2)(ic, 0, k));
+  };
+  std::printf("flat-bed jet 40 m/s, t = %.3f s, %d steps, %.1f CG iterations/step, max CFL %.2f\n",
+              solver.time(), steps, double(iterations) / steps, max_cfl);
+  std::printf("centreline w: z=0.05 %.2f, 0.1 %.2f, 0.2 %.2f, 0.4 %.2f, 0.8 %.2f m/s\n",
+              centre(0.05), centre(0.1), centre(0.2), centre(0.4), centre(0.8));
+  EXPECT_LT(max_cfl, 0.6);  // the step follows the CFL of the start of each step
+  EXPECT_LT(worst_balance, 1e-8);
+  EXPECT_GT(centre(0.05), 20.0);
+  EXPECT_LT(centre(0.05), 45.0);
+  EXPECT_GT(centre(0.05), centre(0.4));
+  for (double v : solver.velocity(2).data()) ASSERT_TRUE(std::isfinite(v));
+}

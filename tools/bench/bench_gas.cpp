@@ -2,7 +2,8 @@
 // (0.154 x 0.014 x 1.0 m, 14 mm slot at u_sp = 40 m/s, distributor at 2 m/s), grid 30 x 3 x 200
 // refined r times in each direction. Each benchmark first runs 300 steps of flow_dt = 0.5 of the
 // stable step (CFL 0.5) so the jet is developing, then measures steps.
-//   BM_FlatBedGas/r/pc : pc = 0 Jacobi-preconditioned CG, 1 incomplete Cholesky.
+//   BM_FlatBedGas/r/pc : CG preconditioned with pc = 0 Jacobi, 1 incomplete Cholesky,
+//   2 one aggregation-multigrid V-cycle (the default).
 // Counters: cell_updates/s, pressure_ms per step, iterations per pressure solve.
 #include <benchmark/benchmark.h>
 
@@ -15,8 +16,9 @@ using namespace spoutdem;
 
 void BM_FlatBedGas(benchmark::State& state) {
   const int r = static_cast<int>(state.range(0));
-  const auto pc =
-      state.range(1) == 0 ? gas::Preconditioner::jacobi : gas::Preconditioner::incomplete_cholesky;
+  const gas::Preconditioner pc = state.range(1) == 0   ? gas::Preconditioner::jacobi
+                                 : state.range(1) == 1 ? gas::Preconditioner::incomplete_cholesky
+                                                       : gas::Preconditioner::multigrid;
   config::VesselConfig vc{
       .width_m = 0.154,
       .depth_m = 0.014,
@@ -47,7 +49,7 @@ void BM_FlatBedGas(benchmark::State& state) {
   state.counters["iterations"] = iterations / steps;
 }
 BENCHMARK(BM_FlatBedGas)
-    ->ArgsProduct({{1, 2}, {0, 1}})
+    ->ArgsProduct({{1, 2}, {0, 1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
 

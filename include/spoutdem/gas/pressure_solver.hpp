@@ -1,11 +1,16 @@
 // The pressure-correction equation of the gas step: a symmetric positive definite system
 //   sum_links K_l (x_a - x_b) + D_c x_c = rhs_c
 // over the cells (K_l = eps_f^2 / (a h^2) per face, D_c the outlet's Dirichlet part), solved with
-// Eigen's preconditioned conjugate gradient. The pattern is assembled once; the values change
-// every step. Without any Dirichlet part the system is singular: the solver pins cell 0 and
-// removes the mean of the right-hand side. Units follow the caller (x in Pa).
+// preconditioned conjugate gradient: Eigen's, with a diagonal or incomplete-Cholesky
+// preconditioner, or our own with one V-cycle of cell-centred aggregation multigrid (2 per axis,
+// coefficients summed over each coarse face and divided by the coarsening ratio, symmetric
+// Gauss-Seidel smoothing, sparse Cholesky on the coarsest level). The pattern is assembled once;
+// the values change every step. Without any Dirichlet part the system is singular: the solver
+// pins cell 0, removes the mean of the right-hand side and uses Eigen's incomplete Cholesky.
+// Units follow the caller (x in Pa).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <span>
 #include <utility>
@@ -13,7 +18,7 @@
 
 namespace spoutdem::gas {
 
-enum class Preconditioner { jacobi, incomplete_cholesky };
+enum class Preconditioner { jacobi, incomplete_cholesky, multigrid };
 
 struct PressureSolveStats {
   int iterations = 0;
@@ -24,9 +29,11 @@ struct PressureSolveStats {
 
 class PressureSolver {
  public:
-  /// links: the cell pairs (a, b) coupled by a face; singular: no Dirichlet part exists.
-  PressureSolver(int cells, std::vector<std::pair<int, int>> links, bool singular,
-                 Preconditioner preconditioner, double tolerance, int max_iterations);
+  /// Cells numbered i + nx (j + ny k) on a dims grid; links: the cell pairs (a, b) coupled by a
+  /// face normal to link_axis; singular: no Dirichlet part exists.
+  PressureSolver(std::array<int, 3> dims, std::vector<std::pair<int, int>> links,
+                 std::vector<int> link_axis, bool singular, Preconditioner preconditioner,
+                 double tolerance, int max_iterations);
   ~PressureSolver();
   PressureSolver(PressureSolver&&) noexcept;
   PressureSolver& operator=(PressureSolver&&) noexcept;
