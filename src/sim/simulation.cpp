@@ -1,10 +1,13 @@
 #include "spoutdem/sim/simulation.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 
 #include <spdlog/fmt/fmt.h>
 
+#include "gas_coupling.hpp"
 #include "spoutdem/collisions/wall_flight.hpp"
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/core/logging.hpp"
@@ -16,7 +19,7 @@ void check_supported(const config::JobConfig& job) {
   // Capabilities that later issues bring (pair collisions #3, gas #4/#5, spray #6). A manifest
   // that asks for them is refused up front rather than run without them.
   if (job.gas)
-    throw InputError("/gas", "{...}", "the gas phase is not available in this build yet");
+    (void)gas::GasParams::from_config(*job.gas, job.gravity_m_s2);  // refuses what it lacks
   if (job.spray) throw InputError("/spray", "{...}", "spray is not available in this build yet");
 }
 
@@ -27,6 +30,11 @@ SimState initial_state(const config::JobConfig& job) {
 }
 
 namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 collisions::EngineParams engine_params(const config::JobConfig& job) {
   collisions::EngineParams p;
@@ -65,10 +73,19 @@ const char* kind_name(collisions::EventKind k) {
 
 Simulation::~Simulation() = default;
 
+const gas::GasStepStats* Simulation::last_gas_stats() const {
+  return gas_ ? &gas_->last_gas() : nullptr;
+}
+
+std::int64_t Simulation::clipped_cells() const {
+  return gas_ ? gas_->clipped_cells() : 0;
+}
+
 Simulation::Simulation(const config::JobConfig& job, SimState state)
     : job_(job), vessel_(geometry::Vessel::from_config(job.vessel)), state_(std::move(state)) {
   if (job_.collisions.particle_particle)
     engine_ = std::make_unique<collisions::EventEngine>(vessel_, engine_params(job_));
+  if (job_.gas) gas_ = std::make_unique<detail::GasCoupling>(job_, state_);
   // Steps needed to reach end_time; the relative slack keeps end_time/dt = integer from adding a
   // sliver step through round-off.
   const double n = job_.run.end_time_s / job_.numerics.flow_dt_s;
@@ -88,9 +105,16 @@ void Simulation::step() {
   const double dt = t1 - t0;
   auto& p = state_.particles;
 
-  // 1. gas: none yet.  2. particles: external kick, then event-driven free flight.
-  const Vec3 dv = dt * job_.gravity_m_s2;
-  for (auto& v : p.velocity) v += dv;
+  // 1. gas and 2. the particles' kick (drag, pressure gradient, gravity), then free flight.
+  const auto t_start = Clock::now();
+  const StepTimings before = timings_;
+  if (gas_) {
+    gas_->kick(state_, dt, timings_);
+  } else {
+    const Vec3 dv = dt * job_.gravity_m_s2;
+    for (auto& v : p.velocity) v += dv;
+  }
+  const auto t_flight = Clock::now();
   if (engine_) {
     last_stats_ = engine_->advance(p, t0, dt);
   } else {
@@ -103,6 +127,7 @@ void Simulation::step() {
     last_stats_.wall_events = c.wall_events;
     last_stats_.cap_hits = c.cap_hits;
   }
+  timings_.collisions_s += seconds_since(t_flight);
   const collisions::StepStats& c = last_stats_;
   state_.wall_collisions += c.wall_events;
   state_.pair_collisions += c.pair_events;
@@ -131,7 +156,10 @@ void Simulation::step() {
       ++cap_reports_logged_;
     }
   }
-  // 3. spray, 4. coupling: none yet.
+  // 3. spray: none yet. 4. coupling: the mapping for the next step is done at its start.
+  const double parts = (timings_.gas_s - before.gas_s) + (timings_.mapping_s - before.mapping_s) +
+                       (timings_.collisions_s - before.collisions_s);
+  timings_.other_s += std::max(0.0, seconds_since(t_start) - parts);
 
   state_.step += 1;
   state_.time_s = t1;

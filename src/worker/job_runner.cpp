@@ -168,6 +168,20 @@ void Run::write_status(const std::string& state) {
         {"overlaps_detected", s.overlaps_detected},
         {"event_cap_hits", s.event_cap_hits}}},
   };
+  const sim::StepTimings& t = sim_->timings();
+  j["timing_s"] = {{"gas", t.gas_s},
+                   {"mapping", t.mapping_s},
+                   {"collisions", t.collisions_s},
+                   {"other", t.other_s}};
+  if (const gas::GasStepStats* g = sim_->last_gas_stats()) {
+    j["gas"] = {{"pressure_iterations", g->pressure.iterations},
+                {"pressure_residual", g->pressure.relative_residual},
+                {"pressure_converged", g->pressure.converged},
+                {"max_cfl", g->max_cfl},
+                {"max_cell_imbalance_1_s", g->max_cell_imbalance_s},
+                {"global_imbalance_kg_s", g->global_imbalance_kg_s},
+                {"clipped_cells", sim_->clipped_cells()}};
+  }
   try {
     write_file_atomic(dir_ / "status.json", j.dump(2) + "\n");
   } catch (const RuntimeError& e) {
@@ -187,6 +201,18 @@ void Run::report_progress(bool force) {
              job_.id, s.time_s, job_.run.end_time_s,
              100.0 * static_cast<double>(s.step) / static_cast<double>(sim_->total_steps()), s.step,
              format_duration(wall), rate, format_duration(eta));
+  if (const gas::GasStepStats* g = sim_->last_gas_stats()) {
+    const sim::StepTimings& t = sim_->timings();
+    const double total = t.gas_s + t.mapping_s + t.collisions_s + t.other_s;
+    const auto pct = [&](double x) { return total > 0.0 ? 100.0 * x / total : 0.0; };
+    log().info(
+        "{}: gas: {} pressure iterations (residual {:.1e}), max CFL {:.2f}, mass imbalance "
+        "{:.2e} kg/s, {} clipped cells; time: gas {:.0f} %, mapping {:.0f} %, collisions {:.0f} %, "
+        "other {:.0f} %",
+        job_.id, g->pressure.iterations, g->pressure.relative_residual, g->max_cfl,
+        g->global_imbalance_kg_s, sim_->clipped_cells(), pct(t.gas_s), pct(t.mapping_s),
+        pct(t.collisions_s), pct(t.other_s));
+  }
   write_status("running");
 }
 

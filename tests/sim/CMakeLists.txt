@@ -1,1 +1,2 @@
-spoutdem_test(test_sim SOURCES test_bouncing_ball.cpp DEPS spoutdem::sim LABELS verification)
+spoutdem_test(test_sim SOURCES test_bouncing_ball.cpp test_coupled.cpp
+  DEPS spoutdem::sim spoutdem::closures spoutdem::config LABELS verification)

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <optional>
+#include <vector>
 
 #include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
@@ -86,6 +87,10 @@ class GasSolver {
   /// Cell-centre pressure (Pa); starts hydrostatic from the outlet pressure.
   grid::Field& pressure() { return p_; }
   const grid::Field& pressure() const { return p_; }
+  /// The pressure solver's warm start (the last step's correction, one value per cell): part of
+  /// the state a checkpoint must hold for a bit-for-bit resume.
+  std::vector<double>& pressure_correction() { return x_; }
+  const std::vector<double>& pressure_correction() const { return x_; }
   /// Per-cell continuity residual d(eps)/dt + div(eps u) of the last step (1/s).
   const grid::Field& imbalance() const { return residual_; }
   /// Superficial inflow velocity through bottom face (i, j) at time t (m/s).

@@ -1,8 +1,10 @@
 // The coupled step (DESIGN.md §2), owned here and only here. Today's scene is the particle phase
-// in a closed or periodic vessel: an external kick (gravity) at the start of each flow step, then
-// event-driven hard-sphere free flight (collisions::EventEngine: pair, wall and cell events in
-// time order) to the end of the step; without pair collisions the O(N) exact wall flight.
-// Gas, coupling and spray slot into step() in the order of §2 as they arrive. Times in s.
+// in a closed or periodic vessel, with a gas phase two-way coupled where the scene has one: the
+// kick at the start of each flow step (gravity; with gas also drag, exactly relaxed, and −V_p ∇p,
+// after the gas step: sim/gas_coupling.hpp), then event-driven hard-sphere free flight
+// (collisions::EventEngine: pair, wall and cell events in time order) to the end of the step;
+// without pair collisions the O(N) exact wall flight. Gas, coupling and spray slot into step() in
+// the order of §2 as they arrive. Times in s.
 #pragma once
 
 #include <cstdint>
@@ -10,10 +12,23 @@
 
 #include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/config/job_config.hpp"
+#include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/sim/sim_state.hpp"
 
 namespace spoutdem::sim {
+
+namespace detail {
+class GasCoupling;
+}
+
+/// Wall time spent per part of the coupled step since the run (or resume) started (s).
+struct StepTimings {
+  double gas_s = 0.0;         ///< gas momentum + pressure solve
+  double mapping_s = 0.0;     ///< particle–grid mapping, exchange set-up and relaxation
+  double collisions_s = 0.0;  ///< event-driven free flight
+  double other_s = 0.0;       ///< the rest of step()
+};
 
 /// Scene set-up errors that config cannot see (a capability a manifest asks for and this build
 /// does not have) are InputErrors naming the pointer.
@@ -44,6 +59,12 @@ class Simulation {
   /// Collision statistics of the last step (zeros before the first, or without pair collisions
   /// except wall_events and cap_hits).
   const collisions::StepStats& last_step_stats() const { return last_stats_; }
+  const StepTimings& timings() const { return timings_; }
+  /// Gas diagnostics of the last step (pressure iterations and residual, CFL, mass balance);
+  /// null in a scene without gas.
+  const gas::GasStepStats* last_gas_stats() const;
+  /// Cells whose ε_f was clipped at /gas/min_void_fraction in the last mapping.
+  std::int64_t clipped_cells() const;
   /// Growth between steps: sets particle i's diameter and mass, resolving any contact it creates
   /// (collisions::EventEngine::set_diameter); the next step re-predicts every event.
   collisions::GrowthResult set_diameter(std::size_t i, double diameter_m, double mass_kg);
@@ -54,6 +75,8 @@ class Simulation {
   SimState state_;
   std::uint64_t total_steps_ = 0;
   std::unique_ptr<collisions::EventEngine> engine_;  ///< null without pair collisions
+  std::unique_ptr<detail::GasCoupling> gas_;         ///< null without a gas phase
+  StepTimings timings_;
   collisions::StepStats last_stats_;
   std::uint64_t cap_reports_logged_ = 0;
 };

@@ -1,0 +1,96 @@
+#include "gas_coupling.hpp"
+
+#include <chrono>
+#include <numbers>
+#include <string>
+
+#include "spoutdem/core/error.hpp"
+
+namespace spoutdem::sim::detail {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+coupling::GasProperties properties(const config::GasConfig& g) {
+  return {.density_kg_m3 = g.density_kg_m3, .viscosity_Pa_s = g.viscosity_Pa_s, .drag = g.drag};
+}
+
+void restore(const std::vector<double>& from, std::vector<double>& to, const char* what) {
+  if (from.size() != to.size())
+    throw RuntimeError(std::string("checkpoint gas array ") + what + " has " +
+                       std::to_string(from.size()) + " values; this grid needs " +
+                       std::to_string(to.size()));
+  to = from;
+}
+
+}  // namespace
+
+GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
+    : job_(job),
+      solver_(gas::GasSolver::from_config(job)),
+      mapper_(solver_.grid(), job.gas->kernel),
+      exchange_(solver_.grid(), mapper_, properties(*job.gas)),
+      eps_prev_(solver_.grid().make_cell_field(1.0)),
+      eps_new_(solver_.grid().make_cell_field(1.0)),
+      eps_p_(solver_.grid().make_cell_field(0.0)) {
+  solver_.set_time(state.time_s);
+  if (state.gas_p.empty()) {
+    map_void_fraction(state, eps_prev_);
+  } else {
+    restore(state.gas_u_x, solver_.velocity(0).data(), "u_x_m_s");
+    restore(state.gas_u_y, solver_.velocity(1).data(), "u_y_m_s");
+    restore(state.gas_u_z, solver_.velocity(2).data(), "u_z_m_s");
+    restore(state.gas_p, solver_.pressure().data(), "p_Pa");
+    restore(state.gas_eps_f_prev, eps_prev_.data(), "eps_f_prev");
+    restore(state.gas_p_correction, solver_.pressure_correction(), "p_correction_Pa");
+  }
+  save(state);
+}
+
+void GasCoupling::map_void_fraction(const SimState& state, grid::Field& eps_f) {
+  mapper_.solid_fraction(state.particles, eps_p_);
+  clipped_ = coupling::void_fraction(eps_p_, job_.gas->min_void_fraction, eps_f);
+}
+
+void GasCoupling::save(SimState& state) const {
+  state.gas_u_x = solver_.velocity(0).data();
+  state.gas_u_y = solver_.velocity(1).data();
+  state.gas_u_z = solver_.velocity(2).data();
+  state.gas_p = solver_.pressure().data();
+  state.gas_eps_f_prev = eps_prev_.data();
+  state.gas_p_correction = solver_.pressure_correction();
+}
+
+void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
+  auto& p = state.particles;
+  const auto t_map = Clock::now();
+  // ε_f at the particles' positions now (the end of the previous step).
+  map_void_fraction(state, eps_new_);
+  // Accelerations held over the step: gravity and the pressure-gradient force −V_p ∇p / m.
+  const grid::FaceFields grad = coupling::pressure_gradient(solver_.grid(), solver_.pressure());
+  std::vector<Vec3> accel(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double d = p.diameter[i];
+    const double vp = std::numbers::pi / 6.0 * d * d * d;
+    accel[i] = job_.gravity_m_s2 - (vp / p.mass[i]) * mapper_.velocity(grad, p.position[i], d);
+  }
+  grid::FaceFields u0{solver_.velocity(0), solver_.velocity(1), solver_.velocity(2)};
+  const coupling::ExchangePlan plan = exchange_.prepare(p, eps_new_, u0, accel, dt, beta_, vp_);
+  timings.mapping_s += seconds_since(t_map);
+
+  const auto t_gas = Clock::now();
+  last_ = solver_.step(dt, gas::GasStepInput{eps_prev_, eps_new_, beta_, vp_});
+  timings.gas_s += seconds_since(t_gas);
+
+  const auto t_apply = Clock::now();
+  const grid::FaceFields u1{solver_.velocity(0), solver_.velocity(1), solver_.velocity(2)};
+  (void)exchange_.apply(p, plan, u1);
+  eps_prev_ = eps_new_;
+  save(state);
+  timings.mapping_s += seconds_since(t_apply);
+}
+
+}  // namespace spoutdem::sim::detail

@@ -1,0 +1,48 @@
+// Private to sim: the gas phase of a scene and its two-way coupling with the particles for one
+// flow step (DESIGN.md §2): map the particles to ε_f, build the exact implicit exchange
+// (coupling::Exchange), solve the gas, relax every particle's velocity exactly against the new gas
+// velocity (the kick: drag, −V_p ∇p and gravity together). The gas state lives in the solver and
+// is mirrored into SimState's grid arrays after every step, so a checkpoint at any step boundary
+// holds it and a resume restores it bit for bit.
+#pragma once
+
+#include <cstdint>
+
+#include "spoutdem/config/job_config.hpp"
+#include "spoutdem/coupling/exchange.hpp"
+#include "spoutdem/coupling/mapping.hpp"
+#include "spoutdem/gas/gas_solver.hpp"
+#include "spoutdem/sim/sim_state.hpp"
+#include "spoutdem/sim/simulation.hpp"
+
+namespace spoutdem::sim::detail {
+
+class GasCoupling {
+ public:
+  /// A fresh run (state without gas arrays): gas at rest with a hydrostatic pressure, ε_f from
+  /// the inserted particles. A resumed run: the gas state from the arrays (checked against the
+  /// grid).
+  GasCoupling(const config::JobConfig& job, SimState& state);
+
+  /// The kick of one flow step: velocities of state.particles updated; timings accumulated.
+  void kick(SimState& state, double dt, StepTimings& timings);
+
+  const gas::GasStepStats& last_gas() const { return last_; }
+  std::int64_t clipped_cells() const { return clipped_; }
+  const gas::GasSolver& solver() const { return solver_; }
+
+ private:
+  void save(SimState& state) const;
+  void map_void_fraction(const SimState& state, grid::Field& eps_f);
+
+  const config::JobConfig& job_;
+  gas::GasSolver solver_;
+  coupling::Mapper mapper_;
+  coupling::Exchange exchange_;
+  grid::Field eps_prev_, eps_new_, eps_p_;
+  grid::FaceFields beta_, vp_;
+  gas::GasStepStats last_;
+  std::int64_t clipped_ = 0;
+};
+
+}  // namespace spoutdem::sim::detail

@@ -1,0 +1,76 @@
+// The coupled step with a gas phase (issue 5): a 1.5 mm glass sphere in an upward air stream at
+// its Koch–Hill terminal velocity hovers (drag, buoyancy through −V_p ∇p, gravity and the exact
+// relaxation together), and a coupled run stopped half-way and continued from its state (as a
+// resume from a checkpoint does) ends bit for bit where the uninterrupted run ends.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "spoutdem/closures/drag.hpp"
+#include "spoutdem/config/manifest.hpp"
+#include "spoutdem/sim/simulation.hpp"
+#include "testutil/testutil.hpp"
+
+using namespace spoutdem;
+
+namespace {
+
+config::ParsedManifest hover_manifest() {
+  return config::load_manifest(testutil::source_dir() / "tests/data/coupled/hover.json");
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+}  // namespace
+
+TEST(Coupled, SphereHoversInAStreamAtItsTerminalVelocity) {
+  // The manifest's background velocity is the closed form u_t (6.0301 m/s). A relative drag
+  // error δ would accelerate the sphere towards a slip of (1 − δ) u_t: after 2 s ≈ 3.3 response
+  // times (τ ≈ u_t/g) its speed would be ≈ 0.96 δ u_t; the bound 0.002 u_t catches δ ≥ 0.2 %.
+  // The sphere's own volume in a 4 cm cell (smooth kernel, ε_p ~ 1e-6) raises F0 by ~0.2 % of
+  // that (3 sqrt(ε_p/2)).
+  const auto m = hover_manifest();
+  const double ut =
+      closures::terminal_velocity_koch_hill_closed_form(0.0015, 2505.0, 1.2, 1.8e-5, 9.81);
+  ASSERT_NEAR(m.config.gas->background_velocity_m_s, ut, 1e-6 * ut);  // the stream is u_t
+  sim::Simulation sim(m.config, sim::initial_state(m.config));
+  const double z0 = sim.state().particles.position[0].z();
+  while (!sim.finished()) sim.step();
+  const Vec3 v = sim.state().particles.velocity[0];
+  EXPECT_LT(v.norm(), 0.002 * ut) << v.transpose();
+  EXPECT_LT(std::abs(sim.state().particles.position[0].z() - z0), 0.01);  // stayed within 1 cm
+  ASSERT_NE(sim.last_gas_stats(), nullptr);
+  EXPECT_TRUE(sim.last_gas_stats()->pressure.converged);
+  EXPECT_LT(std::abs(sim.last_gas_stats()->global_imbalance_kg_s), 1e-9);
+  EXPECT_EQ(sim.clipped_cells(), 0);
+}
+
+TEST(Coupled, ContinuingFromAMidRunStateIsBitForBit) {
+  auto m = hover_manifest();
+  m.config.run.end_time_s = 0.4;
+  sim::Simulation whole(m.config, sim::initial_state(m.config));
+  while (!whole.finished()) whole.step();
+
+  sim::Simulation first(m.config, sim::initial_state(m.config));
+  while (first.state().step < 150) first.step();
+  const sim::SimState half = first.state();  // what a checkpoint holds
+  ASSERT_FALSE(half.gas_p.empty());
+  sim::Simulation rest(m.config, half);
+  while (!rest.finished()) rest.step();
+
+  const auto& a = whole.state();
+  const auto& b = rest.state();
+  EXPECT_EQ(std::memcmp(&a.time_s, &b.time_s, sizeof(double)), 0);
+  a.for_each_array([&](const char* name, const std::vector<double>& va) {
+    b.for_each_array([&](const char* nb, const std::vector<double>& vb) {
+      if (std::string(name) == nb) {
+        EXPECT_TRUE(same_bits(va, vb)) << name;
+      }
+    });
+  });
+  EXPECT_EQ(std::memcmp(a.particles.velocity.data(), b.particles.velocity.data(), sizeof(Vec3)), 0);
+  EXPECT_EQ(std::memcmp(a.particles.position.data(), b.particles.position.data(), sizeof(Vec3)), 0);
+}
