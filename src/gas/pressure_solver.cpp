@@ -95,7 +95,8 @@ struct Level {
 class Multigrid {
  public:
   Multigrid(std::array<int, 3> dims, std::vector<std::pair<int, int>> links,
-            const std::vector<int>& axis) {
+            const std::vector<int>& axis, bool singular)
+      : singular_(singular) {
     Level l0;
     l0.dims = dims;
     l0.n = dims[0] * dims[1] * dims[2];
@@ -135,6 +136,11 @@ class Multigrid {
       coarse_(i, i) = c.diag[static_cast<std::size_t>(i)];
       for (int p = c.row_ptr[i]; p < c.row_ptr[i + 1]; ++p)
         coarse_(i, c.col[static_cast<std::size_t>(p)]) += c.val[static_cast<std::size_t>(p)];
+    }
+    if (singular_) {
+      // Pure Neumann: A_c + alpha 1 1^T is SPD and, for a right-hand side of zero sum (which
+      // restricted residuals have), gives the solution of zero sum of the singular system.
+      coarse_.array() += coarse_.diagonal().mean() / c.n;
     }
     llt_.compute(coarse_);
   }
@@ -228,6 +234,7 @@ class Multigrid {
     a.gauss_seidel(false);
   }
 
+  bool singular_ = false;
   std::vector<Level> levels_;
   Eigen::MatrixXd coarse_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
@@ -310,10 +317,8 @@ PressureSolver::PressureSolver(std::array<int, 3> dims, std::vector<std::pair<in
   Impl& m = *impl_;
   const int cells = dims[0] * dims[1] * dims[2];
   m.n = cells;
-  if (preconditioner == Preconditioner::multigrid && singular)
-    preconditioner = Preconditioner::incomplete_cholesky;
   if (preconditioner == Preconditioner::multigrid) {
-    m.mg = std::make_unique<Multigrid>(dims, links, link_axis);
+    m.mg = std::make_unique<Multigrid>(dims, links, link_axis, singular);
   }
   m.links = std::move(links);
   m.singular = singular;
@@ -367,7 +372,10 @@ PressureSolveStats PressureSolver::solve(std::span<const double> link_coeff,
   }
   Eigen::Map<Eigen::VectorXd> b(rhs.data(), m.n);
   Eigen::Map<Eigen::VectorXd> xv(x.data(), m.n);
-  if (m.singular) {
+  if (m.singular && m.mg) {
+    // Pure Neumann with multigrid: CG stays in the range once b has zero sum.
+    b.array() -= b.mean();
+  } else if (m.singular) {
     // Pure Neumann: the system is consistent once the mean of b is removed; pin x_0 = 0 by
     // clearing row and column 0 (its equation follows from the others).
     b.array() -= b.mean();

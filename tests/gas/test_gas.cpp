@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/gas/gas_solver.hpp"
@@ -53,7 +54,10 @@ double koch_hill_beta(double eps_f, double rho, double mu, double d, double slip
 // 20 cells across, run to t = 1.5 L^2/nu (slowest mode decayed by exp(-pi^2 1.5) = 4e-7).
 // The MAC scheme is exact for a parabola in the interior; the wall ghost (odd reflection) has an
 // O(h^2) error, measured 0.25 % of w_max at 20 cells (1/nx^2): tolerance 1 % as the issue asks.
-TEST(GasVerification, PlanePoiseuilleWithinOnePercent) {
+// Run with multigrid and with incomplete Cholesky (which pins a cell of the singular system).
+class Poiseuille : public ::testing::TestWithParam<Preconditioner> {};
+
+TEST_P(Poiseuille, WithinOnePercent) {
   const double L = 0.01, rho = 1.0, mu = 1e-3, g = -9.81;
   const int nx = 20;
   const StaggeredGrid grid(GridSpec{.cells = {nx, 1, 4},
@@ -62,6 +66,7 @@ TEST(GasVerification, PlanePoiseuilleWithinOnePercent) {
   GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
                                    .viscosity_Pa_s = mu,
                                    .convection = config::ConvectionScheme::tvd,
+                                   .preconditioner = GetParam(),
                                    .gravity_m_s2 = Vec3(0, 0, g)});
   const Phase phase(grid);
   const double dt = 0.9 * solver.stable_dt(0.5);
@@ -80,6 +85,9 @@ TEST(GasVerification, PlanePoiseuilleWithinOnePercent) {
   std::printf("Poiseuille: max |w - w_exact| / w_max = %.3e at %d cells\n", err, nx);
   EXPECT_LT(err, 0.01);
 }
+INSTANTIATE_TEST_SUITE_P(GasVerification, Poiseuille,
+                         ::testing::Values(Preconditioner::multigrid,
+                                           Preconditioner::incomplete_cholesky));
 
 // Frozen porous column: eps_f = 0.4 everywhere, a uniform Koch-Hill beta for 2.5 mm spheres at
 // the slip of the expected solution, v_p = 0, no gravity, inflow U = 1 m/s superficial. In the
@@ -211,4 +219,148 @@ TEST(GasVerification, FlatBedJetStable) {
   EXPECT_LT(centre(0.05), 45.0);
   EXPECT_GT(centre(0.05), centre(0.4));
   for (double v : solver.velocity(2).data()) ASSERT_TRUE(std::isfinite(v));
+}
+
+namespace {
+
+/// Hyper-dual number a + b e1 + c e2 + d e1 e2 (e1^2 = e2^2 = 0): exact first and second
+/// derivatives of the manufactured fields below (Fike & Alonso 2011).
+struct HD {
+  double a = 0, b = 0, c = 0, d = 0;
+};
+HD operator+(HD x, HD y) {
+  return {x.a + y.a, x.b + y.b, x.c + y.c, x.d + y.d};
+}
+HD operator-(HD x, HD y) {
+  return {x.a - y.a, x.b - y.b, x.c - y.c, x.d - y.d};
+}
+HD operator*(HD x, HD y) {
+  return {x.a * y.a, x.a * y.b + x.b * y.a, x.a * y.c + x.c * y.a,
+          x.a * y.d + x.b * y.c + x.c * y.b + x.d * y.a};
+}
+HD operator*(double s, HD x) {
+  return {s * x.a, s * x.b, s * x.c, s * x.d};
+}
+HD operator+(double s, HD x) {
+  return {s + x.a, x.b, x.c, x.d};
+}
+HD inv(HD y) {
+  const double f = 1 / y.a, f1 = -f * f, f2 = 2 * f * f * f;
+  return {f, f1 * y.b, f1 * y.c, f1 * y.d + f2 * y.b * y.c};
+}
+HD operator/(HD x, HD y) {
+  return x * inv(y);
+}
+HD sin(HD x) {
+  const double s = std::sin(x.a), c = std::cos(x.a);
+  return {s, c * x.b, c * x.c, c * x.d - s * x.b * x.c};
+}
+HD cos(HD x) {
+  const double s = std::sin(x.a), c = std::cos(x.a);
+  return {c, -s * x.b, -s * x.c, -s * x.d - c * x.b * x.c};
+}
+
+/// Manufactured 2-D periodic flow on the unit square (coordinates x, z): eps_f in [0.5, 0.9],
+/// eps_f u from the stream function psi = A sin(kx) sin(kz + 0.5) (so div(eps u) = 0 exactly).
+struct Manufactured {
+  static constexpr double k = 2 * std::numbers::pi, A = 1 / (2 * std::numbers::pi), P = 0.5;
+  static HD eps(HD x, HD z) { return 0.7 + 0.2 * (sin(k * x + HD{0.3}) * cos(k * z - HD{0.2})); }
+  static HD vel(int c, HD x, HD z) {
+    return c == 0 ? (A * k) * (sin(k * x) * cos(k * z + HD{0.5})) / eps(x, z)
+                  : (-A * k) * (cos(k * x) * sin(k * z + HD{0.5})) / eps(x, z);
+  }
+  static HD p(HD x, HD z) { return P * (cos(k * x - HD{0.4}) * sin(k * z)); }
+  /// The point (x, z) with e1 along axis a and e2 along axis b (0 = x, 1 = z).
+  static std::array<HD, 2> at(double x, double z, int a, int b) {
+    return {HD{x, a == 0 ? 1.0 : 0.0, b == 0 ? 1.0 : 0.0, 0},
+            HD{z, a == 1 ? 1.0 : 0.0, b == 1 ? 1.0 : 0.0, 0}};
+  }
+  /// S_i = rho div(eps u u_i) - div(eps sigma)_i + eps d_i p: the force that v_p must supply.
+  static double force(int i, double x, double z, double rho, double mu) {
+    const auto d1 = [&](int c, int a) {
+      const auto q = at(x, z, a, a);
+      return vel(c, q[0], q[1]).b;
+    };
+    const auto d2 = [&](int c, int a, int b) {
+      const auto q = at(x, z, a, b);
+      return vel(c, q[0], q[1]).d;
+    };
+    double s = 0.0;
+    for (int j = 0; j < 2; ++j) {
+      const auto q = at(x, z, j, j);
+      s += rho * (eps(q[0], q[1]) * vel(j, q[0], q[1]) * vel(i, q[0], q[1])).b;
+      const double e = eps(q[0], q[1]).a, de = eps(q[0], q[1]).b;
+      const double div = d1(0, 0) + d1(1, 1);
+      const double sig = mu * (d1(i, j) + d1(j, i) - (i == j ? 2.0 / 3.0 * div : 0.0));
+      const double dsig = mu * (d2(i, j, j) + d2(j, i, j) -
+                                (i == j ? 2.0 / 3.0 * (d2(0, 0, j) + d2(1, 1, j)) : 0.0));
+      s -= de * sig + e * dsig;
+    }
+    const auto q = at(x, z, i, i);
+    return s + eps(q[0], q[1]).a * p(q[0], q[1]).b;
+  }
+};
+
+/// RMS error of the steady face velocities against the manufactured field, relative to max |u|.
+double manufactured_error(int n, config::ConvectionScheme scheme, double rho = 1.0,
+                          double mu = 0.01) {
+  const double beta = 10.0;
+  const StaggeredGrid grid(GridSpec{
+      .cells = {n, 1, n}, .size_m = Vec3(1.0, 1.0 / n, 1.0), .periodic = {true, true, true}});
+  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
+                                   .viscosity_Pa_s = mu,
+                                   .convection = scheme,
+                                   .pressure_tolerance = 1e-10,
+                                   .gravity_m_s2 = Vec3::Zero()});
+  Phase phase(grid, 1.0, beta);
+  for (int k = 0; k < n; ++k)
+    for (int i = 0; i < n; ++i) {
+      const Vec3 c = grid.cell_centre(i, 0, k);
+      phase.eps_old(i, 0, k) = phase.eps_new(i, 0, k) = Manufactured::eps(HD{c.x()}, HD{c.z()}).a;
+    }
+  const int fam[2] = {0, 2};
+  for (int c = 0; c < 2; ++c)
+    for (int k = 0; k < n; ++k)
+      for (int i = 0; i < n; ++i) {
+        const Vec3 r = grid.face_centre(fam[c], i, 0, k);
+        const double ue = Manufactured::vel(c, HD{r.x()}, HD{r.z()}).a;
+        phase.vp[fam[c]](i, 0, k) = ue + Manufactured::force(c, r.x(), r.z(), rho, mu) / beta;
+        solver.velocity(fam[c])(i, 0, k) = ue;  // start at the solution: only its error decays
+      }
+  const double dt = std::min(0.25 / (2.0 * n), 0.5 * solver.stable_dt(1.0));  // CFL 0.25, |u| <= 2
+  const double t_end = std::min(1.0, 15.0 * rho / beta);
+  while (solver.time() < t_end) solver.step(dt, phase.input());
+  double s2 = 0.0, umax = 0.0;
+  for (int c = 0; c < 2; ++c)
+    for (int k = 0; k < n; ++k)
+      for (int i = 0; i < n; ++i) {
+        const Vec3 r = grid.face_centre(fam[c], i, 0, k);
+        const double ue = Manufactured::vel(c, HD{r.x()}, HD{r.z()}).a;
+        const double e = solver.velocity(fam[c])(i, 0, k) - ue;
+        s2 += e * e;
+        umax = std::max(umax, std::abs(ue));
+      }
+  return std::sqrt(s2 / (2.0 * n * n)) / umax;
+}
+
+}  // namespace
+
+// Observed order of accuracy from a manufactured steady solution with variable eps_f (issue 4):
+// the force v_p must supply (drag beta = 10, Re = rho U L/mu = 100) is computed with exact
+// derivatives, the solver starts from the manufactured field and is marched to its discrete steady
+// state (drag damps every mode at beta/(rho eps) >= 11/s; 1 s), and the RMS face-velocity error
+// is compared at 16, 32 and 64 cells.
+// Expected about 2 for the TVD scheme on smooth fields (the limiter clips at extrema), about 1
+// for first-order upwind.
+TEST(GasVerification, ManufacturedSolutionOrder) {
+  const double e16 = manufactured_error(16, config::ConvectionScheme::tvd);
+  const double e32 = manufactured_error(32, config::ConvectionScheme::tvd);
+  const double e64 = manufactured_error(64, config::ConvectionScheme::tvd);
+  const double u32 = manufactured_error(32, config::ConvectionScheme::upwind);
+  const double u64 = manufactured_error(64, config::ConvectionScheme::upwind);
+  std::printf("manufactured TVD: rms error %.3e %.3e %.3e, order %.2f %.2f; upwind order %.2f\n",
+              e16, e32, e64, std::log2(e16 / e32), std::log2(e32 / e64), std::log2(u32 / u64));
+  EXPECT_GT(std::log2(e32 / e64), 1.7);
+  EXPECT_GT(std::log2(u32 / u64), 0.8);
+  EXPECT_LT(e64, u64);
 }

@@ -35,7 +35,7 @@ struct GasParams {
   config::WallCondition walls = config::WallCondition::no_slip;
   double pressure_tolerance = 1e-8;
   int pressure_max_iterations = 500;
-  Preconditioner preconditioner = Preconditioner::multigrid;  ///< IC when no outlet (singular)
+  Preconditioner preconditioner = Preconditioner::multigrid;
   Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
 
   /// The gas section of a manifest; ideal_gas is refused (not implemented yet).

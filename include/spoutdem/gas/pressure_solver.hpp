@@ -6,7 +6,7 @@
 // coefficients summed over each coarse face and divided by the coarsening ratio, symmetric
 // Gauss-Seidel smoothing, sparse Cholesky on the coarsest level). The pattern is assembled once;
 // the values change every step. Without any Dirichlet part the system is singular: the solver
-// pins cell 0, removes the mean of the right-hand side and uses Eigen's incomplete Cholesky.
+// removes the mean of the right-hand side (and pins cell 0 with the Eigen preconditioners).
 // Units follow the caller (x in Pa).
 #pragma once
 
