@@ -35,6 +35,23 @@ Exchange::Exchange(const grid::StaggeredGrid& grid, const Mapper& mapper, GasPro
 ExchangePlan Exchange::prepare(const particles::ParticleStore& p, const grid::Field& eps_f,
                                const grid::FaceFields& u, const std::vector<Vec3>& accel, double dt,
                                grid::FaceFields& beta, grid::FaceFields& particle_velocity) const {
+  std::vector<ParticleStencils> st;
+  mapper_.stencils(p, st);
+  return prepare(p, st, eps_f, u, accel, dt, beta, particle_velocity);
+}
+
+Vec3 Exchange::apply(particles::ParticleStore& p, const ExchangePlan& plan,
+                     const grid::FaceFields& u) const {
+  std::vector<ParticleStencils> st;
+  mapper_.stencils(p, st);
+  return apply(p, st, plan, u);
+}
+
+ExchangePlan Exchange::prepare(const particles::ParticleStore& p,
+                               const std::vector<ParticleStencils>& st, const grid::Field& eps_f,
+                               const grid::FaceFields& u, const std::vector<Vec3>& accel, double dt,
+                               grid::FaceFields& beta, grid::FaceFields& particle_velocity) const {
+  SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
   SPOUTDEM_ASSERT(accel.size() == p.size(), "one acceleration per particle");
   if (!(dt > 0.0)) throw InputError("exchange", std::to_string(dt), "flow step must be positive");
   ExchangePlan plan;
@@ -50,10 +67,9 @@ ExchangePlan Exchange::prepare(const particles::ParticleStore& p, const grid::Fi
   }
   const double inv_cell = 1.0 / grid_.cell_volume();
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const Vec3& x = p.position[i];
     const double d_p = p.diameter[i];
-    const double ef = mapper_.gather(-1, x, d_p, eps_f);
-    const Vec3 slip = mapper_.velocity(u, x, d_p) - p.velocity[i];
+    const double ef = Mapper::gather(st[i][0], eps_f);
+    const Vec3 slip = Mapper::velocity(st[i], u) - p.velocity[i];
     const closures::DragState s{.eps_f = ef,
                                 .d_p = d_p,
                                 .slip = slip.norm(),
@@ -72,8 +88,8 @@ ExchangePlan Exchange::prepare(const particles::ParticleStore& p, const grid::Fi
     const Vec3 extra = m * c * accel[i];
     for (int d = 0; d < 3; ++d) {
       const double mom = k_eff * p.velocity[i][d] - extra[d];
-      mapper_.spread(d, x, d_p, k_eff * inv_cell, beta[d]);
-      mapper_.spread(d, x, d_p, mom * inv_cell, momentum[d]);
+      mapper_.spread(d, st[i][static_cast<std::size_t>(d + 1)], k_eff * inv_cell, beta[d]);
+      mapper_.spread(d, st[i][static_cast<std::size_t>(d + 1)], mom * inv_cell, momentum[d]);
     }
   }
   for (int d = 0; d < 3; ++d) {
@@ -85,9 +101,10 @@ ExchangePlan Exchange::prepare(const particles::ParticleStore& p, const grid::Fi
   return plan;
 }
 
-Vec3 Exchange::apply(particles::ParticleStore& p, const ExchangePlan& plan,
-                     const grid::FaceFields& u) const {
+Vec3 Exchange::apply(particles::ParticleStore& p, const std::vector<ParticleStencils>& st,
+                     const ExchangePlan& plan, const grid::FaceFields& u) const {
   SPOUTDEM_ASSERT(plan.tau_s.size() == p.size(), "exchange plan of another particle set");
+  SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
   Vec3 total = Vec3::Zero();
   const double dt = plan.dt_s;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -99,7 +116,7 @@ Vec3 Exchange::apply(particles::ParticleStore& p, const ExchangePlan& plan,
     if (std::isinf(tau)) {
       v1 = v0 + dt * a;  // no drag
     } else {
-      const Vec3 uf = mapper_.velocity(u, p.position[i], p.diameter[i]);
+      const Vec3 uf = Mapper::velocity(st[i], u);
       // v∞ + (v0 − v∞) E = v0 + (1 − E)(v∞ − v0), v∞ = u + a τ.
       v1 = v0 + ome * (uf + tau * a - v0);
     }

@@ -126,6 +126,50 @@ Stencil Mapper::stencil(int family, const Vec3& x, double d_p) const {
   return s;
 }
 
+void Mapper::stencils(const particles::ParticleStore& p, std::vector<ParticleStencils>& out) const {
+  out.resize(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int family = -1; family < 3; ++family)
+      out[i][static_cast<std::size_t>(family + 1)] = stencil(family, p.position[i], p.diameter[i]);
+}
+
+void Mapper::solid_fraction(const particles::ParticleStore& p,
+                            const std::vector<ParticleStencils>& st, grid::Field& eps_p) const {
+  SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
+  eps_p.fill(0.0);
+  const double inv_cell = 1.0 / grid_.cell_volume();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double d = p.diameter[i];
+    const double vp = std::numbers::pi / 6.0 * d * d * d;
+    st[i][0].for_each([&](int a, int b, int c, double w) { eps_p(a, b, c) += vp * w * inv_cell; });
+  }
+}
+
+void Mapper::spread(int family, const Stencil& st, double value, grid::Field& f) const {
+  const bool dup = family >= 0 && grid_.periodic(family);
+  const int last = family >= 0 ? grid_.n(family) : 0;
+  st.for_each([&](int a, int b, int c, double w) {
+    f(a, b, c) += value * w;
+    if (dup) {
+      std::array<int, 3> k = {a, b, c};
+      if (k[family] == 0) {
+        k[family] = last;
+        f(k[0], k[1], k[2]) += value * w;  // the periodic duplicate of face 0
+      }
+    }
+  });
+}
+
+double Mapper::gather(const Stencil& st, const grid::Field& f) {
+  double sum = 0.0;
+  st.for_each([&](int a, int b, int c, double w) { sum += w * f(a, b, c); });
+  return sum;
+}
+
+Vec3 Mapper::velocity(const ParticleStencils& st, const grid::FaceFields& u) {
+  return Vec3(gather(st[1], u[0]), gather(st[2], u[1]), gather(st[3], u[2]));
+}
+
 void Mapper::solid_fraction(const particles::ParticleStore& p, grid::Field& eps_p) const {
   eps_p.fill(0.0);
   const double inv_cell = 1.0 / grid_.cell_volume();
@@ -139,24 +183,11 @@ void Mapper::solid_fraction(const particles::ParticleStore& p, grid::Field& eps_
 }
 
 void Mapper::spread(int family, const Vec3& x, double d_p, double value, grid::Field& f) const {
-  const bool dup = family >= 0 && grid_.periodic(family);
-  const int last = family >= 0 ? grid_.n(family) : 0;
-  stencil(family, x, d_p).for_each([&](int a, int b, int c, double w) {
-    f(a, b, c) += value * w;
-    if (dup) {
-      std::array<int, 3> k = {a, b, c};
-      if (k[family] == 0) {
-        k[family] = last;
-        f(k[0], k[1], k[2]) += value * w;  // the periodic duplicate of face 0
-      }
-    }
-  });
+  spread(family, stencil(family, x, d_p), value, f);
 }
 
 double Mapper::gather(int family, const Vec3& x, double d_p, const grid::Field& f) const {
-  double sum = 0.0;
-  stencil(family, x, d_p).for_each([&](int a, int b, int c, double w) { sum += w * f(a, b, c); });
-  return sum;
+  return gather(stencil(family, x, d_p), f);
 }
 
 Vec3 Mapper::velocity(const grid::FaceFields& u, const Vec3& x, double d_p) const {

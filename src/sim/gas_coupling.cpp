@@ -67,18 +67,23 @@ void GasCoupling::save(SimState& state) const {
 void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   auto& p = state.particles;
   const auto t_map = Clock::now();
-  // ε_f at the particles' positions now (the end of the previous step).
-  map_void_fraction(state, eps_new_);
+  // ε_f at the particles' positions now (the end of the previous step); one set of stencils per
+  // particle serves every gather and spread of the step (positions do not move until the flight).
+  mapper_.stencils(p, stencils_);
+  mapper_.solid_fraction(p, stencils_, eps_p_);
+  clipped_ = coupling::void_fraction(eps_p_, job_.gas->min_void_fraction, eps_new_);
   // Accelerations held over the step: gravity and the pressure-gradient force −V_p ∇p / m.
   const grid::FaceFields grad = coupling::pressure_gradient(solver_.grid(), solver_.pressure());
   std::vector<Vec3> accel(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double d = p.diameter[i];
     const double vp = std::numbers::pi / 6.0 * d * d * d;
-    accel[i] = job_.gravity_m_s2 - (vp / p.mass[i]) * mapper_.velocity(grad, p.position[i], d);
+    accel[i] =
+        job_.gravity_m_s2 - (vp / p.mass[i]) * coupling::Mapper::velocity(stencils_[i], grad);
   }
   grid::FaceFields u0{solver_.velocity(0), solver_.velocity(1), solver_.velocity(2)};
-  const coupling::ExchangePlan plan = exchange_.prepare(p, eps_new_, u0, accel, dt, beta_, vp_);
+  const coupling::ExchangePlan plan =
+      exchange_.prepare(p, stencils_, eps_new_, u0, accel, dt, beta_, vp_);
   timings.mapping_s += seconds_since(t_map);
 
   const auto t_gas = Clock::now();
@@ -87,7 +92,7 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
 
   const auto t_apply = Clock::now();
   const grid::FaceFields u1{solver_.velocity(0), solver_.velocity(1), solver_.velocity(2)};
-  (void)exchange_.apply(p, plan, u1);
+  (void)exchange_.apply(p, stencils_, plan, u1);
   eps_prev_ = eps_new_;
   save(state);
   timings.mapping_s += seconds_since(t_apply);

@@ -41,6 +41,7 @@ class GasCoupling {
   coupling::Exchange exchange_;
   grid::Field eps_prev_, eps_new_, eps_p_;
   grid::FaceFields beta_, vp_;
+  std::vector<coupling::ParticleStencils> stencils_;
   gas::GasStepStats last_;
   std::int64_t clipped_ = 0;
 };

@@ -231,15 +231,16 @@ TEST(Service, FullDiskFailsClearlyAndKeepsEarlierCheckpoints) {
     EXPECT_EQ(e.path().extension(), ".h5") << "temporary left behind: " << e.path();
 }
 
-TEST(Service, CollidingSpheresInAPeriodicBoxResumeBitForBit) {
-  // Pair collisions (event engine), periodic x, walls in y and z, TC model: SIGKILL after the
-  // first checkpoint, SIGTERM after a later one, then `resume`; the final state and every
-  // catalogue row equal the uninterrupted run's. The event queue and neighbour structures are
-  // rebuilt from the checkpointed state at every step, so nothing of them needs saving.
-  const fs::path manifest = service_manifest("collide.json");
-  TempDir ref("spoutdem-collide-ref"), root("spoutdem-collide");
+namespace {
+
+/// Runs `name`.json uninterrupted in one root and, in another, SIGKILL after the first
+/// checkpoint, SIGTERM after a later one, then `resume`; the final states (particles, scalars
+/// and gas arrays) and the psd_samples rows must be equal bit for bit.
+void expect_resume_bit_for_bit(const std::string& name) {
+  const fs::path manifest = service_manifest(name + ".json");
+  TempDir ref("spoutdem-" + name + "-ref"), root("spoutdem-" + name);
   ASSERT_EQ(cli({"run", manifest.string(), "--root", ref.path().string()}).exit_code, 0);
-  const fs::path run = root.path() / "runs" / "collide";
+  const fs::path run = root.path() / "runs" / name;
   const std::vector<std::string> argv = {spoutdem_binary().string(), "run", manifest.string(),
                                          "--root", root.path().string()};
   pid_t pid = spawn_process(argv, root.path() / "a.log");
@@ -254,12 +255,26 @@ TEST(Service, CollidingSpheresInAPeriodicBoxResumeBitForBit) {
   EXPECT_TRUE(r.exit_code == 3 || r.exit_code == 0) << read_file(root.path() / "b.log");
   const auto done = cli({"resume", run.string()});
   ASSERT_EQ(done.exit_code, 0) << done.output;
-  const auto a =
-      checkpoint::read_checkpoint(newest_checkpoint(ref.path() / "runs" / "collide"), "");
+  const auto a = checkpoint::read_checkpoint(newest_checkpoint(ref.path() / "runs" / name), "");
   const auto b = checkpoint::read_checkpoint(newest_checkpoint(run), "");
   EXPECT_GT(a.pair_collisions, 0u);
   EXPECT_EQ(a.overlaps_detected, 0u);
   expect_same_state(a, b);
-  expect_same_rows(rows(ref.path(), "psd_samples", "collide", "sample_index"),
-                   rows(root.path(), "psd_samples", "collide", "sample_index"), "psd_samples");
+  expect_same_rows(rows(ref.path(), "psd_samples", name, "sample_index"),
+                   rows(root.path(), "psd_samples", name, "sample_index"), "psd_samples");
+}
+
+}  // namespace
+
+TEST(Service, CollidingSpheresInAPeriodicBoxResumeBitForBit) {
+  // Pair collisions (event engine), periodic x, walls in y and z, TC model. The event queue and
+  // neighbour structures are rebuilt from the checkpointed state at every step, so nothing of
+  // them needs saving.
+  expect_resume_bit_for_bit("collide");
+}
+
+TEST(Service, FluidizedBedWithGasResumesBitForBit) {
+  // Two-way coupled gas (velocities, pressure, the previous eps_f and the pressure solver's warm
+  // start are in the checkpoint) with pair collisions.
+  expect_resume_bit_for_bit("fluidized");
 }

@@ -54,6 +54,14 @@ class Exchange {
   Vec3 apply(particles::ParticleStore& p, const ExchangePlan& plan,
              const grid::FaceFields& u) const;
 
+  /// The same two with the particles' stencils precomputed (Mapper::stencils), for the step.
+  ExchangePlan prepare(const particles::ParticleStore& p, const std::vector<ParticleStencils>& st,
+                       const grid::Field& eps_f, const grid::FaceFields& u,
+                       const std::vector<Vec3>& accel, double dt, grid::FaceFields& beta,
+                       grid::FaceFields& particle_velocity) const;
+  Vec3 apply(particles::ParticleStore& p, const std::vector<ParticleStencils>& st,
+             const ExchangePlan& plan, const grid::FaceFields& u) const;
+
   /// Σ_f β_f (u_f − v_pf) V_cell Δt over the faces with unknowns: the drag impulse the gas gave.
   Vec3 gas_impulse(const grid::FaceFields& beta, const grid::FaceFields& particle_velocity,
                    const grid::FaceFields& u, double dt) const;

@@ -21,6 +21,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
@@ -47,6 +48,11 @@ struct Stencil {
   }
 };
 
+/// The stencils of one particle: [0] cell centres, [1 + d] the faces of family d. Computed once
+/// per particle and step (positions do not change between mapping and relaxation) and reused by
+/// every gather and spread of that step.
+using ParticleStencils = std::array<Stencil, 4>;
+
 class Mapper {
  public:
   Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel);
@@ -55,8 +61,14 @@ class Mapper {
   /// collapsed axis has no unknowns: its stencil is empty.
   Stencil stencil(int family, const Vec3& x, double d_p) const;
 
+  /// The four stencils of every particle of p.
+  void stencils(const particles::ParticleStore& p, std::vector<ParticleStencils>& out) const;
+
   /// Solid volume fraction ε_p at cell centres (Σ V_p D / V_cell), written into eps_p.
   void solid_fraction(const particles::ParticleStore& p, grid::Field& eps_p) const;
+  /// The same with precomputed stencils.
+  void solid_fraction(const particles::ParticleStore& p, const std::vector<ParticleStencils>& st,
+                      grid::Field& eps_p) const;
 
   /// Adds value × weight to every node of the family (spreads a particle quantity; divide by the
   /// cell volume for a density). Keeps a periodic family's duplicate face in step.
@@ -65,6 +77,11 @@ class Mapper {
   double gather(int family, const Vec3& x, double d_p, const grid::Field& f) const;
   /// The gas velocity at a particle: each component gathered from its face family.
   Vec3 velocity(const grid::FaceFields& u, const Vec3& x, double d_p) const;
+
+  /// Spread and gather with a precomputed stencil of the family.
+  void spread(int family, const Stencil& s, double value, grid::Field& f) const;
+  static double gather(const Stencil& s, const grid::Field& f);
+  static Vec3 velocity(const ParticleStencils& s, const grid::FaceFields& u);
 
  private:
   void axis_weights(int family, int axis, double x, double d_p, Stencil& s) const;
