@@ -13,6 +13,8 @@ namespace spoutdem::gas {
 
 namespace {
 
+constexpr double kGasConstant = 8.314462618;  // J/(mol K)
+
 int wrap(int i, int n) {
   return ((i % n) + n) % n;
 }
@@ -103,10 +105,8 @@ inline double face_value(double f, double ll, double l, double r, double rr, boo
 }  // namespace
 
 GasParams GasParams::from_config(const config::GasConfig& gas, const Vec3& gravity_m_s2) {
-  if (gas.density_model != config::DensityModel::constant)
-    throw InputError("/gas/density_model", "ideal_gas",
-                     "the ideal-gas density is not implemented yet; use constant");
-  return GasParams{.density_kg_m3 = gas.density_kg_m3,
+  return GasParams{.density_model = gas.density_model,
+                   .density_kg_m3 = gas.density_kg_m3,
                    .viscosity_Pa_s = gas.viscosity_Pa_s,
                    .outlet_pressure_Pa = gas.outlet_pressure_Pa,
                    .background_velocity_m_s = gas.background_velocity_m_s,
@@ -116,6 +116,8 @@ GasParams GasParams::from_config(const config::GasConfig& gas, const Vec3& gravi
                    .walls = gas.walls,
                    .pressure_tolerance = gas.pressure_tolerance,
                    .pressure_max_iterations = gas.pressure_max_iterations,
+                   .temperature_K = gas.temperature_K,
+                   .molar_mass_kg_mol = gas.molar_mass_kg_mol,
                    .gravity_m_s2 = gravity_m_s2};
 }
 
@@ -132,6 +134,14 @@ GasSolver::GasSolver(grid::StaggeredGrid grid, GasParams params)
   u_ = ustar_ = coef_ = mflux_ = grid_.make_face_fields();
   p_ = dp_ = div_ = residual_ = grid_.make_cell_field();
   eps_o_ = eps_n_ = grid_.make_cell_field(1.0);
+  rho_ = erho_o_ = erho_n_ = grid_.make_cell_field(params_.density_kg_m3);
+  ideal_ = params_.density_model == config::DensityModel::ideal_gas;
+  if (ideal_) {
+    if (!(params_.temperature_K > 0.0 && params_.molar_mass_kg_mol > 0.0))
+      throw InputError("/gas/temperature_K", std::to_string(params_.temperature_K),
+                       "the ideal gas needs a positive temperature and molar mass");
+    psi_ = params_.molar_mass_kg_mol / (kGasConstant * params_.temperature_K);
+  }
   for (int d = 0; d < 3; ++d) {
     const int nd = grid_.n(d);
     if (grid_.periodic(d))
@@ -182,7 +192,9 @@ void GasSolver::build_links() {
   std::vector<int> axis;
   axis.reserve(link_faces_.size());
   for (const auto& lf : link_faces_) axis.push_back(lf.d);
-  pressure_solver_.emplace(grid_.cells(), std::move(links), std::move(axis), !outlet_,
+  // With an outlet or a compressible gas the system is definite; otherwise p is fixed up to a
+  // constant.
+  pressure_solver_.emplace(grid_.cells(), std::move(links), std::move(axis), !outlet_ && !ideal_,
                            params_.preconditioner, params_.pressure_tolerance,
                            params_.pressure_max_iterations);
 }
@@ -272,19 +284,20 @@ void GasSolver::set_boundary_faces(double t, const grid::Field& eps) {
   }
 }
 
-void GasSolver::continuity_residual(double dt, const grid::FaceFields& u, grid::Field& out) const {
+void GasSolver::continuity_residual(double dt, const grid::FaceFields& u,
+                                    const grid::Field& rho_new, grid::Field& out) const {
   const auto& n = grid_.cells();
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
         const std::size_t c = eps_n_.index(i, j, k);
-        double r = (eps_n_[c] - eps_o_[c]) / dt;
+        double r = (eps_n_[c] * rho_new[c] - erho_o_[c]) / dt;
         for (int d = 0; d < 3; ++d) {
           const std::size_t f = u[d].index(i, j, k);
           const std::size_t f1 = f + static_cast<std::size_t>(u[d].stride(d));
           const std::size_t c1 = c + static_cast<std::size_t>(eps_n_.stride(d));
-          // Face eps: mean of the two cells; ghosts make boundary faces take the inner cell's.
-          const double e0 = face_eps(d, eps_n_, c), e1 = face_eps(d, eps_n_, c1);
+          // Face eps rho: mean of the two cells; ghosts make boundary faces take the inner cell's.
+          const double e0 = face_eps(d, erho_n_, c), e1 = face_eps(d, erho_n_, c1);
           r += (e1 * u[d][f1] - e0 * u[d][f]) / grid_.h(d);
         }
         out[c] = r;
@@ -315,7 +328,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   SPOUTDEM_ASSERT(dt > 0.0, "flow step must be positive");
   GasStepStats st;
   const auto& n = grid_.cells();
-  const double rho = params_.density_kg_m3, mu = params_.viscosity_Pa_s;
+  const double rho0 = params_.density_kg_m3, mu = params_.viscosity_Pa_s;
   const bool tvd = params_.convection == config::ConvectionScheme::tvd;
   const double t_new = time_s_ + dt;
 
@@ -329,6 +342,15 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   copy_interior(in.eps_old, eps_o_);
   copy_interior(in.eps_new, eps_n_);
   fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);  // p may have been set from outside
+  // Density at the start of the step and the mass fractions eps rho at both eps levels.
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) rho_(i, j, k) = ideal_ ? psi_ * p_(i, j, k) : rho0;
+  fill_cell_ghosts(rho_);
+  for (std::size_t c = 0; c < rho_.data().size(); ++c) {
+    erho_o_[c] = eps_o_[c] * rho_[c];
+    erho_n_[c] = eps_n_[c] * rho_[c];
+  }
 
   // Old velocities with ghosts; mass fluxes rho eps^n u^n on every face with both cells known.
   for (int d = 0; d < 3; ++d) fill_velocity_ghosts(d, u_[d]);
@@ -345,7 +367,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
             m[f] = 0.0;
             continue;
           }
-          m[f] = rho * face_eps(d, eps_o_, eps_o_.index(p)) * u_[d][f];
+          m[f] = face_eps(d, erho_o_, eps_o_.index(p)) * u_[d][f];
         }
   }
   // Cell divergence of u^n (for the -(2/3) mu div u part of the stress), cells -1..n.
@@ -412,11 +434,10 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
             const double sig_s = mu * ((up - u[f - sto]) / ht + (ut[b] - ut[b - td]) / hd);
             visc += (en * sig_n - es * sig_s) / ht;
           }
-          const double e = face_eps(d, eps_n_, cr);
-          const double a = rho * e / dt + beta[f];
+          const double e = face_eps(d, eps_n_, cr), er = face_eps(d, erho_n_, cr);
+          const double a = er / dt + beta[f];
           const double grad_p = (p_[cr] - p_[cl]) / hd;
-          us[f] =
-              (rho * e * up / dt - conv + visc - e * grad_p + e * rho * gd + beta[f] * vp[f]) / a;
+          us[f] = (er * up / dt - conv + visc - e * grad_p + er * gd + beta[f] * vp[f]) / a;
           cf[f] = e / a;
         }
     sync_periodic_faces(d, us);
@@ -424,7 +445,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   set_boundary_faces(t_new, eps_n_);
 
   // Pressure correction: L p' = -R*, L = -div(eps coef grad), coef = eps/a.
-  continuity_residual(dt, ustar_, residual_);
+  continuity_residual(dt, ustar_, rho_, residual_);
   {
     double s2 = 0.0;
     for (int k = 0; k < n[2]; ++k)
@@ -434,7 +455,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
           rhs_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] = -r;
           s2 += r * r;
         }
-    st.rms_predictor_imbalance_s = std::sqrt(s2 / grid_.cell_count());
+    st.rms_predictor_imbalance_s = std::sqrt(s2 / grid_.cell_count()) / rho0;
   }
   // Link coefficients: eps_face * coef / h^2 (eps_face recomputed from the cell pair).
   {
@@ -450,8 +471,8 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
             std::array<int, 3> fi = c;
             fi[d] = c[d] + 1;
             const std::size_t cr = eps_n_.index(fi);  // the cell right of the face (ghost if wrap)
-            const double e = face_eps(d, eps_n_, cr);
-            link_coeff_[l] = e * coef_[d][link_faces_[l].face] / h2;
+            const double er = face_eps(d, erho_n_, cr);
+            link_coeff_[l] = er * coef_[d][link_faces_[l].face] / h2;
             ++l;
           }
     }
@@ -462,10 +483,17 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
         const std::size_t f = u_[2].index(i, j, n[2]);
-        const double e = eps_n_(i, j, n[2] - 1);
+        const double er = erho_n_(i, j, n[2] - 1);
         diag_[static_cast<std::size_t>(grid_.cell_id(i, j, n[2] - 1))] =
-            e * coef_[2][f] / (hz * 0.5 * hz);
+            er * coef_[2][f] / (hz * 0.5 * hz);
       }
+  }
+  if (ideal_) {
+    // d(eps rho)/dt gains eps psi p'/dt: the compressibility on the diagonal.
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i)
+          diag_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] += eps_n_(i, j, k) * psi_ / dt;
   }
   // Initial guess: the previous step's correction (x_ is kept), i.e. p extrapolated in time.
   st.pressure = pressure_solver_->solve(link_coeff_, diag_, rhs_, x_);
@@ -501,26 +529,30 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     sync_periodic_faces(d, u);
   }
 
-  // Diagnostics.
-  continuity_residual(dt, u_, residual_);
-  double s2 = 0.0, vol_rate = 0.0;
+  // Diagnostics (the density at the end of the step is rho + psi p').
+  grid::Field& rho_new = div_;  // scratch
+  for (std::size_t c = 0; c < rho_new.data().size(); ++c)
+    rho_new[c] = ideal_ ? rho_[c] + psi_ * dp_[c] : rho0;
+  continuity_residual(dt, u_, rho_new, residual_);
+  double s2 = 0.0, mass_rate = 0.0;
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
         const double r = residual_(i, j, k);
-        st.max_cell_imbalance_s = std::max(st.max_cell_imbalance_s, std::abs(r));
+        st.max_cell_imbalance_s = std::max(st.max_cell_imbalance_s, std::abs(r) / rho0);
         s2 += r * r;
-        vol_rate += (eps_n_(i, j, k) - eps_o_(i, j, k)) / dt;
+        const std::size_t c = eps_n_.index(i, j, k);
+        mass_rate += (eps_n_[c] * rho_new[c] - erho_o_[c]) / dt;
       }
-  st.rms_cell_imbalance_s = std::sqrt(s2 / grid_.cell_count());
+  st.rms_cell_imbalance_s = std::sqrt(s2 / grid_.cell_count()) / rho0;
   const double vc = grid_.cell_volume();
-  st.storage_kg_s = rho * vol_rate * vc;
+  st.storage_kg_s = mass_rate * vc;
   if (outlet_) {
     const double area = grid_.h(0) * grid_.h(1);
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
-        st.inflow_kg_s += rho * eps_n_(i, j, 0) * u_[2](i, j, 0) * area;
-        st.outflow_kg_s += rho * eps_n_(i, j, n[2] - 1) * u_[2](i, j, n[2]) * area;
+        st.inflow_kg_s += erho_n_(i, j, 0) * u_[2](i, j, 0) * area;
+        st.outflow_kg_s += erho_n_(i, j, n[2] - 1) * u_[2](i, j, n[2]) * area;
       }
   }
   st.global_imbalance_kg_s = st.storage_kg_s + st.outflow_kg_s - st.inflow_kg_s;

@@ -125,7 +125,10 @@ TEST(GasVerification, FrozenPorousBedPressureDrop) {
 // background inflow. Every step the continuity residual d(eps)/dt + div(eps u) of each cell must
 // be the pressure solver's residual: |R|_2 <= tol |R*|_2 (R* before the projection), and the gas
 // mass balance storage + out - in must close to the same tolerance.
-TEST(GasVerification, MassConservedWithMovingVoidFraction) {
+class MassConservation : public ::testing::TestWithParam<config::DensityModel> {};
+
+TEST_P(MassConservation, MovingVoidFraction) {
+  const bool ideal = GetParam() == config::DensityModel::ideal_gas;
   config::VesselConfig vc{
       .width_m = 0.06,
       .depth_m = 0.005,
@@ -133,7 +136,8 @@ TEST(GasVerification, MassConservedWithMovingVoidFraction) {
       .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.005, .center_x_m = 0.03}};
   const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{12, 1, 24});
   const double tol = 1e-10;
-  GasSolver solver(grid, GasParams{.background_velocity_m_s = 0.5,
+  GasSolver solver(grid, GasParams{.density_model = GetParam(),
+                                   .background_velocity_m_s = 0.5,
                                    .spout_velocity_m_s = 5.0,
                                    .pressure_tolerance = tol});
   Phase phase(grid, 1.0, 50.0);
@@ -166,15 +170,71 @@ TEST(GasVerification, MassConservedWithMovingVoidFraction) {
     for (int i = 0; i < 12; ++i) mass1 += eps_at(100 * dt, i, k);
   mass1 *= 1.2 * grid.cell_volume();
   // The slot carries u_sp over its area, the rest u_bg: 0.01 * 5 + 0.05 * 0.5 m^2/s per depth.
+  EXPECT_LT(solver.stable_dt(0.5), 1.0);
+  if (ideal) return;  // the density follows the pressure: the per-step balance above is the check
   EXPECT_NEAR(inflow / (100 * dt), 1.2 * 0.005 * (0.01 * 5.0 + 0.05 * 0.5), 1e-12);
   EXPECT_NEAR(mass1 - mass0, inflow - outflow, 1e-8 * inflow);
-  EXPECT_LT(solver.stable_dt(0.5), 1.0);
 }
+INSTANTIATE_TEST_SUITE_P(GasVerification, MassConservation,
+                         ::testing::Values(config::DensityModel::constant,
+                                           config::DensityModel::ideal_gas));
 
-TEST(GasSolver, RefusesIdealGasForNow) {
-  config::GasConfig gas;
-  gas.density_model = config::DensityModel::ideal_gas;
-  EXPECT_THROW(GasParams::from_config(gas, Vec3::Zero()), InputError);
+// The frozen porous column of FrozenPorousBedPressureDrop with the isothermal ideal gas
+// (rho = p M/(R T), 1.204 kg/m^3 at 101325 Pa, 293.15 K). The mass flux G = eps rho w is uniform
+// at steady state, so the superficial velocity U(z) = G/rho(z) grows as p falls, and locally
+// -dp/dz = beta U(z)/eps^2 (the same momentum balance). The total drop differs from the
+// constant-density run by about the relative density change over the column, (dp/p) / 2 ~ 1e-2
+// here with dp/p = 1.8e-2 (the issue: "differ by less than the expected density variation");
+// measured 1812.07 Pa constant, 1828.40 Pa ideal gas (+0.90 %).
+TEST(GasVerification, IdealGasPorousBedAgainstConstantDensity) {
+  const double eps = 0.4, mu = 1.8e-5, d = 2.5e-3, U = 1.0, p_out = 101325.0;
+  const int nz = 40;
+  const StaggeredGrid grid(GridSpec{
+      .cells = {1, 1, nz}, .size_m = Vec3(0.01, 0.01, 0.2), .periodic = {true, true, false}});
+  const double beta = koch_hill_beta(eps, 1.2, mu, d, U / eps);
+  const Phase phase(grid, eps, beta);
+  const auto drop = [&](config::DensityModel model, double* max_local_error, double* flux_spread) {
+    GasSolver solver(grid, GasParams{.density_model = model,
+                                     .density_kg_m3 = 1.2,
+                                     .viscosity_Pa_s = mu,
+                                     .outlet_pressure_Pa = p_out,
+                                     .background_velocity_m_s = U,
+                                     .gravity_m_s2 = Vec3::Zero()});
+    GasStepStats st;
+    for (int s = 0; s < 300; ++s) st = solver.step(1e-4, phase.input());
+    EXPECT_LE(std::abs(st.global_imbalance_kg_s), 1e-8 * st.inflow_kg_s);
+    const auto& p = solver.pressure();
+    const double psi = 0.028964 / (8.314462618 * 293.15);
+    double gmin = 1e30, gmax = 0.0, err = 0.0;
+    for (int k = 1; k < nz; ++k) {
+      const double rho_f = model == config::DensityModel::ideal_gas
+                               ? 0.5 * psi * (p(0, 0, k) + p(0, 0, k - 1))
+                               : 1.2;
+      const double w = solver.velocity(2)(0, 0, k);
+      const double g = eps * rho_f * w;
+      gmin = std::min(gmin, g);
+      gmax = std::max(gmax, g);
+      const double dpdz = (p(0, 0, k) - p(0, 0, k - 1)) / grid.h(2);
+      err = std::max(err, std::abs(-dpdz / (beta * eps * w / (eps * eps)) - 1.0));
+    }
+    *max_local_error = err;
+    *flux_spread = (gmax - gmin) / gmax;
+    return p(0, 0, 0) - p(0, 0, nz - 1);
+  };
+  double e_c = 0, e_i = 0, f_c = 0, f_i = 0;
+  const double dp_c = drop(config::DensityModel::constant, &e_c, &f_c);
+  const double dp_i = drop(config::DensityModel::ideal_gas, &e_i, &f_i);
+  std::printf(
+      "porous bed: dp constant %.2f Pa, ideal gas %.2f Pa (ratio - 1 = %.3e, dp/p = %.3e); "
+      "local -dp/dz vs beta U/eps^2 %.1e, mass-flux spread %.1e\n",
+      dp_c, dp_i, dp_i / dp_c - 1, dp_c / p_out, e_i, f_i);
+  EXPECT_LT(e_c, 1e-6);
+  // The ideal gas accelerates up the column (w rises by dp/p = 1.8 %), so the convective term
+  // rho eps w dw/dz ~ 0.3 Pa/m joins the balance: measured 8.7e-5 of the local gradient.
+  EXPECT_LT(e_i, 3e-4);
+  EXPECT_LT(f_i, 1e-6);  // steady: the mass flux is the same at every height
+  EXPECT_LT(std::abs(dp_i / dp_c - 1), dp_c / p_out);
+  EXPECT_NE(dp_i, dp_c);
 }
 
 // The flat bed of DESIGN.md §7 without particles, as a 2-D run (30 x 1 x 200 cells of ~5 mm):

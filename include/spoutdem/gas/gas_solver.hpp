@@ -1,15 +1,17 @@
 // The gas phase: volume-averaged Navier-Stokes (DESIGN.md §1.4, paper eq. 5-7) on the staggered
-// grid, constant density:
-//   d(eps_f)/dt + div(eps_f u) = 0
-//   rho [d(eps_f u)/dt + div(eps_f u u)] = -eps_f grad p + div(eps_f sigma) - beta (u - v_p)
-//                                          + eps_f rho g,
+// grid, density constant or the isothermal ideal gas rho = p M / (R T) (p absolute):
+//   d(eps_f rho)/dt + div(eps_f rho u) = 0
+//   d(eps_f rho u)/dt + div(eps_f rho u u) = -eps_f grad p + div(eps_f sigma) - beta (u - v_p)
+//                                            + eps_f rho g,
 //   sigma = mu [grad u + grad u^T - (2/3) div(u) I]   (Newtonian; the paper's tau = -sigma).
 // One flow step: explicit convection (van Leer TVD or first-order upwind, in the form that keeps a
 // uniform stream exact) and stress, drag implicit on the diagonal, then an exact projection with
-// the variable eps_f: div(eps_f^2/a grad p') = d(eps_f)/dt + div(eps_f u*), a = rho eps_f/dt +
-// beta. Boundaries: floor inflow by region (spout slot u_sp, distributor u_bg; superficial
-// velocities, optionally ramped), prescribed pressure at the top, walls no-slip or free-slip, or
-// periodic. Units: SI (m, s, Pa, kg/m^3; beta in kg/(m^3 s)).
+// the variable eps_f: div(eps_f rho eps_f/a grad p') - eps_f psi p'/dt = d(eps_f rho)/dt
+// + div(eps_f rho u*), a = rho eps_f/dt + beta, psi = M/(R T) for the ideal gas (0 otherwise);
+// the face density of the fluxes is that of the start of the step. Boundaries: floor inflow by
+// region (spout slot u_sp, distributor u_bg; superficial velocities, optionally ramped), prescribed
+// pressure at the top, walls no-slip or free-slip, or periodic. Units: SI (m, s, Pa, kg/m^3; beta
+// in kg/(m^3 s)).
 #pragma once
 
 #include <array>
@@ -25,7 +27,8 @@
 namespace spoutdem::gas {
 
 struct GasParams {
-  double density_kg_m3 = 1.2;
+  config::DensityModel density_model = config::DensityModel::constant;
+  double density_kg_m3 = 1.2;  ///< the constant density; the ideal gas's only for the start
   double viscosity_Pa_s = 1.8e-5;
   double outlet_pressure_Pa = 101325.0;
   double background_velocity_m_s = 0.0;  ///< superficial inflow through the distributor
@@ -36,9 +39,11 @@ struct GasParams {
   double pressure_tolerance = 1e-8;
   int pressure_max_iterations = 500;
   Preconditioner preconditioner = Preconditioner::multigrid;
+  double temperature_K = 293.15;        ///< isothermal ideal gas
+  double molar_mass_kg_mol = 0.028964;  ///< air
   Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
 
-  /// The gas section of a manifest; ideal_gas is refused (not implemented yet).
+  /// The gas section of a manifest.
   static GasParams from_config(const config::GasConfig& gas, const Vec3& gravity_m_s2);
 };
 
@@ -54,8 +59,9 @@ struct GasStepInput {
 
 struct GasStepStats {
   PressureSolveStats pressure;
-  double max_cfl = 0.0;                    ///< max |u_d| dt / h_d over all faces after the step
-  double max_cell_imbalance_s = 0.0;       ///< max |d(eps)/dt + div(eps u)| over cells (1/s)
+  double max_cfl = 0.0;  ///< max |u_d| dt / h_d over all faces after the step
+  /// max over cells of |d(eps rho)/dt + div(eps rho u)| / rho_ref (1/s; rho_ref = density_kg_m3)
+  double max_cell_imbalance_s = 0.0;
   double rms_cell_imbalance_s = 0.0;       ///< its root mean square
   double rms_predictor_imbalance_s = 0.0;  ///< the same before the projection
   double inflow_kg_s = 0.0;                ///< gas mass per second in through the floor
@@ -87,11 +93,13 @@ class GasSolver {
   /// Cell-centre pressure (Pa); starts hydrostatic from the outlet pressure.
   grid::Field& pressure() { return p_; }
   const grid::Field& pressure() const { return p_; }
+  /// Cell-centre gas density at the start of the last step (kg/m^3).
+  const grid::Field& density() const { return rho_; }
   /// The pressure solver's warm start (the last step's correction, one value per cell): part of
   /// the state a checkpoint must hold for a bit-for-bit resume.
   std::vector<double>& pressure_correction() { return x_; }
   const std::vector<double>& pressure_correction() const { return x_; }
-  /// Per-cell continuity residual d(eps)/dt + div(eps u) of the last step (1/s).
+  /// Per-cell continuity residual d(eps rho)/dt + div(eps rho u) of the last step (kg/(m^3 s)).
   const grid::Field& imbalance() const { return residual_; }
   /// Superficial inflow velocity through bottom face (i, j) at time t (m/s).
   double inflow_velocity(int i, int j, double t) const;
@@ -103,7 +111,8 @@ class GasSolver {
   void sync_periodic_faces(int d, grid::Field& f) const;
   void set_boundary_faces(double t, const grid::Field& eps);
   double face_eps(int d, const grid::Field& eps, std::size_t cell_right) const;
-  void continuity_residual(double dt, const grid::FaceFields& u, grid::Field& out) const;
+  void continuity_residual(double dt, const grid::FaceFields& u, const grid::Field& rho_new,
+                           grid::Field& out) const;
   void build_links();
 
   grid::StaggeredGrid grid_;
@@ -114,6 +123,9 @@ class GasSolver {
 
   grid::FaceFields u_, ustar_, coef_, mflux_;
   grid::Field p_, dp_, div_, residual_, eps_o_, eps_n_;
+  grid::Field rho_, erho_o_, erho_n_;  ///< rho at the start of the step; eps rho at both levels
+  bool ideal_ = false;
+  double psi_ = 0.0;                                   ///< d rho / d p = M/(R T) of the ideal gas
   std::array<std::array<int, 2>, 3> unknown_range_{};  ///< unknown face indices along d
   struct LinkFace {
     int d;
