@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <variant>
 
 #include <spdlog/fmt/fmt.h>
 
@@ -15,11 +17,102 @@
 
 namespace spoutdem::sim {
 
+namespace {
+
+double largest_diameter(const config::SizeDistribution& size) {
+  struct Visitor {
+    double operator()(const config::MonoPsd& m) const { return m.diameter_m; }
+    double operator()(const config::NormalPsd& n) const { return n.mean_m + n.cut_sd * n.sd_m; }
+    double operator()(const config::MixturePsd& m) const {
+      double d = 0.0;
+      for (const auto& c : m.components) d = std::max(d, c.diameter_m);
+      return d;
+    }
+    double operator()(const config::ListPsd& l) const {
+      double d = 0.0;
+      for (double x : l.diameters_m) d = std::max(d, x);
+      return d;
+    }
+  };
+  return std::visit(Visitor{}, size);
+}
+
+double smallest_diameter(const config::SizeDistribution& size) {
+  struct Visitor {
+    double operator()(const config::MonoPsd& m) const { return m.diameter_m; }
+    double operator()(const config::NormalPsd& n) const {
+      return std::max(n.mean_m - n.cut_sd * n.sd_m, 0.1 * n.mean_m);
+    }
+    double operator()(const config::MixturePsd& m) const {
+      double d = std::numeric_limits<double>::infinity();
+      for (const auto& c : m.components) d = std::min(d, c.diameter_m);
+      return d;
+    }
+    double operator()(const config::ListPsd& l) const {
+      double d = std::numeric_limits<double>::infinity();
+      for (double x : l.diameters_m) d = std::min(d, x);
+      return d;
+    }
+  };
+  return std::visit(Visitor{}, size);
+}
+
+/// Set-up checks of a coupled scene (issue 5): gas CFL and viscous limit of the flow step, cells
+/// per particle diameter, drag response time against the flow step. /numerics/stability_checks
+/// says whether a violation is refused (InputError naming the pointer) or logged as a warning.
+void check_stability(const config::JobConfig& job) {
+  if (!job.gas) return;
+  const bool refuse = job.numerics.stability == config::StabilityAction::refuse;
+  auto problem = [&](const std::string& pointer, const std::string& value,
+                     const std::string& rule) {
+    if (refuse)
+      throw InputError(pointer, value,
+                       rule + " (set /numerics/stability_checks to \"warn\" to run anyway)");
+    log().warn("{}: {}: {}", pointer, value, rule);
+  };
+  const gas::GasSolver solver = gas::GasSolver::from_config(job);
+  const double dt_max = solver.stable_dt(job.numerics.cfl);
+  if (job.numerics.flow_dt_s > dt_max)
+    problem("/numerics/flow_dt_s", fmt::format("{:g} s", job.numerics.flow_dt_s),
+            fmt::format("exceeds the gas step limit {:.3g} s (CFL {:g} at the inflow velocity, "
+                        "and the explicit viscous stress)",
+                        dt_max, job.numerics.cfl));
+  if (job.particles.count > 0) {
+    const double dmax = largest_diameter(job.particles.size);
+    double hmin = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a)
+      if (!solver.grid().collapsed(a)) hmin = std::min(hmin, solver.grid().h(a));
+    const bool smooth = job.gas->kernel == config::MappingKernel::smooth;
+    const double need = smooth ? 1.0 : 1.5;
+    if (hmin < need * dmax)
+      problem("/gas/grid", fmt::format("cells of {:.3g} mm", 1e3 * hmin),
+              fmt::format("smaller than {:g} x the largest particle diameter ({:.3g} mm): the "
+                          "volume average of eps_f is too noisy; use coarser cells{}",
+                          need, 1e3 * dmax, smooth ? "" : " or mapping_kernel \"smooth\""));
+    // Drag response (Stokes estimate, the shortest): stable for any ratio thanks to the exact
+    // relaxation, but the gas sees the particles' velocities one step late.
+    const double dmin = smallest_diameter(job.particles.size);
+    const double tau = job.particles.density_kg_m3 * dmin * dmin / (18.0 * job.gas->viscosity_Pa_s);
+    if (tau < job.numerics.flow_dt_s)
+      log().info(
+          "drag response time of the smallest particles ~{:.3g} s is below the flow step {:g} s: "
+          "handled by the exact relaxation (no instability)",
+          tau, job.numerics.flow_dt_s);
+  }
+}
+
+}  // namespace
+
 void check_supported(const config::JobConfig& job) {
   // Capabilities that later issues bring (pair collisions #3, gas #4/#5, spray #6). A manifest
   // that asks for them is refused up front rather than run without them.
   if (job.gas)
     (void)gas::GasParams::from_config(*job.gas, job.gravity_m_s2);  // refuses what it lacks
+  if (job.numerics.adaptive_dt)
+    throw InputError("/numerics/adaptive_dt", "true",
+                     "the adaptive flow step is not available in this build yet; set false and "
+                     "choose /numerics/flow_dt_s below the gas CFL limit");
+  check_stability(job);
   if (job.spray) throw InputError("/spray", "{...}", "spray is not available in this build yet");
 }
 

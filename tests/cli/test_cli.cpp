@@ -88,3 +88,17 @@ TEST(Cli, QueryIsReadOnlyAndStatusReportsJobs) {
   EXPECT_EQ(j[0]["state"], "done");
   EXPECT_DOUBLE_EQ(j[0]["progress"].get<double>(), 1.0);
 }
+
+TEST(Cli, UnstableCoupledSceneIsRefusedWhenAskedAndNothingIsWritten) {
+  // The hover scene with a flow step 3x its gas CFL limit: with stability_checks "refuse" the
+  // run is refused before the run folder exists, naming the pointer and the limit.
+  TempDir root("spoutdem-cli-stability");
+  const std::string job = (source_dir() / "tests/data/coupled/hover.json").string();
+  const auto r =
+      cli({"run", job, "--root", root.path().string(), "--set",
+           "/numerics/stability_checks=\"refuse\"", "--set", "/numerics/flow_dt_s=0.01"});
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("/numerics/flow_dt_s"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("gas step limit"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(root.path() / "runs" / "hover"));
+}
