@@ -359,6 +359,24 @@ PressureSolveStats PressureSolver::solve(std::span<const double> link_coeff,
                   "one value per cell");
   const auto t0 = std::chrono::steady_clock::now();
   double* v = m.a.valuePtr();
+  if (m.mg) {
+    // Multigrid keeps its own copy of the operator; its CG residual is the true residual
+    // (recomputed below from the fine operator).
+    Eigen::Map<Eigen::VectorXd> b(rhs.data(), m.n);
+    Eigen::Map<Eigen::VectorXd> xv(x.data(), m.n);
+    if (m.singular) b.array() -= b.mean();  // CG stays in the range once b has zero sum
+    const double bnorm = b.norm();
+    PressureSolveStats s;
+    if (bnorm == 0.0) {
+      xv.setZero();
+    } else {
+      s = m.pcg_multigrid(link_coeff, diag, b, xv);
+      m.mg->multiply(xv.data(), m.ap.data());
+      s.relative_residual = (b - m.ap).norm() / bnorm;
+    }
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return s;
+  }
   std::fill(v, v + m.a.nonZeros(), 0.0);
   for (int c = 0; c < m.n; ++c)
     v[m.diag_pos[static_cast<std::size_t>(c)]] = diag[static_cast<std::size_t>(c)];
@@ -372,10 +390,7 @@ PressureSolveStats PressureSolver::solve(std::span<const double> link_coeff,
   }
   Eigen::Map<Eigen::VectorXd> b(rhs.data(), m.n);
   Eigen::Map<Eigen::VectorXd> xv(x.data(), m.n);
-  if (m.singular && m.mg) {
-    // Pure Neumann with multigrid: CG stays in the range once b has zero sum.
-    b.array() -= b.mean();
-  } else if (m.singular) {
+  if (m.singular) {
     // Pure Neumann: the system is consistent once the mean of b is removed; pin x_0 = 0 by
     // clearing row and column 0 (its equation follows from the others).
     b.array() -= b.mean();
@@ -394,8 +409,6 @@ PressureSolveStats PressureSolver::solve(std::span<const double> link_coeff,
   const double bnorm = b.norm();
   if (bnorm == 0.0) {
     xv.setZero();
-  } else if (m.mg) {
-    s = m.pcg_multigrid(link_coeff, diag, b, xv);
   } else if (m.preconditioner == Preconditioner::jacobi) {
     m.cg_jacobi.compute(m.a);
     const Eigen::VectorXd guess = xv;

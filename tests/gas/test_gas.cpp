@@ -89,6 +89,45 @@ INSTANTIATE_TEST_SUITE_P(GasVerification, Poiseuille,
                          ::testing::Values(Preconditioner::multigrid,
                                            Preconditioner::incomplete_cholesky));
 
+// 3-D duct flow: a square duct [0, a] x [0, a] with no-slip walls on all four sides, periodic in
+// z, driven by gravity G = rho g. Steady w(x, y) has the series solution (e.g. White, Viscous
+// Fluid Flow, eq. 3-48, shifted to the corner origin)
+//   w = (4 G a^2 / (mu pi^3)) sum_{n odd} n^-3 [1 - cosh(n pi (y - a/2)/a) / cosh(n pi / 2)]
+//       sin(n pi x / a),
+// summed to n = 99 (terms fall as n^-3). 16 x 16 cells, run to t = a^2/nu (slowest mode
+// exp(-2 pi^2) = 3e-9); the wall ghosts give an O(h^2) error, measured 0.63 % of w_max
+// (w_max = 0.0723 m/s = 0.0737 G a^2/mu, the known square-duct value).
+TEST(GasVerification, SquareDuctAgainstSeriesSolution) {
+  const double a = 0.01, rho = 1.0, mu = 1e-3, g = -9.81;
+  const int n = 16;
+  const StaggeredGrid grid(GridSpec{
+      .cells = {n, n, 2}, .size_m = Vec3(a, a, 2 * a / n), .periodic = {false, false, true}});
+  GasSolver solver(
+      grid, GasParams{.density_kg_m3 = rho, .viscosity_Pa_s = mu, .gravity_m_s2 = Vec3(0, 0, g)});
+  const Phase phase(grid);
+  const double dt = 0.9 * solver.stable_dt(0.5);
+  while (solver.time() < a * a / (mu / rho)) solver.step(dt, phase.input());
+  const auto series = [&](double x, double y) {
+    double w = 0.0;
+    for (int m = 1; m < 100; m += 2)
+      w += std::pow(m, -3.0) *
+           (1.0 - std::cosh(m * std::numbers::pi * (y - a / 2) / a) /
+                      std::cosh(m * std::numbers::pi / 2)) *
+           std::sin(m * std::numbers::pi * x / a);
+    return 4.0 * rho * g * a * a / (mu * std::pow(std::numbers::pi, 3)) * w;
+  };
+  const double wmax = std::abs(series(a / 2, a / 2));
+  double err = 0.0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const Vec3 r = grid.face_centre(2, i, j, 0);
+      err = std::max(err, std::abs(solver.velocity(2)(i, j, 0) - series(r.x(), r.y())) / wmax);
+    }
+  std::printf("square duct: w_max %.4f m/s, max error / w_max = %.3e at %d x %d cells\n", wmax, err,
+              n, n);
+  EXPECT_LT(err, 0.01);
+}
+
 // Frozen porous column: eps_f = 0.4 everywhere, a uniform Koch-Hill beta for 2.5 mm spheres at
 // the slip of the expected solution, v_p = 0, no gravity, inflow U = 1 m/s superficial. In the
 // steady, uniform state u = U/eps_f (continuity), convection and stress vanish and the momentum
