@@ -75,6 +75,29 @@ void Mapper::axis_weights(int family, int axis, double x, double d_p, Stencil& s
     if (!normal) add(st, axis, 0, 1.0);
     return;  // the faces normal to a collapsed axis carry no unknown
   }
+  if (kernel_ == config::MappingKernel::trilinear) {
+    // The box of side h in closed form: the tent over the two nearest nodes (positions
+    // (k + ½) h for cells and tangential faces, k h for normal faces). A node beyond a wall is
+    // the mirror of its neighbour inside (the fold), a wall face merges into the interior face
+    // next to it, a periodic axis wraps: the same weights as the general overlap below.
+    const double y = x / h - (normal ? 0.0 : 0.5);
+    const double k0 = std::floor(y);
+    const double f = y - k0;
+    const int k = static_cast<int>(k0);
+    auto place = [&](int node, double w) {
+      if (grid_.periodic(axis)) {
+        node = ((node % n) + n) % n;
+      } else if (normal) {
+        node = std::clamp(node, 1, n - 1);
+      } else {
+        node = std::clamp(node, 0, n - 1);
+      }
+      add(st, axis, node, w);
+    };
+    place(k, 1.0 - f);
+    place(k + 1, f);
+    return;
+  }
   const double side = box_side(axis, d_p);
   const double a = x - 0.5 * side, b = x + 0.5 * side;
   if (grid_.periodic(axis)) {

@@ -33,10 +33,14 @@ namespace spoutdem::coupling {
 
 /// The nodes and weights of one particle for one family: per axis up to kMax nodes.
 struct Stencil {
-  static constexpr int kMax = 8;
+  // 6 covers every kernel here: the smooth box (3 h) spans at most 4 nodes, trilinear 2, the cube
+  // kernel 2 while d_p < 1.24 h (the set-up check asks for h >= 1.5 d_p); folds merge into them.
+  static constexpr int kMax = 6;
   std::array<int, 3> count = {0, 0, 0};
-  std::array<std::array<int, kMax>, 3> node{};
-  std::array<std::array<double, kMax>, 3> weight{};
+  // Only the first count[a] entries of each axis are meaningful (left uninitialised: a stencil is
+  // built for every particle and family at every step).
+  std::array<std::array<int, kMax>, 3> node;
+  std::array<std::array<double, kMax>, 3> weight;
 
   /// Calls f(i, j, k, w) for every node with a nonzero weight.
   template <class F>
