@@ -359,9 +359,10 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     const auto& ext = m.interior();
     const int g = grid::Field::ghosts;
     std::array<int, 3> p{};
-    for (p[2] = -g; p[2] < ext[2] + g; ++p[2])
-      for (p[1] = -g; p[1] < ext[1] + g; ++p[1])
-        for (p[0] = -g; p[0] < ext[0] + g; ++p[0]) {
+    // The stencils read these fluxes one point into the ghosts at most.
+    for (p[2] = 1 - g; p[2] < ext[2] + g - 1; ++p[2])
+      for (p[1] = 1 - g; p[1] < ext[1] + g - 1; ++p[1])
+        for (p[0] = 1 - g; p[0] < ext[0] + g - 1; ++p[0]) {
           const std::size_t f = m.index(p);
           if (p[d] < 1 - g || p[d] > n[d] + 1) {  // a cell of the pair lies outside
             m[f] = 0.0;
@@ -495,7 +496,10 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
         for (int i = 0; i < n[0]; ++i)
           diag_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] += eps_n_(i, j, k) * psi_ / dt;
   }
-  // Initial guess: the previous step's correction (x_ is kept), i.e. p extrapolated in time.
+  // Warm start from the old pressure: p' = 0. (The previous step's correction as the guess saves
+  // ~4 % of the iterations but is state outside u, p and t, which would break a bit-for-bit
+  // resume from a checkpoint of those.)
+  std::fill(x_.begin(), x_.end(), 0.0);
   st.pressure = pressure_solver_->solve(link_coeff_, diag_, rhs_, x_);
   if (!st.pressure.converged)
     throw RuntimeError("gas: pressure solve did not converge in " +
@@ -512,8 +516,8 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
 
   // Velocity correction on the unknown faces.
   for (int d = 0; d < 3; ++d) {
+    std::swap(u_[d], ustar_[d]);  // u = u* (ustar_ is rebuilt from u_ next step)
     grid::Field& u = u_[d];
-    u = ustar_[d];
     const std::ptrdiff_t cd = eps_n_.stride(d);
     const auto& ext = u.interior();
     const auto [lo, hi] = unknown_range_[d];

@@ -463,3 +463,30 @@ TEST(GasVerification, ManufacturedSolutionOrder) {
   EXPECT_GT(std::log2(u32 / u64), 0.8);
   EXPECT_LT(e64, u64);
 }
+
+// A resumed run is bit for bit the uninterrupted one (DESIGN.md §4): the solver's state is its
+// face velocities, cell pressures and time, so a fresh solver given those continues exactly.
+TEST(GasSolver, RestartFromVelocityPressureAndTimeIsBitForBit) {
+  config::VesselConfig vc{
+      .width_m = 0.06,
+      .depth_m = 0.01,
+      .height_m = 0.12,
+      .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.01, .center_x_m = 0.03}};
+  const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{12, 2, 24});
+  const GasParams params{
+      .background_velocity_m_s = 1.0, .spout_velocity_m_s = 20.0, .ramp_time_s = 0.01};
+  const Phase phase(grid, 0.8, 20.0);
+  const double dt = 1e-4;
+  GasSolver full(grid, params);
+  for (int s = 0; s < 60; ++s) full.step(dt, phase.input());
+  GasSolver first(grid, params);
+  for (int s = 0; s < 25; ++s) first.step(dt, phase.input());
+  GasSolver resumed(grid, params);
+  for (int d = 0; d < 3; ++d) resumed.velocity(d) = first.velocity(d);
+  resumed.pressure() = first.pressure();
+  resumed.set_time(first.time());
+  for (int s = 25; s < 60; ++s) resumed.step(dt, phase.input());
+  for (int d = 0; d < 3; ++d) EXPECT_EQ(resumed.velocity(d).data(), full.velocity(d).data());
+  EXPECT_EQ(resumed.pressure().data(), full.pressure().data());
+  EXPECT_EQ(resumed.time(), full.time());
+}
