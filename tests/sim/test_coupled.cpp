@@ -74,3 +74,32 @@ TEST(Coupled, ContinuingFromAMidRunStateIsBitForBit) {
   EXPECT_EQ(std::memcmp(a.particles.velocity.data(), b.particles.velocity.data(), sizeof(Vec3)), 0);
   EXPECT_EQ(std::memcmp(a.particles.position.data(), b.particles.position.data(), sizeof(Vec3)), 0);
 }
+
+TEST(Coupled, SettlingSphereFollowsTheDragLawTransient) {
+  // jobs/settling.json: a 2.5 mm glass sphere released at rest in still air. Reference: the
+  // equation of motion m dv/dt = −(ρ_p − ρ_f) V g − 3π μ d F(Re) v with the dilute Koch–Hill
+  // F = 1 + ½ F3(0) Re, written out here and integrated by RK4 at 1e-5 s (independent of the
+  // closures module and of the exact-relaxation integrator). After 0.4 s (v ≈ −3.6 m/s) the
+  // coupled run agrees within 0.5 %: the sphere's own ε_p ~ 3e-4 in its cells changes F by
+  // ~0.1 % at Re ~ 600, and the drag is evaluated at the start-of-step slip (1e-4 s steps).
+  const auto m = config::load_manifest(testutil::source_dir() / "jobs/settling.json");
+  sim::Simulation sim(m.config, sim::initial_state(m.config));
+  while (!sim.finished()) sim.step();
+  const double d = 0.0025, rp = 2505.0, rf = 1.2, mu = 1.8e-5, g = 9.81;
+  const double mass = rp * M_PI / 6.0 * d * d * d, vol = M_PI / 6.0 * d * d * d;
+  auto accel = [&](double v) {
+    const double re = rf * std::abs(v) * d / mu;
+    const double f = 1.0 + 0.5 * (0.0673 + 0.0232) * re;
+    return -(rp - rf) * vol * g / mass - 3.0 * M_PI * mu * d * f * v / mass;
+  };
+  double v = 0.0;
+  const double h = 1e-5;
+  for (int i = 0; i < 40000; ++i) {
+    const double k1 = accel(v), k2 = accel(v + 0.5 * h * k1), k3 = accel(v + 0.5 * h * k2),
+                 k4 = accel(v + h * k3);
+    v += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  const Vec3 got = sim.state().particles.velocity[0];
+  EXPECT_NEAR(got.z() / v, 1.0, 5e-3) << "coupled " << got.z() << " reference " << v;
+  EXPECT_LT(std::hypot(got.x(), got.y()), 1e-3 * std::abs(v));
+}

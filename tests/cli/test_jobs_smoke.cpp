@@ -1,0 +1,99 @@
+// Smoke runs of every runnable scene in jobs/ at reduced size and duration through the real
+// executable (issue 5: each scene is also a CI smoke test): the run ends (exit 0, state done),
+// with no overlap, no event-cap hit, and finite particle and gas state in its final checkpoint.
+// The psd-* jobs need the ideal-gas density and the spray (issues 4 and 6) and are refused with
+// exit 2 naming the pointer, which is checked too.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "spoutdem/checkpoint/checkpoint.hpp"
+#include "testutil/testutil.hpp"
+
+using namespace spoutdem;
+using namespace spoutdem::testutil;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Smoke {
+  const char* job;
+  std::vector<std::string> sets;
+};
+
+class JobSmoke : public ::testing::TestWithParam<Smoke> {};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST_P(JobSmoke, RunsCleanAtReducedSize) {
+  const Smoke& s = GetParam();
+  TempDir root("spoutdem-smoke");
+  std::vector<std::string> argv = {
+      spoutdem_binary().string(), "run",
+      (source_dir() / "jobs" / (std::string(s.job) + ".json")).string(), "--root",
+      root.path().string()};
+  for (const auto& set : s.sets) {
+    argv.push_back("--set");
+    argv.push_back(set);
+  }
+  const ProcessResult r = run_process(argv);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const fs::path run = root.path() / "runs" / s.job;
+  const auto status = nlohmann::json::parse(slurp(run / "status.json"));
+  EXPECT_EQ(status["state"], "done");
+  EXPECT_EQ(status["counters"]["overlaps_detected"], 0);
+  EXPECT_EQ(status["counters"]["event_cap_hits"], 0);
+  const auto all = checkpoint::list_checkpoints(run / "checkpoints");
+  ASSERT_FALSE(all.empty());
+  const sim::SimState st = checkpoint::read_checkpoint(all.back(), "");
+  for (std::size_t i = 0; i < st.particles.size(); ++i) {
+    ASSERT_TRUE(st.particles.position[i].allFinite()) << "particle " << i;
+    ASSERT_TRUE(st.particles.velocity[i].allFinite()) << "particle " << i;
+  }
+  st.for_each_array([&](const char* name, const std::vector<double>& v) {
+    for (double x : v) ASSERT_TRUE(std::isfinite(x)) << name;
+  });
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Jobs, JobSmoke,
+    ::testing::Values(Smoke{"demo", {"/run/end_time_s=0.05"}},
+                      Smoke{"bouncing-ball", {"/run/end_time_s=0.05"}},
+                      Smoke{"pour", {"/run/end_time_s=0.02", "/particles/count=500"}},
+                      Smoke{"elastic-gas", {"/run/end_time_s=0.005", "/particles/count=1000"}},
+                      Smoke{"settling", {"/run/end_time_s=0.02"}},
+                      Smoke{"packed-bed", {"/run/end_time_s=0.01", "/particles/count=800"}},
+                      Smoke{"bubbling-bed", {"/run/end_time_s=0.01", "/particles/count=1000"}},
+                      Smoke{"spout-bed", {"/run/end_time_s=0.002", "/particles/count=2000"}}),
+    [](const ::testing::TestParamInfo<Smoke>& p) {
+      std::string n = p.param.job;
+      for (char& c : n)
+        if (c == '-') c = '_';
+      return n;
+    });
+
+TEST(JobSmoke, SizeDistributionJobsAreRefusedUntilTheirPhysicsLands) {
+  for (const char* job : {"psd-a", "psd-b", "psd-c", "psd-d"}) {
+    TempDir root("spoutdem-smoke-psd");
+    const ProcessResult r =
+        run_process({spoutdem_binary().string(), "run",
+                     (source_dir() / "jobs" / (std::string(job) + ".json")).string(), "--root",
+                     root.path().string()});
+    EXPECT_EQ(r.exit_code, 2) << job << ": " << r.output;
+    EXPECT_TRUE(r.output.find("/gas") != std::string::npos ||
+                r.output.find("/spray") != std::string::npos)
+        << r.output;
+    EXPECT_FALSE(fs::exists(root.path() / "runs" / job)) << job;
+  }
+}
