@@ -396,51 +396,78 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     const double hd = grid_.h(d);
     const double gd = params_.gravity_m_s2[d];
     const auto& ext = u.interior();
-    const auto [lo, hi] = unknown_range_[d];
-    std::array<int, 3> p{};
-    for (p[2] = 0; p[2] < ext[2]; ++p[2])
-      for (p[1] = 0; p[1] < ext[1]; ++p[1])
-        for (p[0] = 0; p[0] < ext[0]; ++p[0]) {
-          if (p[d] < lo || p[d] > hi) continue;
-          const std::size_t f = u.index(p);
-          const std::size_t cr = eps_n_.index(p), cl = cr - static_cast<std::size_t>(cd);
-          const double up = u[f];
+    // Unknown faces: [lo, hi] along d, everything along the other axes.
+    std::array<int, 3> rlo = {0, 0, 0}, rhi = {ext[0] - 1, ext[1] - 1, ext[2] - 1};
+    rlo[d] = unknown_range_[d][0];
+    rhi[d] = unknown_range_[d][1];
+    // The transverse axes that carry gradients, with their strides in each field.
+    struct Transverse {
+      const grid::Field* ut;
+      const grid::Field* mt;
+      std::ptrdiff_t su, tt, td, ct;
+      double ht;
+    };
+    std::array<Transverse, 2> tr{};
+    int ntr = 0;
+    for (int t = 0; t < 3; ++t) {
+      if (t == d || collapsed_[t]) continue;
+      tr[static_cast<std::size_t>(ntr++)] = {&u_[t],          &mflux_[t],      u.stride(t),
+                                             u_[t].stride(t), u_[t].stride(d), eps_n_.stride(t),
+                                             grid_.h(t)};
+    }
+    const double* uu = u.data().data();
+    const double* md = mflux_[d].data().data();
+    const double* eo = eps_o_.data().data();
+    const double* dv = div_.data().data();
+    const double* pp = p_.data().data();
+    for (int k = rlo[2]; k <= rhi[2]; ++k)
+      for (int j = rlo[1]; j <= rhi[1]; ++j) {
+        const std::size_t f0 = u.index(rlo[0], j, k);
+        const std::size_t c0 = eps_n_.index(rlo[0], j, k);
+        std::array<std::size_t, 2> b0{};
+        for (int q = 0; q < ntr; ++q)
+          b0[static_cast<std::size_t>(q)] = tr[static_cast<std::size_t>(q)].ut->index(rlo[0], j, k);
+        for (int i = 0; i <= rhi[0] - rlo[0]; ++i) {
+          const std::ptrdiff_t f = static_cast<std::ptrdiff_t>(f0) + i;
+          const std::ptrdiff_t cr = static_cast<std::ptrdiff_t>(c0) + i, cl = cr - cd;
+          const double up = uu[f];
           // Along d: CV faces at the cell centres cl (west) and cr (east).
-          const double fe = 0.5 * (mflux_[d][f] + mflux_[d][f + sd]);
-          const double fw = 0.5 * (mflux_[d][f - sd] + mflux_[d][f]);
-          const double pe = face_value(fe, u[f - sd], up, u[f + sd], u[f + 2 * sd], tvd);
-          const double pw = face_value(fw, u[f - 2 * sd], u[f - sd], up, u[f + sd], tvd);
+          const double fe = 0.5 * (md[f] + md[f + sd]);
+          const double fw = 0.5 * (md[f - sd] + md[f]);
+          const double pe = face_value(fe, uu[f - sd], up, uu[f + sd], uu[f + 2 * sd], tvd);
+          const double pw = face_value(fw, uu[f - 2 * sd], uu[f - sd], up, uu[f + sd], tvd);
           double conv = (fe * (pe - up) - fw * (pw - up)) / hd;
-          const double sig_e = mu * (2.0 * (u[f + sd] - up) / hd - (2.0 / 3.0) * div_[cr]);
-          const double sig_w = mu * (2.0 * (up - u[f - sd]) / hd - (2.0 / 3.0) * div_[cl]);
-          double visc = (eps_o_[cr] * sig_e - eps_o_[cl] * sig_w) / hd;
-          for (int t = 0; t < 3; ++t) {
-            if (t == d || collapsed_[t]) continue;
-            const grid::Field& ut = u_[t];
-            const grid::Field& mt = mflux_[t];
-            const std::ptrdiff_t sto = u.stride(t);
-            const std::ptrdiff_t tt = ut.stride(t), td = ut.stride(d);
-            const std::ptrdiff_t ct = eps_n_.stride(t);
-            const double ht = grid_.h(t);
-            const std::size_t b = ut.index(p);  // t-face at p[t], cell p[d] along d
+          const double sig_e = mu * (2.0 * (uu[f + sd] - up) / hd - (2.0 / 3.0) * dv[cr]);
+          const double sig_w = mu * (2.0 * (up - uu[f - sd]) / hd - (2.0 / 3.0) * dv[cl]);
+          double visc = (eo[cr] * sig_e - eo[cl] * sig_w) / hd;
+          for (int q = 0; q < ntr; ++q) {
+            const Transverse& T = tr[static_cast<std::size_t>(q)];
+            const double* ut = T.ut->data().data();
+            const double* mt = T.mt->data().data();
+            const std::ptrdiff_t so = T.su, tt = T.tt, td = T.td, ct = T.ct;
+            // t-face at p[t], cell p[d] along d.
+            const std::ptrdiff_t b =
+                static_cast<std::ptrdiff_t>(b0[static_cast<std::size_t>(q)]) + i;
             const double fn = 0.5 * (mt[b + tt] + mt[b + tt - td]);
             const double fs = 0.5 * (mt[b] + mt[b - td]);
-            const double pn = face_value(fn, u[f - sto], up, u[f + sto], u[f + 2 * sto], tvd);
-            const double ps = face_value(fs, u[f - 2 * sto], u[f - sto], up, u[f + sto], tvd);
-            conv += (fn * (pn - up) - fs * (ps - up)) / ht;
-            const double en = 0.25 * (eps_o_[cr] + eps_o_[cl] + eps_o_[cr + ct] + eps_o_[cl + ct]);
-            const double es = 0.25 * (eps_o_[cr] + eps_o_[cl] + eps_o_[cr - ct] + eps_o_[cl - ct]);
+            const double pn = face_value(fn, uu[f - so], up, uu[f + so], uu[f + 2 * so], tvd);
+            const double ps = face_value(fs, uu[f - 2 * so], uu[f - so], up, uu[f + so], tvd);
+            conv += (fn * (pn - up) - fs * (ps - up)) / T.ht;
+            const double en = 0.25 * (eo[cr] + eo[cl] + eo[cr + ct] + eo[cl + ct]);
+            const double es = 0.25 * (eo[cr] + eo[cl] + eo[cr - ct] + eo[cl - ct]);
             const double sig_n =
-                mu * ((u[f + sto] - up) / ht + (ut[b + tt] - ut[b + tt - td]) / hd);
-            const double sig_s = mu * ((up - u[f - sto]) / ht + (ut[b] - ut[b - td]) / hd);
-            visc += (en * sig_n - es * sig_s) / ht;
+                mu * ((uu[f + so] - up) / T.ht + (ut[b + tt] - ut[b + tt - td]) / hd);
+            const double sig_s = mu * ((up - uu[f - so]) / T.ht + (ut[b] - ut[b - td]) / hd);
+            visc += (en * sig_n - es * sig_s) / T.ht;
           }
-          const double e = face_eps(d, eps_n_, cr), er = face_eps(d, erho_n_, cr);
-          const double a = er / dt + beta[f];
-          const double grad_p = (p_[cr] - p_[cl]) / hd;
-          us[f] = (er * up / dt - conv + visc - e * grad_p + er * gd + beta[f] * vp[f]) / a;
-          cf[f] = e / a;
+          const std::size_t fu = static_cast<std::size_t>(f), cru = static_cast<std::size_t>(cr);
+          const double e = face_eps(d, eps_n_, cru), er = face_eps(d, erho_n_, cru);
+          const double a = er / dt + beta[fu];
+          const double grad_p = (pp[cr] - pp[cl]) / hd;
+          us[fu] = (er * up / dt - conv + visc - e * grad_p + er * gd + beta[fu] * vp[fu]) / a;
+          cf[fu] = e / a;
         }
+      }
     sync_periodic_faces(d, us);
   }
   set_boundary_faces(t_new, eps_n_);

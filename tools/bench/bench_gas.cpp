@@ -1,7 +1,7 @@
 // Gas-phase cost, one core (issue 4 figures): the flat bed of DESIGN.md §7 with no particles
 // (0.154 x 0.014 x 1.0 m, 14 mm slot at u_sp = 40 m/s, distributor at 2 m/s), grid 30 x 3 x 200
-// refined r times in each direction. Each benchmark first runs 300 steps of flow_dt = 0.5 of the
-// stable step (CFL 0.5) so the jet is developing, then measures steps.
+// refined r times in each direction. Each benchmark first runs 300 steps at CFL 0.5 (with
+// multigrid) so that the jet is developing, then measures steps with the chosen preconditioner.
 //   BM_FlatBedGas/r/pc : CG preconditioned with pc = 0 Jacobi, 1 incomplete Cholesky,
 //   2 one aggregation-multigrid V-cycle (the default).
 // Counters: cell_updates/s, pressure_ms per step, iterations per pressure solve.
@@ -26,15 +26,23 @@ void BM_FlatBedGas(benchmark::State& state) {
       .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
   const grid::StaggeredGrid g(geometry::Vessel::from_config(vc),
                               config::GridConfig{.nx = 30 * r, .ny = 3 * r, .nz = 200 * r});
-  gas::GasSolver solver(g, gas::GasParams{.background_velocity_m_s = 2.0,
-                                          .spout_velocity_m_s = 40.0,
-                                          .pressure_tolerance = 1e-8,
-                                          .preconditioner = pc});
+  const auto params = [&](gas::Preconditioner which) {
+    return gas::GasParams{.background_velocity_m_s = 2.0,
+                          .spout_velocity_m_s = 40.0,
+                          .pressure_tolerance = 1e-8,
+                          .preconditioner = which};
+  };
   const grid::Field eps = g.make_cell_field(1.0);
   const grid::FaceFields beta = g.make_face_fields(0.0), vp = g.make_face_fields(0.0);
   const gas::GasStepInput in{.eps_old = eps, .eps_new = eps, .beta = beta, .particle_velocity = vp};
   const double dt = std::min(1e-4, 0.5 * g.h(2) / 40.0);
-  for (int s = 0; s < 300; ++s) solver.step(dt, in);
+  // Warm up with multigrid, then hand the state (u, p, t) to the solver under test.
+  gas::GasSolver warm(g, params(gas::Preconditioner::multigrid));
+  for (int s = 0; s < 300; ++s) warm.step(dt, in);
+  gas::GasSolver solver(g, params(pc));
+  for (int d = 0; d < 3; ++d) solver.velocity(d) = warm.velocity(d);
+  solver.pressure() = warm.pressure();
+  solver.set_time(warm.time());
   double p_seconds = 0.0, iterations = 0.0, steps = 0.0;
   for (auto _ : state) {
     const gas::GasStepStats st = solver.step(dt, in);
@@ -51,6 +59,6 @@ void BM_FlatBedGas(benchmark::State& state) {
 BENCHMARK(BM_FlatBedGas)
     ->ArgsProduct({{1, 2}, {0, 1, 2}})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(2.0);
+    ->MinTime(1.0);
 
 }  // namespace
