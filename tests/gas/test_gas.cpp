@@ -490,3 +490,24 @@ TEST(GasSolver, RestartFromVelocityPressureAndTimeIsBitForBit) {
   EXPECT_EQ(resumed.pressure().data(), full.pressure().data());
   EXPECT_EQ(resumed.time(), full.time());
 }
+
+// Free-slip walls carry no shear: a uniform inflow stays an exact plug flow (with no-slip walls
+// the same column grows boundary layers and the centre speeds up). The inflow ramps linearly.
+TEST(GasSolver, FreeSlipPlugFlowAndRamp) {
+  const StaggeredGrid grid(GridSpec{.cells = {8, 4, 16}, .size_m = Vec3(0.04, 0.02, 0.08)});
+  const auto run = [&](config::WallCondition walls) {
+    GasSolver solver(grid, GasParams{.background_velocity_m_s = 1.0,
+                                     .ramp_time_s = 0.004,
+                                     .walls = walls,
+                                     .gravity_m_s2 = Vec3::Zero()});
+    EXPECT_DOUBLE_EQ(solver.inflow_velocity(3, 1, 0.001), 0.25);
+    EXPECT_DOUBLE_EQ(solver.inflow_velocity(3, 1, 0.01), 1.0);
+    const Phase phase(grid);
+    for (int s = 0; s < 100; ++s) solver.step(2e-4, phase.input());
+    return solver.velocity(2)(4, 2, 12);  // near the axis, high up
+  };
+  const double w_free = run(config::WallCondition::free_slip);
+  const double w_wall = run(config::WallCondition::no_slip);
+  EXPECT_NEAR(w_free, 1.0, 1e-9);
+  EXPECT_GT(w_wall, 1.0 + 1e-3);
+}

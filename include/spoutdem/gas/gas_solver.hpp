@@ -71,6 +71,9 @@ struct GasStepStats {
   double seconds = 0.0;                    ///< wall time of the whole step
 };
 
+/// The gas solver of one grid. Its whole state is velocity(0..2), pressure() and time(): a
+/// solver given those continues bit for bit (what a checkpoint must store). The particle side
+/// enters only through GasStepInput; a grid with one cell in x or y is a 2-D run.
 class GasSolver {
  public:
   GasSolver(grid::StaggeredGrid grid, GasParams params);
