@@ -1,10 +1,12 @@
 #include "gas_coupling.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <numbers>
 #include <string>
 
 #include "spoutdem/core/error.hpp"
+#include "spoutdem/core/logging.hpp"
 
 namespace spoutdem::sim::detail {
 namespace {
@@ -89,6 +91,17 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   const auto t_gas = Clock::now();
   last_ = solver_.step(dt, gas::GasStepInput{eps_prev_, eps_new_, beta_, vp_});
   timings.gas_s += seconds_since(t_gas);
+  // A diverged gas step must not reach a checkpoint: stop with the cause (the last checkpoint
+  // stays the newest valid one).
+  if (!std::isfinite(last_.max_cfl) || !std::isfinite(last_.pressure.relative_residual))
+    throw RuntimeError("the gas solution diverged at t = " + std::to_string(state.time_s + dt) +
+                       " s (non-finite velocity or pressure); lower /numerics/flow_dt_s (now " +
+                       std::to_string(dt) + " s) or check /gas/grid");
+  if (!last_.pressure.converged)
+    log().warn(
+        "pressure solve did not converge at t = {:.6g} s: {} iterations, residual {:.2e} "
+        "(/gas/pressure_max_iterations, /gas/pressure_tolerance)",
+        state.time_s + dt, last_.pressure.iterations, last_.pressure.relative_residual);
 
   const auto t_apply = Clock::now();
   const grid::FaceFields u1{solver_.velocity(0), solver_.velocity(1), solver_.velocity(2)};
