@@ -30,6 +30,7 @@ void BM_FlatBedGas(benchmark::State& state) {
     return gas::GasParams{.background_velocity_m_s = 2.0,
                           .spout_velocity_m_s = 40.0,
                           .pressure_tolerance = 1e-8,
+                          .pressure_max_iterations = 20000,  // Jacobi needs ~900 at r = 2
                           .preconditioner = which};
   };
   const grid::Field eps = g.make_cell_field(1.0);
