@@ -167,6 +167,9 @@ class Multigrid {
 
  private:
   static constexpr int kCoarsest = 100;
+  // Gauss-Seidel sweeps before and after the coarse correction. On the flat bed (30 x 3 x 200)
+  // 1, 2, 3 sweeps take 12, 7, 5 CG iterations at about the same cost; 2 is the middle.
+  static constexpr int kSweeps = 2;
 
   void coarsen() {
     const Level& f = levels_.back();
@@ -216,7 +219,7 @@ class Multigrid {
       return;
     }
     std::fill(a.x.begin(), a.x.end(), 0.0);
-    a.gauss_seidel(true);
+    for (int q = 0; q < kSweeps; ++q) a.gauss_seidel(true);
     for (int i = 0; i < a.n; ++i)
       a.r[static_cast<std::size_t>(i)] =
           a.b[static_cast<std::size_t>(i)] -
@@ -231,7 +234,7 @@ class Multigrid {
     for (int i = 0; i < a.n; ++i)
       a.x[static_cast<std::size_t>(i)] +=
           c.x[static_cast<std::size_t>(a.agg[static_cast<std::size_t>(i)])];
-    a.gauss_seidel(false);
+    for (int q = 0; q < kSweeps; ++q) a.gauss_seidel(false);
   }
 
   bool singular_ = false;

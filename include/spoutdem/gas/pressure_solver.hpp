@@ -1,10 +1,12 @@
 // The pressure-correction equation of the gas step: a symmetric positive definite system
 //   sum_links K_l (x_a - x_b) + D_c x_c = rhs_c
-// over the cells (K_l = eps_f^2 / (a h^2) per face, D_c the outlet's Dirichlet part), solved with
+// over the cells (K_l = eps_f rho eps_f / (a h^2) per face, D_c the outlet's Dirichlet part and
+// the ideal gas's compressibility), solved with
 // preconditioned conjugate gradient: Eigen's, with a diagonal or incomplete-Cholesky
 // preconditioner, or our own with one V-cycle of cell-centred aggregation multigrid (2 per axis,
-// coefficients summed over each coarse face and divided by the coarsening ratio, symmetric
-// Gauss-Seidel smoothing, sparse Cholesky on the coarsest level). The pattern is assembled once;
+// coefficients summed over each coarse face and divided by the coarsening ratio, two forward
+// Gauss-Seidel sweeps before and two backward after, so that the preconditioner is symmetric;
+// dense Cholesky on the coarsest level of <= 100 cells). The pattern is assembled once;
 // the values change every step. Without any Dirichlet part the system is singular: the solver
 // removes the mean of the right-hand side (and pins cell 0 with the Eigen preconditioners).
 // Units follow the caller (x in Pa).
