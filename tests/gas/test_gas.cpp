@@ -450,7 +450,8 @@ double manufactured_error(int n, config::ConvectionScheme scheme, double rho = 1
 // state (drag damps every mode at beta/(rho eps) >= 11/s; 1 s), and the RMS face-velocity error
 // is compared at 16, 32 and 64 cells.
 // Expected about 2 for the TVD scheme on smooth fields (the limiter clips at extrema), about 1
-// for first-order upwind.
+// for first-order upwind. Measured: TVD RMS errors 3.25e-3, 5.21e-4, 7.76e-5 (orders 2.64,
+// 2.75: the coarse grids also carry the stress and drag errors), upwind order 0.92.
 TEST(GasVerification, ManufacturedSolutionOrder) {
   const double e16 = manufactured_error(16, config::ConvectionScheme::tvd);
   const double e32 = manufactured_error(32, config::ConvectionScheme::tvd);

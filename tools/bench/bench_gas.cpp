@@ -5,6 +5,10 @@
 //   BM_FlatBedGas/r/pc : CG preconditioned with pc = 0 Jacobi, 1 incomplete Cholesky,
 //   2 one aggregation-multigrid V-cycle (the default).
 // Counters: cell_updates/s, pressure_ms per step, iterations per pressure solve.
+// Measured (shared 2-core dev box, Release, one core, tolerance 1e-8), ms per step / pressure ms /
+// iterations:  18 000 cells: multigrid 9.7 / 5.8 / 7, IC 74 / 69 / 164, Jacobi 43 / 38 / 449;
+//             144 000 cells: multigrid 96 / 61 / 6.5, IC 1345 / 1300 / 329, Jacobi 1018 / 977 /
+//             922.
 #include <benchmark/benchmark.h>
 
 #include "spoutdem/gas/gas_solver.hpp"
