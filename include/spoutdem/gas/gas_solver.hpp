@@ -98,8 +98,8 @@ class GasSolver {
   const grid::Field& pressure() const { return p_; }
   /// Cell-centre gas density at the start of the last step (kg/m^3).
   const grid::Field& density() const { return rho_; }
-  /// The pressure solver's warm start (the last step's correction, one value per cell): part of
-  /// the state a checkpoint must hold for a bit-for-bit resume.
+  /// The last step's pressure correction p' (Pa, one value per cell, compact order). Not state:
+  /// each solve starts from p' = 0 (the old pressure), so restoring it is harmless but unneeded.
   std::vector<double>& pressure_correction() { return x_; }
   const std::vector<double>& pressure_correction() const { return x_; }
   /// Per-cell continuity residual d(eps rho)/dt + div(eps rho u) of the last step (kg/(m^3 s)).
