@@ -72,7 +72,7 @@ void check_stability(const config::JobConfig& job) {
   };
   const gas::GasSolver solver = gas::GasSolver::from_config(job);
   const double dt_max = solver.stable_dt(job.numerics.cfl);
-  if (job.numerics.flow_dt_s > dt_max)
+  if (!job.numerics.adaptive_dt && job.numerics.flow_dt_s > dt_max)
     problem("/numerics/flow_dt_s", fmt::format("{:g} s", job.numerics.flow_dt_s),
             fmt::format("exceeds the gas step limit {:.3g} s (CFL {:g} at the inflow velocity, "
                         "and the explicit viscous stress)",
@@ -108,10 +108,9 @@ void check_supported(const config::JobConfig& job) {
   // that asks for them is refused up front rather than run without them.
   if (job.gas)
     (void)gas::GasParams::from_config(*job.gas, job.gravity_m_s2);  // refuses what it lacks
-  if (job.numerics.adaptive_dt)
+  if (job.numerics.adaptive_dt && !job.gas)
     throw InputError("/numerics/adaptive_dt", "true",
-                     "the adaptive flow step is not available in this build yet; set false and "
-                     "choose /numerics/flow_dt_s below the gas CFL limit");
+                     "the adaptive flow step follows the gas CFL limit and needs a gas phase");
   check_stability(job);
   if (job.spray) throw InputError("/spray", "{...}", "spray is not available in this build yet");
 }
@@ -184,6 +183,19 @@ Simulation::Simulation(const config::JobConfig& job, SimState state)
   const double n = job_.run.end_time_s / job_.numerics.flow_dt_s;
   total_steps_ = static_cast<std::uint64_t>(std::ceil(n * (1.0 - 1e-12)));
   if (total_steps_ == 0) total_steps_ = 1;
+  adaptive_ = job_.numerics.adaptive_dt && gas_ != nullptr;
+}
+
+bool Simulation::finished() const {
+  if (adaptive_) return !(state_.time_s < job_.run.end_time_s);
+  return state_.step >= total_steps_;
+}
+
+std::uint64_t Simulation::total_steps() const {
+  if (!adaptive_) return total_steps_;
+  const double dt = last_dt_ > 0.0 ? last_dt_ : job_.numerics.flow_dt_s;
+  const double left = std::max(0.0, job_.run.end_time_s - state_.time_s);
+  return state_.step + static_cast<std::uint64_t>(std::ceil(left / dt));
 }
 
 double Simulation::time_of_step(std::uint64_t k) const {
@@ -194,8 +206,17 @@ double Simulation::time_of_step(std::uint64_t k) const {
 void Simulation::step() {
   SPOUTDEM_ASSERT(!finished(), "step() after the end");
   const double t0 = state_.time_s;
-  const double t1 = time_of_step(state_.step + 1);
+  double t1 = time_of_step(state_.step + 1);
+  if (adaptive_) {
+    // The gas limit of the state at the start of the step (deterministic, so a resumed run
+    // takes the same steps); a last step shorter than 1e-6 of the limit is merged into this one.
+    const double limit =
+        std::min(job_.numerics.flow_dt_s, gas_->solver().stable_dt(job_.numerics.cfl));
+    t1 = t0 + limit;
+    if (!(t1 < job_.run.end_time_s - 1e-6 * limit)) t1 = job_.run.end_time_s;
+  }
   const double dt = t1 - t0;
+  last_dt_ = dt;
   auto& p = state_.particles;
 
   // 1. gas and 2. the particles' kick (drag, pressure gradient, gravity), then free flight.

@@ -103,3 +103,37 @@ TEST(Coupled, SettlingSphereFollowsTheDragLawTransient) {
   EXPECT_NEAR(got.z() / v, 1.0, 5e-3) << "coupled " << got.z() << " reference " << v;
   EXPECT_LT(std::hypot(got.x(), got.y()), 1e-3 * std::abs(v));
 }
+
+TEST(Coupled, AdaptiveStepFollowsTheGasLimitAndContinuesBitForBit) {
+  // /numerics/adaptive_dt with a generous maximum (0.01 s): every step is the gas limit
+  // min(CFL 0.5 h/u, viscous) ≈ 0.5 × 0.04 m / 6.03 m/s = 3.3 ms, the last one clipped to land on
+  // end_time exactly; the step depends only on the state, so continuing from a mid-run state
+  // takes the same steps.
+  auto m = hover_manifest();
+  m.config.run.end_time_s = 0.4;
+  m.config.numerics.adaptive_dt = true;
+  m.config.numerics.flow_dt_s = 0.01;
+  sim::Simulation whole(m.config, sim::initial_state(m.config));
+  std::uint64_t steps = 0;
+  while (!whole.finished()) {
+    const double before = whole.state().time_s;
+    whole.step();
+    ++steps;
+    const double dt = whole.state().time_s - before;
+    EXPECT_LE(dt, 0.5 * 0.04 / 6.03 * 1.001) << "step " << steps;
+  }
+  EXPECT_EQ(whole.state().time_s, 0.4);
+  EXPECT_GE(steps, 120u);  // 0.4 s / 3.3 ms
+  EXPECT_LE(steps, 125u);
+  EXPECT_LT(whole.state().particles.velocity[0].norm(), 0.002 * 6.03);
+
+  sim::Simulation first(m.config, sim::initial_state(m.config));
+  while (first.state().step < 50) first.step();
+  sim::Simulation rest(m.config, first.state());
+  while (!rest.finished()) rest.step();
+  EXPECT_EQ(rest.state().step, whole.state().step);
+  EXPECT_TRUE(same_bits(rest.state().gas_p, whole.state().gas_p));
+  EXPECT_EQ(std::memcmp(rest.state().particles.velocity.data(),
+                        whole.state().particles.velocity.data(), sizeof(Vec3)),
+            0);
+}

@@ -46,14 +46,16 @@ class Simulation {
 
   /// Advances one flow step (the last one is shortened to land on run.end_time_s exactly).
   void step();
-  bool finished() const { return state_.step >= total_steps_; }
+  bool finished() const;
 
   const SimState& state() const { return state_; }
   /// The state for the output cadence counters the worker advances (next_*_index); the physics
   /// fields are the simulation's to change.
   SimState& bookkeeping() { return state_; }
   const config::JobConfig& job() const { return job_; }
-  std::uint64_t total_steps() const { return total_steps_; }
+  /// Flow steps of the whole run: exact with a fixed step, an estimate from the last step with
+  /// the adaptive one (/numerics/adaptive_dt).
+  std::uint64_t total_steps() const;
   /// Simulated time at the end of step k (k * dt, the last step clipped to end_time_s).
   double time_of_step(std::uint64_t k) const;
   /// Collision statistics of the last step (zeros before the first, or without pair collisions
@@ -74,6 +76,9 @@ class Simulation {
   geometry::Vessel vessel_;
   SimState state_;
   std::uint64_t total_steps_ = 0;
+  bool adaptive_ =
+      false;  ///< flow step min(flow_dt_s, gas CFL/viscous limit), a function of the state
+  double last_dt_ = 0.0;
   std::unique_ptr<collisions::EventEngine> engine_;  ///< null without pair collisions
   std::unique_ptr<detail::GasCoupling> gas_;         ///< null without a gas phase
   StepTimings timings_;
