@@ -75,7 +75,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Smoke{"settling", {"/run/end_time_s=0.02"}},
                       Smoke{"packed-bed", {"/run/end_time_s=0.01", "/particles/count=800"}},
                       Smoke{"bubbling-bed", {"/run/end_time_s=0.01", "/particles/count=1000"}},
-                      Smoke{"spout-bed", {"/run/end_time_s=0.002", "/particles/count=2000"}}),
+                      Smoke{"spout-bed", {"/run/end_time_s=0.002", "/particles/count=2000"}},
+                      Smoke{"flat-bed-gas", {"/run/end_time_s=0.002"}}),
     [](const ::testing::TestParamInfo<Smoke>& p) {
       std::string n = p.param.job;
       for (char& c : n)
