@@ -85,6 +85,8 @@ GasConfig read_gas(ObjectReader r) {
                        {"cube", MappingKernel::cube},
                        {"smooth", MappingKernel::smooth}},
                       d.kernel);
+  c.mapping_width_cells =
+      r.number("mapping_width_cells", Range::closed(1.0, 5.0), d.mapping_width_cells);
   c.min_void_fraction =
       r.number("min_void_fraction", {.lo = 0.0, .hi = 1.0, .lo_open = true, .hi_open = true},
                d.min_void_fraction);

@@ -46,8 +46,11 @@ void overlap_cells(Stencil& s, int axis, double p, double q, double h, int m, in
 
 }  // namespace
 
-Mapper::Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel)
-    : grid_(grid), kernel_(kernel) {}
+Mapper::Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel, double width_cells)
+    : grid_(grid), kernel_(kernel), width_cells_(width_cells) {
+  if (!(width_cells >= 1.0 && width_cells <= 5.0))
+    throw InputError("/gas/mapping_width_cells", std::to_string(width_cells), "must be in [1, 5]");
+}
 
 double Mapper::box_side(int axis, double d_p) const {
   const double h = grid_.h(axis);
@@ -60,7 +63,7 @@ double Mapper::box_side(int axis, double d_p) const {
       s = std::cbrt(std::numbers::pi / 6.0) * d_p;
       break;
     case config::MappingKernel::smooth:
-      s = 3.0 * h;
+      s = width_cells_ * h;
       break;
   }
   return std::min(s, grid_.n(axis) * h);  // at most the whole axis: one fold at each wall

@@ -33,7 +33,7 @@ void restore(const std::vector<double>& from, std::vector<double>& to, const cha
 GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
     : job_(job),
       solver_(gas::GasSolver::from_config(job)),
-      mapper_(solver_.grid(), job.gas->kernel),
+      mapper_(solver_.grid(), job.gas->kernel, job.gas->mapping_width_cells),
       exchange_(solver_.grid(), mapper_, properties(*job.gas)),
       eps_prev_(solver_.grid().make_cell_field(1.0)),
       eps_new_(solver_.grid().make_cell_field(1.0)),

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "spoutdem/core/error.hpp"
 #include "spoutdem/core/rng.hpp"
 #include "spoutdem/coupling/mapping.hpp"
 
@@ -40,9 +41,9 @@ Vec3 random_position(const grid::StaggeredGrid& g, std::uint64_t k) {
   return x;
 }
 
-void expect_partition_of_unity(const grid::StaggeredGrid& g) {
+void expect_partition_of_unity(const grid::StaggeredGrid& g, double width_cells = 3.0) {
   for (MappingKernel kernel : kKernels) {
-    const coupling::Mapper m(g, kernel);
+    const coupling::Mapper m(g, kernel, width_cells);
     for (std::uint64_t k = 0; k < 2000; ++k) {
       const Vec3 x = random_position(g, k);
       const double d = 0.002 + 0.01 * static_cast<double>(k % 7) / 7.0;
@@ -80,6 +81,17 @@ TEST(Mapping, PartitionOfUnityPeriodic) {
 }
 TEST(Mapping, PartitionOfUnityTwoDimensional) {
   expect_partition_of_unity(make_grid({false, false, false}, {8, 1, 10}));
+}
+
+TEST(Mapping, WidestAndNarrowestSmoothKernelsStayPartitionsOfUnity) {
+  // gas.mapping_width_cells at its bounds: 5 cells (wider than some axes of this grid, so the
+  // box folds at both walls) and 1 cell (the trilinear tent through the general overlap).
+  expect_partition_of_unity(make_grid({false, false, false}), 5.0);
+  expect_partition_of_unity(make_grid({true, false, true}), 5.0);
+  expect_partition_of_unity(make_grid({false, true, false}), 1.0);
+  const grid::StaggeredGrid g = make_grid({false, false, false});
+  EXPECT_THROW(coupling::Mapper(g, MappingKernel::smooth, 0.5), InputError);
+  EXPECT_THROW(coupling::Mapper(g, MappingKernel::smooth, 6.0), InputError);
 }
 
 TEST(Mapping, SolidVolumeIsConserved) {

@@ -59,7 +59,8 @@ struct GasConfig {
   double ramp_time_s = 0.0;              ///< inflow ramps linearly from 0 over this time
   DragModel drag = DragModel::koch_hill;
   MappingKernel kernel = MappingKernel::trilinear;
-  double min_void_fraction = 0.3;  ///< floor of eps_f after mapping (counted when clipped)
+  double mapping_width_cells = 3.0;  ///< smooth kernel: box side in cells (1 = trilinear)
+  double min_void_fraction = 0.3;    ///< floor of eps_f after mapping (counted when clipped)
   GridConfig grid;
   ConvectionScheme convection = ConvectionScheme::tvd;
   WallCondition walls = WallCondition::no_slip;

@@ -14,7 +14,8 @@
 // Kernels (config::MappingKernel): trilinear, s = h per axis (the box overlap of a cell-sized
 // cube is exactly the trilinear "cloud-in-cell" tent); cube, s = the particle's volume-equivalent
 // edge (π/6)^(1/3) d_p (the particle's own overlap with the cells, sharp when d_p < h); smooth,
-// s = 3 h (a wide trapezoid spreading over 3–4 nodes per axis, for cells not much larger than the
+// s = w h, w = gas.mapping_width_cells in [1, 5], 3 by default (a wide trapezoid spreading over
+// w + 1 nodes per axis at most, for cells not much larger than the
 // particles). A collapsed axis (one cell) has a single node of weight 1 and no normal faces.
 // Lengths in m.
 #pragma once
@@ -33,8 +34,9 @@ namespace spoutdem::coupling {
 
 /// The nodes and weights of one particle for one family: per axis up to kMax nodes.
 struct Stencil {
-  // 6 covers every kernel here: the smooth box (3 h) spans at most 4 nodes, trilinear 2, the cube
-  // kernel 2 while d_p < 1.24 h (the set-up check asks for h >= 1.5 d_p); folds merge into them.
+  // 6 covers every kernel here: the smooth box (at most 5 h) spans at most 6 nodes, trilinear 2,
+  // the cube kernel 2 while d_p < 1.24 h (the set-up check asks for h >= 1.5 d_p); folds merge into
+  // them.
   static constexpr int kMax = 6;
   std::array<int, 3> count = {0, 0, 0};
   // Only the first count[a] entries of each axis are meaningful (left uninitialised: a stencil is
@@ -59,7 +61,8 @@ using ParticleStencils = std::array<Stencil, 4>;
 
 class Mapper {
  public:
-  Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel);
+  /// width_cells: the smooth kernel's box side in cells (1–5; gas.mapping_width_cells).
+  Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel, double width_cells = 3.0);
 
   /// family −1: cell centres; 0, 1, 2: the faces normal to that axis. The face family normal to a
   /// collapsed axis has no unknowns: its stencil is empty.
@@ -93,6 +96,7 @@ class Mapper {
 
   const grid::StaggeredGrid& grid_;
   config::MappingKernel kernel_;
+  double width_cells_;
 };
 
 /// Gas volume fraction ε_f = 1 − ε_p clipped below at min_eps_f; returns how many cells were
