@@ -15,11 +15,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "engine_state.hpp"
+#include "flight_set.hpp"
 
 namespace spoutdem::collisions::detail {
 
-class NlistState {
+class NlistState : public FlightSet {
  public:
   NlistState(const geometry::Vessel& vessel, const EngineParams& params);
 
@@ -27,52 +27,29 @@ class NlistState {
   StepStats finish(particles::ParticleStore& p);
   std::uint64_t count_overlaps();
 
-  std::uint32_t size() const { return static_cast<std::uint32_t>(flight_.size()); }
-  double end() const { return tend_; }
   double key(std::uint32_t i) const { return best_[i].t < exit_[i] ? best_[i].t : exit_[i]; }
   Rekeyed execute(std::uint32_t i, double t);
 
-  void set_log(std::vector<EventRecord>* log) { log_ = log; }
-  const GridGeometry& grid() const { return g_; }
-
  private:
-  static constexpr std::uint8_t kFrozen = 2;
-
   void predict(std::uint32_t i, double now);
   void predict_exit(std::uint32_t i, double now);
   void rebuild(std::uint32_t i, double t);
-  void build_list(std::uint32_t i);
-  void advance_to(std::uint32_t i, double t);
-  void do_pair(std::uint32_t i, std::uint32_t j, double t);
+  /// Adds i to the lists of every sphere whose neighbourhood overlaps its own, and them to its
+  /// list (with higher_only, only spheres of higher index: the initial build).
+  void link(std::uint32_t i, bool higher_only);
   void do_wall(std::uint32_t i, std::uint32_t code, double t);
-  void after_collision(std::uint32_t i, double t, EventKind kind, std::uint32_t partner);
-  void freeze(std::uint32_t i, double t, EventKind kind, std::uint32_t partner);
   std::uint32_t cell_of_centre(std::uint32_t i) const;
   bool neighbourhoods_overlap(std::uint32_t i, std::uint32_t k) const;
 
-  geometry::Vessel vessel_;
-  EngineParams params_;
-  GridGeometry g_;
-  Images img_;
   CellList cells_;
-  double t0_ = 0.0, tend_ = 0.0;
   double skin_ = 0.0;   // neighbourhood diameter of a centre (m)
   double half2_ = 0.0;  // (skin/2)²
 
-  std::vector<Flight> flight_;
-  std::vector<Best> best_;
+  // Per sphere, in internal order, beside FlightSet's.
   std::vector<double> exit_;  // time the centre reaches the neighbourhood's edge
   std::vector<std::array<double, 3>> centre_;
   std::vector<std::uint32_t> cell_;
   std::vector<std::vector<std::uint32_t>> nbr_;
-  std::vector<std::uint32_t> ver_, last_, nev_;
-  std::vector<std::uint8_t> flags_, touched_;
-  std::vector<Vec3> omega_, saved_v_;
-  std::vector<double> mass_, tlast_;
-  std::vector<std::uint32_t> orig_;
-
-  StepStats stats_;
-  std::vector<EventRecord>* log_ = nullptr;
 };
 
 }  // namespace spoutdem::collisions::detail

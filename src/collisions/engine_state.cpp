@@ -16,100 +16,34 @@ namespace {
 // contact may then look "approaching" by round-off: below this gap² / σ² such a pair is not
 // re-predicted. Far above round-off, far below any genuine approach of another image.
 constexpr double kJustCollided = 1e-10;
-// Overlap diagnostic: depth beyond 1e-9 of the contact distance (round-off is ~1e-13).
-constexpr double kOverlapDepth = 1e-9;
-
-double wrap_coordinate(double x, double length) {
-  if (x >= 0.0 && x < length) return x;
-  x -= length * std::floor(x / length);
-  if (x >= length) x -= length;
-  if (x < 0.0) x = 0.0;
-  return x;
-}
-
-Vec3 to_vec(const double v[3]) {
-  return Vec3(v[0], v[1], v[2]);
-}
-void from_vec(const Vec3& a, double v[3]) {
-  v[0] = a.x();
-  v[1] = a.y();
-  v[2] = a.z();
-}
 
 }  // namespace
 
 EngineState::EngineState(const geometry::Vessel& vessel, const EngineParams& params)
-    : vessel_(vessel), params_(params) {
-  for (int k = 0; k < 3; ++k) img_.length[k] = vessel.periodic[k] ? vessel.size[k] : 0.0;
-  if (params.max_events_per_particle_per_step < 1)
-    throw InputError("collisions.max_events_per_particle_per_step",
-                     std::to_string(params.max_events_per_particle_per_step), "must be >= 1");
-}
+    : FlightSet(vessel, params) {}
 
 void EngineState::load(const particles::ParticleStore& p, double t0, double dt, bool predict_all) {
-  SPOUTDEM_ASSERT(p.consistent(), "particle store fields differ in length");
-  SPOUTDEM_ASSERT(dt >= 0.0, "negative step");
   const std::size_t n = p.size();
-  if (n >= kWallBase) throw RuntimeError("event engine: too many particles for 32-bit indices");
-  t0_ = t0;
-  tend_ = dt;
-  stats_ = StepStats{};
-
   double target = params_.cell_size_m > 0.0 ? params_.cell_size_m : auto_cell_size(p.diameter);
   if (!(target > 0.0)) target = vessel_.size.maxCoeff();
   // A sphere of exactly the reference diameter must be "small" with room for round-off.
   g_ = GridGeometry::make(vessel_, target * (1.0 + 1e-9), 32 * n + 65536);
   const double small_limit = g_.min_cell() * (1.0 - 1e-12);
   margin_ = 1e-9 * g_.min_cell();
+  const std::vector<std::uint32_t> cell_of = load_spheres(p, t0, dt);
 
-  // Internal order: by centre cell, store order within a cell (counting sort, stable).
-  std::vector<std::uint32_t> cell_of(n);
-  std::vector<std::uint32_t> start(g_.count() + 1, 0);
-  std::vector<Vec3> pos(n);
   bool any_large = false;
-  for (std::size_t s = 0; s < n; ++s) {
-    Vec3 x = p.position[s];
-    for (int k = 0; k < 3; ++k)
-      if (g_.periodic[k]) x[k] = wrap_coordinate(x[k], g_.length[k]);
-    pos[s] = x;
-    cell_of[s] = g_.linear(g_.coord(x[0], 0), g_.coord(x[1], 1), g_.coord(x[2], 2));
-    ++start[cell_of[s] + 1];
-    any_large = any_large || !(p.diameter[s] <= small_limit);
-  }
-  for (std::size_t c = 0; c < g_.count(); ++c) start[c + 1] += start[c];
-  orig_.resize(n);
-  for (std::size_t s = 0; s < n; ++s) orig_[start[cell_of[s]]++] = static_cast<std::uint32_t>(s);
-
-  flight_.resize(n);
-  best_.assign(n, Best{kNever, kNoParticle, 0});
+  for (double d : p.diameter) any_large = any_large || !(d <= small_limit);
   cross_.assign(n, kNever);
   ccode_.assign(n, 0);
   box_.resize(n);
   lin_.resize(n);
-  ver_.assign(n, 0);
-  last_.assign(n, kNoParticle);
-  nev_.assign(n, 0);
   seen_.assign(n, 0);
   stamp_ = 0;
-  flags_.assign(n, 0);
-  omega_.resize(n);
-  saved_v_.resize(n);
-  mass_.resize(n);
-  tlast_.resize(n);
-  touched_.assign(n, 0);
   cells_.reset(g_.count(), n, any_large);
   for (std::uint32_t i = 0; i < n; ++i) {
     const std::uint32_t s = orig_[i];
-    Flight& f = flight_[i];
-    for (int k = 0; k < 3; ++k) {
-      f.x[k] = pos[s][k];
-      f.v[k] = p.velocity[s][k];
-    }
-    f.t = 0.0;
-    f.r = 0.5 * p.diameter[s];
-    omega_[i] = p.angular_velocity[s];
-    mass_[i] = p.mass[s];
-    tlast_[i] = p.last_collision_time[s] - t0;
+    const Flight& f = flight_[i];
     if (p.diameter[s] <= small_limit) {
       for (int k = 0; k < 3; ++k) box_[i].lo[k] = box_[i].hi[k] = g_.coord(f.x[k], k);
       lin_[i] = cell_of[s];
@@ -295,13 +229,6 @@ void EngineState::predict(std::uint32_t i, double now) {
   predict_crossing(i, now);
 }
 
-void EngineState::advance_to(std::uint32_t i, double t) {
-  Flight& f = flight_[i];
-  const double dt = t - f.t;
-  for (int k = 0; k < 3; ++k) f.x[k] += f.v[k] * dt;
-  f.t = t;
-}
-
 Rekeyed EngineState::execute(std::uint32_t i, double t) {
   if (cross_[i] < best_[i].t) {
     if (flags_[i] & kLarge) {
@@ -329,50 +256,8 @@ Rekeyed EngineState::execute(std::uint32_t i, double t) {
   return {i};
 }
 
-void EngineState::do_pair(std::uint32_t i, std::uint32_t j, double t) {
-  advance_to(i, t);
-  advance_to(j, t);
-  Flight& a = flight_[i];
-  Flight& c = flight_[j];
-  double r[3], dv[3];
-  relative_state(a, c, img_, t, t, r, dv);
-  const double dist = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-  const Vec3 n = dist > 0.0 ? Vec3(r[0] / dist, r[1] / dist, r[2] / dist) : Vec3::UnitZ();
-  const bool frozen_a = flags_[i] & kFrozen, frozen_c = flags_[j] & kFrozen;
-  const bool elastic = (t - tlast_[i] < params_.tc_s) || (t - tlast_[j] < params_.tc_s);
-  if (elastic) ++stats_.elastic_events;
-  Body ba{to_vec(a.v), omega_[i], mass_[i], a.r};
-  Body bc{to_vec(c.v), omega_[j], mass_[j], c.r};
-  if (!frozen_a && !frozen_c) {
-    const Impulse imp = collide_pair(ba, bc, n, params_.particle, elastic);
-    stats_.collision_virial_J -= r[0] * imp.j.x() + r[1] * imp.j.y() + r[2] * imp.j.z();
-  } else if (frozen_c) {
-    collide_wall(ba, n, params_.particle, elastic);  // c is an immovable sphere
-  } else {
-    collide_wall(bc, -n, params_.particle, elastic);
-  }
-  last_[i] = j;
-  last_[j] = i;
-  ++stats_.pair_events;
-  if (log_) log_->push_back({t0_ + t, orig_[i], orig_[j], EventKind::pair});
-  if (!frozen_a) {
-    from_vec(ba.v, a.v);
-    omega_[i] = ba.omega;
-    after_collision(i, t, EventKind::pair, j);
-  }
-  if (!frozen_c) {
-    from_vec(bc.v, c.v);
-    omega_[j] = bc.omega;
-    after_collision(j, t, EventKind::pair, i);
-  }
-}
-
 void EngineState::do_wall(std::uint32_t i, std::uint32_t code, double t) {
-  advance_to(i, t);
-  Flight& f = flight_[i];
-  const int k = static_cast<int>(code >> 1);
-  const bool high = code & 1;
-  f.x[k] = high ? g_.length[k] - f.r : f.r;  // exactly in contact: no drift into the wall
+  place_on_wall(i, code, t);
   if (flags_[i] & kLarge) {
     const Box old = box_[i];
     set_box(i);
@@ -386,51 +271,7 @@ void EngineState::do_wall(std::uint32_t i, std::uint32_t code, double t) {
       for (int z = now.lo[2]; z <= now.hi[2]; ++z) register_layer(i, 2, z, true);
     }
   }
-  Vec3 n = Vec3::Zero();
-  n[k] = high ? -1.0 : 1.0;
-  const bool elastic = t - tlast_[i] < params_.tc_s;
-  if (elastic) ++stats_.elastic_events;
-  Body b{to_vec(f.v), omega_[i], mass_[i], f.r};
-  collide_wall(b, n, params_.wall, elastic);
-  from_vec(b.v, f.v);
-  omega_[i] = b.omega;
-  last_[i] = kWallBase + code;
-  ++stats_.wall_events;
-  if (log_) log_->push_back({t0_ + t, orig_[i], code, EventKind::wall});
-  after_collision(i, t, EventKind::wall, kWallBase + code);
-}
-
-void EngineState::after_collision(std::uint32_t i, double t, EventKind kind,
-                                  std::uint32_t partner) {
-  ++ver_[i];
-  tlast_[i] = t;
-  touched_[i] = 1;
-  const std::uint32_t events = ++nev_[i];
-  if (events > stats_.max_particle_events) {
-    stats_.max_particle_events = events;
-    stats_.busiest_particle = orig_[i];
-  }
-  if (events >= static_cast<std::uint32_t>(params_.max_events_per_particle_per_step))
-    freeze(i, t, kind, partner);
-}
-
-void EngineState::freeze(std::uint32_t i, double t, EventKind kind, std::uint32_t partner) {
-  Flight& f = flight_[i];
-  saved_v_[i] = to_vec(f.v);
-  f.v[0] = f.v[1] = f.v[2] = 0.0;
-  flags_[i] |= kFrozen;
-  ++ver_[i];
-  last_[i] = kNoParticle;
-  ++stats_.cap_hits;
-  if (stats_.cap_reports.size() < StepStats::kMaxCapReports) {
-    CapHit h;
-    h.index = orig_[i];
-    h.kind = kind;
-    h.partner = partner < kWallBase ? static_cast<std::int64_t>(orig_[partner])
-                                    : -1 - static_cast<std::int64_t>(partner - kWallBase);
-    h.time_s = t0_ + t;
-    stats_.cap_reports.push_back(h);
-  }
+  wall_impulse(i, code, t);
 }
 
 void EngineState::do_crossing_small(std::uint32_t i, double t) {
@@ -499,48 +340,19 @@ void EngineState::do_crossing_large(std::uint32_t i, double t) {
 std::uint64_t EngineState::count_overlaps() {
   std::uint64_t count = 0;
   const std::uint32_t n = size();
-  const double keep = (1.0 - kOverlapDepth) * (1.0 - kOverlapDepth);
   for (std::uint32_t i = 0; i < n; ++i) {
-    const Flight& a = flight_[i];
     scan_all(i, [&](std::uint32_t k) {
-      if (k < i) return;
-      const Flight& c = flight_[k];
-      double r[3], dv[3];
-      const double t = std::max(a.t, c.t);
-      relative_state(a, c, img_, t, t, r, dv);
-      const double s = a.r + c.r;
-      if (r[0] * r[0] + r[1] * r[1] + r[2] * r[2] < keep * s * s) ++count;
+      if (k > i && pair_overlaps(i, k)) ++count;
     });
-    for (int k = 0; k < 3; ++k) {
-      if (g_.periodic[k]) continue;
-      const double x = position_at(a, k, a.t);
-      if (x - a.r < -kOverlapDepth * a.r || x + a.r - g_.length[k] > kOverlapDepth * a.r) ++count;
-    }
+    count += static_cast<std::uint64_t>(wall_overlaps(i));
   }
   return count;
 }
 
 StepStats EngineState::finish(particles::ParticleStore& p) {
-  const std::uint32_t n = size();
-  for (std::uint32_t i = 0; i < n; ++i) {
-    advance_to(i, tend_);
-    Flight& f = flight_[i];
-    if (flags_[i] & kFrozen) from_vec(saved_v_[i], f.v);
-  }
+  synchronise();
   if (params_.check_overlaps) stats_.overlaps = count_overlaps();
-  for (std::uint32_t i = 0; i < n; ++i) {
-    const std::uint32_t s = orig_[i];
-    const Flight& f = flight_[i];
-    Vec3 x(f.x[0], f.x[1], f.x[2]);
-    for (int k = 0; k < 3; ++k)
-      if (g_.periodic[k]) x[k] = wrap_coordinate(x[k], g_.length[k]);
-    p.position[s] = x;
-    p.velocity[s] = to_vec(f.v);
-    p.angular_velocity[s] = omega_[i];
-    if (touched_[i]) p.last_collision_time[s] = t0_ + tlast_[i];
-  }
-  for (CapHit& h : stats_.cap_reports) h.id = p.id[h.index];
-  return stats_;
+  return write_back(p);
 }
 
 }  // namespace spoutdem::collisions::detail

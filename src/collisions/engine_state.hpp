@@ -8,21 +8,13 @@
 #include <cstdint>
 #include <vector>
 
+#include "flight_set.hpp"
 #include "spoutdem/collisions/cell_list.hpp"
 #include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/collisions/prediction.hpp"
 #include "spoutdem/core/vec3.hpp"
 
 namespace spoutdem::collisions::detail {
-
-/// A sphere's earliest predicted collision: partner < kWallBase is a sphere (aux = its event
-/// counter at prediction time), kWallBase + 2 axis + side a wall.
-struct Best {
-  double t;
-  std::uint32_t partner;
-  std::uint32_t aux;
-};
-inline constexpr std::uint32_t kWallBase = 0xfffffff0u;
 
 /// Cell range of a sphere: lo = hi = its cell for a small sphere, its bounding box (cell
 /// coordinates, unwrapped on periodic axes) for a large one.
@@ -31,13 +23,7 @@ struct Box {
   int hi[3];
 };
 
-/// The spheres whose key changed in an execute() (kNoParticle if unused).
-struct Rekeyed {
-  std::uint32_t a = kNoParticle;
-  std::uint32_t b = kNoParticle;
-};
-
-class EngineState {
+class EngineState : public FlightSet {
  public:
   EngineState(const geometry::Vessel& vessel, const EngineParams& params);
 
@@ -49,29 +35,20 @@ class EngineState {
   /// Overlaps at the current (synchronised) positions.
   std::uint64_t count_overlaps();
 
-  std::uint32_t size() const { return static_cast<std::uint32_t>(flight_.size()); }
-  double end() const { return tend_; }
   double key(std::uint32_t i) const { return best_[i].t < cross_[i] ? best_[i].t : cross_[i]; }
   /// Executes the earliest event of sphere i, due at τ = t.
   Rekeyed execute(std::uint32_t i, double t);
 
-  void set_log(std::vector<EventRecord>* log) { log_ = log; }
-  const GridGeometry& grid() const { return g_; }
-
  private:
-  static constexpr std::uint8_t kLarge = 1, kFrozen = 2;
+  static constexpr std::uint8_t kLarge = 1;  // kFrozen (2) is FlightSet's
 
   void predict(std::uint32_t i, double now);
   void consider(std::uint32_t i, std::uint32_t k, double now, Best& b) const;
   void consider_walls(std::uint32_t i, double now, Best& b) const;
   void predict_crossing(std::uint32_t i, double now);
-  void advance_to(std::uint32_t i, double t);
-  void do_pair(std::uint32_t i, std::uint32_t j, double t);
   void do_wall(std::uint32_t i, std::uint32_t code, double t);
   void do_crossing_small(std::uint32_t i, double t);
   void do_crossing_large(std::uint32_t i, double t);
-  void after_collision(std::uint32_t i, double t, EventKind kind, std::uint32_t partner);
-  void freeze(std::uint32_t i, double t, EventKind kind, std::uint32_t partner);
   void register_layer(std::uint32_t i, int axis, int layer, bool add);
   void set_box(std::uint32_t i);
 
@@ -84,36 +61,16 @@ class EngineState {
   template <class F>
   void scan_all(std::uint32_t i, F&& f);
 
-  geometry::Vessel vessel_;
-  EngineParams params_;
-  GridGeometry g_;
-  Images img_;
   CellList cells_;
-  double t0_ = 0.0, tend_ = 0.0;
   double margin_ = 0.0;  // bounding-box safety margin of large spheres
   std::uint32_t stamp_ = 0;
 
-  // Per sphere, in internal order (cells in linear order, store order within a cell).
-  std::vector<Flight> flight_;
-  std::vector<Best> best_;
+  // Per sphere, in internal order, beside FlightSet's.
   std::vector<double> cross_;        // next crossing time
   std::vector<std::uint8_t> ccode_;  // which face (small: 2 axis + up; large: 4 axis + bits)
   std::vector<Box> box_;
   std::vector<std::uint32_t> lin_;   // linear cell of a small sphere
-  std::vector<std::uint32_t> ver_;   // event counter: bumped at every velocity change
-  std::vector<std::uint32_t> last_;  // last collision partner (sphere or kWallBase + code)
-  std::vector<std::uint32_t> nev_;   // collisions in this step
   std::vector<std::uint32_t> seen_;  // dedup stamp for large spheres
-  std::vector<std::uint8_t> flags_;
-  std::vector<Vec3> omega_;
-  std::vector<Vec3> saved_v_;  // velocity of a frozen sphere
-  std::vector<double> mass_;
-  std::vector<double> tlast_;          // previous collision (τ), for the TC model
-  std::vector<std::uint32_t> orig_;    // store index
-  std::vector<std::uint8_t> touched_;  // collided in this step (last_collision_time changes)
-
-  StepStats stats_;
-  std::vector<EventRecord>* log_ = nullptr;
 };
 
 /// EventEngine::set_diameter (growth.cpp).

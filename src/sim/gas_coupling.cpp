@@ -83,9 +83,8 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
     accel[i] =
         job_.gravity_m_s2 - (vp / p.mass[i]) * coupling::Mapper::velocity(stencils_[i], grad);
   }
-  grid::FaceFields u0{solver_.velocity(0), solver_.velocity(1), solver_.velocity(2)};
   const coupling::ExchangePlan plan =
-      exchange_.prepare(p, stencils_, eps_new_, u0, accel, dt, beta_, vp_);
+      exchange_.prepare(p, stencils_, eps_new_, solver_.velocities(), accel, dt, beta_, vp_);
   timings.mapping_s += seconds_since(t_map);
 
   const auto t_gas = Clock::now();
@@ -104,8 +103,7 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
         state.time_s + dt, last_.pressure.iterations, last_.pressure.relative_residual);
 
   const auto t_apply = Clock::now();
-  const grid::FaceFields u1{solver_.velocity(0), solver_.velocity(1), solver_.velocity(2)};
-  (void)exchange_.apply(p, stencils_, plan, u1);
+  (void)exchange_.apply(p, stencils_, plan, solver_.velocities());
   eps_prev_ = eps_new_;
   save(state);
   timings.mapping_s += seconds_since(t_apply);

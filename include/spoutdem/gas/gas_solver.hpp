@@ -93,6 +93,8 @@ class GasSolver {
   /// Face velocity component d (m/s); interior faces 0..n_d along d.
   grid::Field& velocity(int d) { return u_[d]; }
   const grid::Field& velocity(int d) const { return u_[d]; }
+  /// All three face velocity families.
+  const grid::FaceFields& velocities() const { return u_; }
   /// Cell-centre pressure (Pa); starts hydrostatic from the outlet pressure.
   grid::Field& pressure() { return p_; }
   const grid::Field& pressure() const { return p_; }

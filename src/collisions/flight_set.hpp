@@ -1,0 +1,98 @@
+// Private to the collisions module: what both neighbour searches of the engine share (the cell
+// list with crossings, engine_state.hpp; the neighbour lists, engine_nlist.hpp). The per-sphere
+// struct-of-arrays state of one flow step in internal order (cells in linear order, store order
+// within a cell), lazy straight-line flights, and the execution of a pair or wall collision: the
+// rule, the TC model, the event cap, statistics and the event log. Internal times are relative to
+// the start of the step (τ = t − t0 ∈ [0, dt]).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "spoutdem/collisions/cell_list.hpp"
+#include "spoutdem/collisions/event_engine.hpp"
+#include "spoutdem/collisions/prediction.hpp"
+#include "spoutdem/core/vec3.hpp"
+
+namespace spoutdem::collisions::detail {
+
+/// A sphere's earliest predicted collision: partner < kWallBase is a sphere (aux = its event
+/// counter at prediction time), kWallBase + 2 axis + side a wall.
+struct Best {
+  double t;
+  std::uint32_t partner;
+  std::uint32_t aux;
+};
+inline constexpr std::uint32_t kWallBase = 0xfffffff0u;
+
+/// The spheres whose key changed in an execute() (kNoParticle if unused).
+struct Rekeyed {
+  std::uint32_t a = kNoParticle;
+  std::uint32_t b = kNoParticle;
+};
+
+/// x wrapped into [0, length).
+double wrap_coordinate(double x, double length);
+
+class FlightSet {
+ public:
+  std::uint32_t size() const { return static_cast<std::uint32_t>(flight_.size()); }
+  double end() const { return tend_; }
+  void set_log(std::vector<EventRecord>* log) { log_ = log; }
+  const GridGeometry& grid() const { return g_; }
+
+ protected:
+  static constexpr std::uint8_t kFrozen = 2;
+
+  FlightSet(const geometry::Vessel& vessel, const EngineParams& params);
+
+  /// With g_ set for the step: orders the spheres of p by cell, fills every per-sphere array
+  /// (positions wrapped on periodic axes) and returns the linear cell of each store index.
+  std::vector<std::uint32_t> load_spheres(const particles::ParticleStore& p, double t0, double dt);
+  /// Synchronises every sphere at the end of the step (a frozen one gets its velocity back).
+  void synchronise();
+  /// Writes the synchronised state back into p.
+  StepStats write_back(particles::ParticleStore& p);
+
+  void advance_to(std::uint32_t i, double t) {
+    Flight& f = flight_[i];
+    const double dt = t - f.t;
+    for (int k = 0; k < 3; ++k) f.x[k] += f.v[k] * dt;
+    f.t = t;
+  }
+  void do_pair(std::uint32_t i, std::uint32_t j, double t);
+  /// Moves sphere i to t and exactly into contact with wall `code` (2 axis + side).
+  void place_on_wall(std::uint32_t i, std::uint32_t code, double t);
+  /// The wall collision of a sphere placed by place_on_wall.
+  void wall_impulse(std::uint32_t i, std::uint32_t code, double t);
+  void after_collision(std::uint32_t i, double t, EventKind kind, std::uint32_t partner);
+  void freeze(std::uint32_t i, double t, EventKind kind, std::uint32_t partner);
+  /// The 1e-9-relative overlap test of a pair and of a sphere with the walls, at their times.
+  bool pair_overlaps(std::uint32_t i, std::uint32_t k) const;
+  int wall_overlaps(std::uint32_t i) const;
+
+  geometry::Vessel vessel_;
+  EngineParams params_;
+  GridGeometry g_;
+  Images img_;
+  double t0_ = 0.0, tend_ = 0.0;
+
+  // Per sphere, in internal order.
+  std::vector<Flight> flight_;
+  std::vector<Best> best_;
+  std::vector<std::uint32_t> ver_;   // event counter: bumped at every velocity change
+  std::vector<std::uint32_t> last_;  // last collision partner (sphere or kWallBase + code)
+  std::vector<std::uint32_t> nev_;   // collisions in this step
+  std::vector<std::uint8_t> flags_;
+  std::vector<Vec3> omega_;
+  std::vector<Vec3> saved_v_;  // velocity of a frozen sphere
+  std::vector<double> mass_;
+  std::vector<double> tlast_;          // previous collision (τ), for the TC model
+  std::vector<std::uint32_t> orig_;    // store index
+  std::vector<std::uint8_t> touched_;  // collided in this step (last_collision_time changes)
+
+  StepStats stats_;
+  std::vector<EventRecord>* log_ = nullptr;
+};
+
+}  // namespace spoutdem::collisions::detail
