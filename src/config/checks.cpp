@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "scene.hpp"
@@ -34,11 +35,9 @@ struct MaxDiameter {
 MaxDiameter max_diameter(const SizeDistribution& size, std::int64_t count, Issues& issues) {
   const std::string ptr = "/particles/size_distribution";
   MaxDiameter out;
-  if (const auto* m = std::get_if<MonoPsd>(&size)) {
-    out.value = m->diameter_m;
-  } else if (const auto* n = std::get_if<NormalPsd>(&size)) {
-    out.value = n->mean_m + n->cut_sd * n->sd_m;
-    const double smallest = n->mean_m - n->cut_sd * n->sd_m;
+  out.value = diameter_range(size).max_m;
+  if (std::holds_alternative<NormalPsd>(size)) {
+    const double smallest = diameter_range(size).min_m;
     if (!(smallest > 0.0)) {
       issues.add(ptr, "",
                  "mean_m - cut_sd * sd_m = " + format_number(smallest) +
@@ -47,16 +46,12 @@ MaxDiameter max_diameter(const SizeDistribution& size, std::int64_t count, Issue
     }
   } else if (const auto* mix = std::get_if<MixturePsd>(&size)) {
     double sum = 0.0;
-    for (const auto& c : mix->components) {
-      out.value = std::max(out.value, c.diameter_m);
-      sum += c.fraction;
-    }
+    for (const auto& c : mix->components) sum += c.fraction;
     if (!(sum > 0.0)) {
       issues.add(ptr + "/components", "", "the fractions must sum to more than 0");
       out.ok = false;
     }
   } else if (const auto* list = std::get_if<ListPsd>(&size)) {
-    for (const double d : list->diameters_m) out.value = std::max(out.value, d);
     if (static_cast<std::int64_t>(list->diameters_m.size()) != count) {
       issues.add(
           ptr + "/diameters_m", std::to_string(list->diameters_m.size()) + " diameters",
@@ -209,3 +204,26 @@ void check_scene(const JobConfig& job, Issues& issues) {
 }
 
 }  // namespace spoutdem::config::detail
+
+namespace spoutdem::config {
+
+DiameterRange diameter_range(const SizeDistribution& size) {
+  DiameterRange r{std::numeric_limits<double>::infinity(), 0.0};
+  auto take = [&r](double d) {
+    r.min_m = std::min(r.min_m, d);
+    r.max_m = std::max(r.max_m, d);
+  };
+  if (const auto* m = std::get_if<MonoPsd>(&size)) {
+    take(m->diameter_m);
+  } else if (const auto* n = std::get_if<NormalPsd>(&size)) {
+    take(n->mean_m - n->cut_sd * n->sd_m);
+    take(n->mean_m + n->cut_sd * n->sd_m);
+  } else if (const auto* mix = std::get_if<MixturePsd>(&size)) {
+    for (const auto& c : mix->components) take(c.diameter_m);
+  } else if (const auto* list = std::get_if<ListPsd>(&size)) {
+    for (const double d : list->diameters_m) take(d);
+  }
+  return r;
+}
+
+}  // namespace spoutdem::config

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include <variant>
 
 #include <spdlog/fmt/fmt.h>
 
@@ -18,44 +17,6 @@
 namespace spoutdem::sim {
 
 namespace {
-
-double largest_diameter(const config::SizeDistribution& size) {
-  struct Visitor {
-    double operator()(const config::MonoPsd& m) const { return m.diameter_m; }
-    double operator()(const config::NormalPsd& n) const { return n.mean_m + n.cut_sd * n.sd_m; }
-    double operator()(const config::MixturePsd& m) const {
-      double d = 0.0;
-      for (const auto& c : m.components) d = std::max(d, c.diameter_m);
-      return d;
-    }
-    double operator()(const config::ListPsd& l) const {
-      double d = 0.0;
-      for (double x : l.diameters_m) d = std::max(d, x);
-      return d;
-    }
-  };
-  return std::visit(Visitor{}, size);
-}
-
-double smallest_diameter(const config::SizeDistribution& size) {
-  struct Visitor {
-    double operator()(const config::MonoPsd& m) const { return m.diameter_m; }
-    double operator()(const config::NormalPsd& n) const {
-      return std::max(n.mean_m - n.cut_sd * n.sd_m, 0.1 * n.mean_m);
-    }
-    double operator()(const config::MixturePsd& m) const {
-      double d = std::numeric_limits<double>::infinity();
-      for (const auto& c : m.components) d = std::min(d, c.diameter_m);
-      return d;
-    }
-    double operator()(const config::ListPsd& l) const {
-      double d = std::numeric_limits<double>::infinity();
-      for (double x : l.diameters_m) d = std::min(d, x);
-      return d;
-    }
-  };
-  return std::visit(Visitor{}, size);
-}
 
 /// Set-up checks of a coupled scene (issue 5): gas CFL and viscous limit of the flow step, cells
 /// per particle diameter, drag response time against the flow step. /numerics/stability_checks
@@ -78,7 +39,8 @@ void check_stability(const config::JobConfig& job) {
                         "and the explicit viscous stress)",
                         dt_max, job.numerics.cfl));
   if (job.particles.count > 0) {
-    const double dmax = largest_diameter(job.particles.size);
+    const config::DiameterRange range = config::diameter_range(job.particles.size);
+    const double dmax = range.max_m;
     double hmin = std::numeric_limits<double>::infinity();
     for (int a = 0; a < 3; ++a)
       if (!solver.grid().collapsed(a)) hmin = std::min(hmin, solver.grid().h(a));
@@ -91,7 +53,7 @@ void check_stability(const config::JobConfig& job) {
                           need, 1e3 * dmax, smooth ? "" : " or mapping_kernel \"smooth\""));
     // Drag response (Stokes estimate, the shortest): stable for any ratio thanks to the exact
     // relaxation, but the gas sees the particles' velocities one step late.
-    const double dmin = smallest_diameter(job.particles.size);
+    const double dmin = range.min_m;
     const double tau = job.particles.density_kg_m3 * dmin * dmin / (18.0 * job.gas->viscosity_Pa_s);
     if (tau < job.numerics.flow_dt_s)
       log().info(

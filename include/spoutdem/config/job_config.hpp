@@ -93,6 +93,14 @@ struct ListPsd {
 };
 using SizeDistribution = std::variant<MonoPsd, NormalPsd, MixturePsd, ListPsd>;
 
+/// The smallest and largest diameter a size distribution can produce (m): a normal cut at
+/// ±cut_sd gives mean ∓ cut_sd sd. (An empty mixture or list gives +inf / 0.)
+struct DiameterRange {
+  double min_m;
+  double max_m;
+};
+DiameterRange diameter_range(const SizeDistribution& size);
+
 struct Box {
   Vec3 min_m = Vec3::Zero();
   Vec3 max_m = Vec3::Zero();
