@@ -103,13 +103,13 @@ class Reader {
     read(d.get(), path, type, &value, sizeof(T));
   }
 
-  template <class T>
-  void field(hid_t group, std::string_view h5_name, std::vector<T>& v,
-             particles::ParticleStore& store, std::optional<hsize_t>& n) {
+  template <class T, class Store>
+  void field(hid_t group, const char* group_name, std::string_view h5_name, std::vector<T>& v,
+             Store& store, std::optional<hsize_t>& n) {
     using E = detail::Element<T>;
     const hid_t type = h5::native_type<typename E::Scalar>();
     const std::string name(h5_name);
-    const std::string path = "/particles/" + name;
+    const std::string path = "/" + std::string(group_name) + "/" + name;
     hsize_t rows = 0;
     Handle d = open(group, name, type, true, E::kColumns, &rows);
     if (!n) {
@@ -200,13 +200,15 @@ sim::SimState read_checkpoint(const fs::path& file, const std::string& expected_
       Handle g = h5::group(H5Gopen2(root, "sim", H5P_DEFAULT), "opening /sim");
       state.for_each_scalar([&](const char* name, auto& v) { r.scalar(g.get(), name, v); });
     }
-    {
-      Handle g = h5::group(H5Gopen2(root, "particles", H5P_DEFAULT), "opening /particles");
+    state.for_each_store([&](const char* group, auto& store) {
+      const std::string path = std::string("/") + group;
+      if (H5Lexists(root, group, H5P_DEFAULT) <= 0) throw Bad{"group " + path + " missing"};
+      Handle g = h5::group(H5Gopen2(root, group, H5P_DEFAULT), "opening " + path);
       std::optional<hsize_t> n;
-      state.particles.for_each_field([&](const particles::FieldInfo& fi, auto& v) {
-        r.field(g.get(), fi.h5_name, v, state.particles, n);
+      store.for_each_field([&](const particles::FieldInfo& fi, auto& v) {
+        r.field(g.get(), group, fi.h5_name, v, store, n);
       });
-    }
+    });
     {
       if (H5Lexists(root, "gas", H5P_DEFAULT) <= 0) throw Bad{"group /gas missing"};
       Handle g = h5::group(H5Gopen2(root, "gas", H5P_DEFAULT), "opening /gas");

@@ -87,8 +87,10 @@ Handle create_group(hid_t loc, const char* name) {
 /// Field and text bytes of the state: the size of the file, less some kB of metadata.
 std::size_t payload_bytes(const sim::SimState& state, const std::string& manifest_json) {
   std::size_t bytes = manifest_json.size();
-  state.particles.for_each_field(
-      [&](const particles::FieldInfo&, const auto& v) { bytes += v.size() * sizeof(v[0]); });
+  state.for_each_store([&](const char*, const auto& store) {
+    store.for_each_field(
+        [&](const particles::FieldInfo&, const auto& v) { bytes += v.size() * sizeof(v[0]); });
+  });
   state.for_each_array(
       [&](const char*, const std::vector<double>& v) { bytes += v.size() * sizeof(double); });
   return bytes;
@@ -111,13 +113,13 @@ h5::Image build_file(const fs::path& tmp, const sim::SimState& state,
       state.for_each_scalar(
           [&](const char* name, const auto& v) { write_scalar(g.get(), name, v); });
     }
-    {
-      SPOUTDEM_ASSERT(state.particles.consistent(), "particle fields differ in length");
-      Handle g = create_group(root, "particles");
-      state.particles.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
+    state.for_each_store([&](const char* group, const auto& store) {
+      SPOUTDEM_ASSERT(store.consistent(), "fields of one store differ in length");
+      Handle g = create_group(root, group);
+      store.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
         write_field(g.get(), info.h5_name, v);
       });
-    }
+    });
     {
       Handle g = create_group(root, "gas");
       state.for_each_array(

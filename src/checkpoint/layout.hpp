@@ -59,7 +59,7 @@ std::string layout_entry(const std::string& path) {
   return e + '\n';
 }
 
-/// One line "sim/<name>:<type>" or "particles/<h5 name>:<type>[x<cols>]" per scalar and field, in
+/// One line "sim/<name>:<type>" or "<store>/<h5 name>:<type>[x<cols>]" per scalar and field, in
 /// declaration order. Stored as the root attribute state_layout and compared on read.
 inline std::string state_layout() {
   const sim::SimState s;
@@ -67,9 +67,11 @@ inline std::string state_layout() {
   s.for_each_scalar([&](const char* name, const auto& v) {
     out += layout_entry<std::decay_t<decltype(v)>>(std::string("sim/") + name);
   });
-  s.particles.for_each_field([&](const particles::FieldInfo& f, const auto& v) {
-    using T = typename std::decay_t<decltype(v)>::value_type;
-    out += layout_entry<T>("particles/" + std::string(f.h5_name));
+  s.for_each_store([&](const char* group, const auto& store) {
+    store.for_each_field([&](const particles::FieldInfo& f, const auto& v) {
+      using T = typename std::decay_t<decltype(v)>::value_type;
+      out += layout_entry<T>(std::string(group) + "/" + std::string(f.h5_name));
+    });
   });
   s.for_each_array([&](const char* name, const std::vector<double>&) {
     out += layout_entry<double>(std::string("gas/") + name);

@@ -76,5 +76,9 @@ class EngineState : public FlightSet {
 /// EventEngine::set_diameter (growth.cpp).
 GrowthResult grow_sphere(particles::ParticleStore& p, std::size_t i, double diameter_m,
                          double mass_kg, const geometry::Vessel& vessel);
+/// EventEngine::set_diameters (growth.cpp): one set-up for the batch.
+std::vector<GrowthResult> grow_spheres(particles::ParticleStore& p,
+                                       std::span<const DiameterChange> changes,
+                                       const geometry::Vessel& vessel);
 
 }  // namespace spoutdem::collisions::detail

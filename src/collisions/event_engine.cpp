@@ -120,6 +120,11 @@ GrowthResult EventEngine::set_diameter(particles::ParticleStore& p, std::size_t 
   return detail::grow_sphere(p, i, diameter_m, mass_kg, impl_->vessel);
 }
 
+std::vector<GrowthResult> EventEngine::set_diameters(particles::ParticleStore& p,
+                                                     std::span<const DiameterChange> changes) {
+  return detail::grow_spheres(p, changes, impl_->vessel);
+}
+
 void EventEngine::record_events(std::vector<EventRecord>* log) {
   impl_->state.set_log(log);
   impl_->nlist.set_log(log);

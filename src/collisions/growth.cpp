@@ -175,19 +175,13 @@ double free_diameter(const LocalGrid& grid, const particles::ParticleStore& p, s
 
 }  // namespace
 
-GrowthResult grow_sphere(particles::ParticleStore& p, std::size_t i, double diameter_m,
-                         double mass_kg, const geometry::Vessel& v) {
-  SPOUTDEM_ASSERT(i < p.size(), "set_diameter: index out of range");
-  if (!(diameter_m > 0.0) || !(mass_kg > 0.0))
-    throw InputError("growth",
-                     std::to_string(diameter_m) + " m, " + std::to_string(mass_kg) + " kg",
-                     "diameter and mass must be positive");
-  p.diameter[i] = diameter_m;
-  p.mass[i] = mass_kg;
-  GrowthResult res;
-  res.diameter_m = diameter_m;
-  LocalGrid grid(p, v);
+namespace {
 
+/// Resolves the overlaps of sphere i, whose diameter and mass are already set (steps 1–3).
+GrowthResult resolve(LocalGrid& grid, particles::ParticleStore& p, std::size_t i,
+                     const geometry::Vessel& v) {
+  GrowthResult res;
+  res.diameter_m = p.diameter[i];
   // 1. Move the grown sphere itself, never farther per pass than its deepest single overlap:
   // that clears one contact exactly, while a sphere overlapping many neighbours all around
   // (whose weighted normals need not cancel) is not thrown across the box. A pass that does
@@ -238,6 +232,43 @@ GrowthResult grow_sphere(particles::ParticleStore& p, std::size_t i, double diam
     if (v.periodic[k]) disp[k] = min_image(disp[k], v.size[k]);
   res.displacement_m = disp.norm();
   return res;
+}
+
+
+}  // namespace
+
+void check_growth(const particles::ParticleStore& p, std::size_t i, double diameter_m,
+                  double mass_kg) {
+  SPOUTDEM_ASSERT(i < p.size(), "set_diameter: index out of range");
+  if (!(diameter_m > 0.0) || !(mass_kg > 0.0))
+    throw InputError("growth",
+                     std::to_string(diameter_m) + " m, " + std::to_string(mass_kg) + " kg",
+                     "diameter and mass must be positive");
+}
+
+GrowthResult grow_sphere(particles::ParticleStore& p, std::size_t i, double diameter_m,
+                         double mass_kg, const geometry::Vessel& v) {
+  check_growth(p, i, diameter_m, mass_kg);
+  p.diameter[i] = diameter_m;
+  p.mass[i] = mass_kg;
+  LocalGrid grid(p, v);
+  return resolve(grid, p, i, v);
+}
+
+std::vector<GrowthResult> grow_spheres(particles::ParticleStore& p,
+                                       std::span<const DiameterChange> changes,
+                                       const geometry::Vessel& v) {
+  for (const DiameterChange& c : changes) {
+    check_growth(p, c.index, c.diameter_m, c.mass_kg);
+    p.diameter[c.index] = c.diameter_m;
+    p.mass[c.index] = c.mass_kg;
+  }
+  std::vector<GrowthResult> out;
+  out.reserve(changes.size());
+  if (changes.empty()) return out;
+  LocalGrid grid(p, v);  // one O(N) set-up for the whole batch, cells sized for the new diameters
+  for (const DiameterChange& c : changes) out.push_back(resolve(grid, p, c.index, v));
+  return out;
 }
 
 }  // namespace spoutdem::collisions::detail

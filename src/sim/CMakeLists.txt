@@ -1,4 +1,4 @@
 spoutdem_module(sim
   SOURCES simulation.cpp gas_coupling.cpp
-  DEPS spoutdem::collisions spoutdem::gas spoutdem::coupling spoutdem::grid spoutdem::closures
+  DEPS spoutdem::spray spoutdem::growth spoutdem::collisions spoutdem::gas spoutdem::coupling spoutdem::grid spoutdem::closures
        spoutdem::particles spoutdem::geometry spoutdem::config spoutdem::core)

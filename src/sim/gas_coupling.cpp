@@ -1,5 +1,6 @@
 #include "gas_coupling.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -50,6 +51,12 @@ GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
     restore(state.gas_p_correction, solver_.pressure_correction(), "p_correction_Pa");
   }
   save(state);
+}
+
+GasVelocity::GasVelocity(const coupling::Mapper& mapper, const grid::FaceFields& u)
+    : mapper_(mapper), u_(u) {
+  for (int d = 0; d < 3; ++d)
+    for (double x : u[static_cast<std::size_t>(d)].data()) bound_[d] = std::max(bound_[d], std::abs(x));
 }
 
 void GasCoupling::map_void_fraction(const SimState& state, grid::Field& eps_f) {

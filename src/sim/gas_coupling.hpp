@@ -14,8 +14,25 @@
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/sim/sim_state.hpp"
 #include "spoutdem/sim/simulation.hpp"
+#include "spoutdem/spray/spray.hpp"
 
 namespace spoutdem::sim::detail {
+
+/// The gas velocity at a droplet, interpolated with the coupling's kernel; the bound is the
+/// largest |u_k| of each face family (the interpolation is a convex combination of face values).
+class GasVelocity final : public spray::VelocityField {
+ public:
+  GasVelocity(const coupling::Mapper& mapper, const grid::FaceFields& u);
+  Vec3 at(const Vec3& x, double diameter_m) const override {
+    return mapper_.velocity(u_, x, diameter_m);
+  }
+  Vec3 bound() const override { return bound_; }
+
+ private:
+  const coupling::Mapper& mapper_;
+  const grid::FaceFields& u_;
+  Vec3 bound_ = Vec3::Zero();
+};
 
 class GasCoupling {
  public:
@@ -30,6 +47,8 @@ class GasCoupling {
   const gas::GasStepStats& last_gas() const { return last_; }
   std::int64_t clipped_cells() const { return clipped_; }
   const gas::GasSolver& solver() const { return solver_; }
+  /// The gas velocity of the last step for the spray.
+  GasVelocity velocity_field() const { return GasVelocity(mapper_, solver_.velocities()); }
 
  private:
   void save(SimState& state) const;

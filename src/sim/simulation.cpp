@@ -74,12 +74,18 @@ void check_supported(const config::JobConfig& job) {
     throw InputError("/numerics/adaptive_dt", "true",
                      "the adaptive flow step follows the gas CFL limit and needs a gas phase");
   check_stability(job);
-  if (job.spray) throw InputError("/spray", "{...}", "spray is not available in this build yet");
+  if (job.spray) {
+    for (int k = 0; k < 3; ++k)
+      if (job.vessel.periodic[static_cast<std::size_t>(k)])
+        throw InputError(std::string("/vessel/periodic/") + "xyz"[k], "true",
+                         "a spray needs walls: droplets in a periodic vessel are not supported");
+  }
 }
 
 SimState initial_state(const config::JobConfig& job) {
   SimState s;
   s.particles = particles::insert_particles(job);
+  if (job.spray) s.nozzles.resize(job.spray->nozzles.size());
   return s;
 }
 
@@ -140,6 +146,14 @@ Simulation::Simulation(const config::JobConfig& job, SimState state)
   if (job_.collisions.particle_particle)
     engine_ = std::make_unique<collisions::EventEngine>(vessel_, engine_params(job_));
   if (job_.gas) gas_ = std::make_unique<detail::GasCoupling>(job_, state_);
+  if (job_.spray) {
+    SPOUTDEM_ASSERT(gas_ != nullptr, "a spray needs the gas (config checks it)");
+    if (state_.nozzles.size() != job_.spray->nozzles.size())
+      throw RuntimeError("the state holds the bookkeeping of " +
+                         std::to_string(state_.nozzles.size()) + " nozzles, the manifest has " +
+                         std::to_string(job_.spray->nozzles.size()));
+    spray_ = std::make_unique<spray::Spray>(vessel_, spray::SprayParams::from_config(job_));
+  }
   // Steps needed to reach end_time; the relative slack keeps end_time/dt = integer from adding a
   // sliver step through round-off.
   const double n = job_.run.end_time_s / job_.numerics.flow_dt_s;
@@ -232,13 +246,57 @@ void Simulation::step() {
       ++cap_reports_logged_;
     }
   }
-  // 3. spray: none yet. 4. coupling: the mapping for the next step is done at its start.
+  // 3. spray. 4. coupling: the mapping for the next step is done at its start.
+  if (spray_) {
+    const auto t_spray = Clock::now();
+    spray_step(t0, dt);
+    timings_.spray_s += seconds_since(t_spray);
+  }
   const double parts = (timings_.gas_s - before.gas_s) + (timings_.mapping_s - before.mapping_s) +
-                       (timings_.collisions_s - before.collisions_s);
+                       (timings_.collisions_s - before.collisions_s) +
+                       (timings_.spray_s - before.spray_s);
   timings_.other_s += std::max(0.0, seconds_since(t_start) - parts);
 
   state_.step += 1;
   state_.time_s = t1;
+}
+
+void Simulation::spray_step(double t0, double dt) {
+  auto& p = state_.particles;
+  events_.clear();
+  const detail::GasVelocity u = gas_->velocity_field();
+  last_spray_ = spray_->advance({state_.droplets, state_.nozzles, state_.next_droplet_id}, p, u,
+                                t0, dt, &events_);
+  if (events_.empty()) return;
+  // The grown particles, each once, in the order of their first merger; their final diameters.
+  grown_.assign(p.size(), 0);
+  std::vector<collisions::DiameterChange> changes;
+  for (growth::GrowthEvent& e : events_) {
+    e.event_id = state_.next_growth_event_id++;
+    if (grown_[e.particle_index]) continue;
+    grown_[e.particle_index] = 1;
+    changes.push_back({e.particle_index, 0.0, 0.0});
+  }
+  for (auto& c : changes) {
+    c.diameter_m = p.diameter[c.index];
+    c.mass_kg = p.mass[c.index];
+  }
+  std::vector<collisions::GrowthResult> res;
+  if (engine_) {
+    res = engine_->set_diameters(p, changes);
+  } else {
+    collisions::EventEngine probe(vessel_, engine_params(job_));
+    res = probe.set_diameters(p, changes);
+  }
+  for (std::size_t k = 0; k < res.size(); ++k) {
+    if (!res[k].shrunk) continue;
+    ++growth_shrinks_;
+    if (growth_shrinks_ <= 10 || growth_shrinks_ % 1000 == 0)
+      log().warn(
+          "step {}: particle {} has no room to grow at its place; diameter capped at {:.6g} m "
+          "({} such cases so far)",
+          state_.step + 1, p.id[changes[k].index], res[k].diameter_m, growth_shrinks_);
+  }
 }
 
 collisions::GrowthResult Simulation::set_diameter(std::size_t i, double diameter_m,

@@ -233,6 +233,11 @@ Outcome Run::execute() {
       return Outcome::stopped;
     }
     sim_->step();
+    for (const growth::GrowthEvent& e : sim_->last_growth_events())
+      pending_events_.push_back({e.event_id, e.time_s, e.particle_id, e.droplet_mass_kg,
+                                 e.diameter_before_m, e.diameter_after_m, e.position_m.x(),
+                                 e.position_m.y(), e.position_m.z(), e.velocity_m_s.x(),
+                                 e.velocity_m_s.y(), e.velocity_m_s.z(), e.nozzle, e.droplet_id});
     record_due_outputs();
     auto& s = sim_->bookkeeping();
     bool checkpoint_due = false;

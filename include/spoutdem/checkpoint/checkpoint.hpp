@@ -1,8 +1,10 @@
 // Versioned HDF5 checkpoints of the complete run state (DESIGN.md §4, CONTRACT.md "Checkpoint").
 // Layout of format_version 1: root attributes format_version, time_s (s), step, manifest_sha256,
 // state_layout, complete (= 1, written last); /manifest (the resolved manifest JSON);
-// /sim/<scalar> for every SimState scalar; /particles/<h5 name> for every ParticleStore field
-// (Vec3 as N×3 double, chunked with Fletcher32). Every dataset has a "sha256" attribute over its
+// /sim/<scalar> for every SimState scalar; /particles/<h5 name> for every ParticleStore field,
+// /droplets/<h5 name> for every spray::DropletStore field and /spray/<h5 name> for every
+// spray::NozzleBook field (empty datasets in a scene without spray); /gas/<h5 name> for every grid
+// array (Vec3 as N×3 double, chunked with Fletcher32). Every dataset has a "sha256" attribute over its
 // raw (native, little-endian) bytes. Reading restores the state bit for bit.
 #pragma once
 

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "spoutdem/collisions/cell_list.hpp"
@@ -92,6 +93,13 @@ struct GrowthResult {
   double diameter_m = 0.0;      ///< diameter finally set
 };
 
+/// One sphere's new diameter and mass (EventEngine::set_diameters).
+struct DiameterChange {
+  std::size_t index;
+  double diameter_m;
+  double mass_kg;
+};
+
 class EventEngine {
  public:
   EventEngine(const geometry::Vessel& vessel, const EngineParams& params);
@@ -115,6 +123,12 @@ class EventEngine {
   /// See growth.cpp. O(N) to set up, then local.
   GrowthResult set_diameter(particles::ParticleStore& p, std::size_t i, double diameter_m,
                             double mass_kg);
+
+  /// set_diameter for several spheres at once (the mergers of one spray step): all diameters and
+  /// masses are set first, then each sphere's overlaps are resolved in the given order; one O(N)
+  /// set-up for the batch.
+  std::vector<GrowthResult> set_diameters(particles::ParticleStore& p,
+                                          std::span<const DiameterChange> changes);
 
   /// Pairs and sphere–wall contacts overlapping beyond 1e-9 of the contact distance in p.
   std::uint64_t count_overlaps(const particles::ParticleStore& p) const;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "spoutdem/particles/particle_store.hpp"
+#include "spoutdem/spray/droplet_store.hpp"
 
 namespace spoutdem::sim {
 
@@ -19,6 +20,7 @@ namespace spoutdem::sim {
   X(next_snapshot_index, std::uint64_t)   /* next snapshot k*interval */                   \
   X(next_psd_sample_index, std::uint64_t) /* next psd_samples row k*interval */            \
   X(next_growth_event_id, std::uint64_t)  /* id of the next growth event */                \
+  X(next_droplet_id, std::uint64_t)       /* id of the next droplet injected */            \
   X(wall_collisions, std::uint64_t)       /* wall events executed */                       \
   X(pair_collisions, std::uint64_t)       /* particle-particle events executed */          \
   X(overlaps_detected, std::uint64_t)     /* overlap diagnostic, must stay 0 */            \
@@ -48,6 +50,25 @@ struct SimState {
 #undef SPOUTDEM_DECLARE_ARRAY
 
   particles::ParticleStore particles;
+  /// The airborne droplets (/droplets/...) and the per-nozzle bookkeeping (/spray/...); empty in
+  /// a scene without spray.
+  spray::DropletStore droplets;
+  spray::NozzleBook nozzles;
+
+  /// Calls f(group, store&) for every struct-of-arrays store, each a group of the checkpoint with
+  /// one dataset per field (all of one store's fields have its row count).
+  template <class F>
+  void for_each_store(F&& f) {
+    f("particles", particles);
+    f("droplets", droplets);
+    f("spray", nozzles);
+  }
+  template <class F>
+  void for_each_store(F&& f) const {
+    f("particles", particles);
+    f("droplets", droplets);
+    f("spray", nozzles);
+  }
 
   /// Calls f(h5_name, std::vector<double>&) for every grid array, in declaration order.
   template <class F>

@@ -4,7 +4,8 @@
 // after the gas step: sim/gas_coupling.hpp), then event-driven hard-sphere free flight
 // (collisions::EventEngine: pair, wall and cell events in time order) to the end of the step;
 // without pair collisions the O(N) exact wall flight. Gas, coupling and spray slot into step() in
-// the order of §2 as they arrive. Times in s.
+// the order of §2: after the flight the spray (spray::Spray: inject, move, capture, merge) and the
+// overlaps the grown particles create (collisions::EventEngine::set_diameters). Times in s.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +16,7 @@
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/sim/sim_state.hpp"
+#include "spoutdem/spray/spray.hpp"
 
 namespace spoutdem::sim {
 
@@ -27,6 +29,7 @@ struct StepTimings {
   double gas_s = 0.0;         ///< gas momentum + pressure solve
   double mapping_s = 0.0;     ///< particle–grid mapping, exchange set-up and relaxation
   double collisions_s = 0.0;  ///< event-driven free flight
+  double spray_s = 0.0;       ///< droplet injection, motion, capture, mergers, growth overlaps
   double other_s = 0.0;       ///< the rest of step()
 };
 
@@ -67,6 +70,15 @@ class Simulation {
   const gas::GasStepStats* last_gas_stats() const;
   /// Cells whose ε_f was clipped at /gas/min_void_fraction in the last mapping.
   std::int64_t clipped_cells() const;
+  /// The growth events of the last step (event ids assigned from next_growth_event_id), in the
+  /// order they happened; empty without spray.
+  const std::vector<growth::GrowthEvent>& last_growth_events() const { return events_; }
+  /// The spray's counters of the last step; null without spray.
+  const spray::SprayStepStats* last_spray_stats() const { return spray_ ? &last_spray_ : nullptr; }
+  /// The spray's parameters (nozzles with droplet mass); null without spray.
+  const spray::SprayParams* spray_params() const { return spray_ ? &spray_->params() : nullptr; }
+  /// Growth overlaps that had no room and capped a diameter (collisions::GrowthResult::shrunk).
+  std::uint64_t growth_shrinks() const { return growth_shrinks_; }
   /// Growth between steps: sets particle i's diameter and mass, resolving any contact it creates
   /// (collisions::EventEngine::set_diameter); the next step re-predicts every event.
   collisions::GrowthResult set_diameter(std::size_t i, double diameter_m, double mass_kg);
@@ -81,6 +93,12 @@ class Simulation {
   double last_dt_ = 0.0;
   std::unique_ptr<collisions::EventEngine> engine_;  ///< null without pair collisions
   std::unique_ptr<detail::GasCoupling> gas_;         ///< null without a gas phase
+  std::unique_ptr<spray::Spray> spray_;              ///< null without a spray
+  spray::SprayStepStats last_spray_;
+  std::vector<growth::GrowthEvent> events_;
+  std::vector<std::uint8_t> grown_;  ///< scratch: particles grown in this step
+  std::uint64_t growth_shrinks_ = 0;
+  void spray_step(double t0, double dt);
   StepTimings timings_;
   collisions::StepStats last_stats_;
   std::uint64_t cap_reports_logged_ = 0;

@@ -1,0 +1,139 @@
+// The spray (DESIGN.md §1.6, §2 step 3): nozzles inject droplets, droplets move with the gas at
+// their Stokes terminal slip, and a droplet that touches a particle merges with it at once.
+//
+// One flow step [t0, t1] runs after the particles' free flight, so the particles are at t1; inside
+// the step a particle is at x_p(τ) = x_p(t1) + v_p (τ − t1) (its straight path; collisions inside
+// the step move it by less than v dt). The step is cut into n equal sub-steps of length h, with
+// h (max droplet speed + max particle speed) ≤ the smallest particle radius (DESIGN.md), so no
+// droplet moves farther than one particle radius relative to any particle in a sub-step. In each
+// sub-step:
+//  1. injection: nozzle k adds floor(carry + rate·overlap/m_d) droplets (overlap = the part of the
+//     sub-step inside [start, stop]) and keeps the fractional remainder as its carry, so no droplet
+//     drifts or is lost over any number of steps and restarts. Droplet id j (one counter over all
+//     nozzles) draws from the counter-based stream (seed, spray, j): a birth time inside the
+//     sub-step and a direction uniform over the spray cone's solid angle; it leaves the nozzle
+//     along that direction at the local droplet speed |u_f + v_slip| for the rest of the sub-step;
+//  2. motion: every older droplet moves by h (u_f(x) + v_slip) (u_f interpolated with the
+//     coupling's kernel; explicit Euler on the frozen gas field of the step), with
+//     v_slip = d_d² (ρ_d − ρ_f) g / (18 μ_f);
+//  3. capture, swept: for the droplet's segment relative to each nearby particle's segment the
+//     earliest λ in [0, 1] with |r_rel(λ)| ≤ R_p + r_d is solved exactly (a quadratic), so a
+//     droplet cannot pass through a particle inside a sub-step however fast it is. Nearby
+//     particles come from a cell list of the particles at t1 with cells no smaller than
+//     R_max + r_d + v_p,max dt + the sub-step travel: the 27 cells around the droplet's start
+//     hold every particle it can touch. The earliest contact wins; a droplet whose segment
+//     reaches a wall plane (or the outlet at the top, z = L_z) first is removed and counted by
+//     cause instead. Droplets are processed in store order, so the result is a pure function of
+//     the state at t0: bit-for-bit across restarts.
+//  4. merger: growth::merge (mass, momentum, spin, diameter rule); the event is returned for the
+//     catalogue. The merged particle's collision events are re-predicted by the next step's
+//     engine (it rebuilds its queue from the store), and the overlap a larger diameter creates is
+//     resolved by collisions::EventEngine::set_diameters after the spray step (sim).
+// Droplets do not enter ε_f, do not interact with each other and have no spin.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "spoutdem/config/job_config.hpp"
+#include "spoutdem/core/vec3.hpp"
+#include "spoutdem/geometry/vessel.hpp"
+#include "spoutdem/growth/merger.hpp"
+#include "spoutdem/particles/particle_store.hpp"
+#include "spoutdem/spray/droplet_store.hpp"
+
+namespace spoutdem::spray {
+
+/// The gas velocity a droplet sees.
+class VelocityField {
+ public:
+  virtual ~VelocityField() = default;
+  /// Gas velocity at x for a droplet of diameter d (m/s).
+  virtual Vec3 at(const Vec3& x, double diameter_m) const = 0;
+  /// Per axis, a bound on |u_k| anywhere in the vessel (m/s).
+  virtual Vec3 bound() const = 0;
+};
+
+/// A uniform gas velocity (tests, and scenes whose gas does not move).
+class UniformVelocity final : public VelocityField {
+ public:
+  explicit UniformVelocity(const Vec3& u) : u_(u) {}
+  Vec3 at(const Vec3&, double) const override { return u_; }
+  Vec3 bound() const override { return u_.cwiseAbs(); }
+
+ private:
+  Vec3 u_;
+};
+
+/// One nozzle, resolved from config::NozzleConfig.
+struct Nozzle {
+  Vec3 position_m = Vec3::Zero();
+  Vec3 direction = Vec3::UnitZ();  ///< unit
+  double cone_half_angle_rad = 0.0;
+  double mass_rate_kg_s = 0.0;
+  double droplet_diameter_m = 0.0;
+  double droplet_density_kg_m3 = 1000.0;
+  double start_time_s = 0.0;
+  double stop_time_s = 0.0;
+  double droplet_mass_kg = 0.0;  ///< ρ_d π d_d³ / 6
+  Vec3 slip_m_s = Vec3::Zero();  ///< Stokes terminal velocity relative to the gas
+};
+
+struct SprayParams {
+  std::vector<Nozzle> nozzles;
+  std::uint64_t seed = 0;
+  config::DiameterRule diameter_rule = config::DiameterRule::constant_density;
+  /// Sub-step travel limit in smallest particle radii (1 per DESIGN.md; tests raise it to check
+  /// the swept capture).
+  double substep_radii = 1.0;
+
+  /// From the manifest: nozzles with their droplet mass and slip velocity in the gas
+  /// (gas.density_kg_m3, gas.viscosity_Pa_s, gravity). Needs job.spray and job.gas.
+  static SprayParams from_config(const config::JobConfig& job);
+};
+
+/// The spray's counters of one step.
+struct SprayStepStats {
+  std::uint64_t substeps = 0;
+  std::uint64_t droplet_moves = 0;  ///< droplet sub-steps
+  std::uint64_t injected = 0;
+  std::uint64_t captured = 0;
+  std::uint64_t lost_outlet = 0;
+  std::uint64_t lost_wall = 0;
+};
+
+/// The mutable state the spray advances (SimState owns it).
+struct SprayState {
+  DropletStore& droplets;
+  NozzleBook& book;
+  std::uint64_t& next_droplet_id;
+};
+
+class Spray {
+ public:
+  /// Periodic vessel axes are not supported (sim refuses them at set-up).
+  Spray(const geometry::Vessel& vessel, SprayParams params);
+
+  /// One flow step from t0 to t0 + dt, particles at t0 + dt. Mergers are applied to p at once;
+  /// their events (event_id unset) are appended to *events in the order they happened in the
+  /// processing (sub-step by sub-step, droplets in store order).
+  SprayStepStats advance(SprayState s, particles::ParticleStore& p, const VelocityField& gas,
+                         double t0, double dt, std::vector<growth::GrowthEvent>* events);
+
+  const SprayParams& params() const { return params_; }
+  /// True if any nozzle injects during [t0, t1].
+  bool injecting(double t0, double t1) const;
+
+ private:
+  struct Bins;
+  geometry::Vessel vessel_;
+  SprayParams params_;
+  // Scratch reused between steps.
+  std::vector<std::uint32_t> cell_start_, order_;
+  std::vector<std::uint8_t> keep_;
+};
+
+/// A nozzle's airborne droplets, from the store.
+std::vector<std::uint64_t> airborne_per_nozzle(const DropletStore& d, std::size_t nozzles);
+
+}  // namespace spoutdem::spray

@@ -1,0 +1,3 @@
+spoutdem_module(growth
+  SOURCES merger.cpp
+  DEPS spoutdem::particles spoutdem::config spoutdem::core)

@@ -1,0 +1,280 @@
+#include "spoutdem/spray/spray.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "spoutdem/collisions/cell_list.hpp"
+#include "spoutdem/core/error.hpp"
+#include "spoutdem/core/rng.hpp"
+
+namespace spoutdem::spray {
+
+SprayParams SprayParams::from_config(const config::JobConfig& job) {
+  SPOUTDEM_ASSERT(job.spray && job.gas, "SprayParams::from_config needs a spray and a gas");
+  SprayParams out;
+  out.seed = job.run.seed;
+  out.diameter_rule = job.spray->diameter_rule;
+  const double rho_f = job.gas->density_kg_m3;
+  const double mu = job.gas->viscosity_Pa_s;
+  for (const config::NozzleConfig& c : job.spray->nozzles) {
+    Nozzle n;
+    n.position_m = c.position_m;
+    n.direction = c.direction.normalized();
+    n.cone_half_angle_rad = c.cone_half_angle_rad;
+    n.mass_rate_kg_s = c.mass_rate_kg_s;
+    n.droplet_diameter_m = c.droplet_diameter_m;
+    n.droplet_density_kg_m3 = c.droplet_density_kg_m3;
+    n.start_time_s = c.start_time_s;
+    n.stop_time_s = c.stop_time_s;
+    const double d = c.droplet_diameter_m;
+    n.droplet_mass_kg = c.droplet_density_kg_m3 * std::numbers::pi / 6.0 * d * d * d;
+    n.slip_m_s = d * d * (c.droplet_density_kg_m3 - rho_f) / (18.0 * mu) * job.gravity_m_s2;
+    out.nozzles.push_back(n);
+  }
+  return out;
+}
+
+std::vector<std::uint64_t> airborne_per_nozzle(const DropletStore& d, std::size_t nozzles) {
+  std::vector<std::uint64_t> out(nozzles, 0);
+  for (std::int32_t k : d.nozzle) {
+    SPOUTDEM_ASSERT(k >= 0 && static_cast<std::size_t>(k) < nozzles, "droplet of no nozzle");
+    ++out[static_cast<std::size_t>(k)];
+  }
+  return out;
+}
+
+Spray::Spray(const geometry::Vessel& vessel, SprayParams params)
+    : vessel_(vessel), params_(std::move(params)) {
+  for (int k = 0; k < 3; ++k)
+    SPOUTDEM_ASSERT(!vessel_.periodic[k], "spray in a periodic vessel");
+}
+
+bool Spray::injecting(double t0, double t1) const {
+  for (const Nozzle& n : params_.nozzles)
+    if (n.mass_rate_kg_s > 0.0 && n.start_time_s < t1 && n.stop_time_s > t0) return true;
+  return false;
+}
+
+namespace {
+
+/// A unit vector uniform over the cone of half angle `half` around unit axis `a`.
+Vec3 cone_direction(const Vec3& a, double half, CounterRng& rng) {
+  const double u1 = rng.uniform(), u2 = rng.uniform();
+  if (!(half > 0.0)) return a;
+  const double cos_t = 1.0 - u1 * (1.0 - std::cos(half));
+  const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t));
+  const double phi = 2.0 * std::numbers::pi * u2;
+  // An orthonormal pair perpendicular to a.
+  const Vec3 helper = std::abs(a.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  const Vec3 e1 = a.cross(helper).normalized();
+  const Vec3 e2 = a.cross(e1);
+  return (cos_t * a + sin_t * (std::cos(phi) * e1 + std::sin(phi) * e2)).normalized();
+}
+
+/// Earliest λ in [0, 1] with |r0 + λ dr| ≤ σ, or +inf.
+double contact_lambda(const Vec3& r0, const Vec3& dr, double sigma) {
+  const double c = r0.squaredNorm() - sigma * sigma;
+  if (c <= 0.0) return 0.0;
+  const double b = r0.dot(dr);
+  if (b >= 0.0) return std::numeric_limits<double>::infinity();
+  const double a = dr.squaredNorm();
+  const double disc = b * b - a * c;
+  if (disc < 0.0) return std::numeric_limits<double>::infinity();
+  // Root of smaller magnitude, written without cancellation: λ = c / (−b + sqrt(disc)).
+  const double lambda = c / (-b + std::sqrt(disc));
+  return lambda <= 1.0 ? lambda : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const VelocityField& gas,
+                              double t0, double dt, std::vector<growth::GrowthEvent>* events) {
+  SprayStepStats st;
+  const double t1 = t0 + dt;
+  DropletStore& d = s.droplets;
+  NozzleBook& book = s.book;
+  SPOUTDEM_ASSERT(book.size() == params_.nozzles.size(), "nozzle book of another size");
+  if (d.empty() && !injecting(t0, t1)) return st;  // nothing airborne, nothing to inject
+
+  // Bounds of the step: droplet speed (a convex combination of nodal gas velocities plus the
+  // largest slip), particle speed and size.
+  double rd_max = 0.0;
+  Vec3 slip_abs = Vec3::Zero();
+  for (const Nozzle& n : params_.nozzles) {
+    slip_abs = slip_abs.cwiseMax(n.slip_m_s.cwiseAbs());
+    rd_max = std::max(rd_max, 0.5 * n.droplet_diameter_m);
+  }
+  const double vd_max = (gas.bound() + slip_abs).norm();
+  double vp_max = 0.0, rp_min = std::numeric_limits<double>::infinity(), rp_max = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    vp_max = std::max(vp_max, p.velocity[i].norm());
+    rp_min = std::min(rp_min, 0.5 * p.diameter[i]);
+    rp_max = std::max(rp_max, 0.5 * p.diameter[i]);
+  }
+  const bool have_particles = !p.empty();
+  const double travel = have_particles ? params_.substep_radii * rp_min : 0.0;
+  std::uint64_t nsub = 1;
+  if (have_particles && (vd_max + vp_max) * dt > travel)
+    nsub = static_cast<std::uint64_t>(std::ceil((vd_max + vp_max) * dt / travel));
+  const double h = dt / static_cast<double>(nsub);
+  st.substeps = nsub;
+
+  // Particle bins at t1 (CSR, particles in index order within a cell).
+  collisions::GridGeometry g;
+  if (have_particles) {
+    const double reach = rp_max + rd_max + vp_max * dt + (vd_max + vp_max) * h;
+    g = collisions::GridGeometry::make(vessel_, reach * (1.0 + 1e-9), 4 * p.size() + 65536);
+    cell_start_.assign(g.count() + 1, 0);
+    std::vector<std::uint32_t> cell_of(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3& x = p.position[i];
+      cell_of[i] = g.linear(g.coord(x[0], 0), g.coord(x[1], 1), g.coord(x[2], 2));
+      ++cell_start_[cell_of[i] + 1];
+    }
+    for (std::size_t c = 0; c < g.count(); ++c) cell_start_[c + 1] += cell_start_[c];
+    order_.resize(p.size());
+    std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      order_[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  const Vec3 L = vessel_.size;
+  for (std::uint64_t j = 0; j < nsub; ++j) {
+    const double tau0 = t0 + static_cast<double>(j) * h;
+    const double tau1 = j + 1 == nsub ? t1 : tau0 + h;
+    const std::size_t n_old = d.size();
+
+    // 1. Injection.
+    for (std::size_t k = 0; k < params_.nozzles.size(); ++k) {
+      const Nozzle& n = params_.nozzles[k];
+      const double a = std::max(tau0, n.start_time_s), b = std::min(tau1, n.stop_time_s);
+      if (!(b > a) || !(n.mass_rate_kg_s > 0.0)) continue;
+      const double due = book.carry[k] + n.mass_rate_kg_s * (b - a) / n.droplet_mass_kg;
+      const double whole = std::floor(due);
+      book.carry[k] = due - whole;
+      const auto count = static_cast<std::uint64_t>(whole);
+      const Vec3 v_here = gas.at(n.position_m, n.droplet_diameter_m) + n.slip_m_s;
+      const double speed = v_here.norm();
+      for (std::uint64_t c = 0; c < count; ++c) {
+        const std::uint64_t id = s.next_droplet_id++;
+        CounterRng rng(params_.seed, RngStream::spray, id);
+        const double birth = a + rng.uniform() * (b - a);
+        const Vec3 dir = cone_direction(n.direction, n.cone_half_angle_rad, rng);
+        d.push_back(id, static_cast<std::int32_t>(k), n.position_m, speed * dir, birth);
+        ++book.injected[k];
+        ++st.injected;
+      }
+    }
+
+    // 2–4. Motion, swept capture, losses.
+    keep_.assign(d.size(), 1);
+    bool removed = false;
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const Nozzle& n = params_.nozzles[static_cast<std::size_t>(d.nozzle[i])];
+      const double rd = 0.5 * n.droplet_diameter_m;
+      const Vec3 a = d.position[i];
+      double ts = tau0;
+      if (i < n_old) {
+        d.velocity[i] = gas.at(a, n.droplet_diameter_m) + n.slip_m_s;
+      } else {
+        ts = d.birth_time[i];  // a new droplet leaves the nozzle at its birth time
+      }
+      const double span = tau1 - ts;
+      const Vec3 v = d.velocity[i];
+      const Vec3 seg = span * v;
+      ++st.droplet_moves;
+
+      // Earliest wall or outlet contact along the segment (moving outwards only).
+      double lw = std::numeric_limits<double>::infinity();
+      bool outlet = false;
+      for (int k = 0; k < 3; ++k) {
+        if (seg[k] < 0.0 && a[k] + seg[k] < rd) {
+          const double l = std::max(0.0, (a[k] - rd) / -seg[k]);
+          if (l < lw) {
+            lw = l;
+            outlet = false;
+          }
+        } else if (seg[k] > 0.0 && a[k] + seg[k] > L[k] - rd) {
+          const double l = std::max(0.0, (L[k] - rd - a[k]) / seg[k]);
+          if (l < lw) {
+            lw = l;
+            outlet = k == 2;
+          }
+        }
+      }
+
+      // Earliest particle contact.
+      double lc = std::numeric_limits<double>::infinity();
+      std::size_t hit = 0;
+      if (have_particles) {
+        const int cx = g.coord(a[0], 0), cy = g.coord(a[1], 1), cz = g.coord(a[2], 2);
+        for (int dz = -1; dz <= 1; ++dz) {
+          const int z = g.wrap(cz + dz, 2);
+          if (z < 0) continue;
+          for (int dy = -1; dy <= 1; ++dy) {
+            const int y = g.wrap(cy + dy, 1);
+            if (y < 0) continue;
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int x = g.wrap(cx + dx, 0);
+              if (x < 0) continue;
+              const std::uint32_t c = g.linear(x, y, z);
+              for (std::uint32_t q = cell_start_[c]; q < cell_start_[c + 1]; ++q) {
+                const std::uint32_t pi = order_[q];
+                const Vec3 xp0 = p.position[pi] + (ts - t1) * p.velocity[pi];
+                const Vec3 r0 = a - xp0;
+                const Vec3 dr = seg - span * p.velocity[pi];
+                const double l = contact_lambda(r0, dr, 0.5 * p.diameter[pi] + rd);
+                if (l < lc || (l == lc && l < std::numeric_limits<double>::infinity() && pi < hit)) {
+                  lc = l;
+                  hit = pi;
+                }
+              }
+            }
+          }
+        }
+      }
+
+      if (lc <= lw && lc <= 1.0) {
+        const double tc = ts + lc * span;
+        growth::GrowthEvent e;
+        e.time_s = tc;
+        e.particle_id = p.id[hit];
+        e.particle_index = hit;
+        e.droplet_mass_kg = n.droplet_mass_kg;
+        e.position_m = p.position[hit] + (tc - t1) * p.velocity[hit];
+        e.velocity_m_s = p.velocity[hit];
+        e.nozzle = d.nozzle[i];
+        e.droplet_id = d.id[i];
+        const growth::Merger m = growth::merge(
+            p, hit,
+            growth::Droplet{n.droplet_mass_kg, n.droplet_diameter_m, n.droplet_density_kg_m3, v},
+            params_.diameter_rule);
+        e.diameter_before_m = m.diameter_before_m;
+        e.diameter_after_m = m.diameter_after_m;
+        if (events != nullptr) events->push_back(e);
+        ++book.merged[static_cast<std::size_t>(d.nozzle[i])];
+        ++st.captured;
+        keep_[i] = 0;
+        removed = true;
+      } else if (lw <= 1.0) {
+        if (outlet) {
+          ++book.lost_outlet[static_cast<std::size_t>(d.nozzle[i])];
+          ++st.lost_outlet;
+        } else {
+          ++book.lost_wall[static_cast<std::size_t>(d.nozzle[i])];
+          ++st.lost_wall;
+        }
+        keep_[i] = 0;
+        removed = true;
+      } else {
+        d.position[i] = a + seg;
+      }
+    }
+    if (removed) d.compact(keep_);
+  }
+  return st;
+}
+
+}  // namespace spoutdem::spray
