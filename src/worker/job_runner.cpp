@@ -39,6 +39,25 @@ std::string format_duration(double s) {
   return buf;
 }
 
+struct SprayTotals {
+  std::uint64_t injected = 0, merged = 0, lost_outlet = 0, lost_wall = 0;
+  double injected_kg = 0.0, merged_kg = 0.0;
+};
+
+/// The spray's counters summed over the nozzles.
+SprayTotals spray_totals(const spray::SprayParams& sp, const sim::SimState& s) {
+  SprayTotals t;
+  for (std::size_t k = 0; k < sp.nozzles.size(); ++k) {
+    t.injected += s.nozzles.injected[k];
+    t.merged += s.nozzles.merged[k];
+    t.lost_outlet += s.nozzles.lost_outlet[k];
+    t.lost_wall += s.nozzles.lost_wall[k];
+    t.injected_kg += static_cast<double>(s.nozzles.injected[k]) * sp.nozzles[k].droplet_mass_kg;
+    t.merged_kg += static_cast<double>(s.nozzles.merged[k]) * sp.nozzles[k].droplet_mass_kg;
+  }
+  return t;
+}
+
 /// Everything one run of one job needs; the loop of run_locked() reads like DESIGN.md §2 step 5.
 class Run {
  public:
@@ -66,6 +85,7 @@ class Run {
   std::unique_ptr<sim::Simulation> sim_;
   std::vector<catalog::GrowthEventRow> pending_events_;
   std::vector<catalog::PsdSampleRow> pending_samples_;
+  std::vector<catalog::LiquidBalanceRow> pending_liquid_;
   std::uint64_t last_checkpoint_step_ = UINT64_MAX;
   Clock::time_point wall0_ = Clock::now();
   Clock::time_point last_wall_checkpoint_ = Clock::now();
@@ -113,6 +133,19 @@ void Run::record_due_outputs() {
       const auto st = diagnostics::psd_stats(s.particles);
       pending_samples_.push_back({s.next_psd_sample_index, s.time_s, st.count, st.mean_m, st.sd_m,
                                   st.d10_m, st.d50_m, st.d90_m, st.total_mass_kg});
+      if (const spray::SprayParams* sp = sim_->spray_params()) {
+        const auto airborne = spray::airborne_per_nozzle(s.droplets, sp->nozzles.size());
+        for (std::size_t k = 0; k < sp->nozzles.size(); ++k) {
+          const double m = sp->nozzles[k].droplet_mass_kg;
+          const auto& b = s.nozzles;
+          auto kg = [m](std::uint64_t n) { return static_cast<double>(n) * m; };
+          pending_liquid_.push_back({s.next_psd_sample_index, s.time_s,
+                                     static_cast<std::int64_t>(k), b.injected[k], b.merged[k],
+                                     airborne[k], b.lost_outlet[k], b.lost_wall[k],
+                                     kg(b.injected[k]), kg(b.merged[k]), kg(airborne[k]),
+                                     kg(b.lost_outlet[k]), kg(b.lost_wall[k])});
+        }
+      }
       ++s.next_psd_sample_index;
     }
   }
@@ -130,9 +163,10 @@ void Run::record_due_outputs() {
 void Run::commit_and_checkpoint() {
   // Exactly-once: rows first, then the checkpoint that counts them. A crash in between leaves
   // rows past the newest checkpoint, which the resume rolls back and regenerates identically.
-  catalog_.append(job_.id, pending_events_, pending_samples_);
+  catalog_.append(job_.id, pending_events_, pending_samples_, pending_liquid_);
   pending_events_.clear();
   pending_samples_.clear();
+  pending_liquid_.clear();
   const fs::path path =
       checkpoint::write_checkpoint(dir_ / "checkpoints", sim_->state(), m_.sha256, m_.resolved_json,
                                    job_.output.keep_checkpoints);
@@ -170,6 +204,7 @@ void Run::write_status(const std::string& state) {
   };
   const sim::StepTimings& t = sim_->timings();
   j["timing_s"] = {{"gas", t.gas_s},
+                   {"spray", t.spray_s},
                    {"mapping", t.mapping_s},
                    {"collisions", t.collisions_s},
                    {"other", t.other_s}};
@@ -181,6 +216,18 @@ void Run::write_status(const std::string& state) {
                 {"max_cell_imbalance_1_s", g->max_cell_imbalance_s},
                 {"global_imbalance_kg_s", g->global_imbalance_kg_s},
                 {"clipped_cells", sim_->clipped_cells()}};
+  }
+  if (const spray::SprayParams* sp = sim_->spray_params()) {
+    const SprayTotals tot = spray_totals(*sp, s);
+    j["spray"] = {{"droplets_injected", tot.injected},
+                  {"droplets_merged", tot.merged},
+                  {"droplets_airborne", s.droplets.size()},
+                  {"droplets_lost_outlet", tot.lost_outlet},
+                  {"droplets_lost_wall", tot.lost_wall},
+                  {"liquid_injected_kg", tot.injected_kg},
+                  {"liquid_merged_kg", tot.merged_kg},
+                  {"growth_events", s.next_growth_event_id},
+                  {"growth_no_room", sim_->growth_shrinks()}};
   }
   try {
     write_file_atomic(dir_ / "status.json", j.dump(2) + "\n");
@@ -203,15 +250,23 @@ void Run::report_progress(bool force) {
              format_duration(wall), rate, format_duration(eta));
   if (const gas::GasStepStats* g = sim_->last_gas_stats()) {
     const sim::StepTimings& t = sim_->timings();
-    const double total = t.gas_s + t.mapping_s + t.collisions_s + t.other_s;
+    const double total = t.gas_s + t.mapping_s + t.collisions_s + t.spray_s + t.other_s;
     const auto pct = [&](double x) { return total > 0.0 ? 100.0 * x / total : 0.0; };
     log().info(
         "{}: gas: {} pressure iterations (residual {:.1e}), max CFL {:.2f}, mass imbalance "
         "{:.2e} kg/s, {} clipped cells; time: gas {:.0f} %, mapping {:.0f} %, collisions {:.0f} %, "
-        "other {:.0f} %",
+        "spray {:.0f} %, other {:.0f} %",
         job_.id, g->pressure.iterations, g->pressure.relative_residual, g->max_cfl,
         g->global_imbalance_kg_s, sim_->clipped_cells(), pct(t.gas_s), pct(t.mapping_s),
-        pct(t.collisions_s), pct(t.other_s));
+        pct(t.collisions_s), pct(t.spray_s), pct(t.other_s));
+  }
+  if (const spray::SprayParams* sp = sim_->spray_params()) {
+    const SprayTotals tot = spray_totals(*sp, s);
+    log().info(
+        "{}: spray: {} droplets injected ({:.3g} kg), {} merged ({:.3g} kg), {} airborne, lost {} "
+        "at the outlet and {} on walls",
+        job_.id, tot.injected, tot.injected_kg, tot.merged, tot.merged_kg, s.droplets.size(),
+        tot.lost_outlet, tot.lost_wall);
   }
   write_status("running");
 }

@@ -48,8 +48,8 @@ inline void expect_same_state(const sim::SimState& a, const sim::SimState& b) {
                        std::vector<char>(p, p + v.size() * sizeof(v[0])));
     };
   };
-  a.particles.for_each_field(collect(fa));
-  b.particles.for_each_field(collect(fb));
+  a.for_each_store([&](const char*, const auto& store) { store.for_each_field(collect(fa)); });
+  b.for_each_store([&](const char*, const auto& store) { store.for_each_field(collect(fb)); });
   auto collect_arrays = [](auto& out) {
     return [&out](const char* name, const std::vector<double>& v) {
       const auto* p = reinterpret_cast<const char*>(v.data());

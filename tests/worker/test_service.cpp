@@ -262,6 +262,12 @@ void expect_resume_bit_for_bit(const std::string& name) {
   expect_same_state(a, b);
   expect_same_rows(rows(ref.path(), "psd_samples", name, "sample_index"),
                    rows(root.path(), "psd_samples", name, "sample_index"), "psd_samples");
+  // Every growth event (all columns) once, none lost; the liquid balance rows likewise.
+  expect_same_rows(rows(ref.path(), "growth_events", name, "event_id"),
+                   rows(root.path(), "growth_events", name, "event_id"), "growth_events");
+  expect_same_rows(rows(ref.path(), "liquid_balance", name, "sample_index, nozzle"),
+                   rows(root.path(), "liquid_balance", name, "sample_index, nozzle"),
+                   "liquid_balance");
 }
 
 }  // namespace
@@ -277,4 +283,24 @@ TEST(Service, FluidizedBedWithGasResumesBitForBit) {
   // Two-way coupled gas (velocities, pressure, the previous eps_f and the pressure solver's warm
   // start are in the checkpoint) with pair collisions.
   expect_resume_bit_for_bit("fluidized");
+}
+
+TEST(Service, SprayedBedKilledWhileSprayingResumesWithTheSameGrowthEvents) {
+  // Droplets airborne at every checkpoint, the nozzle's fractional remainder, the droplet id
+  // counter and the growth event id are all state; rows past the newest checkpoint are rolled
+  // back and regenerated identically, so the catalogue holds each event exactly once.
+  expect_resume_bit_for_bit("sprayed");
+  TempDir root("spoutdem-sprayed-count");
+  ASSERT_EQ(cli({"run", service_manifest("sprayed.json").string(), "--root", root.path().string()})
+                .exit_code,
+            0);
+  const auto st = checkpoint::read_checkpoint(newest_checkpoint(root.path() / "runs" / "sprayed"), "");
+  ASSERT_EQ(st.nozzles.size(), 1u);
+  EXPECT_GT(st.nozzles.merged[0], 1000u);
+  EXPECT_EQ(st.nozzles.injected[0],
+            st.nozzles.merged[0] + st.droplets.size() + st.nozzles.lost_outlet[0] +
+                st.nozzles.lost_wall[0]);
+  const auto events = rows(root.path(), "growth_events", "sprayed", "event_id");
+  EXPECT_EQ(events.rows.size(), st.nozzles.merged[0]);
+  EXPECT_EQ(st.next_growth_event_id, st.nozzles.merged[0]);
 }
