@@ -1,8 +1,7 @@
 // Smoke runs of every runnable scene in jobs/ at reduced size and duration through the real
 // executable (issue 5: each scene is also a CI smoke test): the run ends (exit 0, state done),
 // with no overlap, no event-cap hit, and finite particle and gas state in its final checkpoint.
-// The psd-* jobs need the ideal-gas density and the spray (issues 4 and 6) and are refused with
-// exit 2 naming the pointer, which is checked too.
+// Scenes with a spray start spraying at t = 0 here, and their liquid balance must close exactly.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -64,11 +63,21 @@ TEST_P(JobSmoke, RunsCleanAtReducedSize) {
   st.for_each_array([&](const char* name, const std::vector<double>& v) {
     for (double x : v) ASSERT_TRUE(std::isfinite(x)) << name;
   });
+  std::uint64_t merged = 0;
+  for (std::size_t k = 0; k < st.nozzles.size(); ++k) {
+    std::uint64_t airborne = 0;
+    for (auto n : st.droplets.nozzle) airborne += static_cast<std::size_t>(n) == k;
+    EXPECT_EQ(st.nozzles.injected[k],
+              st.nozzles.merged[k] + airborne + st.nozzles.lost_outlet[k] + st.nozzles.lost_wall[k]);
+    EXPECT_GT(st.nozzles.injected[k], 0u) << "nozzle " << k << " never sprayed";
+    merged += st.nozzles.merged[k];
+  }
+  EXPECT_EQ(st.next_growth_event_id, merged);
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Jobs, JobSmoke,
-    ::testing::Values(Smoke{"demo", {"/run/end_time_s=0.05"}},
+    ::testing::Values(Smoke{"demo", {"/run/end_time_s=0.05", "/spray/nozzles/0/start_time_s=0"}},
                       Smoke{"bouncing-ball", {"/run/end_time_s=0.05"}},
                       Smoke{"pour", {"/run/end_time_s=0.02", "/particles/count=500"}},
                       Smoke{"elastic-gas", {"/run/end_time_s=0.005", "/particles/count=1000"}},
@@ -76,25 +85,20 @@ INSTANTIATE_TEST_SUITE_P(
                       Smoke{"packed-bed", {"/run/end_time_s=0.01", "/particles/count=800"}},
                       Smoke{"bubbling-bed", {"/run/end_time_s=0.01", "/particles/count=1000"}},
                       Smoke{"spout-bed", {"/run/end_time_s=0.002", "/particles/count=2000"}},
-                      Smoke{"flat-bed-gas", {"/run/end_time_s=0.002"}}),
+                      Smoke{"flat-bed-gas", {"/run/end_time_s=0.002"}},
+                      Smoke{"spout-bed-spray", {"/run/end_time_s=0.002", "/particles/count=2000",
+                                                "/spray/nozzles/0/start_time_s=0"}},
+                      Smoke{"psd-a", {"/run/end_time_s=0.002", "/particles/count=2000",
+                                      "/spray/nozzles/0/start_time_s=0"}},
+                      Smoke{"psd-b", {"/run/end_time_s=0.002", "/particles/count=2000",
+                                      "/spray/nozzles/0/start_time_s=0"}},
+                      Smoke{"psd-c", {"/run/end_time_s=0.002", "/particles/count=2000",
+                                      "/spray/nozzles/0/start_time_s=0"}},
+                      Smoke{"psd-d", {"/run/end_time_s=0.002", "/particles/count=2000",
+                                      "/spray/nozzles/0/start_time_s=0"}}),
     [](const ::testing::TestParamInfo<Smoke>& p) {
       std::string n = p.param.job;
       for (char& c : n)
         if (c == '-') c = '_';
       return n;
     });
-
-TEST(JobSmoke, SizeDistributionJobsAreRefusedUntilTheirPhysicsLands) {
-  for (const char* job : {"psd-a", "psd-b", "psd-c", "psd-d"}) {
-    TempDir root("spoutdem-smoke-psd");
-    const ProcessResult r =
-        run_process({spoutdem_binary().string(), "run",
-                     (source_dir() / "jobs" / (std::string(job) + ".json")).string(), "--root",
-                     root.path().string()});
-    EXPECT_EQ(r.exit_code, 2) << job << ": " << r.output;
-    EXPECT_TRUE(r.output.find("/gas") != std::string::npos ||
-                r.output.find("/spray") != std::string::npos)
-        << r.output;
-    EXPECT_FALSE(fs::exists(root.path() / "runs" / job)) << job;
-  }
-}
