@@ -9,3 +9,6 @@ target_link_libraries(bench_collisions PRIVATE spoutdem::collisions benchmark::b
 
 add_executable(bench_gas bench_gas.cpp)
 target_link_libraries(bench_gas PRIVATE spoutdem::gas benchmark::benchmark_main spoutdem_warnings)
+
+add_executable(bench_spray bench_spray.cpp)
+target_link_libraries(bench_spray PRIVATE spoutdem::spray benchmark::benchmark_main spoutdem_warnings)
