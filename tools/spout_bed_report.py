@@ -1,0 +1,156 @@
+#!/usr/bin/python3
+"""Report on a spout-fluidized bed run (issues 5 and 6): bed height, fountain height and bed
+pressure drop over time, the mass balance, and with a spray the growth events' distribution and
+the liquid balance from the catalogue.
+
+usage: tools/spout_bed_report.py RUN_DIR [--from T_S] [--plot FILE.png]
+
+Definitions (stated so that numbers can be compared with other codes):
+  annulus           particles with |x - x_spout| > 2 w_spout (away from the spout and fountain);
+  bed height        the 95th percentile of the annulus particles' z (m);
+  fountain top      the 99th percentile of z of the particles in the central column
+                    |x - x_spout| < w_spout / 2 (m); fountain height = fountain top - bed height;
+  pressure drop     mean gas pressure of the bottom cell row minus that of the top row, less the
+                    gas hydrostatics rho_g g (z_top - z_bottom), compared with the bed's buoyant
+                    weight per area W/A = sum m_p g (1 - rho_g/rho_p) / (L_x L_y);
+  growth near the   events whose particle centre lies within 3 cm of the centre of the spout
+  spout mouth       mouth (x_spout, y_spout, 0), and within 3 cm of the nozzle.
+Time averages are over snapshots/checkpoints at t >= T_S (default 0.5 s: after the ramp).
+Needs Debian's python3-h5py and python3-numpy (python3-matplotlib for --plot)."""
+import argparse
+import glob
+import json
+import os
+import sqlite3
+import sys
+
+import h5py
+import numpy as np
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run_dir")
+    ap.add_argument("--from", dest="t_from", type=float, default=0.5)
+    ap.add_argument("--plot")
+    a = ap.parse_args()
+    run = a.run_dir.rstrip("/")
+    m = json.load(open(os.path.join(run, "manifest.json")))
+    v = m["vessel"]
+    lx, ly, lz = v["width_m"], v["depth_m"], v["height_m"]
+    sp = v.get("spout", {})
+    ws = sp.get("width_m", 0.0)
+    xc = sp.get("center_x_m", 0.5 * lx)
+    yc = 0.5 * ly
+    g = 9.81
+    rho_g = m["gas"]["density_kg_m3"]
+    rho_p = m["particles"]["density_kg_m3"]
+    grid = m["gas"]["grid"]
+    nx, ny, nz = grid["nx"], grid["ny"], grid["nz"]
+    dz = lz / nz
+
+    # Particles from the snapshots.
+    rows = []
+    for f in sorted(glob.glob(os.path.join(run, "snapshots", "particles_*.h5"))):
+        with h5py.File(f, "r") as h:
+            t = float(h.attrs["time_s"])
+            x = h["position_m"][:]
+        ann = x[np.abs(x[:, 0] - xc) > 2 * ws]
+        col = x[np.abs(x[:, 0] - xc) < 0.5 * ws]
+        bed = float(np.percentile(ann[:, 2], 95)) if len(ann) else float("nan")
+        top = float(np.percentile(col[:, 2], 99)) if len(col) else float("nan")
+        rows.append((t, bed, top, len(x), bool(np.isfinite(x).all())))
+    rows = np.array(rows, dtype=float) if rows else np.zeros((0, 5))
+
+    # Gas pressure and masses from the checkpoints.
+    ck = sorted(glob.glob(os.path.join(run, "checkpoints", "ckpt_*.h5")))
+    dps, masses = [], []
+    weight_per_area = None
+    for f in ck:
+        with h5py.File(f, "r") as h:
+            t = float(h.attrs["time_s"])
+            mass = h["particles/mass_kg"][:]
+            masses.append((t, float(mass.sum()), len(mass)))
+            p = h["gas/p_Pa"][:].reshape(nz + 4, ny + 4, nx + 4)[2:-2, 2:-2, 2:-2]
+            dp = p[0].mean() - p[-1].mean() - rho_g * g * (nz - 1) * dz
+            weight_per_area = mass.sum() * g * (1 - rho_g / rho_p) / (lx * ly)
+            dps.append((t, dp, dp / weight_per_area))
+    dps = np.array(dps)
+
+    print(f"run {run}: {m['id']}, {masses[-1][2] if masses else 0} particles, "
+          f"{len(rows)} snapshots, {len(ck)} checkpoints, t_end {rows[-1, 0] if len(rows) else 0:.3f} s")
+    sel = rows[:, 0] >= a.t_from
+    if sel.any():
+        bed, top = rows[sel, 1], rows[sel, 2]
+        print(f"bed height (95th pct, annulus), t >= {a.t_from} s: {bed.mean()*100:.2f} +- {bed.std()*100:.2f} cm")
+        print(f"fountain top (99th pct, spout column):    {top.mean()*100:.2f} +- {top.std()*100:.2f} cm "
+              f"(max {top.max()*100:.2f} cm); fountain height above the bed {100*(top.mean()-bed.mean()):.2f} cm")
+    if len(dps):
+        s = dps[:, 0] >= a.t_from
+        if s.any():
+            print(f"bed pressure drop, t >= {a.t_from} s: {dps[s,1].mean():.1f} +- {dps[s,1].std():.1f} Pa "
+                  f"= {dps[s,2].mean():.3f} W/A (W/A = {weight_per_area:.1f} Pa), {s.sum()} checkpoints")
+        for t, dp, r in dps:
+            print(f"  t = {t:6.3f} s  dp = {dp:8.1f} Pa  dp/(W/A) = {r:.3f}")
+    print(f"all particle positions finite in every snapshot: {bool(rows[:, 4].all()) if len(rows) else 'n/a'}")
+    st = json.load(open(os.path.join(run, "status.json")))
+    c = st.get("counters", {})
+    print(f"overlaps detected {c.get('overlaps_detected')}, event-cap hits {c.get('event_cap_hits')}, "
+          f"pair collisions {c.get('pair_collisions')}, state {st.get('state')}, wall {st.get('wall_s', 0)/60:.1f} min "
+          f"for {st.get('time_s')} s simulated")
+    tm = st.get("timing_s", {})
+    tot = sum(tm.values()) or 1.0
+    print("time shares: " + ", ".join(f"{k} {100*v/tot:.1f} %" for k, v in tm.items()))
+
+    # Spray and growth from the catalogue.
+    cat = os.path.join(os.path.dirname(os.path.dirname(run)), "catalog.sqlite")
+    merged_kg = 0.0
+    if "spray" in m and os.path.exists(cat):
+        db = sqlite3.connect(f"file:{cat}?mode=ro", uri=True)
+        job = m["id"]
+        n = db.execute("SELECT count(*), count(distinct particle_id), coalesce(sum(droplet_mass_kg),0) "
+                       "FROM growth_events WHERE job_id=?", (job,)).fetchone()
+        merged_kg = n[2]
+        noz = m["spray"]["nozzles"][0]["position_m"]
+        near = db.execute(
+            "SELECT avg((x_m-?)*(x_m-?)+(y_m-?)*(y_m-?)+z_m*z_m < 0.03*0.03), "
+            "avg((x_m-?)*(x_m-?)+(y_m-?)*(y_m-?)+(z_m-?)*(z_m-?) < 0.03*0.03), avg(z_m) "
+            "FROM growth_events WHERE job_id=?",
+            (xc, xc, yc, yc, noz[0], noz[0], noz[1], noz[1], noz[2], noz[2], job)).fetchone()
+        print(f"growth events {n[0]} on {n[1]} particles, {n[2]:.4g} kg merged; within 3 cm of the spout "
+              f"mouth {100*(near[0] or 0):.1f} %, of the nozzle {100*(near[1] or 0):.1f} %; mean height "
+              f"{100*(near[2] or 0):.2f} cm")
+        hist = db.execute("SELECT CAST(z_m/0.02 AS INTEGER), count(*) FROM growth_events WHERE job_id=? "
+                          "GROUP BY 1 ORDER BY 1", (job,)).fetchall()
+        print("  events by height: " + ", ".join(f"{2*k}-{2*k+2} cm: {c}" for k, c in hist[:12]))
+        lb = db.execute("SELECT time_s, droplets_injected, droplets_merged, droplets_airborne, "
+                        "droplets_lost_outlet, droplets_lost_wall FROM liquid_balance WHERE job_id=? "
+                        "ORDER BY sample_index DESC LIMIT 1", (job,)).fetchone()
+        if lb:
+            closes = lb[1] == lb[2] + lb[3] + lb[4] + lb[5]
+            print(f"liquid balance at t = {lb[0]:.3f} s: injected {lb[1]} = merged {lb[2]} + airborne {lb[3]} "
+                  f"+ outlet {lb[4]} + wall {lb[5]}: {'closes' if closes else 'DOES NOT CLOSE'}")
+    if len(masses) >= 2:
+        d = masses[-1][1] - masses[0][1]
+        print(f"particle mass: {masses[0][1]:.9g} kg at t = {masses[0][0]:.3f} s -> {masses[-1][1]:.9g} kg "
+              f"at t = {masses[-1][0]:.3f} s; change {d:.4g} kg (merged liquid in the catalogue {merged_kg:.4g} kg)")
+    if a.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        ax[0].plot(rows[:, 0], 100 * rows[:, 1], label="bed height")
+        ax[0].plot(rows[:, 0], 100 * rows[:, 2], label="fountain top")
+        ax[0].set_ylabel("height (cm)")
+        ax[0].legend()
+        if len(dps):
+            ax[1].plot(dps[:, 0], dps[:, 2], "o-")
+        ax[1].set_ylabel("dp / (W/A)")
+        ax[1].set_xlabel("t (s)")
+        fig.savefig(a.plot, dpi=120)
+        print(f"plot: {a.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
