@@ -31,6 +31,10 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+# Eigen's own OpenMP products would split sums by the runtime's team size: keep Eigen serial so
+# that results depend only on numerics.threads (core/parallel.hpp).
+add_compile_definitions(EIGEN_DONT_PARALLELIZE)
 
 add_library(spoutdem_warnings INTERFACE)
 target_compile_options(spoutdem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow

@@ -6,6 +6,7 @@
 
 #include "spoutdem/closures/drag.hpp"
 #include "spoutdem/core/error.hpp"
+#include "spoutdem/core/parallel.hpp"
 
 namespace spoutdem::coupling {
 namespace {
@@ -66,30 +67,57 @@ ExchangePlan Exchange::prepare(const particles::ParticleStore& p,
     particle_velocity[d] = grid_.make_face_field(d);
   }
   const double inv_cell = 1.0 / grid_.cell_volume();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double d_p = p.diameter[i];
-    const double ef = Mapper::gather(st[i][0], eps_f);
-    const Vec3 slip = Mapper::velocity(st[i], u) - p.velocity[i];
-    const closures::DragState s{.eps_f = ef,
-                                .d_p = d_p,
-                                .slip = slip.norm(),
-                                .rho_f = gas_.density_kg_m3,
-                                .mu_f = gas_.viscosity_Pa_s};
-    const double k = closures::particle_drag_coefficient(gas_.drag, s);
-    const double m = p.mass[i];
-    const double tau = k > 0.0 ? m / k : std::numeric_limits<double>::infinity();
-    const double x_rel = dt / tau;
-    const double ome = -std::expm1(-x_rel);  // 1 − E, accurate for small Δt/τ
-    plan.tau_s[i] = tau;
-    plan.one_minus_e[i] = ome;
-    const double k_eff = m * ome / dt;
-    // m a (τ (1 − E) − Δt) / Δt = m a (ome / x − 1), finite as τ → ∞ (→ 0) and τ → 0 (→ −m a).
-    const double c = x_rel > 0.0 ? ome / x_rel - 1.0 : 0.0;
-    const Vec3 extra = m * c * accel[i];
+  // Per particle: the relaxation factors, and k_eff and the momentum k_eff v − m c a spread onto
+  // the faces (into per-thread partial fields with several threads, summed in thread order).
+  auto particles_in = [&](parallel::Range r, grid::FaceFields& b, grid::FaceFields& mo) {
+    for (std::size_t i = r.begin; i < r.end; ++i) {
+      const double d_p = p.diameter[i];
+      const double ef = Mapper::gather(st[i][0], eps_f);
+      const Vec3 slip = Mapper::velocity(st[i], u) - p.velocity[i];
+      const closures::DragState s{.eps_f = ef,
+                                  .d_p = d_p,
+                                  .slip = slip.norm(),
+                                  .rho_f = gas_.density_kg_m3,
+                                  .mu_f = gas_.viscosity_Pa_s};
+      const double k = closures::particle_drag_coefficient(gas_.drag, s);
+      const double m = p.mass[i];
+      const double tau = k > 0.0 ? m / k : std::numeric_limits<double>::infinity();
+      const double x_rel = dt / tau;
+      const double ome = -std::expm1(-x_rel);  // 1 − E, accurate for small Δt/τ
+      plan.tau_s[i] = tau;
+      plan.one_minus_e[i] = ome;
+      const double k_eff = m * ome / dt;
+      // m a (τ (1 − E) − Δt) / Δt = m a (ome / x − 1), finite as τ → ∞ (→ 0) and τ → 0 (→ −m a).
+      const double c = x_rel > 0.0 ? ome / x_rel - 1.0 : 0.0;
+      const Vec3 extra = m * c * accel[i];
+      for (int d = 0; d < 3; ++d) {
+        const double mom = k_eff * p.velocity[i][d] - extra[d];
+        mapper_.spread(d, st[i][static_cast<std::size_t>(d + 1)], k_eff * inv_cell, b[d]);
+        mapper_.spread(d, st[i][static_cast<std::size_t>(d + 1)], mom * inv_cell, mo[d]);
+      }
+    }
+  };
+  const int threads = mapper_.threads();
+  if (threads == 1) {
+    particles_in({0, p.size()}, beta, momentum);
+  } else {
+    const auto nt = static_cast<std::size_t>(threads);
+    partial_beta_.resize(nt);
+    partial_momentum_.resize(nt);
+    parallel::for_chunks(threads, [&](int c) {
+      const auto t = static_cast<std::size_t>(c);
+      for (int d = 0; d < 3; ++d) {
+        partial_beta_[t][d] = grid_.make_face_field(d);
+        partial_momentum_[t][d] = grid_.make_face_field(d);
+      }
+      particles_in(parallel::chunk(p.size(), c, threads), partial_beta_[t], partial_momentum_[t]);
+    });
+    std::vector<grid::Field> part(nt);
     for (int d = 0; d < 3; ++d) {
-      const double mom = k_eff * p.velocity[i][d] - extra[d];
-      mapper_.spread(d, st[i][static_cast<std::size_t>(d + 1)], k_eff * inv_cell, beta[d]);
-      mapper_.spread(d, st[i][static_cast<std::size_t>(d + 1)], mom * inv_cell, momentum[d]);
+      for (std::size_t t = 0; t < nt; ++t) part[t] = std::move(partial_beta_[t][d]);
+      add_partials(part, beta[d], threads);
+      for (std::size_t t = 0; t < nt; ++t) part[t] = std::move(partial_momentum_[t][d]);
+      add_partials(part, momentum[d], threads);
     }
   }
   for (int d = 0; d < 3; ++d) {
@@ -105,24 +133,32 @@ Vec3 Exchange::apply(particles::ParticleStore& p, const std::vector<ParticleSten
                      const ExchangePlan& plan, const grid::FaceFields& u) const {
   SPOUTDEM_ASSERT(plan.tau_s.size() == p.size(), "exchange plan of another particle set");
   SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
-  Vec3 total = Vec3::Zero();
   const double dt = plan.dt_s;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const Vec3& a = plan.accel_m_s2[i];
-    const Vec3 v0 = p.velocity[i];
-    const double ome = plan.one_minus_e[i];
-    const double tau = plan.tau_s[i];
-    Vec3 v1;
-    if (std::isinf(tau)) {
-      v1 = v0 + dt * a;  // no drag
-    } else {
-      const Vec3 uf = Mapper::velocity(st[i], u);
-      // v∞ + (v0 − v∞) E = v0 + (1 − E)(v∞ − v0), v∞ = u + a τ.
-      v1 = v0 + ome * (uf + tau * a - v0);
+  const int threads = mapper_.threads();
+  std::vector<Vec3> partial(static_cast<std::size_t>(threads), Vec3::Zero());
+  parallel::for_chunks(threads, [&](int c) {
+    const parallel::Range r = parallel::chunk(p.size(), c, threads);
+    Vec3 sum = Vec3::Zero();
+    for (std::size_t i = r.begin; i < r.end; ++i) {
+      const Vec3& a = plan.accel_m_s2[i];
+      const Vec3 v0 = p.velocity[i];
+      const double ome = plan.one_minus_e[i];
+      const double tau = plan.tau_s[i];
+      Vec3 v1;
+      if (std::isinf(tau)) {
+        v1 = v0 + dt * a;  // no drag
+      } else {
+        const Vec3 uf = Mapper::velocity(st[i], u);
+        // v∞ + (v0 − v∞) E = v0 + (1 − E)(v∞ − v0), v∞ = u + a τ.
+        v1 = v0 + ome * (uf + tau * a - v0);
+      }
+      p.velocity[i] = v1;
+      sum += p.mass[i] * (v1 - v0) - p.mass[i] * dt * a;
     }
-    p.velocity[i] = v1;
-    total += p.mass[i] * (v1 - v0) - p.mass[i] * dt * a;
-  }
+    partial[static_cast<std::size_t>(c)] = sum;
+  });
+  Vec3 total = Vec3::Zero();
+  for (const Vec3& x : partial) total += x;
   return total;
 }
 

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "spoutdem/core/error.hpp"
+#include "spoutdem/core/parallel.hpp"
 
 namespace spoutdem::coupling {
 namespace {
@@ -154,21 +155,48 @@ Stencil Mapper::stencil(int family, const Vec3& x, double d_p) const {
 
 void Mapper::stencils(const particles::ParticleStore& p, std::vector<ParticleStencils>& out) const {
   out.resize(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i)
+  parallel::for_each_index(threads_, p.size(), [&](std::size_t i) {
     for (int family = -1; family < 3; ++family)
       out[i][static_cast<std::size_t>(family + 1)] = stencil(family, p.position[i], p.diameter[i]);
+  });
 }
 
 void Mapper::solid_fraction(const particles::ParticleStore& p,
                             const std::vector<ParticleStencils>& st, grid::Field& eps_p) const {
   SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
-  eps_p.fill(0.0);
   const double inv_cell = 1.0 / grid_.cell_volume();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double d = p.diameter[i];
-    const double vp = std::numbers::pi / 6.0 * d * d * d;
-    st[i][0].for_each([&](int a, int b, int c, double w) { eps_p(a, b, c) += vp * w * inv_cell; });
+  auto spread_range = [&](grid::Field& f, parallel::Range r) {
+    for (std::size_t i = r.begin; i < r.end; ++i) {
+      const double d = p.diameter[i];
+      const double vp = std::numbers::pi / 6.0 * d * d * d;
+      st[i][0].for_each([&](int a, int b, int c, double w) { f(a, b, c) += vp * w * inv_cell; });
+    }
+  };
+  eps_p.fill(0.0);
+  if (threads_ == 1) {
+    spread_range(eps_p, {0, p.size()});
+    return;
   }
+  partial_.resize(static_cast<std::size_t>(threads_));
+  parallel::for_chunks(threads_, [&](int c) {
+    grid::Field& f = partial_[static_cast<std::size_t>(c)];
+    if (f.data().size() != eps_p.data().size()) f = eps_p;
+    f.fill(0.0);
+    spread_range(f, parallel::chunk(p.size(), c, threads_));
+  });
+  add_partials(partial_, eps_p, threads_);
+}
+
+void add_partials(const std::vector<grid::Field>& partial, grid::Field& out, int threads) {
+  auto& o = out.data();
+  // Cells split across threads; each cell sums the partials in thread order.
+  parallel::for_chunks(threads, [&](int c) {
+    const parallel::Range r = parallel::chunk(o.size(), c, threads);
+    for (std::size_t t = 0; t < static_cast<std::size_t>(threads); ++t) {
+      const auto& q = partial[t].data();
+      for (std::size_t k = r.begin; k < r.end; ++k) o[k] += q[k];
+    }
+  });
 }
 
 void Mapper::spread(int family, const Stencil& st, double value, grid::Field& f) const {

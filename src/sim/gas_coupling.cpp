@@ -8,6 +8,7 @@
 
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/core/logging.hpp"
+#include "spoutdem/core/parallel.hpp"
 
 namespace spoutdem::sim::detail {
 namespace {
@@ -39,6 +40,7 @@ GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
       eps_prev_(solver_.grid().make_cell_field(1.0)),
       eps_new_(solver_.grid().make_cell_field(1.0)),
       eps_p_(solver_.grid().make_cell_field(0.0)) {
+  mapper_.set_threads(job.numerics.threads);
   solver_.set_time(state.time_s);
   if (state.gas_p.empty()) {
     map_void_fraction(state, eps_prev_);
@@ -84,12 +86,12 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   // Accelerations held over the step: gravity and the pressure-gradient force −V_p ∇p / m.
   const grid::FaceFields grad = coupling::pressure_gradient(solver_.grid(), solver_.pressure());
   std::vector<Vec3> accel(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  parallel::for_each_index(mapper_.threads(), p.size(), [&](std::size_t i) {
     const double d = p.diameter[i];
     const double vp = std::numbers::pi / 6.0 * d * d * d;
     accel[i] =
         job_.gravity_m_s2 - (vp / p.mass[i]) * coupling::Mapper::velocity(stencils_[i], grad);
-  }
+  });
   const coupling::ExchangePlan plan =
       exchange_.prepare(p, stencils_, eps_new_, solver_.velocities(), accel, dt, beta_, vp_);
   timings.mapping_s += seconds_since(t_map);

@@ -81,6 +81,52 @@ TEST(Exchange, ParticlesReceiveWhatTheGasGivesToRoundOff) {
   }
 }
 
+TEST(Exchange, TwoThreadsConserveToRoundOffAndRepeatTheirBits) {
+  // numerics.threads = 2: per-thread partial fields summed in thread order. The exchange still
+  // balances to round-off; two runs with 2 threads give the same bits; against 1 thread the
+  // fields differ only by the summation order (1e-13 relative).
+  const grid::StaggeredGrid g = make_grid({false, false, false});
+  auto run = [&](int threads, grid::FaceFields& beta, grid::Field& eps_p) {
+    coupling::Mapper m(g, config::MappingKernel::smooth);
+    m.set_threads(threads);
+    const coupling::Exchange ex(g, m, {});
+    particles::ParticleStore p;
+    std::vector<Vec3> accel;
+    for (std::uint64_t k = 0; k < 2000; ++k) {
+      CounterRng r(5, RngStream::test, k);
+      const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
+                   g.size().z() * r.uniform());
+      add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
+      accel.push_back(Vec3(0.0, 0.0, -9.81));
+    }
+    std::vector<coupling::ParticleStencils> st;
+    m.stencils(p, st);
+    eps_p = g.make_cell_field(0.0);
+    m.solid_fraction(p, st, eps_p);
+    grid::Field eps = g.make_cell_field(0.7);
+    grid::FaceFields vp;
+    const auto u0 = random_faces(g, 1, 2.0);
+    const auto plan = ex.prepare(p, st, eps, u0, accel, 1e-3, beta, vp);
+    const auto u1 = random_faces(g, 2, 2.0);
+    const Vec3 gas = ex.gas_impulse(beta, vp, u1, 1e-3);
+    const Vec3 got = ex.apply(p, st, plan, u1);
+    EXPECT_LT((got - gas).norm(), 1e-12 * got.norm()) << threads << " threads";
+    return p;
+  };
+  grid::FaceFields b1, b2, b2b;
+  grid::Field e1, e2, e2b;
+  const auto p1 = run(1, b1, e1);
+  const auto p2 = run(2, b2, e2);
+  const auto p2b = run(2, b2b, e2b);
+  EXPECT_EQ(p2.velocity, p2b.velocity);
+  EXPECT_EQ(e2.data(), e2b.data());
+  for (int d = 0; d < 3; ++d) EXPECT_EQ(b2[d].data(), b2b[d].data());
+  for (std::size_t k = 0; k < e1.data().size(); ++k)
+    EXPECT_NEAR(e2.data()[k], e1.data()[k], 1e-13 * (1.0 + e1.data()[k]));
+  for (std::size_t i = 0; i < p1.size(); ++i)
+    EXPECT_LT((p2.velocity[i] - p1.velocity[i]).norm(), 1e-12 * (1.0 + p1.velocity[i].norm()));
+}
+
 TEST(Exchange, StiffParticleLandsOnItsSlipVelocityWithoutOscillation) {
   // A viscous "gas" makes τ_p = 1e-3 Δt for a 100 µm sphere: after one step v = u + g τ to
   // round-off (E = e^−1000 = 0), and every later step keeps it there.

@@ -69,6 +69,7 @@ class Exchange {
  private:
   const grid::StaggeredGrid& grid_;
   const Mapper& mapper_;
+  mutable std::vector<grid::FaceFields> partial_beta_, partial_momentum_;  ///< per thread
   GasProperties gas_;
 };
 

@@ -64,6 +64,11 @@ class Mapper {
   /// width_cells: the smooth kernel's box side in cells (1–5; gas.mapping_width_cells).
   Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel, double width_cells = 3.0);
 
+  /// Threads of the per-particle loops (numerics.threads; 1 by default). Spreads sum per-thread
+  /// partial fields in thread order: the same count gives the same bits (core/parallel.hpp).
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  int threads() const { return threads_; }
+
   /// family −1: cell centres; 0, 1, 2: the faces normal to that axis. The face family normal to a
   /// collapsed axis has no unknowns: its stencil is empty.
   Stencil stencil(int family, const Vec3& x, double d_p) const;
@@ -97,7 +102,12 @@ class Mapper {
   const grid::StaggeredGrid& grid_;
   config::MappingKernel kernel_;
   double width_cells_;
+  int threads_ = 1;
+  mutable std::vector<grid::Field> partial_;  ///< per-thread spread buffers
 };
+
+/// out += Σ_t partial[t] for t = 0 … threads − 1, in that order at every point.
+void add_partials(const std::vector<grid::Field>& partial, grid::Field& out, int threads);
 
 /// Gas volume fraction ε_f = 1 − ε_p clipped below at min_eps_f; returns how many cells were
 /// clipped (a diagnostic: the particles are packed denser than the floor allows there).
