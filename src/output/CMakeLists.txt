@@ -1,4 +1,4 @@
 spoutdem_module(output
   SOURCES snapshot.cpp
-  DEPS spoutdem::particles spoutdem::core
+  DEPS spoutdem::spray spoutdem::particles spoutdem::core
   PRIVATE_DEPS spoutdem::checkpoint HDF5::HDF5)

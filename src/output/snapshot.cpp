@@ -1,6 +1,7 @@
-// Snapshot files and their XDMF 3 index. Generic over SPOUTDEM_PARTICLE_FIELDS: every field with
-// in_snapshot == true is written and indexed (position_m as the geometry, the others as
-// attributes), so a new snapshot field needs no change here.
+// Snapshot files and their XDMF 3 indices, one series per store (particles, droplets). Generic
+// over SPOUTDEM_PARTICLE_FIELDS and SPOUTDEM_DROPLET_FIELDS: every field with in_snapshot == true
+// is written and indexed (position_m as the geometry, the others as attributes), so a new
+// snapshot field needs no change here.
 #include "spoutdem/output/snapshot.hpp"
 
 #include <unistd.h>
@@ -28,7 +29,6 @@ using h5::Handle;
 namespace {
 
 constexpr std::string_view kGeometryField = "position_m";
-constexpr const char* kIndexName = "particles.xdmf";
 
 /// How one element type is stored: `columns` values of an HDF5/XDMF number type.
 struct Storage {
@@ -57,10 +57,11 @@ struct SnapshotField {
   Storage storage;
 };
 
-/// The in_snapshot fields, in declaration order.
+/// The in_snapshot fields of a store type, in declaration order.
+template <class Store>
 std::vector<SnapshotField> snapshot_fields() {
   std::vector<SnapshotField> out;
-  const particles::ParticleStore store;
+  const Store store;
   store.for_each_field([&](const particles::FieldInfo& f, const auto& v) {
     using T = typename std::decay_t<decltype(v)>::value_type;
     if (f.in_snapshot) out.push_back({std::string(f.h5_name), storage_of<T>()});
@@ -68,8 +69,19 @@ std::vector<SnapshotField> snapshot_fields() {
   return out;
 }
 
-std::optional<std::uint64_t> index_of(const std::string& name) {
-  constexpr std::string_view kPrefix = "particles_";
+/// The snapshot series: particles (always) and droplets (scenes with a spray).
+struct Series {
+  std::string_view name;  ///< file prefix, XDMF grid and index name
+  std::vector<SnapshotField> fields;
+};
+const std::vector<Series>& all_series() {
+  static const std::vector<Series> s = {{"particles", snapshot_fields<particles::ParticleStore>()},
+                                        {"droplets", snapshot_fields<spray::DropletStore>()}};
+  return s;
+}
+
+std::optional<std::uint64_t> index_of(const std::string& name, std::string_view series) {
+  const std::string kPrefix = std::string(series) + "_";
   constexpr std::string_view kSuffix = ".h5";
   if (name.size() < kPrefix.size() + 6 + kSuffix.size()) return std::nullopt;
   if (!name.starts_with(kPrefix) || !name.ends_with(kSuffix)) return std::nullopt;
@@ -87,8 +99,9 @@ fs::path temporary_for(const fs::path& final_path) {
 }
 
 /// The snapshot file, built in memory (default, oldest object formats: readable by any ParaView).
+template <class Store>
 h5::Image build_snapshot(const fs::path& name, std::uint64_t index, double time_s,
-                         const particles::ParticleStore& p) {
+                         const Store& p) {
   std::size_t bytes = 0;
   p.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
     if (info.in_snapshot) bytes += v.size() * sizeof(v[0]);
@@ -154,13 +167,15 @@ std::string data_item(const Entry& e, const SnapshotField& f) {
          e.file_name + ":/" + f.name + "</DataItem>";
 }
 
-std::string xdmf_text(const std::vector<Entry>& entries, const std::vector<SnapshotField>& fields) {
+std::string xdmf_text(const std::vector<Entry>& entries, const std::vector<SnapshotField>& fields,
+                      std::string_view grid_name) {
   std::string x =
       "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
       "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
       "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
       "  <Domain>\n"
-      "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+      "    <Grid Name=\"" + std::string(grid_name) +
+      "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   for (const Entry& e : entries) {
     char time[64];
     std::snprintf(time, sizeof time, "%.17g", e.time_s);  // round-trips the double
@@ -188,40 +203,46 @@ std::string xdmf_text(const std::vector<Entry>& entries, const std::vector<Snaps
 
 }  // namespace
 
-std::string snapshot_file_name(std::uint64_t index) {
+std::string snapshot_file_name(std::uint64_t index, std::string_view series) {
   char buf[48];
-  std::snprintf(buf, sizeof buf, "particles_%06" PRIu64 ".h5", index);
-  return buf;
+  std::snprintf(buf, sizeof buf, "_%06" PRIu64 ".h5", index);
+  return std::string(series) + buf;
 }
 
-fs::path write_xdmf_index(const fs::path& snapshot_dir) {
-  h5::silence_errors();
-  const std::vector<SnapshotField> fields = snapshot_fields();
-  SPOUTDEM_ASSERT(std::any_of(fields.begin(), fields.end(),
+namespace {
+
+/// Rewrites dir/<series>.xdmf from the series' files present; returns its path (none: no file
+/// of the series and no index yet).
+std::optional<fs::path> write_series_index(const fs::path& snapshot_dir, const Series& series) {
+  SPOUTDEM_ASSERT(std::any_of(series.fields.begin(), series.fields.end(),
                               [](const SnapshotField& f) { return f.name == kGeometryField; }),
                   "position_m must be a snapshot field");
   std::vector<std::pair<std::uint64_t, fs::path>> files;
   std::error_code ec;
   for (const fs::directory_entry& d : fs::directory_iterator(snapshot_dir, ec)) {
-    const auto index = index_of(d.path().filename().string());
+    const auto index = index_of(d.path().filename().string(), series.name);
     std::error_code type_ec;
     if (index && d.is_regular_file(type_ec)) files.emplace_back(*index, d.path());
   }
   if (ec) throw RuntimeError("cannot list " + snapshot_dir.string() + ": " + ec.message());
   std::sort(files.begin(), files.end());
+  const fs::path index_path = snapshot_dir / (std::string(series.name) + ".xdmf");
+  std::error_code ex_ec;
+  if (files.empty() && !fs::exists(index_path, ex_ec) && series.name != "particles")
+    return std::nullopt;
 
   std::vector<Entry> entries;
   for (const auto& [index, file] : files) {
     try {
-      entries.push_back(inspect(file, fields));
+      entries.push_back(inspect(file, series.fields));
     } catch (const RuntimeError& e) {
-      log().warn("snapshot {} left out of {}: {}", file.string(), kIndexName, e.what());
+      log().warn("snapshot {} left out of {}: {}", file.string(), index_path.filename().string(),
+                 e.what());
     }
   }
-  const fs::path index_path = snapshot_dir / kIndexName;
   const fs::path tmp = temporary_for(index_path);
   try {
-    const std::string text = xdmf_text(entries, fields);
+    const std::string text = xdmf_text(entries, series.fields, series.name);
     checkpoint::write_file_atomically(index_path, tmp, text.data(), text.size(), false);
   } catch (const RuntimeError& e) {
     throw RuntimeError("writing " + index_path.string() + " failed: " + e.what());
@@ -229,8 +250,33 @@ fs::path write_xdmf_index(const fs::path& snapshot_dir) {
   return index_path;
 }
 
+template <class Store>
+void write_one(const fs::path& dir, std::string_view series, std::uint64_t index, double time_s,
+               const Store& p) {
+  const fs::path file = dir / snapshot_file_name(index, series);
+  const fs::path tmp = temporary_for(file);
+  try {
+    const h5::Image image = build_snapshot(tmp, index, time_s, p);
+    checkpoint::write_file_atomically(file, tmp, image.data.get(), image.size, false);
+  } catch (const RuntimeError& e) {
+    throw RuntimeError("writing snapshot " + file.string() + " failed: " + e.what());
+  }
+}
+
+}  // namespace
+
+fs::path write_xdmf_index(const fs::path& snapshot_dir) {
+  h5::silence_errors();
+  fs::path particles_index;
+  for (const Series& s : all_series()) {
+    const auto path = write_series_index(snapshot_dir, s);
+    if (s.name == "particles") particles_index = *path;
+  }
+  return particles_index;
+}
+
 fs::path write_snapshot(const fs::path& run_dir, std::uint64_t index, double time_s,
-                        const particles::ParticleStore& p) {
+                        const particles::ParticleStore& p, const spray::DropletStore* droplets) {
   h5::silence_errors();
   SPOUTDEM_ASSERT(p.consistent(), "particle fields differ in length");
   const fs::path dir = run_dir / "snapshots";
@@ -240,12 +286,10 @@ fs::path write_snapshot(const fs::path& run_dir, std::uint64_t index, double tim
   if (!fs::is_directory(dir, dir_ec))
     throw RuntimeError("writing snapshot " + file.string() + " failed: cannot create folder " +
                        dir.string() + (ec ? ": " + ec.message() : ""));
-  const fs::path tmp = temporary_for(file);
-  try {
-    const h5::Image image = build_snapshot(tmp, index, time_s, p);
-    checkpoint::write_file_atomically(file, tmp, image.data.get(), image.size, false);
-  } catch (const RuntimeError& e) {
-    throw RuntimeError("writing snapshot " + file.string() + " failed: " + e.what());
+  write_one(dir, "particles", index, time_s, p);
+  if (droplets != nullptr) {
+    SPOUTDEM_ASSERT(droplets->consistent(), "droplet fields differ in length");
+    write_one(dir, "droplets", index, time_s, *droplets);
   }
   write_xdmf_index(dir);
   return file;

@@ -156,7 +156,9 @@ void Run::record_due_outputs() {
       ++s.next_snapshot_index;
       due = true;
     }
-    if (due) output::write_snapshot(dir_, s.next_snapshot_index - 1, s.time_s, s.particles);
+    if (due)
+      output::write_snapshot(dir_, s.next_snapshot_index - 1, s.time_s, s.particles,
+                             job_.spray ? &s.droplets : nullptr);
   }
 }
 

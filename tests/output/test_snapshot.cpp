@@ -136,6 +136,31 @@ TEST(Snapshot, ThreeSnapshotsMakeAConsistentTemporalCollection) {
   EXPECT_PYTHON_CHECK_PASSES(xdmf, 3);
 }
 
+TEST(Snapshot, DropletsGetTheirOwnSeriesNextToTheParticles) {
+  TempDir run("snap");
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    spray::DropletStore d;
+    for (std::uint64_t i = 0; i < 4 * k; ++i)
+      d.push_back(100 * k + i, static_cast<std::int32_t>(i % 2), Vec3(0.01 * i, 0.0, 0.1 * k),
+                  Vec3(0.0, 0.0, 2.0), 0.001 * i);
+    write_snapshot(run.path(), k, 0.1 * k, random_store(5, k + 1), &d);
+  }
+  const fs::path xdmf = run.path() / "snapshots" / "droplets.xdmf";
+  ASSERT_TRUE(fs::exists(xdmf));
+  ASSERT_TRUE(fs::exists(run.path() / "snapshots" / snapshot_file_name(2, "droplets")));
+  const std::string text = testutil::read_file(xdmf);
+  EXPECT_NE(text.find(R"(<Grid Name="droplets" GridType="Collection" CollectionType="Temporal">)"),
+            std::string::npos);
+  EXPECT_NE(text.find(R"(NumberOfElements="8")"), std::string::npos);
+  EXPECT_EQ(check_index_in_cpp(xdmf).times, (std::vector<double>{0.0, 0.1, 0.2}));
+  EXPECT_EQ(dataset_dims(run.path() / "snapshots" / "droplets_000002.h5", "/position_m"),
+            (std::vector<hsize_t>{8, 3}));
+  // The particles' index is unchanged by the droplets beside it.
+  EXPECT_EQ(check_index_in_cpp(run.path() / "snapshots" / "particles.xdmf").times,
+            (std::vector<double>{0.0, 0.1, 0.2}));
+  EXPECT_PYTHON_CHECK_PASSES(xdmf, 3);
+}
+
 TEST(Snapshot, RewrittenIndexOverwritesAndEmptySnapshotsWork) {
   TempDir run("snap");
   write_snapshot(run.path(), 1, 0.1, random_store(5, 1));
