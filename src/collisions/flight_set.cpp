@@ -146,7 +146,9 @@ void FlightSet::wall_impulse(std::uint32_t i, std::uint32_t code, double t) {
   const bool elastic = t - tlast_[i] < params_.tc_s;
   if (elastic) ++stats_.elastic_events;
   Body b{to_vec(f.v), omega_[i], mass_[i], f.r};
+  const Vec3 v_before = b.v;
   collide_wall(b, n, params_.wall, elastic);
+  stats_.wall_impulse_N_s += mass_[i] * (b.v - v_before);
   from_vec(b.v, f.v);
   omega_[i] = b.omega;
   last_[i] = kWallBase + code;

@@ -56,7 +56,9 @@ FlightCounters advance_with_walls(particles::ParticleStore& p, const geometry::V
       Vec3 n = Vec3::Zero();
       n[hit.axis] = hit.side == 0 ? 1.0 : -1.0;
       const bool elastic = (t - p.last_collision_time[i]) < params.tc_s;
+      const Vec3 v_before = body.v;
       collide_wall(body, n, params.wall, elastic);
+      c.wall_impulse_N_s += p.mass[i] * (body.v - v_before);
       p.last_collision_time[i] = t;
       ++events;
       ++c.wall_events;

@@ -216,6 +216,7 @@ void Simulation::step() {
     last_stats_ = collisions::StepStats{};
     last_stats_.wall_events = c.wall_events;
     last_stats_.cap_hits = c.cap_hits;
+    last_stats_.wall_impulse_N_s = c.wall_impulse_N_s;
   }
   timings_.collisions_s += seconds_since(t_flight);
   const collisions::StepStats& c = last_stats_;

@@ -1,2 +1,2 @@
-spoutdem_test(test_sim SOURCES test_bouncing_ball.cpp test_coupled.cpp
+spoutdem_test(test_sim SOURCES test_bouncing_ball.cpp test_coupled.cpp test_momentum.cpp
   DEPS spoutdem::sim spoutdem::closures spoutdem::config LABELS verification)

@@ -71,6 +71,9 @@ struct StepStats {
   std::size_t busiest_particle = 0;       ///< its store index
   /// Σ over pair collisions of r_ab · Δp_a (J); the collisional pressure is this / (3 V dt).
   double collision_virial_J = 0.0;
+  /// Linear momentum the walls gave the spheres in this step, Σ m Δv over wall events (N s):
+  /// pair events conserve momentum, so Δ Σ m v over the flight equals this.
+  Vec3 wall_impulse_N_s = Vec3::Zero();
   static constexpr std::size_t kMaxCapReports = 16;
   std::vector<CapHit> cap_reports;  ///< the first kMaxCapReports cap hits, in time order
 
