@@ -12,3 +12,6 @@ target_link_libraries(bench_gas PRIVATE spoutdem::gas benchmark::benchmark_main 
 
 add_executable(bench_spray bench_spray.cpp)
 target_link_libraries(bench_spray PRIVATE spoutdem::spray benchmark::benchmark_main spoutdem_warnings)
+
+add_executable(bench_coupled bench_coupled.cpp)
+target_link_libraries(bench_coupled PRIVATE spoutdem::sim spoutdem::checkpoint spoutdem::config benchmark::benchmark_main spoutdem_warnings)

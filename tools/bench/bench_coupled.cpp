@@ -1,0 +1,66 @@
+// The whole coupled step on a real state (issue 5 figures: wall time per simulated second with
+// 1 and 2 threads, the timing breakdown, particle-steps and collisions per second). Needs a run
+// folder with a checkpoint, named by the environment:
+//   SPOUTDEM_BENCH_RUN=ROOT/runs/spout-bed build/bin/bench_coupled
+// (for example after `spoutdem run jobs/spout-bed.json --set /run/end_time_s=0.5`). The newest
+// checkpoint's state is stepped with the run's manifest, numerics.threads set to the benchmark
+// argument; each benchmark runs the same 400 flow steps from the same state.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "spoutdem/checkpoint/checkpoint.hpp"
+#include "spoutdem/config/manifest.hpp"
+#include "spoutdem/sim/simulation.hpp"
+
+namespace {
+
+using namespace spoutdem;
+namespace fs = std::filesystem;
+
+void BM_CoupledStep(benchmark::State& st) {
+  const char* run = std::getenv("SPOUTDEM_BENCH_RUN");
+  if (run == nullptr) {
+    st.SkipWithError("set SPOUTDEM_BENCH_RUN to a run folder with a checkpoint");
+    return;
+  }
+  const auto threads = std::to_string(st.range(0));
+  const auto m = config::load_manifest(fs::path(run) / "manifest.json",
+                                       {config::Override{"/numerics/threads", threads}});
+  const auto all = checkpoint::list_checkpoints(fs::path(run) / "checkpoints");
+  if (all.empty()) {
+    st.SkipWithError("no checkpoint in the run folder");
+    return;
+  }
+  sim::Simulation sim(m.config, checkpoint::read_checkpoint(all.back(), ""));
+  const double t0 = sim.state().time_s;
+  const std::uint64_t pairs0 = sim.state().pair_collisions, walls0 = sim.state().wall_collisions;
+  std::uint64_t steps = 0;
+  for (auto _ : st) {
+    if (sim.finished()) {
+      st.SkipWithError("the run ended");
+      break;
+    }
+    sim.step();
+    ++steps;
+  }
+  const double sim_s = sim.state().time_s - t0;
+  const auto& t = sim.timings();
+  const double wall = t.gas_s + t.mapping_s + t.collisions_s + t.spray_s + t.other_s;
+  const double n = static_cast<double>(sim.state().particles.size());
+  st.counters["min_per_simulated_s"] = wall / sim_s / 60.0;
+  st.counters["steps/s"] = static_cast<double>(steps) / wall;
+  st.counters["particle_steps/s"] = n * static_cast<double>(steps) / wall;
+  st.counters["collisions/s"] =
+      static_cast<double>(sim.state().pair_collisions - pairs0 + sim.state().wall_collisions - walls0) /
+      wall;
+  st.counters["gas_%"] = 100.0 * t.gas_s / wall;
+  st.counters["mapping_%"] = 100.0 * t.mapping_s / wall;
+  st.counters["collisions_%"] = 100.0 * t.collisions_s / wall;
+  st.counters["spray_%"] = 100.0 * t.spray_s / wall;
+}
+
+}  // namespace
+
+BENCHMARK(BM_CoupledStep)->Arg(1)->Arg(2)->Iterations(400)->Unit(benchmark::kMillisecond)->UseRealTime();
