@@ -1,2 +1,2 @@
-spoutdem_module(gas SOURCES gas_solver.cpp pressure_solver.cpp
+spoutdem_module(gas SOURCES gas_solver.cpp momentum_budget.cpp pressure_solver.cpp
   DEPS spoutdem::grid spoutdem::geometry spoutdem::config spoutdem::core)

@@ -6,10 +6,13 @@
 #include <limits>
 #include <utility>
 
+#include "face_value.hpp"
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 
 namespace spoutdem::gas {
+
+using detail::face_value;
 
 namespace {
 
@@ -89,17 +92,6 @@ double max_abs_interior(const grid::Field& f) {
       for (int i = 0; i < in[0]; ++i) m = std::max(m, std::abs(f[b + static_cast<std::size_t>(i)]));
     }
   return m;
-}
-
-/// Bounded face value of phi between L and R for mass flux F (van Leer limiter, or upwind).
-inline double face_value(double f, double ll, double l, double r, double rr, bool tvd) {
-  const double up = f >= 0.0 ? l : r;
-  if (!tvd) return up;
-  const double down = f >= 0.0 ? r : l;
-  const double upup = f >= 0.0 ? ll : rr;
-  const double d = down - up, q = up - upup;
-  if (q * d <= 0.0) return up;
-  return up + q * d / (q + d);
 }
 
 }  // namespace
@@ -330,6 +322,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   const auto& n = grid_.cells();
   const double rho0 = params_.density_kg_m3, mu = params_.viscosity_Pa_s;
   const bool tvd = params_.convection == config::ConvectionScheme::tvd;
+  const bool conservative = params_.conservative_convection;
   const double t_new = time_s_ + dt;
 
   // eps_f at both levels, with ghosts.
@@ -437,6 +430,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
           const double pe = face_value(fe, uu[f - sd], up, uu[f + sd], uu[f + 2 * sd], tvd);
           const double pw = face_value(fw, uu[f - 2 * sd], uu[f - sd], up, uu[f + sd], tvd);
           double conv = (fe * (pe - up) - fw * (pw - up)) / hd;
+          double div_f = (fe - fw) / hd;  // the control volume's mass-flux divergence
           const double sig_e = mu * (2.0 * (uu[f + sd] - up) / hd - (2.0 / 3.0) * dv[cr]);
           const double sig_w = mu * (2.0 * (up - uu[f - sd]) / hd - (2.0 / 3.0) * dv[cl]);
           double visc = (eo[cr] * sig_e - eo[cl] * sig_w) / hd;
@@ -453,6 +447,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
             const double pn = face_value(fn, uu[f - so], up, uu[f + so], uu[f + 2 * so], tvd);
             const double ps = face_value(fs, uu[f - 2 * so], uu[f - so], up, uu[f + so], tvd);
             conv += (fn * (pn - up) - fs * (ps - up)) / T.ht;
+            div_f += (fn - fs) / T.ht;
             const double en = 0.25 * (eo[cr] + eo[cl] + eo[cr + ct] + eo[cl + ct]);
             const double es = 0.25 * (eo[cr] + eo[cl] + eo[cr - ct] + eo[cl - ct]);
             const double sig_n =
@@ -464,7 +459,10 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
           const double e = face_eps(d, eps_n_, cru), er = face_eps(d, erho_n_, cru);
           const double a = er / dt + beta[fu];
           const double grad_p = (pp[cr] - pp[cl]) / hd;
-          us[fu] = (er * up / dt - conv + visc - e * grad_p + er * gd + beta[fu] * vp[fu]) / a;
+          // The mass that carries u^n into the step: the face mass of the end of the step
+          // (advective form), or the start's less what the fluxes take out (conservative form).
+          const double m0 = conservative ? face_eps(d, erho_o_, cru) - dt * div_f : er;
+          us[fu] = (m0 * up / dt - conv + visc - e * grad_p + er * gd + beta[fu] * vp[fu]) / a;
           cf[fu] = e / a;
         }
       }
@@ -534,11 +532,8 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
                        std::to_string(st.pressure.relative_residual) + ")");
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        const double v = x_[static_cast<std::size_t>(grid_.cell_id(i, j, k))];
-        dp_(i, j, k) = v;
-        p_(i, j, k) += v;
-      }
+      for (int i = 0; i < n[0]; ++i)
+        dp_(i, j, k) = x_[static_cast<std::size_t>(grid_.cell_id(i, j, k))];
   fill_pressure_ghosts(dp_, 0.0);
 
   // Velocity correction on the unknown faces.
@@ -559,6 +554,11 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
         }
     sync_periodic_faces(d, u);
   }
+  // The budget reads p^n and p' apart, as the update applied them.
+  if (params_.momentum_budget) st.momentum = momentum_budget(dt, in);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) p_(i, j, k) += dp_(i, j, k);
 
   // Diagnostics (the density at the end of the step is rho + psi p').
   grid::Field& rho_new = div_;  // scratch

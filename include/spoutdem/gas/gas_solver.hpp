@@ -4,14 +4,14 @@
 //   d(eps_f rho u)/dt + div(eps_f rho u u) = -eps_f grad p + div(eps_f sigma) - beta (u - v_p)
 //                                            + eps_f rho g,
 //   sigma = mu [grad u + grad u^T - (2/3) div(u) I]   (Newtonian; the paper's tau = -sigma).
-// One flow step: explicit convection (van Leer TVD or first-order upwind, in the form that keeps a
-// uniform stream exact) and stress, drag implicit on the diagonal, then an exact projection with
-// the variable eps_f: div(eps_f rho eps_f/a grad p') - eps_f psi p'/dt = d(eps_f rho)/dt
-// + div(eps_f rho u*), a = rho eps_f/dt + beta, psi = M/(R T) for the ideal gas (0 otherwise);
-// the face density of the fluxes is that of the start of the step. Boundaries: floor inflow by
-// region (spout slot u_sp, distributor u_bg; superficial velocities, optionally ramped), prescribed
-// pressure at the top, walls no-slip or free-slip, or periodic. Units: SI (m, s, Pa, kg/m^3; beta
-// in kg/(m^3 s)).
+// One flow step: explicit convection (van Leer TVD or first-order upwind; conservative flux form by
+// default, GasParams::conservative_convection) and stress, drag implicit on the diagonal, then an
+// exact projection with the variable eps_f: div(eps_f rho eps_f/a grad p') - eps_f psi p'/dt
+// = d(eps_f rho)/dt + div(eps_f rho u*), a = rho eps_f/dt + beta, psi = M/(R T) for the ideal gas
+// (0 otherwise); the face density of the fluxes is that of the start of the step. Boundaries:
+// floor inflow by region (spout slot u_sp, distributor u_bg; superficial velocities, optionally
+// ramped), prescribed pressure at the top, walls no-slip or free-slip, or periodic. The momentum
+// budget of a step: GasMomentumBudget. Units: SI (m, s, Pa, kg/m^3; beta in kg/(m^3 s)).
 #pragma once
 
 #include <array>
@@ -42,6 +42,20 @@ struct GasParams {
   double temperature_K = 293.15;        ///< isothermal ideal gas
   double molar_mass_kg_mol = 0.028964;  ///< air
   Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
+  /// The momentum update's time derivative and convection. true: conservative flux form,
+  ///   (eps rho)_f u^{n+1} - M^n_f u^n + dt div(F phi) = dt (forces),
+  /// so the gas momentum changes only by the boundary fluxes and forces (GasMomentumBudget closes
+  /// to round-off for the constant density). false: the advective form
+  ///   (eps rho)_f (u^{n+1} - u^n) + dt [div(F phi) - u^n div F] = dt (forces),
+  /// whose convection leaves a uniform velocity unchanged whatever the fluxes, but which gains or
+  /// loses the momentum u^n [(eps rho)_f - M^n_f + dt div F] (the control volume's continuity
+  /// residual: the mass fluxes F are those of the start of the step). The two agree where eps_f
+  /// and rho are steady (to the pressure tolerance); (eps rho)_f, M^n_f: the face masses of
+  /// GasMomentumBudget.
+  bool conservative_convection = true;
+  /// Compute the per-step momentum budget (GasStepStats::momentum): one extra pass over the
+  /// faces, about 10 % of a step, so off by default.
+  bool momentum_budget = false;
 
   /// The gas section of a manifest.
   static GasParams from_config(const config::GasConfig& gas, const Vec3& gravity_m_s2);
@@ -57,6 +71,73 @@ struct GasStepInput {
   const grid::FaceFields& particle_velocity;
 };
 
+/// The gas momentum budget of one step (issue 5), every entry an impulse over the step (N s),
+/// component d summed over the unknown faces of family d (each the centre of a momentum control
+/// volume V = h_x h_y h_z; wall and inflow faces carry none, the outlet face does). Sign: what the
+/// gas gained. Every entry comes from the same discrete quantities the update used, so that
+///   change = sum over sides (pressure + stress + convection) + pressure_solids + gravity + drag
+///            + residual().
+/// The update on each unknown face f is
+///   (eps rho)_f u^{n+1} - m0_f u^n = dt [-div(F phi) + div(eps sigma) - eps_f grad p^{n+1}
+///                                        + (eps rho)_f g + beta (v_p - u^{n+1})]
+/// with (eps rho)_f the face mean of eps_f^{n+1} rho^n, eps_f the face mean of eps_f^{n+1}, F the
+/// mass fluxes (eps rho)^n u^n of the start of the step, phi the TVD face values, and
+/// m0_f = M^n_f in the conservative form, (eps rho)_f - dt div F in the advective form (GasParams::
+/// conservative_convection; div F over the control volume). The stress and the flux div(F phi)
+/// telescope to the faces of the control volumes on the sides of the box; -eps_f grad p is split
+/// into -grad p (to the sides) and (1 - eps_f) grad p (pressure_solids). What no term explains is
+///   continuity_defect = sum_f V [(M^{n+1}_f - (eps rho)_f) u^{n+1}
+///                               + (advective form only) u^n ((eps rho)_f - M^n_f + dt div F)],
+/// computed on its own: the momentum of mass that the update does not carry, (a) in the
+/// advective form the control volume's continuity residual (the start-of-step fluxes against the
+/// step's own mass change: the second time difference of eps_f rho, large when particles move),
+/// (b) for the ideal gas the compressibility's density change psi p' in the step, which the
+/// momentum update (at rho^n) does not see. It is exactly 0 for the constant density in the
+/// conservative form (the default). So residual() = continuity_defect + round-off, and
+/// unexplained() = residual() - continuity_defect is round-off: a few 1e-16 of `scale`.
+struct GasMomentumBudget {
+  /// The impulses through one side of the box, over the faces of the momentum control volumes on
+  /// it. The control volumes of the wall-normal component end at the first cell centres (the wall
+  /// faces carry no unknown; their half cells hold no momentum), so there the side's terms are the
+  /// pressure, normal stress and convective flux at those centres: what the wall exerts through
+  /// its half cell. The outlet's control volume ends half a cell beyond the top (the ghost centre).
+  /// On a periodic axis the two sides cancel to round-off.
+  struct Side {
+    Vec3 pressure = Vec3::Zero();    ///< -dt sum A (p - p_out) n: the gauge pressure force
+    Vec3 stress = Vec3::Zero();      ///< dt sum A eps sigma.n: viscous (wall shear, normal stress)
+    Vec3 convection = Vec3::Zero();  ///< -dt sum A (F.n) phi: momentum carried in (+) or out (-)
+  };
+  /// Sides in the order x = 0, x = L_x, y = 0, y = L_y, z = 0 (floor, inflow), z = L_z (outlet).
+  std::array<Side, 6> sides{};
+  /// sum_f V (M^{n+1}_f u_f^{n+1} - M^n_f u_f^n), M^n_f = face mean of eps_f^n rho^n and
+  /// M^{n+1}_f = that of eps_f^{n+1} rho^{n+1} (rho^{n+1} = rho^n + psi p' for the ideal gas).
+  Vec3 change = Vec3::Zero();
+  /// +dt sum_f V (1 - eps_f) grad p^{n+1}: the part of -eps_f grad p that is not a boundary term
+  /// (-eps_f grad p = -grad p + (1 - eps_f) grad p). In the gas + particles balance it is the
+  /// reaction to the particles' pressure force -V_p grad p (zero without particles); the two
+  /// cancel exactly only if that force is gathered from p^{n+1} with face weights whose particle
+  /// volume sum_i V_i w_if is V (1 - eps_f) on every face.
+  Vec3 pressure_solids = Vec3::Zero();
+  Vec3 gravity = Vec3::Zero();  ///< dt sum_f V (eps rho)_f g
+  /// dt sum_f V beta_f (v_pf - u_f^{n+1}): the implicit drag as applied (minus the particles').
+  Vec3 drag = Vec3::Zero();
+  /// See above: not a force; exactly 0 for the constant density in the conservative form.
+  Vec3 continuity_defect = Vec3::Zero();
+  /// sum of the absolute values of every contribution (V |M u| of both levels included): the
+  /// round-off scale of the balance, per component.
+  Vec3 scale = Vec3::Zero();
+
+  Vec3 pressure_boundary() const;    ///< the sides' pressure, summed
+  Vec3 stress_boundary() const;      ///< the sides' stress, summed
+  Vec3 convection_boundary() const;  ///< the sides' convection, summed
+  /// Every force: the sides' terms + pressure_solids + gravity + drag.
+  Vec3 forces() const;
+  /// change - forces(): the momentum no force explains (continuity_defect + round-off).
+  Vec3 residual() const { return change - forces(); }
+  /// residual() - continuity_defect: round-off.
+  Vec3 unexplained() const { return residual() - continuity_defect; }
+};
+
 struct GasStepStats {
   PressureSolveStats pressure;
   double max_cfl = 0.0;  ///< max |u_d| dt / h_d over all faces after the step
@@ -69,6 +150,8 @@ struct GasStepStats {
   double storage_kg_s = 0.0;               ///< rate of change of the gas mass in the vessel
   double global_imbalance_kg_s = 0.0;      ///< storage + outflow - inflow
   double seconds = 0.0;                    ///< wall time of the whole step
+  /// The step's momentum budget, when GasParams::momentum_budget is on.
+  std::optional<GasMomentumBudget> momentum;
 };
 
 /// The gas solver of one grid. Its whole state is velocity(0..2), pressure() and time(): a
@@ -88,6 +171,8 @@ class GasSolver {
 
   const grid::StaggeredGrid& grid() const { return grid_; }
   const GasParams& params() const { return params_; }
+  /// Turns the per-step momentum budget (GasStepStats::momentum) on or off.
+  void set_momentum_budget(bool on) { params_.momentum_budget = on; }
   double time() const { return time_s_; }
   void set_time(double t) { time_s_ = t; }
   /// Face velocity component d (m/s); interior faces 0..n_d along d.
@@ -119,6 +204,8 @@ class GasSolver {
   void continuity_residual(double dt, const grid::FaceFields& u, const grid::Field& rho_new,
                            grid::Field& out) const;
   void build_links();
+  /// The budget of the step just taken: u_ holds u^{n+1}, ustar_ u^n, p_ still p^n, dp_ p'.
+  GasMomentumBudget momentum_budget(double dt, const GasStepInput& in);
 
   grid::StaggeredGrid grid_;
   GasParams params_;
