@@ -112,7 +112,10 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
         state.time_s + dt, last_.pressure.iterations, last_.pressure.relative_residual);
 
   const auto t_apply = Clock::now();
-  (void)exchange_.apply(p, stencils_, plan, solver_.velocities());
+  impulses_.drag_N_s = exchange_.apply(p, stencils_, plan, solver_.velocities());
+  impulses_.pressure_N_s = Vec3::Zero();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    impulses_.pressure_N_s += p.mass[i] * dt * (accel[i] - job_.gravity_m_s2);
   eps_prev_ = eps_new_;
   save(state);
   timings.mapping_s += seconds_since(t_apply);

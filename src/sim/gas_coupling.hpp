@@ -45,6 +45,9 @@ class GasCoupling {
   void kick(SimState& state, double dt, StepTimings& timings);
 
   const gas::GasStepStats& last_gas() const { return last_; }
+  /// What the exchange gave the particles in the last step (N s): drag, and −V_p ∇p dt.
+  const CouplingImpulses& last_impulses() const { return impulses_; }
+  void set_momentum_budget(bool on) { solver_.set_momentum_budget(on); }
   std::int64_t clipped_cells() const { return clipped_; }
   const gas::GasSolver& solver() const { return solver_; }
   /// The gas velocity of the last step for the spray.
@@ -62,6 +65,7 @@ class GasCoupling {
   grid::FaceFields beta_, vp_;
   std::vector<coupling::ParticleStencils> stencils_;
   gas::GasStepStats last_;
+  CouplingImpulses impulses_;
   std::int64_t clipped_ = 0;
 };
 

@@ -137,6 +137,14 @@ const gas::GasStepStats* Simulation::last_gas_stats() const {
   return gas_ ? &gas_->last_gas() : nullptr;
 }
 
+const CouplingImpulses* Simulation::last_coupling_impulses() const {
+  return gas_ ? &gas_->last_impulses() : nullptr;
+}
+
+void Simulation::set_gas_momentum_budget(bool on) {
+  if (gas_) gas_->set_momentum_budget(on);
+}
+
 std::int64_t Simulation::clipped_cells() const {
   return gas_ ? gas_->clipped_cells() : 0;
 }

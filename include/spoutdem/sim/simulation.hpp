@@ -33,6 +33,14 @@ struct StepTimings {
   double other_s = 0.0;       ///< the rest of step()
 };
 
+/// The gas's momentum exchange with the particles in one step, as the particles received it (N s):
+/// the drag (exactly what the gas lost, coupling::Exchange) and the pressure-gradient force
+/// Σ −V_p ∇p dt.
+struct CouplingImpulses {
+  Vec3 drag_N_s = Vec3::Zero();
+  Vec3 pressure_N_s = Vec3::Zero();
+};
+
 /// Scene set-up errors that config cannot see (a capability a manifest asks for and this build
 /// does not have) are InputErrors naming the pointer.
 void check_supported(const config::JobConfig& job);
@@ -68,6 +76,11 @@ class Simulation {
   /// Gas diagnostics of the last step (pressure iterations and residual, CFL, mass balance);
   /// null in a scene without gas.
   const gas::GasStepStats* last_gas_stats() const;
+  /// The exchange's impulses on the particles in the last step; null without gas.
+  const CouplingImpulses* last_coupling_impulses() const;
+  /// Turns the gas solver's per-step momentum budget on (gas::GasStepStats::momentum; a
+  /// diagnostic costing ~10 % of a gas step). No effect without gas.
+  void set_gas_momentum_budget(bool on);
   /// Cells whose ε_f was clipped at /gas/min_void_fraction in the last mapping.
   std::int64_t clipped_cells() const;
   /// The growth events of the last step (event ids assigned from next_growth_event_id), in the
