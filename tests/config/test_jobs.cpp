@@ -53,8 +53,14 @@ TEST(Jobs, ResolvedEchoHasTheDefaults) {
   EXPECT_EQ(r.at("/numerics/stability_checks"_json_pointer), "warn");
   EXPECT_EQ(r.at("/numerics/threads"_json_pointer), 1);
   EXPECT_EQ(r.at("/output/progress_interval_wall_s"_json_pointer), 5.0);
-  EXPECT_FALSE(r.contains("gas")) << "an absent gas section means no gas phase";
-  EXPECT_FALSE(r.contains("spray"));
+  // The demo sprays: the gas and spray sections get their defaults too.
+  EXPECT_EQ(r.at("/gas/mapping_kernel"_json_pointer), "trilinear");
+  EXPECT_EQ(r.at("/spray/diameter_rule"_json_pointer), "constant_density");
+  EXPECT_EQ(r.at("/spray/nozzles/0/stop_time_s"_json_pointer), 0.4);  // run.end_time_s
+  EXPECT_EQ(r.at("/spray/nozzles/0/droplet_density_kg_m3"_json_pointer), 1000.0);
+  const Json ball = Json::parse(load_job("bouncing-ball").resolved_json);
+  EXPECT_FALSE(ball.contains("gas")) << "an absent gas section means no gas phase";
+  EXPECT_FALSE(ball.contains("spray"));
   EXPECT_FALSE(r.contains("$schema")) << "the editor hint is not part of the scene";
   // Canonical text: compact, keys sorted (nlohmann's std::map objects).
   EXPECT_EQ(demo.resolved_json.find('\n'), std::string::npos);
@@ -62,30 +68,30 @@ TEST(Jobs, ResolvedEchoHasTheDefaults) {
 }
 
 TEST(Jobs, DemoIsTheShortSceneOfTheBrief) {
+  // CONTRACT.md: a short demo that finishes within minutes and prints the growth summary once the
+  // scene sprays: a small sprayed spout-fluidized bed in the flat vessel of DESIGN.md §7.
   const JobConfig c = load_job("demo").config;
   EXPECT_EQ(c.id, "demo");
-  EXPECT_EQ(c.run.end_time_s, 1.0);
+  EXPECT_EQ(c.run.end_time_s, 0.4);
   EXPECT_EQ(c.vessel.width_m, 0.154);
   EXPECT_EQ(c.vessel.depth_m, 0.014);
-  EXPECT_EQ(c.vessel.height_m, 1.0);
   ASSERT_TRUE(c.vessel.spout.has_value());
   EXPECT_EQ(c.vessel.spout->width_m, 0.014);
-  EXPECT_FALSE(c.gas.has_value());
-  EXPECT_FALSE(c.spray.has_value());
-  EXPECT_EQ(c.particles.count, 400);
+  ASSERT_TRUE(c.gas.has_value());
+  EXPECT_EQ(c.gas->spout_velocity_m_s, 40.0);
+  EXPECT_EQ(c.gas->background_velocity_m_s, 2.0);
+  ASSERT_TRUE(c.spray.has_value());
+  ASSERT_EQ(c.spray->nozzles.size(), 1u);
+  EXPECT_EQ(c.spray->nozzles[0].mass_rate_kg_s, 1e-3);
+  EXPECT_EQ(c.spray->nozzles[0].droplet_diameter_m, 235e-6);
+  EXPECT_LT(c.spray->nozzles[0].start_time_s, c.run.end_time_s);
+  EXPECT_EQ(c.particles.count, 3000);
   EXPECT_EQ(c.particles.density_kg_m3, 2500.0);
   ASSERT_TRUE(std::holds_alternative<MonoPsd>(c.particles.size));
   EXPECT_EQ(std::get<MonoPsd>(c.particles.size).diameter_m, 0.0025);
-  EXPECT_EQ(c.particles.insertion.region.min_m.z(), 0.1);
-  EXPECT_EQ(c.particles.insertion.region.max_m.z(), 0.5);
-  EXPECT_EQ(c.particles.insertion.velocity_sd_m_s, 0.2);
-  EXPECT_FALSE(c.collisions.particle_particle);
-  EXPECT_EQ(c.collisions.wall.restitution, 0.9);
-  EXPECT_EQ(c.numerics.flow_dt_s, 1e-4);
-  EXPECT_EQ(c.output.checkpoint_interval_s, 0.1);
-  EXPECT_EQ(c.output.keep_checkpoints, 3);
-  EXPECT_EQ(c.output.psd_sample_interval_s, 0.05);
-  EXPECT_EQ(c.output.snapshot_interval_s, 0.1);
+  EXPECT_TRUE(c.collisions.particle_particle);
+  EXPECT_GT(c.output.psd_sample_interval_s, 0.0);
+  EXPECT_GT(c.output.snapshot_interval_s, 0.0);
 }
 
 TEST(Jobs, BouncingBallIsOneBeadWithOneLatticeSite) {

@@ -7,8 +7,9 @@
 namespace spoutdem::config::test {
 namespace {
 
+/// A scene without gas or spray (the overrides below create those sections).
 std::string demo_text() {
-  return testutil::read_file(testutil::source_dir() / "jobs/demo.json");
+  return testutil::read_file(testutil::source_dir() / "jobs/bouncing-ball.json");
 }
 
 TEST(Overrides, ParseSplitsAtTheFirstEquals) {
@@ -35,9 +36,9 @@ TEST(Overrides, ParseRefusesMalformedText) {
 }
 
 TEST(Overrides, SetChangesTheValueTheResolvedEchoAndTheSha) {
-  const ParsedManifest base = parse_manifest(demo_text(), "demo.json");
+  const ParsedManifest base = parse_manifest(demo_text(), "bouncing-ball.json");
   const ParsedManifest set =
-      parse_manifest(demo_text(), "demo.json", {parse_override("/numerics/flow_dt_s=5e-5")});
+      parse_manifest(demo_text(), "bouncing-ball.json", {parse_override("/numerics/flow_dt_s=5e-5")});
   EXPECT_EQ(set.config.numerics.flow_dt_s, 5e-5);
   EXPECT_EQ(Json::parse(set.resolved_json).at("/numerics/flow_dt_s"_json_pointer), 5e-5);
   EXPECT_NE(set.sha256, base.sha256);
@@ -45,13 +46,13 @@ TEST(Overrides, SetChangesTheValueTheResolvedEchoAndTheSha) {
   EXPECT_EQ(parse_manifest(set.resolved_json, "resolved").sha256, set.sha256);
   // Setting a value to what it already is changes nothing.
   EXPECT_EQ(
-      parse_manifest(demo_text(), "demo.json", {parse_override("/run/end_time_s=1.0")}).sha256,
+      parse_manifest(demo_text(), "bouncing-ball.json", {parse_override("/run/end_time_s=1.0")}).sha256,
       base.sha256);
 }
 
 TEST(Overrides, ValuesThatAreNotJsonAreStrings) {
   const ParsedManifest m = parse_manifest(
-      demo_text(), "demo.json",
+      demo_text(), "bouncing-ball.json",
       {parse_override("/numerics/stability_checks=refuse"), parse_override("/description=a b"),
        parse_override("/collisions/particle_particle=true")});
   EXPECT_EQ(m.config.numerics.stability, StabilityAction::refuse);
@@ -66,7 +67,7 @@ TEST(Overrides, ValuesThatAreNotJsonAreStrings) {
 
 TEST(Overrides, CreateKeysInExistingObjectsAndReplaceArrayElements) {
   const ParsedManifest m = parse_manifest(
-      demo_text(), "demo.json",
+      demo_text(), "bouncing-ball.json",
       {parse_override("/run/wall_time_limit_s=60"), parse_override("/gravity_m_s2=[0,0,-1.62]"),
        parse_override("/particles/insertion/region/max_m/2=0.6")});
   EXPECT_EQ(m.config.run.wall_time_limit_s, 60.0);
@@ -74,7 +75,7 @@ TEST(Overrides, CreateKeysInExistingObjectsAndReplaceArrayElements) {
   EXPECT_EQ(m.config.particles.insertion.region.max_m.z(), 0.6);
   // Later overrides see earlier ones: the second creates a key inside the object the first made.
   const ParsedManifest two =
-      parse_manifest(demo_text(), "demo.json",
+      parse_manifest(demo_text(), "bouncing-ball.json",
                      {parse_override(R"(/gas={"grid": {"nx": 2, "ny": 1, "nz": 10}})"),
                       parse_override("/gas/spout_velocity_m_s=40")});
   ASSERT_TRUE(two.config.gas);
