@@ -94,6 +94,17 @@ JobRow read_job(const Stmt& s) {
   throw RuntimeError(msg);
 }
 
+/// The schema_info version text as a number; 0 when it is not a plain positive decimal.
+int parse_schema_version(const std::string& text) {
+  if (text.empty() || text.size() > 6) return 0;
+  int v = 0;
+  for (const char c : text) {
+    if (c < '0' || c > '9') return 0;
+    v = v * 10 + (c - '0');
+  }
+  return v;
+}
+
 }  // namespace
 
 std::string_view to_string(JobState state) {
@@ -184,6 +195,45 @@ struct Catalog::Impl {
     }
   }
 
+  bool has_stat1_table() {
+    Stmt has(db, "SELECT 1 FROM sqlite_schema WHERE type = 'table' AND name = 'sqlite_stat1'");
+    return has.step();
+  }
+
+  /// Creates the growth_events indexes, first dropping one of the same name and other columns (a
+  /// file of an older build) together with the table's statistics, which described it.
+  void create_growth_event_indexes() {
+    for (const detail::IndexDef& index : detail::kGrowthEventIndexes) {
+      std::string columns;
+      {
+        Stmt cols(db,
+                  "SELECT group_concat(name, ',') FROM "
+                  "(SELECT name FROM pragma_index_info(?1) ORDER BY seqno)");
+        cols.bind(1, std::string_view(index.name));
+        if (cols.step() && cols.column_type(0) != SQLITE_NULL) columns = cols.column_text(0);
+      }
+      if (!columns.empty() && columns != index.columns) {
+        log().info(
+            "catalogue {}: rebuilding index {} on ({}) instead of ({}); with many growth "
+            "events this takes a while",
+            db.file().string(), index.name, index.columns, columns);
+        db.exec(("DROP INDEX " + std::string(index.name)).c_str());
+        if (has_stat1_table()) db.exec("DELETE FROM sqlite_stat1 WHERE tbl = 'growth_events'");
+      }
+      db.exec(index.sql);
+    }
+  }
+
+  /// detail::kPlannerStatsSql, unless the file has statistics for growth_events already (an
+  /// earlier open, or an ANALYZE). Inside the schema transaction.
+  void write_planner_stats() {
+    if (!has_stat1_table()) db.exec("ANALYZE sqlite_schema");  // creates it (no CREATE for it)
+    Stmt any(db, "SELECT 1 FROM sqlite_stat1 WHERE tbl = 'growth_events'");
+    if (any.step()) return;
+    any.reset();
+    db.exec(detail::kPlannerStatsSql);
+  }
+
   void open_schema() {
     // journal_mode=WAL needs a moment alone with the file; another process opening the same new
     // file at once makes it busy, so it is retried like a transaction.
@@ -215,11 +265,24 @@ struct Catalog::Impl {
       ins.run();
       Stmt sel(db, "SELECT value FROM schema_info WHERE key = 'schema_version'");
       const std::string version = sel.step() ? sel.column_text(0) : std::string();
-      if (version != ours) {
+      sel.reset();
+      const int found = parse_schema_version(version);
+      if (found > detail::kSchemaVersion || found < 1) {
         throw RuntimeError("catalogue " + db.file().string() + ": schema version " + version +
-                           " is not the version this build writes (" + ours +
+                           " is not one this build reads (1 to " + ours +
                            "); use a matching spoutdem");
       }
+      if (found < detail::kSchemaVersion) {
+        // kSchemaSql above created the tables this version adds; from now on an older build,
+        // which would not keep them in the exactly-once protocol, refuses the file.
+        Stmt up(db, "UPDATE schema_info SET value = ?1 WHERE key = 'schema_version'");
+        up.bind(1, ours);
+        up.run();
+        log().info("catalogue {}: schema upgraded from version {} to {}", db.file().string(), found,
+                   ours);
+      }
+      create_growth_event_indexes();
+      write_planner_stats();
     });
   }
 };
@@ -379,9 +442,10 @@ void Catalog::begin_fresh_run(const std::string& job_id,
                               const std::vector<ParticleRow>& particles) {
   impl_->write("begin fresh run of job " + job_id, [&] {
     impl_->require_job(job_id);
-    for (const char* sql :
-         {"DELETE FROM growth_events WHERE job_id = ?1",
-          "DELETE FROM psd_samples WHERE job_id = ?1", "DELETE FROM particles WHERE job_id = ?1"}) {
+    for (const char* sql : {"DELETE FROM growth_events WHERE job_id = ?1",
+                            "DELETE FROM psd_samples WHERE job_id = ?1",
+                            "DELETE FROM liquid_balance WHERE job_id = ?1",
+                            "DELETE FROM particles WHERE job_id = ?1"}) {
       StmtUse s(impl_->prepared(sql));
       s->bind(1, job_id);
       s->run();
@@ -416,18 +480,23 @@ std::uint64_t Catalog::rollback_to(const std::string& job_id, std::uint64_t next
       s->run();
       deleted += static_cast<std::uint64_t>(s->changes());
     }
-    StmtUse s(impl_->prepared("DELETE FROM psd_samples WHERE job_id = ?1 AND sample_index >= ?2"));
-    s->bind(1, job_id);
-    s->bind_id(2, next_psd_sample_index, "next PSD sample index");
-    s->run();
-    deleted += static_cast<std::uint64_t>(s->changes());
+    for (const char* sql :
+         {"DELETE FROM psd_samples WHERE job_id = ?1 AND sample_index >= ?2",
+          "DELETE FROM liquid_balance WHERE job_id = ?1 AND sample_index >= ?2"}) {
+      StmtUse s(impl_->prepared(sql));
+      s->bind(1, job_id);
+      s->bind_id(2, next_psd_sample_index, "next PSD sample index");
+      s->run();
+      deleted += static_cast<std::uint64_t>(s->changes());
+    }
     return deleted;
   });
 }
 
 void Catalog::append(const std::string& job_id, const std::vector<GrowthEventRow>& events,
-                     const std::vector<PsdSampleRow>& samples) {
-  if (events.empty() && samples.empty()) return;
+                     const std::vector<PsdSampleRow>& samples,
+                     const std::vector<LiquidBalanceRow>& liquid) {
+  if (events.empty() && samples.empty() && liquid.empty()) return;
   impl_->write("append to job " + job_id, [&] {
     impl_->require_job(job_id);
     if (!events.empty()) {
@@ -479,6 +548,37 @@ void Catalog::append(const std::string& job_id, const std::vector<GrowthEventRow
           s->run();
         } catch (const detail::SqliteError& err) {
           insert_failed(err, job_id, "PSD sample", p.sample_index);
+        }
+        s->reset();
+      }
+    }
+    if (!liquid.empty()) {
+      StmtUse s(impl_->prepared(
+          "INSERT INTO liquid_balance(job_id, sample_index, time_s, nozzle, droplets_injected, "
+          "droplets_merged, droplets_airborne, droplets_lost_outlet, droplets_lost_wall, "
+          "injected_kg, merged_kg, airborne_kg, lost_outlet_kg, lost_wall_kg) "
+          "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)"));
+      for (const LiquidBalanceRow& l : liquid) {
+        s->bind(1, job_id);
+        s->bind_id(2, l.sample_index, "liquid balance sample index");
+        s->bind(3, l.time_s);
+        s->bind(4, l.nozzle);
+        s->bind_id(5, l.droplets_injected, "droplets injected");
+        s->bind_id(6, l.droplets_merged, "droplets merged");
+        s->bind_id(7, l.droplets_airborne, "droplets airborne");
+        s->bind_id(8, l.droplets_lost_outlet, "droplets lost at the outlet");
+        s->bind_id(9, l.droplets_lost_wall, "droplets lost at the walls");
+        s->bind(10, l.injected_kg);
+        s->bind(11, l.merged_kg);
+        s->bind(12, l.airborne_kg);
+        s->bind(13, l.lost_outlet_kg);
+        s->bind(14, l.lost_wall_kg);
+        try {
+          s->run();
+        } catch (const detail::SqliteError& err) {
+          insert_failed(err, job_id,
+                        "liquid balance of nozzle " + std::to_string(l.nozzle) + " at sample",
+                        l.sample_index);
         }
         s->reset();
       }
@@ -555,6 +655,34 @@ std::vector<PsdSampleRow> Catalog::psd_samples(const std::string& job_id) {
                      .d50_m = s->column_double(6),
                      .d90_m = s->column_double(7),
                      .total_mass_kg = s->column_double(8)});
+    }
+    return out;
+  });
+}
+
+std::vector<LiquidBalanceRow> Catalog::liquid_balance(const std::string& job_id) {
+  return impl_->read("read liquid balance", [&] {
+    std::vector<LiquidBalanceRow> out;
+    StmtUse s(impl_->prepared(
+        "SELECT sample_index, time_s, nozzle, droplets_injected, droplets_merged, "
+        "droplets_airborne, droplets_lost_outlet, droplets_lost_wall, injected_kg, merged_kg, "
+        "airborne_kg, lost_outlet_kg, lost_wall_kg FROM liquid_balance WHERE job_id = ?1 "
+        "ORDER BY sample_index, nozzle"));
+    s->bind(1, job_id);
+    while (s->step()) {
+      out.push_back({.sample_index = s->column_id(0),
+                     .time_s = s->column_double(1),
+                     .nozzle = s->column_int64(2),
+                     .droplets_injected = s->column_id(3),
+                     .droplets_merged = s->column_id(4),
+                     .droplets_airborne = s->column_id(5),
+                     .droplets_lost_outlet = s->column_id(6),
+                     .droplets_lost_wall = s->column_id(7),
+                     .injected_kg = s->column_double(8),
+                     .merged_kg = s->column_double(9),
+                     .airborne_kg = s->column_double(10),
+                     .lost_outlet_kg = s->column_double(11),
+                     .lost_wall_kg = s->column_double(12)});
     }
     return out;
   });

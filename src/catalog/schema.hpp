@@ -4,8 +4,15 @@
 
 namespace spoutdem::catalog::detail {
 
-/// Written to schema_info('schema_version'); a file with a larger number is refused.
-inline constexpr int kSchemaVersion = 1;
+/// Written to schema_info('schema_version'); a file with a larger number is refused. A file of an
+/// older version is upgraded at open, in the schema transaction: kSchemaSql creates the tables it
+/// lacks, an index whose columns changed is built again (kGrowthEventIndexes), and the version row
+/// is raised to this one, so that an older build, which would not keep the new tables in the
+/// exactly-once protocol, refuses the file from then on.
+///   1: jobs, particles, growth_events (+ by_particle (job_id, particle_id), by_time), psd_samples.
+///   2: + liquid_balance; growth_events_by_particle on (job_id, particle_id, time_s); planner
+///      statistics in sqlite_stat1 (kPlannerStatsSql).
+inline constexpr int kSchemaVersion = 2;
 
 /// Idempotent DDL (IF NOT EXISTS), run inside one IMMEDIATE transaction at every open.
 /// The run tables are WITHOUT ROWID (small rows, always looked up by (job_id, id)); every REAL of
@@ -60,8 +67,6 @@ CREATE TABLE IF NOT EXISTS growth_events(
   droplet_id        INTEGER NOT NULL,
   PRIMARY KEY(job_id, event_id)
 ) WITHOUT ROWID;
-CREATE INDEX IF NOT EXISTS growth_events_by_particle ON growth_events(job_id, particle_id);
-CREATE INDEX IF NOT EXISTS growth_events_by_time ON growth_events(job_id, time_s);
 
 CREATE TABLE IF NOT EXISTS psd_samples(
   job_id          TEXT NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
@@ -76,6 +81,63 @@ CREATE TABLE IF NOT EXISTS psd_samples(
   total_mass_kg   REAL NOT NULL,
   PRIMARY KEY(job_id, sample_index)
 ) WITHOUT ROWID;
+
+-- Written at the psd_samples cadence (the same sample_index), one row per nozzle; counts since the
+-- start of the run. injected = merged + airborne + lost_outlet + lost_wall (counts and kg).
+CREATE TABLE IF NOT EXISTS liquid_balance(
+  job_id               TEXT NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
+  sample_index         INTEGER NOT NULL,
+  time_s               REAL NOT NULL,
+  nozzle               INTEGER NOT NULL,
+  droplets_injected    INTEGER NOT NULL,
+  droplets_merged      INTEGER NOT NULL,
+  droplets_airborne    INTEGER NOT NULL,
+  droplets_lost_outlet INTEGER NOT NULL,
+  droplets_lost_wall   INTEGER NOT NULL,
+  injected_kg          REAL NOT NULL,
+  merged_kg            REAL NOT NULL,
+  airborne_kg          REAL NOT NULL,
+  lost_outlet_kg       REAL NOT NULL,
+  lost_wall_kg         REAL NOT NULL,
+  PRIMARY KEY(job_id, sample_index, nozzle)
+) WITHOUT ROWID;
+)sql";
+
+/// The secondary indexes of growth_events, created after kSchemaSql. At every open an index of that
+/// name with other columns (a file of an older build) is dropped and built again from `sql`:
+/// CREATE INDEX IF NOT EXISTS alone would keep the old definition for ever.
+///   by_particle: one particle's events (~400 in a 1e7-event run), and those in a time window
+///     without a lookup per event of the particle (time_s in the key; schema version 1 had
+///     (job_id, particle_id) only); also in time order without a sort.
+///   by_time: the events of a time window.
+struct IndexDef {
+  const char* name;
+  const char* columns;  // as pragma_index_info lists them, comma-separated
+  const char* sql;
+};
+inline constexpr IndexDef kGrowthEventIndexes[] = {
+    {"growth_events_by_particle", "job_id,particle_id,time_s",
+     "CREATE INDEX IF NOT EXISTS growth_events_by_particle "
+     "ON growth_events(job_id, particle_id, time_s)"},
+    {"growth_events_by_time", "job_id,time_s",
+     "CREATE INDEX IF NOT EXISTS growth_events_by_time ON growth_events(job_id, time_s)"},
+};
+
+/// Fixed planner statistics (sqlite_stat1 rows, "Manually Controlling Query Plans Using SQLITE_STAT
+/// Tables" in SQLite's documentation), written once into a file that has none for growth_events
+/// (and again after an index of it was rebuilt). The numbers: rows of the table, then the rows
+/// left by an equality on each key column of the index in turn (the primary key appended).
+/// Without them SQLite guesses that `job_id = ?` alone leaves 10 rows, so it answers a query of one
+/// particle (`job_id = ? AND particle_id = ?`) by walking the job's whole primary key, which avoids
+/// the per-row lookups of the secondary index but reads all 1e7 events of the job. These describe a
+/// 1e7-event run instead: job_id is not selective, a particle has ~400 events, times are distinct.
+/// A real ANALYZE (sqlite3 shell) replaces them with measured ones, which say the same at that
+/// size. The catalogue's own statements are keyed lookups and do not depend on them.
+inline constexpr const char* kPlannerStatsSql = R"sql(
+INSERT INTO sqlite_stat1(tbl, idx, stat) VALUES
+  ('growth_events', 'growth_events',             '10000000 10000000 1'),
+  ('growth_events', 'growth_events_by_particle', '10000000 10000000 400 1 1'),
+  ('growth_events', 'growth_events_by_time',     '10000000 10000000 1 1');
 )sql";
 
 }  // namespace spoutdem::catalog::detail

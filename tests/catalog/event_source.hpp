@@ -1,7 +1,8 @@
-// A deterministic test event source for the catalogue: growth events, PSD samples and particles
-// as pure functions of their id (splitmix64 of the id), so that a "resumed run" regenerates exactly
-// the rows it rolled back. Doubles are drawn from all finite bit patterns (subnormals, huge, tiny,
-// negative) except -0.0 and NaN, the two values SQLite does not keep (see catalog.hpp).
+// A deterministic test event source for the catalogue: growth events, PSD samples, liquid balance
+// rows and particles as pure functions of their id (splitmix64 of the id), so that a "resumed run"
+// regenerates exactly the rows it rolled back. Doubles are drawn from all finite bit patterns
+// (subnormals, huge, tiny, negative) except -0.0 and NaN, the two values SQLite does not keep (see
+// catalog.hpp).
 #pragma once
 
 #include <bit>
@@ -67,6 +68,30 @@ inline ParticleRow make_particle(std::uint64_t id) {
           .initial_mass_kg = any_double(k, 1)};
 }
 
+/// The liquid balance of `nozzle` at PSD sample `index`: counts that add up (injected = merged +
+/// airborne + lost_outlet + lost_wall, each part below 2^60), masses any finite doubles (the
+/// catalogue keeps what it is given; the kg balance is the producer's).
+inline LiquidBalanceRow make_liquid(std::uint64_t index, std::int64_t nozzle) {
+  const std::uint64_t k = (index << 8) + static_cast<std::uint64_t>(nozzle & 0xff) + (1ULL << 42);
+  const std::uint64_t merged = splitmix64(k) >> 4;
+  const std::uint64_t airborne = splitmix64(k + 1) >> 4;
+  const std::uint64_t outlet = splitmix64(k + 2) >> 4;
+  const std::uint64_t wall = splitmix64(k + 3) >> 4;
+  return {.sample_index = index,
+          .time_s = any_double(k, 0),
+          .nozzle = nozzle,
+          .droplets_injected = merged + airborne + outlet + wall,
+          .droplets_merged = merged,
+          .droplets_airborne = airborne,
+          .droplets_lost_outlet = outlet,
+          .droplets_lost_wall = wall,
+          .injected_kg = any_double(k, 1),
+          .merged_kg = any_double(k, 2),
+          .airborne_kg = any_double(k, 3),
+          .lost_outlet_kg = any_double(k, 4),
+          .lost_wall_kg = any_double(k, 5)};
+}
+
 inline std::uint64_t bits(double d) {
   return std::bit_cast<std::uint64_t>(d);
 }
@@ -100,6 +125,23 @@ inline std::string diff(const PsdSampleRow& a, const PsdSampleRow& b) {
   if (bits(a.d50_m) != bits(b.d50_m)) return "d50_m";
   if (bits(a.d90_m) != bits(b.d90_m)) return "d90_m";
   if (bits(a.total_mass_kg) != bits(b.total_mass_kg)) return "total_mass_kg";
+  return {};
+}
+
+inline std::string diff(const LiquidBalanceRow& a, const LiquidBalanceRow& b) {
+  if (a.sample_index != b.sample_index) return "sample_index";
+  if (bits(a.time_s) != bits(b.time_s)) return "time_s";
+  if (a.nozzle != b.nozzle) return "nozzle";
+  if (a.droplets_injected != b.droplets_injected) return "droplets_injected";
+  if (a.droplets_merged != b.droplets_merged) return "droplets_merged";
+  if (a.droplets_airborne != b.droplets_airborne) return "droplets_airborne";
+  if (a.droplets_lost_outlet != b.droplets_lost_outlet) return "droplets_lost_outlet";
+  if (a.droplets_lost_wall != b.droplets_lost_wall) return "droplets_lost_wall";
+  if (bits(a.injected_kg) != bits(b.injected_kg)) return "injected_kg";
+  if (bits(a.merged_kg) != bits(b.merged_kg)) return "merged_kg";
+  if (bits(a.airborne_kg) != bits(b.airborne_kg)) return "airborne_kg";
+  if (bits(a.lost_outlet_kg) != bits(b.lost_outlet_kg)) return "lost_outlet_kg";
+  if (bits(a.lost_wall_kg) != bits(b.lost_wall_kg)) return "lost_wall_kg";
   return {};
 }
 

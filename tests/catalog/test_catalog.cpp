@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -26,6 +27,7 @@ namespace {
 
 using testing::diff;
 using testing::make_event;
+using testing::make_liquid;
 using testing::make_particle;
 using testing::make_sample;
 using testutil::TempDir;
@@ -41,6 +43,18 @@ std::vector<GrowthEventRow> events(std::uint64_t first, std::uint64_t end) {
 std::vector<PsdSampleRow> samples(std::uint64_t first, std::uint64_t end) {
   std::vector<PsdSampleRow> out;
   for (std::uint64_t i = first; i < end; ++i) out.push_back(make_sample(i));
+  return out;
+}
+
+/// The nozzles of the liquid balance rows in these tests (a negative one too: nozzle is an int64).
+const std::vector<std::int64_t> kNozzles = {-1, 0, 3};
+
+/// The liquid balance rows of samples [first, end), one per nozzle of kNozzles.
+std::vector<LiquidBalanceRow> liquid(std::uint64_t first, std::uint64_t end) {
+  std::vector<LiquidBalanceRow> out;
+  for (std::uint64_t i = first; i < end; ++i) {
+    for (std::int64_t n : kNozzles) out.push_back(make_liquid(i, n));
+  }
   return out;
 }
 
@@ -60,6 +74,44 @@ void expect_samples_exactly(Catalog& cat, const std::string& job, std::uint64_t 
   for (std::uint64_t i = 0; i < n; ++i) {
     ASSERT_EQ(diff(rows[i], make_sample(i)), "") << "PSD sample " << i;
   }
+}
+
+/// The job's liquid balance is liquid(0, n): samples 0 to n-1, each nozzle of kNozzles, in
+/// (sample_index, nozzle) order.
+void expect_liquid_exactly(Catalog& cat, const std::string& job, std::uint64_t n) {
+  const auto rows = cat.liquid_balance(job);
+  const auto want = liquid(0, n);
+  ASSERT_EQ(rows.size(), want.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    ASSERT_EQ(diff(rows[i], want[i]), "")
+        << "liquid balance row " << i << " (sample " << want[i].sample_index << ", nozzle "
+        << want[i].nozzle << ")";
+  }
+}
+
+/// The detail column of EXPLAIN QUERY PLAN for `sql`, its lines joined.
+std::string plan(const std::filesystem::path& file, const std::string& sql) {
+  const auto r = query_readonly(file, "EXPLAIN QUERY PLAN " + sql);
+  std::string out;
+  for (const auto& row : r.rows) out += std::get<std::string>(row.back()) + "\n";
+  return out;
+}
+
+/// Runs SQL on the file through a connection of its own (an older build, a user's sqlite3 shell).
+void raw_exec(const std::filesystem::path& file, const char* sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &err);
+  const std::string msg = err != nullptr ? err : "";
+  sqlite3_free(err);
+  sqlite3_close(db);
+  ASSERT_EQ(rc, SQLITE_OK) << msg << " in " << sql;
+}
+
+std::string schema_version(const std::filesystem::path& file) {
+  const auto r = query_readonly(file, "SELECT value FROM schema_info WHERE key = 'schema_version'");
+  return std::get<std::string>(r.rows.at(0).at(0));
 }
 
 // ---- schema -------------------------------------------------------------------------------------
@@ -84,19 +136,157 @@ TEST(CatalogSchema, CreatingTwiceKeepsTheDataAndOneVersionRow) {
   const auto version = query_readonly(file, "SELECT key, value FROM schema_info");
   ASSERT_EQ(version.rows.size(), 1u);
   EXPECT_EQ(std::get<std::string>(version.rows[0][0]), "schema_version");
-  EXPECT_EQ(std::get<std::string>(version.rows[0][1]), "1");
+  EXPECT_EQ(std::get<std::string>(version.rows[0][1]), "2");
 
   const auto tables =
       query_readonly(file, "SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name");
   std::vector<std::string> names;
   for (const auto& r : tables.rows) names.push_back(std::get<std::string>(r[0]));
-  EXPECT_EQ(names, (std::vector<std::string>{"growth_events", "jobs", "particles", "psd_samples",
-                                             "schema_info"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"growth_events", "jobs", "liquid_balance", "particles",
+                                             "psd_samples", "schema_info", "sqlite_stat1"}));
   const auto indexes = query_readonly(
       file,
       "SELECT name FROM sqlite_schema WHERE type = 'index' AND tbl_name = 'growth_events' "
       "AND sql IS NOT NULL ORDER BY name");
   EXPECT_EQ(indexes.rows.size(), 2u);  // (job_id, particle_id) and (job_id, time_s)
+}
+
+TEST(CatalogSchema, AVersionOneFileIsUpgradedAndKeepsItsRows) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  {
+    Catalog cat(file);
+    cat.submit_job("a", kManifest, "sha", 1.0);
+    cat.append("a", events(0, 30), samples(0, 3));
+  }
+  // What a version-1 build leaves: no liquid_balance, no planner statistics, the per-particle
+  // index on (job_id, particle_id), version 1.
+  raw_exec(file,
+           "DROP TABLE liquid_balance; DROP TABLE sqlite_stat1; "
+           "DROP INDEX growth_events_by_particle; "
+           "CREATE INDEX growth_events_by_particle ON growth_events(job_id, particle_id); "
+           "UPDATE schema_info SET value = '1' WHERE key = 'schema_version'");
+  ASSERT_EQ(schema_version(file), "1");
+  const auto index_columns = [&] {
+    const auto r = query_readonly(
+        file, "SELECT name FROM pragma_index_info('growth_events_by_particle') ORDER BY seqno");
+    std::vector<std::string> names;
+    for (const auto& row : r.rows) names.push_back(std::get<std::string>(row[0]));
+    return names;
+  };
+  ASSERT_EQ(index_columns(), (std::vector<std::string>{"job_id", "particle_id"}));
+
+  Catalog cat(file);
+  EXPECT_EQ(schema_version(file), "2");
+  EXPECT_EQ(index_columns(), (std::vector<std::string>{"job_id", "particle_id", "time_s"}));
+  expect_events_exactly(cat, "a", 30);
+  expect_samples_exactly(cat, "a", 3);
+  EXPECT_TRUE(cat.liquid_balance("a").empty());
+  cat.append("a", {}, samples(3, 4), liquid(0, 4));
+  expect_liquid_exactly(cat, "a", 4);
+  const auto stats = query_readonly(file, "SELECT count(*) FROM sqlite_stat1");
+  EXPECT_EQ(std::get<std::int64_t>(stats.rows.at(0).at(0)), 3);
+  // The rebuilt index holds every event: a per-particle query through it finds them all.
+  const auto e = make_event(17);
+  const auto found = query_readonly(
+      file,
+      "SELECT event_id FROM growth_events INDEXED BY growth_events_by_particle WHERE "
+      "job_id = 'a' AND particle_id = " +
+          std::to_string(e.particle_id));
+  ASSERT_EQ(found.rows.size(), 1u);
+  EXPECT_EQ(std::get<std::int64_t>(found.rows[0][0]), 17);
+}
+
+TEST(CatalogSchema, RebuildingAnOldIndexReplacesTheStatisticsThatDescribedIt) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  { Catalog cat(file); }
+  // A user's ANALYZE of a version-1 file, then the new build opens it.
+  raw_exec(file,
+           "DROP INDEX growth_events_by_particle; "
+           "CREATE INDEX growth_events_by_particle ON growth_events(job_id, particle_id); "
+           "DELETE FROM sqlite_stat1; INSERT INTO sqlite_stat1 VALUES('growth_events', "
+           "'growth_events_by_particle', '5 5 1 1'); "
+           "UPDATE schema_info SET value = '1' WHERE key = 'schema_version'");
+  { Catalog cat(file); }
+  const auto r =
+      query_readonly(file, "SELECT stat FROM sqlite_stat1 WHERE idx = 'growth_events_by_particle'");
+  ASSERT_EQ(r.rows.size(), 1u);
+  EXPECT_EQ(std::get<std::string>(r.rows[0][0]), "10000000 10000000 400 1 1");
+}
+
+TEST(CatalogSchema, ANewerOrUnreadableSchemaVersionIsRefused) {
+  for (const char* version : {"3", "10", "0", "two", ""}) {
+    TempDir dir("catalog");
+    const auto file = Catalog::default_path(dir.path());
+    { Catalog cat(file); }
+    raw_exec(file, ("UPDATE schema_info SET value = '" + std::string(version) +
+                    "' WHERE key = 'schema_version'")
+                       .c_str());
+    try {
+      Catalog cat(file);
+      FAIL() << "expected RuntimeError for version '" << version << "'";
+    } catch (const RuntimeError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("schema version " + std::string(version) + " is not one this build reads"),
+                std::string::npos)
+          << msg;
+      EXPECT_NE(msg.find(file.string()), std::string::npos) << msg;
+    }
+    EXPECT_EQ(schema_version(file), version);  // left as it was
+  }
+}
+
+TEST(CatalogSchema, PerParticleAndPerTimeQueriesSearchTheirIndexes) {
+  // Without planner statistics SQLite would answer a per-particle query by walking the job's whole
+  // primary key (1e7 rows in a long run): the catalogue writes fixed statistics at creation.
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  {
+    Catalog cat(file);
+    cat.submit_job("a", kManifest, "sha", 1.0);
+    cat.append("a", events(0, 50), {});
+  }
+  const std::string particle =
+      plan(file, "SELECT * FROM growth_events WHERE job_id = 'a' AND particle_id = 7");
+  EXPECT_NE(particle.find("USING INDEX growth_events_by_particle (job_id=? AND particle_id=?"),
+            std::string::npos)
+      << particle;
+  const std::string window = plan(file,
+                                  "SELECT count(*), avg(diameter_after_m) FROM growth_events "
+                                  "WHERE job_id = 'a' AND time_s >= 1.0 AND time_s < 1.01");
+  EXPECT_NE(window.find("USING INDEX growth_events_by_time (job_id=? AND time_s>? AND time_s<?)"),
+            std::string::npos)
+      << window;
+  const std::string both = plan(file,
+                                "SELECT * FROM growth_events WHERE job_id = 'a' AND "
+                                "particle_id = 7 AND time_s >= 1.0 AND time_s < 11.0");
+  EXPECT_NE(both.find("USING INDEX growth_events_by_particle (job_id=? AND particle_id=?"),
+            std::string::npos)
+      << both;
+  // Also per particle across jobs, and a particle's history in time order.
+  const std::string ordered = plan(file,
+                                   "SELECT time_s, diameter_after_m FROM growth_events WHERE "
+                                   "job_id = 'a' AND particle_id = 7 ORDER BY time_s");
+  EXPECT_NE(ordered.find("growth_events_by_particle"), std::string::npos) << ordered;
+}
+
+TEST(CatalogSchema, PlannerStatisticsAreWrittenOnceAndAnAnalyzeIsKept) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  { Catalog cat(file); }
+  { Catalog cat(file); }  // a second open adds nothing
+  const auto count = [&] {
+    const auto r = query_readonly(file, "SELECT count(*) FROM sqlite_stat1");
+    return std::get<std::int64_t>(r.rows.at(0).at(0));
+  };
+  EXPECT_EQ(count(), 3);
+  // A user's ANALYZE (sqlite3 shell) replaces them; the next open keeps what it wrote.
+  raw_exec(file,
+           "DELETE FROM sqlite_stat1; INSERT INTO sqlite_stat1 VALUES('growth_events', "
+           "'growth_events_by_time', '5 5 1 1')");
+  { Catalog cat(file); }
+  EXPECT_EQ(count(), 1);
 }
 
 TEST(CatalogSchema, FileIsInWalMode) {
@@ -296,6 +486,40 @@ TEST(CatalogRows, AppendedRowsReadBackBitForBit) {
   for (std::size_t i = 0; i < parts.size(); ++i) EXPECT_EQ(diff(back[i], parts[i]), "") << i;
 }
 
+TEST(CatalogRows, LiquidBalanceRowsReadBackBitForBitBySampleThenNozzle) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  cat.submit_job("b", kManifest, "sha", 1.0);
+  cat.begin_fresh_run("a", {make_particle(0)});
+  // Given in reverse order, in two batches with their PSD samples and events.
+  auto first = liquid(0, 4);
+  std::reverse(first.begin(), first.end());
+  cat.append("a", events(0, 100), samples(0, 4), first);
+  cat.append("a", events(100, 150), samples(4, 6), liquid(4, 6));
+  cat.append("b", {}, samples(0, 1), {make_liquid(0, 9)});
+  expect_liquid_exactly(cat, "a", 6);
+  expect_events_exactly(cat, "a", 150);
+  expect_samples_exactly(cat, "a", 6);
+  for (const LiquidBalanceRow& r : cat.liquid_balance("a")) {
+    EXPECT_EQ(r.droplets_injected, r.droplets_merged + r.droplets_airborne +
+                                       r.droplets_lost_outlet + r.droplets_lost_wall);
+  }
+  ASSERT_EQ(cat.liquid_balance("b").size(), 1u);
+  EXPECT_EQ(diff(cat.liquid_balance("b")[0], make_liquid(0, 9)), "");
+  EXPECT_TRUE(cat.liquid_balance("nobody").empty());
+
+  // A batch of liquid rows alone is appended too; the largest count kept is 2^63 - 1.
+  LiquidBalanceRow big = make_liquid(6, 0);
+  big.droplets_injected = (std::uint64_t{1} << 63) - 1;
+  cat.append("b", {}, {}, {big});
+  EXPECT_EQ(cat.liquid_balance("b").back().droplets_injected, (std::uint64_t{1} << 63) - 1);
+  big.sample_index = 7;
+  big.droplets_lost_wall = std::uint64_t{1} << 63;
+  EXPECT_THROW(cat.append("b", {}, {}, {big}), RuntimeError);
+  EXPECT_EQ(cat.liquid_balance("b").size(), 2u);
+}
+
 TEST(CatalogRows, SpecialDoublesRoundTripAndTheTwoSqliteExceptions) {
   TempDir dir("catalog");
   Catalog cat(Catalog::default_path(dir.path()));
@@ -393,6 +617,82 @@ TEST(CatalogRows, AppendIsAllOrNothing) {
   expect_samples_exactly(cat, "a", 2);
 }
 
+TEST(CatalogRows, AFailingLiquidBalanceRowLeavesNothingOfItsBatch) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  cat.append("a", events(0, 10), samples(0, 1), liquid(0, 1));
+
+  // A duplicate (sample, nozzle) inside the batch, after good events, samples and liquid rows.
+  auto batch = liquid(1, 3);
+  batch.push_back(make_liquid(2, kNozzles[1]));
+  try {
+    cat.append("a", events(10, 20), samples(1, 3), batch);
+    FAIL() << "expected RuntimeError";
+  } catch (const RuntimeError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("exactly-once"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("liquid balance of nozzle 0 at sample 2"), std::string::npos) << msg;
+  }
+  expect_events_exactly(cat, "a", 10);
+  expect_samples_exactly(cat, "a", 1);
+  expect_liquid_exactly(cat, "a", 1);
+
+  // A liquid row that is in the catalogue already (sample 0 appended twice).
+  EXPECT_THROW(cat.append("a", events(10, 20), samples(1, 2), liquid(0, 2)), RuntimeError);
+  expect_events_exactly(cat, "a", 10);
+  expect_samples_exactly(cat, "a", 1);
+  expect_liquid_exactly(cat, "a", 1);
+
+  // A duplicate event: the batch's liquid rows are rolled back with it.
+  auto twice = events(10, 20);
+  twice.push_back(make_event(3));
+  EXPECT_THROW(cat.append("a", twice, samples(1, 2), liquid(1, 2)), RuntimeError);
+  expect_liquid_exactly(cat, "a", 1);
+
+  // NaN is refused in a liquid row too (REAL NOT NULL).
+  auto nan = liquid(1, 2);
+  nan.back().lost_wall_kg = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(cat.append("a", events(10, 20), samples(1, 2), nan), RuntimeError);
+  expect_events_exactly(cat, "a", 10);
+  expect_liquid_exactly(cat, "a", 1);
+
+  cat.append("a", events(10, 20), samples(1, 2), liquid(1, 2));
+  expect_events_exactly(cat, "a", 20);
+  expect_samples_exactly(cat, "a", 2);
+  expect_liquid_exactly(cat, "a", 2);
+  EXPECT_THROW(cat.append("ghost", {}, {}, liquid(0, 1)), RuntimeError);
+}
+
+TEST(CatalogRows, RollbackRemovesExactlyTheLiquidRowsFromTheSampleIndexOn) {
+  TempDir dir("catalog");
+  Catalog cat(Catalog::default_path(dir.path()));
+  cat.submit_job("a", kManifest, "sha", 1.0);
+  cat.submit_job("b", kManifest, "sha", 1.0);
+  for (std::uint64_t s = 0; s < 10; ++s) {
+    cat.append("a", events(s * 10, s * 10 + 10), samples(s, s + 1), liquid(s, s + 1));
+  }
+  cat.append("b", events(0, 100), samples(0, 10), liquid(0, 10));
+
+  // Checkpoint at event 60 and sample 6: 40 events, 4 samples and 4 x 3 liquid rows go.
+  EXPECT_EQ(cat.rollback_to("a", 60, 6), 40u + 4u + 12u);
+  expect_events_exactly(cat, "a", 60);
+  expect_samples_exactly(cat, "a", 6);
+  expect_liquid_exactly(cat, "a", 6);
+  EXPECT_EQ(cat.rollback_to("a", 60, 6), 0u);  // nothing past it any more
+  // Liquid rows follow the sample index, not the event id.
+  EXPECT_EQ(cat.rollback_to("a", 60, 5), 1u + 3u);
+  expect_liquid_exactly(cat, "a", 5);
+  expect_events_exactly(cat, "a", 60);
+  // The other job is untouched; the regenerated rows go in again.
+  expect_liquid_exactly(cat, "b", 10);
+  cat.append("a", events(60, 70), samples(5, 7), liquid(5, 7));
+  expect_liquid_exactly(cat, "a", 7);
+  EXPECT_EQ(cat.rollback_to("a", 0, 0), 70u + 7u + 21u);
+  EXPECT_TRUE(cat.liquid_balance("a").empty());
+  expect_liquid_exactly(cat, "b", 10);
+}
+
 TEST(CatalogRows, RowsOfAnUnknownJobAreRefused) {
   TempDir dir("catalog");
   Catalog cat(Catalog::default_path(dir.path()));
@@ -409,12 +709,14 @@ TEST(CatalogRows, FreshRunClearsAnEarlierAttemptOfThatJobOnly) {
   cat.submit_job("b", kManifest, "sha", 1.0);
   cat.begin_fresh_run("a", {make_particle(0), make_particle(1)});
   cat.begin_fresh_run("b", {make_particle(0)});
-  cat.append("a", events(0, 40), samples(0, 3));
-  cat.append("b", events(0, 30), samples(0, 2));
+  cat.append("a", events(0, 40), samples(0, 3), liquid(0, 3));
+  cat.append("b", events(0, 30), samples(0, 2), liquid(0, 2));
 
   cat.begin_fresh_run("a", {make_particle(7)});
   EXPECT_EQ(cat.count_growth_events("a"), 0u);
   EXPECT_TRUE(cat.psd_samples("a").empty());
+  EXPECT_TRUE(cat.liquid_balance("a").empty());
+  expect_liquid_exactly(cat, "b", 2);
   ASSERT_EQ(cat.particles("a").size(), 1u);
   EXPECT_EQ(cat.particles("a")[0].particle_id, 7u);
   expect_events_exactly(cat, "b", 30);
@@ -423,8 +725,9 @@ TEST(CatalogRows, FreshRunClearsAnEarlierAttemptOfThatJobOnly) {
 }
 
 /// The exactly-once protocol driven like the worker drives it: commit every 100 events (and one
-/// PSD sample per commit), checkpoint the catalogue position at some commits, "crash" after
-/// committing rows past the last checkpoint, resume with rollback_to(checkpoint) and regenerate.
+/// PSD sample with its liquid balance rows per commit), checkpoint the catalogue position at some
+/// commits, "crash" after committing rows past the last checkpoint, resume with
+/// rollback_to(checkpoint) and regenerate.
 class SimulatedRun {
  public:
   static constexpr std::uint64_t kEnd = 1000;
@@ -448,7 +751,8 @@ class SimulatedRun {
     while (pos.next_event_id < std::min(stop, kEnd)) {
       const std::uint64_t end = std::min(pos.next_event_id + batch, kEnd);
       cat.append(job_, events(pos.next_event_id, end),
-                 samples(pos.next_psd_sample_index, pos.next_psd_sample_index + 1));
+                 samples(pos.next_psd_sample_index, pos.next_psd_sample_index + 1),
+                 liquid(pos.next_psd_sample_index, pos.next_psd_sample_index + 1));
       pos = {end, pos.next_psd_sample_index + 1};
       if (++commits % checkpoint_every == 0) checkpoint = pos;  // written AFTER the commit
     }
@@ -475,7 +779,7 @@ TEST(CatalogProtocol, CrashAndResumeLeavesExactlyTheRowsOfTheUninterruptedRun) {
   ref.run({}, SimulatedRun::kEnd, 1, SimulatedRun::kBatch);
 
   // First attempt: checkpoints after every 3rd commit (events 300, 600), crash after committing
-  // up to event 800: 200 events and 2 samples lie past the last checkpoint.
+  // up to event 800: 200 events, 2 samples and their 2 x 3 liquid rows lie past the checkpoint.
   SimulatedRun crash(file, "crash");
   SimulatedRun::Position ckpt = crash.run({}, 800, 3, SimulatedRun::kBatch);
   ASSERT_EQ(ckpt.next_event_id, 600u);
@@ -483,7 +787,8 @@ TEST(CatalogProtocol, CrashAndResumeLeavesExactlyTheRowsOfTheUninterruptedRun) {
   {
     Catalog cat(file);
     EXPECT_EQ(cat.count_growth_events("crash"), 800u);
-    EXPECT_EQ(cat.rollback_to("crash", ckpt.next_event_id, ckpt.next_psd_sample_index), 202u);
+    EXPECT_EQ(cat.rollback_to("crash", ckpt.next_event_id, ckpt.next_psd_sample_index), 208u);
+    expect_liquid_exactly(cat, "crash", 6);
     EXPECT_EQ(cat.count_growth_events("crash"), 600u);
   }
   // Second attempt crashes right after a checkpoint (nothing to roll back), with another batch
@@ -496,12 +801,12 @@ TEST(CatalogProtocol, CrashAndResumeLeavesExactlyTheRowsOfTheUninterruptedRun) {
   }
   // Third attempt checkpoints at 925 and 950, then crashes; both of its checkpoint files turn out
   // corrupt, so the resume falls back to the second attempt's checkpoint (900) and rolls back the
-  // 50 events and 2 samples written since.
+  // 50 events, 2 samples and 6 liquid rows written since.
   const SimulatedRun::Position older = ckpt;
   crash.run(ckpt, 950, 1, 25);
   {
     Catalog cat(file);
-    EXPECT_EQ(cat.rollback_to("crash", older.next_event_id, older.next_psd_sample_index), 52u);
+    EXPECT_EQ(cat.rollback_to("crash", older.next_event_id, older.next_psd_sample_index), 58u);
   }
   // The final attempt runs to the end.
   crash.run(older, SimulatedRun::kEnd, 1, SimulatedRun::kBatch);
@@ -515,7 +820,9 @@ TEST(CatalogProtocol, CrashAndResumeLeavesExactlyTheRowsOfTheUninterruptedRun) {
   for (std::size_t i = 0; i < crash_samples.size(); ++i) {
     ASSERT_EQ(diff(crash_samples[i], make_sample(i)), "") << i;
   }
+  expect_liquid_exactly(cat, "crash", crash_samples.size());  // each sample's rows, once
   expect_samples_exactly(cat, "ref", SimulatedRun::kEnd / SimulatedRun::kBatch);
+  expect_liquid_exactly(cat, "ref", SimulatedRun::kEnd / SimulatedRun::kBatch);
   // And the ids are unique across the whole table (the primary key says so; checked anyway).
   const auto dup = query_readonly(file,
                                   "SELECT count(*) - count(DISTINCT event_id) FROM growth_events "

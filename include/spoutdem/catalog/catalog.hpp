@@ -1,5 +1,6 @@
 // The SQLite catalogue of a service root, `<root>/catalog.sqlite`: the job queue and, per run, its
-// initial particles, growth events and PSD samples (table names in CONTRACT.md, "Catalogue").
+// initial particles, growth events, PSD samples and liquid balance (table names in CONTRACT.md,
+// "Catalogue").
 // Units: SI throughout, as the column names say (`_m`, `_kg`, `_s`, `_m_s`); times are simulated.
 //
 // Concurrency: every run and worker under a root shares the one file. It is opened in WAL mode
@@ -71,6 +72,17 @@ struct PsdSampleRow {
   double mean_diameter_m, sd_diameter_m, d10_m, d50_m, d90_m, total_mass_kg;
 };
 
+/// The spray's liquid balance of one nozzle at psd sample sample_index (counts since the start of
+/// the run; kg = count × droplet mass): injected = merged + airborne + lost_outlet + lost_wall.
+struct LiquidBalanceRow {
+  std::uint64_t sample_index;
+  double time_s;
+  std::int64_t nozzle;
+  std::uint64_t droplets_injected, droplets_merged, droplets_airborne, droplets_lost_outlet,
+      droplets_lost_wall;
+  double injected_kg, merged_kg, airborne_kg, lost_outlet_kg, lost_wall_kg;
+};
+
 /// One row of `jobs`. Timestamps are UTC, ISO 8601 with milliseconds ("2024-05-01T12:00:00.123Z");
 /// started_at and finished_at are empty while unset, as are worker and message.
 struct JobRow {
@@ -89,8 +101,10 @@ class Catalog {
   static std::filesystem::path default_path(const std::filesystem::path& root);
 
   /// Opens (creating if missing) the file and creates the schema if missing; safe when several
-  /// processes open the same new file at once. RuntimeError naming the path and SQLite's message on
-  /// failure (folder missing, not a database, a schema newer than this build).
+  /// processes open the same new file at once. A file of an older schema version is upgraded in
+  /// place (new tables; an index whose columns changed is built again, which takes some 20 s at 1e7
+  /// growth events; an older build then refuses the file). RuntimeError naming the path and
+  /// SQLite's message on failure (folder missing, not a database, a schema newer than this build).
   explicit Catalog(const std::filesystem::path& file);
   ~Catalog();
   Catalog(Catalog&&) noexcept;
@@ -129,21 +143,25 @@ class Catalog {
 
   // ---- run rows, the exactly-once protocol (see the top of this file) -------------------------
 
-  /// Fresh start: in one transaction deletes the job's particles, growth_events and psd_samples and
-  /// inserts `particles`. RuntimeError if the job is not in the catalogue.
+  /// Fresh start: in one transaction deletes the job's particles, growth_events, psd_samples and
+  /// liquid_balance rows and inserts `particles`. RuntimeError if the job is not in the catalogue.
   void begin_fresh_run(const std::string& job_id, const std::vector<ParticleRow>& particles);
 
   /// Resume from a checkpoint whose catalogue position is (next_event_id, next_psd_sample_index):
-  /// deletes, in one transaction, the job's growth_events with event_id >= next_event_id and
-  /// psd_samples with sample_index >= next_psd_sample_index (the rows the crashed run wrote after
-  /// that checkpoint). Returns the number of rows deleted (for a log line).
+  /// deletes, in one transaction, the job's growth_events with event_id >= next_event_id, and its
+  /// psd_samples and liquid_balance rows with sample_index >= next_psd_sample_index (the rows the
+  /// crashed run wrote after that checkpoint). Returns the number of rows deleted, of all three
+  /// tables (for a log line).
   std::uint64_t rollback_to(const std::string& job_id, std::uint64_t next_event_id,
                             std::uint64_t next_psd_sample_index);
 
   /// Appends the rows in ONE transaction, all or nothing. Plain INSERT: a row whose primary key
-  /// exists already breaks the protocol and is RuntimeError, leaving nothing of the batch.
+  /// exists already ((job, event_id), (job, sample_index), (job, sample_index, nozzle)) breaks the
+  /// protocol and is RuntimeError, leaving nothing of the batch. `liquid` holds the liquid_balance
+  /// rows of the PSD samples of this batch (one per nozzle and sample, the same sample_index).
   void append(const std::string& job_id, const std::vector<GrowthEventRow>& events,
-              const std::vector<PsdSampleRow>& samples);
+              const std::vector<PsdSampleRow>& samples,
+              const std::vector<LiquidBalanceRow>& liquid = {});
 
   std::uint64_t count_growth_events(const std::string& job_id);
 
@@ -151,6 +169,8 @@ class Catalog {
   std::vector<ParticleRow> particles(const std::string& job_id);
   std::vector<GrowthEventRow> growth_events(const std::string& job_id);
   std::vector<PsdSampleRow> psd_samples(const std::string& job_id);
+  /// Ordered by sample_index, then nozzle.
+  std::vector<LiquidBalanceRow> liquid_balance(const std::string& job_id);
 
  private:
   struct Impl;
