@@ -1,5 +1,5 @@
 add_executable(bench_catalog bench_catalog.cpp)
-target_link_libraries(bench_catalog PRIVATE spoutdem::catalog benchmark::benchmark_main)
+target_link_libraries(bench_catalog PRIVATE spoutdem::catalog SQLite::SQLite3 benchmark::benchmark_main spoutdem_warnings)
 
 add_executable(bench_checkpoint bench_checkpoint.cpp)
 target_link_libraries(bench_checkpoint PRIVATE spoutdem::checkpoint benchmark::benchmark_main spoutdem_warnings)
