@@ -26,8 +26,11 @@ void BM_CoupledStep(benchmark::State& st) {
     return;
   }
   const auto threads = std::to_string(st.range(0));
+  // The run's end is pushed out so that a finished run's last state can be stepped on (a
+  // nozzle without its own stop time keeps spraying).
   const auto m = config::load_manifest(fs::path(run) / "manifest.json",
-                                       {config::Override{"/numerics/threads", threads}});
+                                       {config::Override{"/numerics/threads", threads},
+                                        config::Override{"/run/end_time_s", "1000"}});
   const auto all = checkpoint::list_checkpoints(fs::path(run) / "checkpoints");
   if (all.empty()) {
     st.SkipWithError("no checkpoint in the run folder");
