@@ -234,7 +234,6 @@ GrowthResult resolve(LocalGrid& grid, particles::ParticleStore& p, std::size_t i
   return res;
 }
 
-
 }  // namespace
 
 void check_growth(const particles::ParticleStore& p, std::size_t i, double diameter_m,

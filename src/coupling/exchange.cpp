@@ -107,16 +107,22 @@ ExchangePlan Exchange::prepare(const particles::ParticleStore& p,
     parallel::for_chunks(threads, [&](int c) {
       const auto t = static_cast<std::size_t>(c);
       for (int d = 0; d < 3; ++d) {
-        partial_beta_[t][d] = grid_.make_face_field(d);
-        partial_momentum_[t][d] = grid_.make_face_field(d);
+        auto& b = partial_beta_[t][d];
+        auto& mo = partial_momentum_[t][d];
+        if (b.data().size() != beta[d].data().size()) {
+          b = beta[d];
+          mo = beta[d];
+        }
+        b.fill(0.0);
+        mo.fill(0.0);
       }
       particles_in(parallel::chunk(p.size(), c, threads), partial_beta_[t], partial_momentum_[t]);
     });
-    std::vector<grid::Field> part(nt);
+    std::vector<const grid::Field*> part(nt);
     for (int d = 0; d < 3; ++d) {
-      for (std::size_t t = 0; t < nt; ++t) part[t] = std::move(partial_beta_[t][d]);
+      for (std::size_t t = 0; t < nt; ++t) part[t] = &partial_beta_[t][d];
       add_partials(part, beta[d], threads);
-      for (std::size_t t = 0; t < nt; ++t) part[t] = std::move(partial_momentum_[t][d]);
+      for (std::size_t t = 0; t < nt; ++t) part[t] = &partial_momentum_[t][d];
       add_partials(part, momentum[d], threads);
     }
   }

@@ -184,16 +184,18 @@ void Mapper::solid_fraction(const particles::ParticleStore& p,
     f.fill(0.0);
     spread_range(f, parallel::chunk(p.size(), c, threads_));
   });
-  add_partials(partial_, eps_p, threads_);
+  std::vector<const grid::Field*> part;
+  for (const grid::Field& f : partial_) part.push_back(&f);
+  add_partials(part, eps_p, threads_);
 }
 
-void add_partials(const std::vector<grid::Field>& partial, grid::Field& out, int threads) {
+void add_partials(const std::vector<const grid::Field*>& partial, grid::Field& out, int threads) {
   auto& o = out.data();
   // Cells split across threads; each cell sums the partials in thread order.
   parallel::for_chunks(threads, [&](int c) {
     const parallel::Range r = parallel::chunk(o.size(), c, threads);
     for (std::size_t t = 0; t < static_cast<std::size_t>(threads); ++t) {
-      const auto& q = partial[t].data();
+      const auto& q = partial[t]->data();
       for (std::size_t k = r.begin; k < r.end; ++k) o[k] += q[k];
     }
   });

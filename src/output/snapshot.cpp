@@ -100,8 +100,7 @@ fs::path temporary_for(const fs::path& final_path) {
 
 /// The snapshot file, built in memory (default, oldest object formats: readable by any ParaView).
 template <class Store>
-h5::Image build_snapshot(const fs::path& name, std::uint64_t index, double time_s,
-                         const Store& p) {
+h5::Image build_snapshot(const fs::path& name, std::uint64_t index, double time_s, const Store& p) {
   std::size_t bytes = 0;
   p.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
     if (info.in_snapshot) bytes += v.size() * sizeof(v[0]);
@@ -174,8 +173,8 @@ std::string xdmf_text(const std::vector<Entry>& entries, const std::vector<Snaps
       "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
       "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
       "  <Domain>\n"
-      "    <Grid Name=\"" + std::string(grid_name) +
-      "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+      "    <Grid Name=\"" +
+      std::string(grid_name) + "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   for (const Entry& e : entries) {
     char time[64];
     std::snprintf(time, sizeof time, "%.17g", e.time_s);  // round-trips the double

@@ -5,20 +5,11 @@
 namespace spoutdem::particles {
 
 void ParticleStore::resize(std::size_t n) {
-  for_each_field([n](const FieldInfo&, auto& v) {
-    using T = typename std::decay_t<decltype(v)>::value_type;
-    if constexpr (std::is_same_v<T, Vec3>)
-      v.resize(n, Vec3::Zero());
-    else
-      v.resize(n, T{});
-  });
+  resize_fields(*this, n);
 }
 
 bool ParticleStore::consistent() const {
-  const std::size_t n = size();
-  bool ok = true;
-  for_each_field([&](const FieldInfo&, const auto& v) { ok = ok && v.size() == n; });
-  return ok;
+  return fields_consistent(*this);
 }
 
 double ParticleStore::kinetic_energy() const {

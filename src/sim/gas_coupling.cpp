@@ -58,7 +58,8 @@ GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
 GasVelocity::GasVelocity(const coupling::Mapper& mapper, const grid::FaceFields& u)
     : mapper_(mapper), u_(u) {
   for (int d = 0; d < 3; ++d)
-    for (double x : u[static_cast<std::size_t>(d)].data()) bound_[d] = std::max(bound_[d], std::abs(x));
+    for (double x : u[static_cast<std::size_t>(d)].data())
+      bound_[d] = std::max(bound_[d], std::abs(x));
 }
 
 void GasCoupling::map_void_fraction(const SimState& state, grid::Field& eps_f) {
@@ -114,8 +115,9 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   const auto t_apply = Clock::now();
   impulses_.drag_N_s = exchange_.apply(p, stencils_, plan, solver_.velocities());
   impulses_.pressure_N_s = Vec3::Zero();
-  for (std::size_t i = 0; i < p.size(); ++i)
-    impulses_.pressure_N_s += p.mass[i] * dt * (accel[i] - job_.gravity_m_s2);
+  if (budget_)  // a diagnostic: not summed in production steps
+    for (std::size_t i = 0; i < p.size(); ++i)
+      impulses_.pressure_N_s += p.mass[i] * dt * (accel[i] - job_.gravity_m_s2);
   eps_prev_ = eps_new_;
   save(state);
   timings.mapping_s += seconds_since(t_apply);

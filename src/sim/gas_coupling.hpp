@@ -45,9 +45,13 @@ class GasCoupling {
   void kick(SimState& state, double dt, StepTimings& timings);
 
   const gas::GasStepStats& last_gas() const { return last_; }
-  /// What the exchange gave the particles in the last step (N s): drag, and −V_p ∇p dt.
+  /// What the exchange gave the particles in the last step (N s): drag, and −V_p ∇p dt (the
+  /// latter summed only while the momentum budget is on).
   const CouplingImpulses& last_impulses() const { return impulses_; }
-  void set_momentum_budget(bool on) { solver_.set_momentum_budget(on); }
+  void set_momentum_budget(bool on) {
+    solver_.set_momentum_budget(on);
+    budget_ = on;
+  }
   std::int64_t clipped_cells() const { return clipped_; }
   const gas::GasSolver& solver() const { return solver_; }
   /// The gas velocity of the last step for the spray.
@@ -66,6 +70,7 @@ class GasCoupling {
   std::vector<coupling::ParticleStencils> stencils_;
   gas::GasStepStats last_;
   CouplingImpulses impulses_;
+  bool budget_ = false;
   std::int64_t clipped_ = 0;
 };
 

@@ -274,8 +274,8 @@ void Simulation::spray_step(double t0, double dt) {
   auto& p = state_.particles;
   events_.clear();
   const detail::GasVelocity u = gas_->velocity_field();
-  last_spray_ = spray_->advance({state_.droplets, state_.nozzles, state_.next_droplet_id}, p, u,
-                                t0, dt, &events_);
+  last_spray_ = spray_->advance({state_.droplets, state_.nozzles, state_.next_droplet_id}, p, u, t0,
+                                dt, &events_);
   if (events_.empty()) return;
   // The grown particles, each once, in the order of their first merger; their final diameters.
   grown_.assign(p.size(), 0);
@@ -290,13 +290,7 @@ void Simulation::spray_step(double t0, double dt) {
     c.diameter_m = p.diameter[c.index];
     c.mass_kg = p.mass[c.index];
   }
-  std::vector<collisions::GrowthResult> res;
-  if (engine_) {
-    res = engine_->set_diameters(p, changes);
-  } else {
-    collisions::EventEngine probe(vessel_, engine_params(job_));
-    res = probe.set_diameters(p, changes);
-  }
+  const std::vector<collisions::GrowthResult> res = grow(changes);
   for (std::size_t k = 0; k < res.size(); ++k) {
     if (!res[k].shrunk) continue;
     ++growth_shrinks_;
@@ -308,11 +302,17 @@ void Simulation::spray_step(double t0, double dt) {
   }
 }
 
+std::vector<collisions::GrowthResult> Simulation::grow(
+    std::span<const collisions::DiameterChange> changes) {
+  if (engine_) return engine_->set_diameters(state_.particles, changes);
+  collisions::EventEngine probe(vessel_, engine_params(job_));  // walls only: a resolver
+  return probe.set_diameters(state_.particles, changes);
+}
+
 collisions::GrowthResult Simulation::set_diameter(std::size_t i, double diameter_m,
                                                   double mass_kg) {
-  if (engine_) return engine_->set_diameter(state_.particles, i, diameter_m, mass_kg);
-  collisions::EventEngine probe(vessel_, engine_params(job_));
-  return probe.set_diameter(state_.particles, i, diameter_m, mass_kg);
+  const collisions::DiameterChange c{i, diameter_m, mass_kg};
+  return grow({&c, 1}).front();
 }
 
 }  // namespace spoutdem::sim

@@ -1,34 +1,21 @@
 #include "spoutdem/spray/droplet_store.hpp"
 
-#include <type_traits>
-
 #include "spoutdem/core/error.hpp"
 
 namespace spoutdem::spray {
 
-namespace {
-template <class Store>
-void resize_fields(Store& s, std::size_t n) {
-  s.for_each_field([n](const FieldInfo&, auto& v) {
-    using T = typename std::decay_t<decltype(v)>::value_type;
-    if constexpr (std::is_same_v<T, Vec3>)
-      v.resize(n, Vec3::Zero());
-    else
-      v.resize(n, T{});
-  });
+void DropletStore::resize(std::size_t n) {
+  particles::resize_fields(*this, n);
 }
-template <class Store>
-bool fields_consistent(const Store& s) {
-  bool ok = true;
-  s.for_each_field([&](const FieldInfo&, const auto& v) { ok = ok && v.size() == s.size(); });
-  return ok;
+bool DropletStore::consistent() const {
+  return particles::fields_consistent(*this);
 }
-}  // namespace
-
-void DropletStore::resize(std::size_t n) { resize_fields(*this, n); }
-bool DropletStore::consistent() const { return fields_consistent(*this); }
-void NozzleBook::resize(std::size_t n) { resize_fields(*this, n); }
-bool NozzleBook::consistent() const { return fields_consistent(*this); }
+void NozzleBook::resize(std::size_t n) {
+  particles::resize_fields(*this, n);
+}
+bool NozzleBook::consistent() const {
+  return particles::fields_consistent(*this);
+}
 
 void DropletStore::push_back(std::uint64_t droplet_id, std::int32_t nozzle_index, const Vec3& x,
                              const Vec3& v, double birth_time_s) {

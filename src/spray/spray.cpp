@@ -47,8 +47,7 @@ std::vector<std::uint64_t> airborne_per_nozzle(const DropletStore& d, std::size_
 
 Spray::Spray(const geometry::Vessel& vessel, SprayParams params)
     : vessel_(vessel), params_(std::move(params)) {
-  for (int k = 0; k < 3; ++k)
-    SPOUTDEM_ASSERT(!vessel_.periodic[k], "spray in a periodic vessel");
+  for (int k = 0; k < 3; ++k) SPOUTDEM_ASSERT(!vessel_.periodic[k], "spray in a periodic vessel");
 }
 
 bool Spray::injecting(double t0, double t1) const {
@@ -127,7 +126,8 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
     const double reach = rp_max + rd_max + vp_max * dt + (vd_max + vp_max) * h;
     g = collisions::GridGeometry::make(vessel_, reach * (1.0 + 1e-9), 4 * p.size() + 65536);
     cell_start_.assign(g.count() + 1, 0);
-    std::vector<std::uint32_t> cell_of(p.size());
+    std::vector<std::uint32_t>& cell_of = cell_of_;
+    cell_of.resize(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) {
       const Vec3& x = p.position[i];
       cell_of[i] = g.linear(g.coord(x[0], 0), g.coord(x[1], 1), g.coord(x[2], 2));
@@ -135,9 +135,12 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
     }
     for (std::size_t c = 0; c < g.count(); ++c) cell_start_[c + 1] += cell_start_[c];
     order_.resize(p.size());
-    std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+    // Scatter in index order, advancing each cell's start to its end; then shift back.
     for (std::size_t i = 0; i < p.size(); ++i)
-      order_[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+      order_[cell_start_[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+    // cell_start_[c] now holds the end of cell c: shift back to the starts.
+    for (std::size_t c = g.count(); c > 0; --c) cell_start_[c] = cell_start_[c - 1];
+    cell_start_[0] = 0;
   }
 
   const Vec3 L = vessel_.size;
@@ -226,7 +229,7 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
                 const Vec3 r0 = a - xp0;
                 const Vec3 dr = seg - span * p.velocity[pi];
                 const double l = contact_lambda(r0, dr, 0.5 * p.diameter[pi] + rd);
-                if (l < lc || (l == lc && l < std::numeric_limits<double>::infinity() && pi < hit)) {
+                if (l < lc) {  // the earliest contact; ties keep the first in scan order
                   lc = l;
                   hit = pi;
                 }

@@ -139,11 +139,10 @@ void Run::record_due_outputs() {
           const double m = sp->nozzles[k].droplet_mass_kg;
           const auto& b = s.nozzles;
           auto kg = [m](std::uint64_t n) { return static_cast<double>(n) * m; };
-          pending_liquid_.push_back({s.next_psd_sample_index, s.time_s,
-                                     static_cast<std::int64_t>(k), b.injected[k], b.merged[k],
-                                     airborne[k], b.lost_outlet[k], b.lost_wall[k],
-                                     kg(b.injected[k]), kg(b.merged[k]), kg(airborne[k]),
-                                     kg(b.lost_outlet[k]), kg(b.lost_wall[k])});
+          pending_liquid_.push_back(
+              {s.next_psd_sample_index, s.time_s, static_cast<std::int64_t>(k), b.injected[k],
+               b.merged[k], airborne[k], b.lost_outlet[k], b.lost_wall[k], kg(b.injected[k]),
+               kg(b.merged[k]), kg(airborne[k]), kg(b.lost_outlet[k]), kg(b.lost_wall[k])});
         }
       }
       ++s.next_psd_sample_index;
@@ -221,15 +220,12 @@ void Run::write_status(const std::string& state) {
   }
   if (const spray::SprayParams* sp = sim_->spray_params()) {
     const SprayTotals tot = spray_totals(*sp, s);
-    j["spray"] = {{"droplets_injected", tot.injected},
-                  {"droplets_merged", tot.merged},
-                  {"droplets_airborne", s.droplets.size()},
-                  {"droplets_lost_outlet", tot.lost_outlet},
-                  {"droplets_lost_wall", tot.lost_wall},
-                  {"liquid_injected_kg", tot.injected_kg},
-                  {"liquid_merged_kg", tot.merged_kg},
-                  {"growth_events", s.next_growth_event_id},
-                  {"growth_no_room", sim_->growth_shrinks()}};
+    j["spray"] = {
+        {"droplets_injected", tot.injected},       {"droplets_merged", tot.merged},
+        {"droplets_airborne", s.droplets.size()},  {"droplets_lost_outlet", tot.lost_outlet},
+        {"droplets_lost_wall", tot.lost_wall},     {"liquid_injected_kg", tot.injected_kg},
+        {"liquid_merged_kg", tot.merged_kg},       {"growth_events", s.next_growth_event_id},
+        {"growth_no_room", sim_->growth_shrinks()}};
   }
   try {
     write_file_atomic(dir_ / "status.json", j.dump(2) + "\n");

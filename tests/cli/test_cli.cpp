@@ -107,7 +107,8 @@ TEST(Cli, SprayInAPeriodicVesselIsRefusedNamingTheAxis) {
   // Droplets are removed at walls; a periodic axis has none: refused before anything is written.
   TempDir root("spoutdem-cli-spray-periodic");
   const std::string job = (source_dir() / "tests/data/service/sprayed.json").string();
-  const auto r = cli({"run", job, "--root", root.path().string(), "--set", "/vessel/periodic={\"x\": true}"});
+  const auto r =
+      cli({"run", job, "--root", root.path().string(), "--set", "/vessel/periodic={\"x\": true}"});
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("/vessel/periodic/x"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(root.path() / "runs" / "sprayed"));

@@ -67,8 +67,8 @@ TEST_P(JobSmoke, RunsCleanAtReducedSize) {
   for (std::size_t k = 0; k < st.nozzles.size(); ++k) {
     std::uint64_t airborne = 0;
     for (auto n : st.droplets.nozzle) airborne += static_cast<std::size_t>(n) == k;
-    EXPECT_EQ(st.nozzles.injected[k],
-              st.nozzles.merged[k] + airborne + st.nozzles.lost_outlet[k] + st.nozzles.lost_wall[k]);
+    EXPECT_EQ(st.nozzles.injected[k], st.nozzles.merged[k] + airborne + st.nozzles.lost_outlet[k] +
+                                          st.nozzles.lost_wall[k]);
     EXPECT_GT(st.nozzles.injected[k], 0u) << "nozzle " << k << " never sprayed";
     merged += st.nozzles.merged[k];
   }
@@ -86,16 +86,21 @@ INSTANTIATE_TEST_SUITE_P(
                       Smoke{"bubbling-bed", {"/run/end_time_s=0.01", "/particles/count=1000"}},
                       Smoke{"spout-bed", {"/run/end_time_s=0.002", "/particles/count=2000"}},
                       Smoke{"flat-bed-gas", {"/run/end_time_s=0.002"}},
-                      Smoke{"spout-bed-spray", {"/run/end_time_s=0.002", "/particles/count=2000",
-                                                "/spray/nozzles/0/start_time_s=0"}},
-                      Smoke{"psd-a", {"/run/end_time_s=0.002", "/particles/count=2000",
-                                      "/spray/nozzles/0/start_time_s=0"}},
-                      Smoke{"psd-b", {"/run/end_time_s=0.002", "/particles/count=2000",
-                                      "/spray/nozzles/0/start_time_s=0"}},
-                      Smoke{"psd-c", {"/run/end_time_s=0.002", "/particles/count=2000",
-                                      "/spray/nozzles/0/start_time_s=0"}},
-                      Smoke{"psd-d", {"/run/end_time_s=0.002", "/particles/count=2000",
-                                      "/spray/nozzles/0/start_time_s=0"}}),
+                      Smoke{"spout-bed-spray",
+                            {"/run/end_time_s=0.002", "/particles/count=2000",
+                             "/spray/nozzles/0/start_time_s=0"}},
+                      Smoke{"psd-a",
+                            {"/run/end_time_s=0.002", "/particles/count=2000",
+                             "/spray/nozzles/0/start_time_s=0"}},
+                      Smoke{"psd-b",
+                            {"/run/end_time_s=0.002", "/particles/count=2000",
+                             "/spray/nozzles/0/start_time_s=0"}},
+                      Smoke{"psd-c",
+                            {"/run/end_time_s=0.002", "/particles/count=2000",
+                             "/spray/nozzles/0/start_time_s=0"}},
+                      Smoke{"psd-d",
+                            {"/run/end_time_s=0.002", "/particles/count=2000",
+                             "/spray/nozzles/0/start_time_s=0"}}),
     [](const ::testing::TestParamInfo<Smoke>& p) {
       std::string n = p.param.job;
       for (char& c : n)

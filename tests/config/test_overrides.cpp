@@ -37,8 +37,8 @@ TEST(Overrides, ParseRefusesMalformedText) {
 
 TEST(Overrides, SetChangesTheValueTheResolvedEchoAndTheSha) {
   const ParsedManifest base = parse_manifest(demo_text(), "bouncing-ball.json");
-  const ParsedManifest set =
-      parse_manifest(demo_text(), "bouncing-ball.json", {parse_override("/numerics/flow_dt_s=5e-5")});
+  const ParsedManifest set = parse_manifest(demo_text(), "bouncing-ball.json",
+                                            {parse_override("/numerics/flow_dt_s=5e-5")});
   EXPECT_EQ(set.config.numerics.flow_dt_s, 5e-5);
   EXPECT_EQ(Json::parse(set.resolved_json).at("/numerics/flow_dt_s"_json_pointer), 5e-5);
   EXPECT_NE(set.sha256, base.sha256);
@@ -46,7 +46,8 @@ TEST(Overrides, SetChangesTheValueTheResolvedEchoAndTheSha) {
   EXPECT_EQ(parse_manifest(set.resolved_json, "resolved").sha256, set.sha256);
   // Setting a value to what it already is changes nothing.
   EXPECT_EQ(
-      parse_manifest(demo_text(), "bouncing-ball.json", {parse_override("/run/end_time_s=1.0")}).sha256,
+      parse_manifest(demo_text(), "bouncing-ball.json", {parse_override("/run/end_time_s=1.0")})
+          .sha256,
       base.sha256);
 }
 

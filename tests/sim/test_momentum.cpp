@@ -98,21 +98,22 @@ TEST(MomentumBalance, GasPlusParticlesPlusWallsCloseEveryStepExceptTheInterphase
     ASSERT_LT(b.unexplained().norm(), 1e-13 * b.scale.norm()) << "step " << steps;
     ASSERT_EQ(b.continuity_defect.norm(), 0.0);
     // (c)
-    ASSERT_LT((x.drag_N_s + b.drag).norm(), 1e-12 * (x.drag_N_s.norm() + 1e-30)) << "step " << steps;
+    ASSERT_LT((x.drag_N_s + b.drag).norm(), 1e-12 * (x.drag_N_s.norm() + 1e-30))
+        << "step " << steps;
     // (d)
     const Vec3 total_change = (p1 - p0) + b.change;
     const Vec3 external = g_p + b.gravity + b.pressure_boundary() + b.stress_boundary() +
                           b.convection_boundary() + st.wall_impulse_N_s;
     const Vec3 pressure_pair = b.pressure_solids + x.pressure_N_s;
-    ASSERT_LT((total_change - external - pressure_pair).norm(),
-              1e-12 * (scale_p + b.scale.norm()))
+    ASSERT_LT((total_change - external - pressure_pair).norm(), 1e-12 * (scale_p + b.scale.norm()))
         << "step " << steps;
     worst_mismatch = std::max(worst_mismatch, pressure_pair.norm() / g_p.norm());
     if (steps > 200) late_mismatch += pressure_pair.norm() / g_p.norm();
   }
   EXPECT_GT(steps, 100);
   RecordProperty("interphase_pressure_mismatch_relative", std::to_string(worst_mismatch));
-  std::printf("interphase pressure mismatch |pressure_solids + particles' pressure impulse| / "
-              "|bed weight impulse|: worst %.3g over %d steps, mean %.3g over steps 201-%d\n",
-              worst_mismatch, steps, late_mismatch / (steps - 200), steps);
+  std::printf(
+      "interphase pressure mismatch |pressure_solids + particles' pressure impulse| / "
+      "|bed weight impulse|: worst %.3g over %d steps, mean %.3g over steps 201-%d\n",
+      worst_mismatch, steps, late_mismatch / (steps - 200), steps);
 }

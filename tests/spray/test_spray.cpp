@@ -195,7 +195,8 @@ TEST(SprayCapture, AMovingParticleSweepsUpADropletAtRestOnItsPath) {
 TEST(Merger, MassAndMomentumConservedToRoundOffAndDiameterFollowsTheRule) {
   const growth::Droplet drop{1000.0 * kPi / 6.0 * std::pow(235e-6, 3), 235e-6, 1000.0,
                              Vec3(0.3, -1.2, 38.0)};
-  for (auto rule : {config::DiameterRule::constant_density, config::DiameterRule::additive_volume}) {
+  for (auto rule :
+       {config::DiameterRule::constant_density, config::DiameterRule::additive_volume}) {
     auto p = spheres({Vec3(0.01, 0.01, 0.01)}, {2.5e-3});
     p.velocity[0] = Vec3(0.5, 0.1, -2.0);
     p.angular_velocity[0] = Vec3(10.0, 0.0, -5.0);
@@ -296,7 +297,8 @@ TEST(SprayNozzle, ARestartFromAnyStepBoundaryGivesTheSameDropletsAndEventsBitFor
   };
   auto steps = [&](Run& r, int from, int to) {
     spray::Spray sp(v, params);  // a fresh engine: it keeps no state between steps
-    for (int k = from; k < to; ++k) sp.advance({r.d, r.book, r.next_id}, r.p, gas, k * 1e-4, 1e-4, &r.events);
+    for (int k = from; k < to; ++k)
+      sp.advance({r.d, r.book, r.next_id}, r.p, gas, k * 1e-4, 1e-4, &r.events);
   };
   Run a{p0, {}, {}, 0, {}};
   a.book.resize(2);
@@ -324,7 +326,8 @@ TEST(SprayNozzle, ARestartFromAnyStepBoundaryGivesTheSameDropletsAndEventsBitFor
 TEST(SprayNozzle, DropletsLeaveThroughTheOutletOrOnAWallByCause) {
   // No particles: droplets blown up leave at the top (outlet); blown sideways, on the wall.
   particles::ParticleStore none;
-  for (const auto& [u, outlet] : {std::pair{Vec3(0, 0, 5.0), true}, std::pair{Vec3(5.0, 0, 0), false}}) {
+  for (const auto& [u, outlet] :
+       {std::pair{Vec3(0, 0, 5.0), true}, std::pair{Vec3(5.0, 0, 0), false}}) {
     spray::SprayParams params;
     spray::Nozzle n = water_nozzle(1e-3);
     n.position_m = Vec3(0.015, 0.015, 0.015);

@@ -294,12 +294,12 @@ TEST(Service, SprayedBedKilledWhileSprayingResumesWithTheSameGrowthEvents) {
   ASSERT_EQ(cli({"run", service_manifest("sprayed.json").string(), "--root", root.path().string()})
                 .exit_code,
             0);
-  const auto st = checkpoint::read_checkpoint(newest_checkpoint(root.path() / "runs" / "sprayed"), "");
+  const auto st =
+      checkpoint::read_checkpoint(newest_checkpoint(root.path() / "runs" / "sprayed"), "");
   ASSERT_EQ(st.nozzles.size(), 1u);
   EXPECT_GT(st.nozzles.merged[0], 1000u);
-  EXPECT_EQ(st.nozzles.injected[0],
-            st.nozzles.merged[0] + st.droplets.size() + st.nozzles.lost_outlet[0] +
-                st.nozzles.lost_wall[0]);
+  EXPECT_EQ(st.nozzles.injected[0], st.nozzles.merged[0] + st.droplets.size() +
+                                        st.nozzles.lost_outlet[0] + st.nozzles.lost_wall[0]);
   const auto events = rows(root.path(), "growth_events", "sprayed", "event_id");
   EXPECT_EQ(events.rows.size(), st.nozzles.merged[0]);
   EXPECT_EQ(st.next_growth_event_id, st.nozzles.merged[0]);

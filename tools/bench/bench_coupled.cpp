@@ -55,9 +55,9 @@ void BM_CoupledStep(benchmark::State& st) {
   st.counters["min_per_simulated_s"] = wall / sim_s / 60.0;
   st.counters["steps/s"] = static_cast<double>(steps) / wall;
   st.counters["particle_steps/s"] = n * static_cast<double>(steps) / wall;
-  st.counters["collisions/s"] =
-      static_cast<double>(sim.state().pair_collisions - pairs0 + sim.state().wall_collisions - walls0) /
-      wall;
+  st.counters["collisions/s"] = static_cast<double>(sim.state().pair_collisions - pairs0 +
+                                                    sim.state().wall_collisions - walls0) /
+                                wall;
   st.counters["gas_%"] = 100.0 * t.gas_s / wall;
   st.counters["mapping_%"] = 100.0 * t.mapping_s / wall;
   st.counters["collisions_%"] = 100.0 * t.collisions_s / wall;
@@ -66,4 +66,9 @@ void BM_CoupledStep(benchmark::State& st) {
 
 }  // namespace
 
-BENCHMARK(BM_CoupledStep)->Arg(1)->Arg(2)->Iterations(400)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CoupledStep)
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(400)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();

@@ -93,8 +93,12 @@ void run(benchmark::State& st, double z0, double z1) {
       static_cast<double>(captured) / static_cast<double>(st.iterations());
 }
 
-void BM_DropletMotion(benchmark::State& st) { run(st, 0.5, 0.95); }
-void BM_Capture(benchmark::State& st) { run(st, 0.0, 0.43); }
+void BM_DropletMotion(benchmark::State& st) {
+  run(st, 0.5, 0.95);
+}
+void BM_Capture(benchmark::State& st) {
+  run(st, 0.0, 0.43);
+}
 
 }  // namespace
 

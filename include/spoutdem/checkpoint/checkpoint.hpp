@@ -4,8 +4,8 @@
 // /sim/<scalar> for every SimState scalar; /particles/<h5 name> for every ParticleStore field,
 // /droplets/<h5 name> for every spray::DropletStore field and /spray/<h5 name> for every
 // spray::NozzleBook field (empty datasets in a scene without spray); /gas/<h5 name> for every grid
-// array (Vec3 as N×3 double, chunked with Fletcher32). Every dataset has a "sha256" attribute over its
-// raw (native, little-endian) bytes. Reading restores the state bit for bit.
+// array (Vec3 as N×3 double, chunked with Fletcher32). Every dataset has a "sha256" attribute over
+// its raw (native, little-endian) bytes. Reading restores the state bit for bit.
 #pragma once
 
 #include <cstdint>

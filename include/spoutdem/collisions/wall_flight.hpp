@@ -15,7 +15,7 @@ namespace spoutdem::collisions {
 struct FlightCounters {
   std::uint64_t wall_events = 0;
   Vec3 wall_impulse_N_s = Vec3::Zero();  ///< Σ m Δv over the wall events (N s)
-  std::uint64_t cap_hits = 0;  ///< particles whose events in this step reached the cap
+  std::uint64_t cap_hits = 0;            ///< particles whose events in this step reached the cap
 };
 
 struct WallFlightParams {

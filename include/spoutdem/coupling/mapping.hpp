@@ -106,8 +106,8 @@ class Mapper {
   mutable std::vector<grid::Field> partial_;  ///< per-thread spread buffers
 };
 
-/// out += Σ_t partial[t] for t = 0 … threads − 1, in that order at every point.
-void add_partials(const std::vector<grid::Field>& partial, grid::Field& out, int threads);
+/// out += Σ_t *partial[t] for t = 0 … threads − 1, in that order at every point.
+void add_partials(const std::vector<const grid::Field*>& partial, grid::Field& out, int threads);
 
 /// Gas volume fraction ε_f = 1 − ε_p clipped below at min_eps_f; returns how many cells were
 /// clipped (a diagnostic: the particles are packed denser than the floor allows there).

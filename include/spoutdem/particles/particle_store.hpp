@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "spoutdem/core/vec3.hpp"
@@ -65,6 +66,26 @@ class ParticleStore {
   /// True if every field has the same length (programmer-error check).
   bool consistent() const;
 };
+
+/// Resizes every field of an X-macro store (new elements value-initialised: zero).
+template <class Store>
+void resize_fields(Store& s, std::size_t n) {
+  s.for_each_field([n](const FieldInfo&, auto& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    if constexpr (std::is_same_v<T, Vec3>)
+      v.resize(n, Vec3::Zero());
+    else
+      v.resize(n, T{});
+  });
+}
+
+/// True if every field of an X-macro store has the store's size.
+template <class Store>
+bool fields_consistent(const Store& s) {
+  bool ok = true;
+  s.for_each_field([&](const FieldInfo&, const auto& v) { ok = ok && v.size() == s.size(); });
+  return ok;
+}
 
 /// Mass of a sphere of diameter d (m) and density rho (kg/m^3).
 double sphere_mass(double diameter_m, double density_kg_m3);

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 
 #include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/config/job_config.hpp"
@@ -35,7 +36,7 @@ struct StepTimings {
 
 /// The gas's momentum exchange with the particles in one step, as the particles received it (N s):
 /// the drag (exactly what the gas lost, coupling::Exchange) and the pressure-gradient force
-/// Σ −V_p ∇p dt.
+/// Σ −V_p ∇p dt (summed only while set_gas_momentum_budget is on; zero otherwise).
 struct CouplingImpulses {
   Vec3 drag_N_s = Vec3::Zero();
   Vec3 pressure_N_s = Vec3::Zero();
@@ -112,6 +113,7 @@ class Simulation {
   std::vector<std::uint8_t> grown_;  ///< scratch: particles grown in this step
   std::uint64_t growth_shrinks_ = 0;
   void spray_step(double t0, double dt);
+  std::vector<collisions::GrowthResult> grow(std::span<const collisions::DiameterChange> changes);
   StepTimings timings_;
   collisions::StepStats last_stats_;
   std::uint64_t cap_reports_logged_ = 0;

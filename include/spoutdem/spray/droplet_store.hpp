@@ -17,10 +17,10 @@ namespace spoutdem::spray {
 using particles::FieldInfo;
 
 // X(member, element type, HDF5 dataset name, in snapshots)
-#define SPOUTDEM_DROPLET_FIELDS(X)                  \
-  X(id, std::uint64_t, "id", true)                  \
-  X(nozzle, std::int32_t, "nozzle", true)           \
-  X(position, ::spoutdem::Vec3, "position_m", true) \
+#define SPOUTDEM_DROPLET_FIELDS(X)                    \
+  X(id, std::uint64_t, "id", true)                    \
+  X(nozzle, std::int32_t, "nozzle", true)             \
+  X(position, ::spoutdem::Vec3, "position_m", true)   \
   X(velocity, ::spoutdem::Vec3, "velocity_m_s", true) \
   X(birth_time, double, "birth_time_s", true)
 
@@ -32,8 +32,12 @@ class DropletStore {
   SPOUTDEM_DROPLET_FIELDS(SPOUTDEM_DECLARE_FIELD)
 #undef SPOUTDEM_DECLARE_FIELD
 
-  std::size_t size() const { return id.size(); }
-  bool empty() const { return id.empty(); }
+  std::size_t size() const {
+    return id.size();
+  }
+  bool empty() const {
+    return id.empty();
+  }
   void resize(std::size_t n);
   bool consistent() const;
   void push_back(std::uint64_t droplet_id, std::int32_t nozzle_index, const Vec3& x, const Vec3& v,
@@ -56,11 +60,11 @@ class DropletStore {
 };
 
 // X(member, element type, HDF5 dataset name, in snapshots): one row per nozzle.
-#define SPOUTDEM_NOZZLE_FIELDS(X)                                \
-  X(injected, std::uint64_t, "droplets_injected", false)         \
-  X(merged, std::uint64_t, "droplets_merged", false)             \
-  X(lost_outlet, std::uint64_t, "droplets_lost_outlet", false)   \
-  X(lost_wall, std::uint64_t, "droplets_lost_wall", false)       \
+#define SPOUTDEM_NOZZLE_FIELDS(X)                              \
+  X(injected, std::uint64_t, "droplets_injected", false)       \
+  X(merged, std::uint64_t, "droplets_merged", false)           \
+  X(lost_outlet, std::uint64_t, "droplets_lost_outlet", false) \
+  X(lost_wall, std::uint64_t, "droplets_lost_wall", false)     \
   X(carry, double, "injection_carry", false)
 
 /// Per nozzle, since the start of the run: droplets injected, merged with a particle, lost
@@ -74,8 +78,12 @@ class NozzleBook {
   SPOUTDEM_NOZZLE_FIELDS(SPOUTDEM_DECLARE_FIELD)
 #undef SPOUTDEM_DECLARE_FIELD
 
-  std::size_t size() const { return injected.size(); }
-  bool empty() const { return injected.empty(); }
+  std::size_t size() const {
+    return injected.size();
+  }
+  bool empty() const {
+    return injected.empty();
+  }
   void resize(std::size_t n);
   bool consistent() const;
 

@@ -125,11 +125,10 @@ class Spray {
   bool injecting(double t0, double t1) const;
 
  private:
-  struct Bins;
   geometry::Vessel vessel_;
   SprayParams params_;
   // Scratch reused between steps.
-  std::vector<std::uint32_t> cell_start_, order_;
+  std::vector<std::uint32_t> cell_start_, order_, cell_of_;
   std::vector<std::uint8_t> keep_;
 };
 
