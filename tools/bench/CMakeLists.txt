@@ -15,3 +15,6 @@ target_link_libraries(bench_spray PRIVATE spoutdem::spray benchmark::benchmark_m
 
 add_executable(bench_coupled bench_coupled.cpp)
 target_link_libraries(bench_coupled PRIVATE spoutdem::sim spoutdem::checkpoint spoutdem::config benchmark::benchmark_main spoutdem_warnings)
+
+add_executable(bench_peer bench_peer.cpp)
+target_link_libraries(bench_peer PRIVATE spoutdem::collisions benchmark::benchmark_main spoutdem_warnings)
