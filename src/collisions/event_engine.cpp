@@ -2,47 +2,24 @@
 
 #include <algorithm>
 
-#include "engine_nlist.hpp"
-#include "engine_state.hpp"
+#include "spoutdem/collisions/growth.hpp"
+#include "search_cells.hpp"
+#include "search_nlist.hpp"
 
 namespace spoutdem::collisions {
 
 struct EventEngine::Impl {
   Impl(const geometry::Vessel& v, const EngineParams& p)
-      : vessel(v), params(p), state(v, p), nlist(v, p) {}
+      : vessel(v), params(p), cells(v, p), nlist(v, p) {
+    queues.kind = p.queue;
+  }
   geometry::Vessel vessel;
   EngineParams params;
-  detail::EngineState state;
-  detail::NlistState nlist;
-  bool used_nlist = false;  // which of the two ran the last advance()
-  std::vector<EventRecord>* log = nullptr;
-  TournamentTree tree;
-  IndexedHeap heap;
-  LazyHeap lazy;
+  detail::CellCrossings cells;
+  detail::NeighbourLists nlist;  // keeps its structures across steps (search_nlist.hpp)
+  bool used_nlist = false;       // which of the two ran the last advance()
+  detail::Queues queues;
 };
-
-namespace {
-
-// The scheduling loop: pop the earliest sphere, execute its event, re-key the spheres it
-// changed. Every execute() either consumes a collision (at most N × cap of them), a crossing
-// (finitely many between two collisions) or a stale event (at most one per re-prediction), so
-// the loop ends.
-template <class State, class Queue>
-void run_events(State& s, Queue& q) {
-  const std::uint32_t n = s.size();
-  q.reset(n);
-  for (std::uint32_t i = 0; i < n; ++i) q.set(i, s.key(i));
-  const double end = s.end();
-  for (;;) {
-    const double t = q.top_time();
-    if (!(t < end)) break;
-    const detail::Rekeyed r = s.execute(q.top(), t);
-    q.set(r.a, s.key(r.a));
-    if (r.b != kNoParticle) q.set(r.b, s.key(r.b));
-  }
-}
-
-}  // namespace
 
 EventEngine::EventEngine(const geometry::Vessel& vessel, const EngineParams& params)
     : impl_(std::make_unique<Impl>(vessel, params)) {}
@@ -75,63 +52,38 @@ bool use_neighbour_lists(const EngineParams& params, const particles::ParticleSt
   return speed * dt < params.skin_fraction * dmax;
 }
 
-struct Queues {
-  QueueKind kind;
-  TournamentTree& tree;
-  IndexedHeap& heap;
-  LazyHeap& lazy;
-};
-
-template <class State>
-StepStats advance_with(State& s, Queues q, particles::ParticleStore& p, double t0, double dt) {
-  s.load(p, t0, dt, true);
-  switch (q.kind) {
-    case QueueKind::tournament_tree:
-      run_events(s, q.tree);
-      break;
-    case QueueKind::indexed_heap:
-      run_events(s, q.heap);
-      break;
-    case QueueKind::lazy_heap:
-      run_events(s, q.lazy);
-      break;
-  }
-  return s.finish(p);
-}
-
 }  // namespace
 
 StepStats EventEngine::advance(particles::ParticleStore& p, double t0, double dt) {
   Impl& m = *impl_;
-  const Queues q{m.params.queue, m.tree, m.heap, m.lazy};
   m.used_nlist = use_neighbour_lists(m.params, p, dt);
-  if (m.used_nlist) return advance_with(m.nlist, q, p, t0, dt);
-  return advance_with(m.state, q, p, t0, dt);
+  if (m.used_nlist) return m.nlist.advance(p, t0, dt, m.queues);
+  return m.cells.advance(p, t0, dt, m.queues);
 }
 
 std::uint64_t EventEngine::count_overlaps(const particles::ParticleStore& p) const {
-  detail::EngineState probe(impl_->vessel, impl_->params);
+  detail::CellCrossings probe(impl_->vessel, impl_->params);
   probe.load(p, 0.0, 0.0, false);
   return probe.count_overlaps();
 }
 
 GrowthResult EventEngine::set_diameter(particles::ParticleStore& p, std::size_t i,
                                        double diameter_m, double mass_kg) {
-  return detail::grow_sphere(p, i, diameter_m, mass_kg, impl_->vessel);
+  return grow_sphere(p, i, diameter_m, mass_kg, impl_->vessel);
 }
 
 std::vector<GrowthResult> EventEngine::set_diameters(particles::ParticleStore& p,
                                                      std::span<const DiameterChange> changes) {
-  return detail::grow_spheres(p, changes, impl_->vessel);
+  return grow_spheres(p, changes, impl_->vessel);
 }
 
 void EventEngine::record_events(std::vector<EventRecord>* log) {
-  impl_->state.set_log(log);
+  impl_->cells.set_log(log);
   impl_->nlist.set_log(log);
 }
 
 const GridGeometry& EventEngine::grid() const {
-  return impl_->used_nlist ? impl_->nlist.grid() : impl_->state.grid();
+  return impl_->used_nlist ? impl_->nlist.grid() : impl_->cells.grid();
 }
 
 }  // namespace spoutdem::collisions

@@ -1,6 +1,7 @@
 #include "flight_set.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -40,32 +41,31 @@ FlightSet::FlightSet(const geometry::Vessel& vessel, const EngineParams& params)
                      std::to_string(params.max_events_per_particle_per_step), "must be >= 1");
 }
 
-std::vector<std::uint32_t> FlightSet::load_spheres(const particles::ParticleStore& p, double t0,
-                                                   double dt) {
-  SPOUTDEM_ASSERT(p.consistent(), "particle store fields differ in length");
-  SPOUTDEM_ASSERT(dt >= 0.0, "negative step");
+std::vector<std::uint32_t> FlightSet::order_by_cell(const particles::ParticleStore& p) {
   const std::size_t n = p.size();
   if (n >= kWallBase) throw RuntimeError("event engine: too many particles for 32-bit indices");
+  CellBins bins;
+  bins.build(g_, n, [&](std::size_t s) {
+    std::array<double, 3> x;
+    for (int k = 0; k < 3; ++k) {
+      x[k] = p.position[s][k];
+      if (g_.periodic[k]) x[k] = wrap_coordinate(x[k], g_.length[k]);
+    }
+    return x;
+  });
+  orig_ = bins.order();
+  pos_ = bins.rank();
+  return bins.cell_of();
+}
+
+void FlightSet::load_flights(const particles::ParticleStore& p, double t0, double dt) {
+  SPOUTDEM_ASSERT(p.consistent(), "particle store fields differ in length");
+  SPOUTDEM_ASSERT(dt >= 0.0, "negative step");
+  SPOUTDEM_ASSERT(orig_.size() == p.size(), "internal order of another store");
+  const std::size_t n = p.size();
   t0_ = t0;
   tend_ = dt;
   stats_ = StepStats{};
-
-  // Internal order: by cell, store order within a cell (counting sort, stable).
-  std::vector<std::uint32_t> cell_of(n);
-  std::vector<std::uint32_t> start(g_.count() + 1, 0);
-  std::vector<Vec3> pos(n);
-  for (std::size_t s = 0; s < n; ++s) {
-    Vec3 x = p.position[s];
-    for (int k = 0; k < 3; ++k)
-      if (g_.periodic[k]) x[k] = wrap_coordinate(x[k], g_.length[k]);
-    pos[s] = x;
-    cell_of[s] = g_.linear(g_.coord(x[0], 0), g_.coord(x[1], 1), g_.coord(x[2], 2));
-    ++start[cell_of[s] + 1];
-  }
-  for (std::size_t c = 0; c < g_.count(); ++c) start[c + 1] += start[c];
-  orig_.resize(n);
-  for (std::size_t s = 0; s < n; ++s) orig_[start[cell_of[s]]++] = static_cast<std::uint32_t>(s);
-
   flight_.resize(n);
   best_.assign(n, Best{kNever, kNoParticle, 0});
   ver_.assign(n, 0);
@@ -81,7 +81,9 @@ std::vector<std::uint32_t> FlightSet::load_spheres(const particles::ParticleStor
     const std::uint32_t s = orig_[i];
     Flight& f = flight_[i];
     for (int k = 0; k < 3; ++k) {
-      f.x[k] = pos[s][k];
+      double x = p.position[s][k];
+      if (g_.periodic[k]) x = wrap_coordinate(x, g_.length[k]);
+      f.x[k] = x;
       f.v[k] = p.velocity[s][k];
     }
     f.t = 0.0;
@@ -90,10 +92,10 @@ std::vector<std::uint32_t> FlightSet::load_spheres(const particles::ParticleStor
     mass_[i] = p.mass[s];
     tlast_[i] = p.last_collision_time[s] - t0;
   }
-  return cell_of;
 }
 
 void FlightSet::do_pair(std::uint32_t i, std::uint32_t j, double t) {
+  if (orig_[j] < orig_[i]) std::swap(i, j);  // the same bits whichever sphere's event it was
   advance_to(i, t);
   advance_to(j, t);
   Flight& a = flight_[i];

@@ -1,9 +1,15 @@
-// Private to the collisions module: what both neighbour searches of the engine share (the cell
-// list with crossings, engine_state.hpp; the neighbour lists, engine_nlist.hpp). The per-sphere
-// struct-of-arrays state of one flow step in internal order (cells in linear order, store order
-// within a cell), lazy straight-line flights, and the execution of a pair or wall collision: the
-// rule, the TC model, the event cap, statistics and the event log. Internal times are relative to
-// the start of the step (τ = t − t0 ∈ [0, dt]).
+// Private to the collisions module: the bottom layer of the event core (event_core.hpp), shared by
+// both neighbour-search policies (search_cells.hpp, search_nlist.hpp). The per-sphere
+// struct-of-arrays state of one flow step in internal order (a spatial order chosen by the
+// policy: cells in linear order, store order within a cell), lazy straight-line flights, and the
+// execution of a pair or wall collision: the rule, the TC model, the event cap, statistics and
+// the event log. Internal times are relative to the start of the step (τ = t − t0 ∈ [0, dt]).
+//
+// Nothing observable depends on the internal order: every tie (equal event times in the queue,
+// equal contact times of two partners) is broken by store index (rank()), and a pair collision
+// is always computed from the sphere of lower store index. A policy may therefore keep its order
+// (and its neighbour structures) across flow steps: the result is the same bits as a fresh
+// engine's, which is what makes a resumed run equal to an uninterrupted one.
 #pragma once
 
 #include <cstdint>
@@ -37,6 +43,9 @@ double wrap_coordinate(double x, double length);
 class FlightSet {
  public:
   std::uint32_t size() const { return static_cast<std::uint32_t>(flight_.size()); }
+  /// Store index of internal sphere i, and back.
+  std::uint32_t store_index(std::uint32_t i) const { return orig_[i]; }
+  std::uint32_t internal_index(std::uint32_t s) const { return pos_[s]; }
   double end() const { return tend_; }
   void set_log(std::vector<EventRecord>* log) { log_ = log; }
   const GridGeometry& grid() const { return g_; }
@@ -46,9 +55,17 @@ class FlightSet {
 
   FlightSet(const geometry::Vessel& vessel, const EngineParams& params);
 
-  /// With g_ set for the step: orders the spheres of p by cell, fills every per-sphere array
-  /// (positions wrapped on periodic axes) and returns the linear cell of each store index.
-  std::vector<std::uint32_t> load_spheres(const particles::ParticleStore& p, double t0, double dt);
+  /// With g_ set: the internal order by cell (linear), store order within a cell (orig_, pos_);
+  /// returns the linear cell of each store index (positions wrapped on periodic axes).
+  std::vector<std::uint32_t> order_by_cell(const particles::ParticleStore& p);
+  /// In the current internal order: fills every per-sphere array of the step [t0, t0 + dt]
+  /// from p (positions wrapped on periodic axes).
+  void load_flights(const particles::ParticleStore& p, double t0, double dt);
+  /// Tie-break rank of a predicted partner: a sphere's store index (below every wall), a wall's
+  /// code kWallBase + 2 axis + side.
+  std::uint32_t rank(std::uint32_t partner) const {
+    return partner < kWallBase ? orig_[partner] : partner;
+  }
   /// Synchronises every sphere at the end of the step (a frozen one gets its velocity back).
   void synchronise();
   /// Writes the synchronised state back into p.
@@ -60,6 +77,7 @@ class FlightSet {
     for (int k = 0; k < 3; ++k) f.x[k] += f.v[k] * dt;
     f.t = t;
   }
+  /// Executes the collision of i and j at t, computed from the sphere of lower store index.
   void do_pair(std::uint32_t i, std::uint32_t j, double t);
   /// Moves sphere i to t and exactly into contact with wall `code` (2 axis + side).
   void place_on_wall(std::uint32_t i, std::uint32_t code, double t);
@@ -88,7 +106,8 @@ class FlightSet {
   std::vector<Vec3> saved_v_;  // velocity of a frozen sphere
   std::vector<double> mass_;
   std::vector<double> tlast_;          // previous collision (τ), for the TC model
-  std::vector<std::uint32_t> orig_;    // store index
+  std::vector<std::uint32_t> orig_;    // store index of each internal index
+  std::vector<std::uint32_t> pos_;     // internal index of each store index
   std::vector<std::uint8_t> touched_;  // collided in this step (last_collision_time changes)
 
   StepStats stats_;

@@ -14,11 +14,11 @@
 #include <deque>
 #include <string>
 
-#include "engine_state.hpp"
+#include "spoutdem/collisions/growth.hpp"
 #include "spoutdem/collisions/prediction.hpp"
 #include "spoutdem/core/error.hpp"
 
-namespace spoutdem::collisions::detail {
+namespace spoutdem::collisions {
 namespace {
 
 constexpr double kClear = 1e-11;
@@ -51,25 +51,20 @@ class LocalGrid {
     const Vec3& xa = p_.position[a];
     const double ra = 0.5 * p_.diameter[a];
     const int cx = g_.coord(xa[0], 0), cy = g_.coord(xa[1], 1), cz = g_.coord(xa[2], 2);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int wx = g_.wrap(cx + dx, 0), wy = g_.wrap(cy + dy, 1), wz = g_.wrap(cz + dz, 2);
-          if (wx < 0 || wy < 0 || wz < 0) continue;
-          const std::uint32_t c = g_.linear(wx, wy, wz);
-          for (std::uint32_t b = cells_.head(c); b != kNoParticle; b = cells_.next(b)) {
-            if (b == a) continue;
-            Vec3 r = xa - p_.position[b];
-            for (int k = 0; k < 3; ++k)
-              if (v_.periodic[k]) r[k] = min_image(r[k], v_.size[k]);
-            const double sigma = ra + 0.5 * p_.diameter[b];
-            const double d2 = r.squaredNorm();
-            if (d2 >= sigma * sigma) continue;
-            const double dist = std::sqrt(d2);
-            const Vec3 n = dist > 0.0 ? Vec3(r / dist) : Vec3(Vec3::UnitZ());
-            out.push_back({b, n, sigma * (1.0 + kClear) - dist});
-          }
-        }
+    for_each_neighbour_cell(g_, cx, cy, cz, [&](std::uint32_t c) {
+      for (std::uint32_t b = cells_.head(c); b != kNoParticle; b = cells_.next(b)) {
+        if (b == a) continue;
+        Vec3 r = xa - p_.position[b];
+        for (int k = 0; k < 3; ++k)
+          if (v_.periodic[k]) r[k] = min_image(r[k], v_.size[k]);
+        const double sigma = ra + 0.5 * p_.diameter[b];
+        const double d2 = r.squaredNorm();
+        if (d2 >= sigma * sigma) continue;
+        const double dist = std::sqrt(d2);
+        const Vec3 n = dist > 0.0 ? Vec3(r / dist) : Vec3(Vec3::UnitZ());
+        out.push_back({b, n, sigma * (1.0 + kClear) - dist});
+      }
+    });
     std::sort(out.begin(), out.end(), [](const Contact& x, const Contact& y) { return x.b < y.b; });
     return out;
   }
@@ -270,4 +265,4 @@ std::vector<GrowthResult> grow_spheres(particles::ParticleStore& p,
   return out;
 }
 
-}  // namespace spoutdem::collisions::detail
+}  // namespace spoutdem::collisions

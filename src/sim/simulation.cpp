@@ -9,6 +9,7 @@
 #include <spdlog/fmt/fmt.h>
 
 #include "gas_coupling.hpp"
+#include "spoutdem/collisions/growth.hpp"
 #include "spoutdem/collisions/wall_flight.hpp"
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/core/logging.hpp"
@@ -304,9 +305,7 @@ void Simulation::spray_step(double t0, double dt) {
 
 std::vector<collisions::GrowthResult> Simulation::grow(
     std::span<const collisions::DiameterChange> changes) {
-  if (engine_) return engine_->set_diameters(state_.particles, changes);
-  collisions::EventEngine probe(vessel_, engine_params(job_));  // walls only: a resolver
-  return probe.set_diameters(state_.particles, changes);
+  return collisions::grow_spheres(state_.particles, changes, vessel_);
 }
 
 collisions::GrowthResult Simulation::set_diameter(std::size_t i, double diameter_m,

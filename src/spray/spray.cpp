@@ -125,22 +125,7 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
   if (have_particles) {
     const double reach = rp_max + rd_max + vp_max * dt + (vd_max + vp_max) * h;
     g = collisions::GridGeometry::make(vessel_, reach * (1.0 + 1e-9), 4 * p.size() + 65536);
-    cell_start_.assign(g.count() + 1, 0);
-    std::vector<std::uint32_t>& cell_of = cell_of_;
-    cell_of.resize(p.size());
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const Vec3& x = p.position[i];
-      cell_of[i] = g.linear(g.coord(x[0], 0), g.coord(x[1], 1), g.coord(x[2], 2));
-      ++cell_start_[cell_of[i] + 1];
-    }
-    for (std::size_t c = 0; c < g.count(); ++c) cell_start_[c + 1] += cell_start_[c];
-    order_.resize(p.size());
-    // Scatter in index order, advancing each cell's start to its end; then shift back.
-    for (std::size_t i = 0; i < p.size(); ++i)
-      order_[cell_start_[cell_of[i]]++] = static_cast<std::uint32_t>(i);
-    // cell_start_[c] now holds the end of cell c: shift back to the starts.
-    for (std::size_t c = g.count(); c > 0; --c) cell_start_[c] = cell_start_[c - 1];
-    cell_start_[0] = 0;
+    bins_.build(g, p.size(), [&](std::size_t i) -> const Vec3& { return p.position[i]; });
   }
 
   const Vec3 L = vessel_.size;
@@ -213,30 +198,18 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
       std::size_t hit = 0;
       if (have_particles) {
         const int cx = g.coord(a[0], 0), cy = g.coord(a[1], 1), cz = g.coord(a[2], 2);
-        for (int dz = -1; dz <= 1; ++dz) {
-          const int z = g.wrap(cz + dz, 2);
-          if (z < 0) continue;
-          for (int dy = -1; dy <= 1; ++dy) {
-            const int y = g.wrap(cy + dy, 1);
-            if (y < 0) continue;
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int x = g.wrap(cx + dx, 0);
-              if (x < 0) continue;
-              const std::uint32_t c = g.linear(x, y, z);
-              for (std::uint32_t q = cell_start_[c]; q < cell_start_[c + 1]; ++q) {
-                const std::uint32_t pi = order_[q];
-                const Vec3 xp0 = p.position[pi] + (ts - t1) * p.velocity[pi];
-                const Vec3 r0 = a - xp0;
-                const Vec3 dr = seg - span * p.velocity[pi];
-                const double l = contact_lambda(r0, dr, 0.5 * p.diameter[pi] + rd);
-                if (l < lc) {  // the earliest contact; ties keep the first in scan order
-                  lc = l;
-                  hit = pi;
-                }
-              }
+        collisions::for_each_neighbour_cell(g, cx, cy, cz, [&](std::uint32_t c) {
+          for (const std::uint32_t pi : bins_.cell(c)) {
+            const Vec3 xp0 = p.position[pi] + (ts - t1) * p.velocity[pi];
+            const Vec3 r0 = a - xp0;
+            const Vec3 dr = seg - span * p.velocity[pi];
+            const double l = contact_lambda(r0, dr, 0.5 * p.diameter[pi] + rd);
+            if (l < lc) {  // the earliest contact; ties keep the first in scan order
+              lc = l;
+              hit = pi;
             }
           }
-        }
+        });
       }
 
       if (lc <= lw && lc <= 1.0) {

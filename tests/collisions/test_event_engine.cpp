@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <string>
 
 #include "engine_fixtures.hpp"
 
@@ -124,16 +125,24 @@ void compare_with_brute_force(const geometry::Vessel& v, particles::ParticleStor
   const StepStats s = engine.advance(p, 0.0, t_end);
   EXPECT_EQ(s.overlaps, 0u);
   EXPECT_EQ(s.cap_hits, 0u);
+  for (std::size_t k = 0; k < std::min(K, log.size()); ++k) {
+    const EventRecord& a = log[k];
+    const EventRecord& b = ref.log[k];
+    ASSERT_TRUE(a.kind == b.kind && std::minmax(a.i, a.j) == std::minmax(b.i, b.j))
+        << "event " << k << ": engine " << a.i << "-" << a.j << " kind "
+        << static_cast<int>(a.kind) << " at " << a.time_s << " s, brute force " << b.i << "-"
+        << b.j << " kind " << static_cast<int>(b.kind) << " at " << b.time_s << " s";
+  }
   ASSERT_EQ(log.size(), K);
   double worst = 0.0;
   for (std::size_t k = 0; k < K; ++k) {
     const EventRecord& a = log[k];
     const EventRecord& b = ref.log[k];
-    ASSERT_EQ(a.kind, b.kind) << "event " << k;
-    ASSERT_EQ(std::minmax(a.i, a.j), std::minmax(b.i, b.j)) << "event " << k;
     worst = std::max(worst, std::abs(a.time_s - b.time_s) / b.time_s);
   }
   EXPECT_LE(worst, time_tol);
+  for (std::size_t k = 0; time_tol == 0.0 && k < K; ++k)
+    ASSERT_EQ(log[k].time_s, ref.log[k].time_s) << "event " << k;
   double dx = 0.0, dv = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     Vec3 d = p.position[i] - expected.position[i];
@@ -157,46 +166,77 @@ EngineParams rough_params() {
 
 }  // namespace
 
-TEST(EventEngine, EqualsBruteForceInClosedBox) {
-  // N = 200 rough inelastic spheres at packing 0.15 in a box with walls, K = 2000 events (10
-  // per sphere). The engine predicts from the same lazy states with the same functions, so the
-  // sequences agree exactly in a closed box; 1e-12 is the stated bound.
-  const geometry::Vessel v = box(9 * kD, 9 * kD, 9 * kD, false);
-  compare_with_brute_force(v, lattice_gas(v, 200, kD, 1.5 * kD, 1.0, 11), rough_params(), 2000,
-                           1e-12, 1e-12);
+std::string policy_name(const ::testing::TestParamInfo<Search>& p) {
+  return p.param == Search::cell_crossings ? "CellCrossings" : "NeighbourLists";
 }
 
-TEST(EventEngine, EqualsBruteForceInPeriodicBox) {
+// Every neighbour policy, named: each must execute the brute-force sequence bit for bit (same
+// lazy states, same prediction and rule functions, ties by store index, each pair computed from
+// its lower store index), so times, partners and final states are compared with tolerance 0.
+class BruteForceEquality : public ::testing::TestWithParam<Search> {
+ protected:
+  EngineParams params(EngineParams ep = rough_params()) const {
+    ep.search = GetParam();
+    return ep;
+  }
+};
+
+TEST_P(BruteForceEquality, ClosedBox) {
+  // N = 200 rough inelastic spheres at packing 0.15 in a box with walls, K = 2000 events (10
+  // per sphere).
+  const geometry::Vessel v = box(9 * kD, 9 * kD, 9 * kD, false);
+  compare_with_brute_force(v, lattice_gas(v, 200, kD, 1.5 * kD, 1.0, 11), params(), 2000, 0.0,
+                           0.0);
+}
+
+TEST_P(BruteForceEquality, PeriodicBox) {
   // Periodic, with the TC model on: positions stay unwrapped inside a step and the minimum
-  // image is taken per prediction in both, so again the sequences agree exactly.
-  const geometry::Vessel v = box(9 * kD, 9 * kD, 9 * kD, true);
+  // image is taken per prediction in both. 12 σ: four cells of (d + skin) for the lists.
+  const geometry::Vessel v = box(12 * kD, 12 * kD, 12 * kD, true);
   EngineParams ep = rough_params();
   ep.tc_s = 2e-5;
-  compare_with_brute_force(v, lattice_gas(v, 200, kD, 1.5 * kD, 1.0, 12), ep, 2000, 1e-12, 1e-12);
+  compare_with_brute_force(v, lattice_gas(v, 300, kD, 1.5 * kD, 1.0, 12), params(ep), 2000, 0.0,
+                           0.0);
 }
 
 namespace {
-// Size ratio 5: three large spheres (each registered in ~6³ cells) above 150 small ones.
-particles::ParticleStore mixture(const geometry::Vessel& v) {
-  particles::ParticleStore p = lattice_gas(v, 150, kD, 1.5 * kD, 1.0, 13);  // fills z < 4 σ
-  add_sphere(p, Vec3(3, 3, 9) * kD, Vec3(0.3, -0.2, 0.1), 5 * kD);
-  add_sphere(p, Vec3(9, 3, 9) * kD, Vec3(-0.2, 0.1, -0.3), 5 * kD);
-  add_sphere(p, Vec3(6, 9, 8.5) * kD, Vec3(0.0, 0.2, -0.2), 5 * kD);
+// Size ratio r: three large spheres (r σ) above 150 small ones (a lattice from the floor); the
+// large ones at the positions (3, 3, 9), (9, 3, 9), (6, 9, 8.5) σ scaled by r / 5.
+particles::ParticleStore mixture(const geometry::Vessel& v, double ratio) {
+  particles::ParticleStore p = lattice_gas(v, 150, kD, 1.5 * kD, 1.0, 13);
+  const double a = ratio / 5.0 * kD;
+  add_sphere(p, Vec3(3, 3, 9) * a, Vec3(0.3, -0.2, 0.1), ratio * kD);
+  add_sphere(p, Vec3(9, 3, 9) * a, Vec3(-0.2, 0.1, -0.3), ratio * kD);
+  add_sphere(p, Vec3(6, 9, 8.5) * a, Vec3(0.0, 0.2, -0.2), ratio * kD);
   return p;
 }
 }  // namespace
 
-TEST(EventEngine, EqualsBruteForceWithLargeSpheres) {
+TEST_P(BruteForceEquality, SizeRatio5) {
   const geometry::Vessel v = box(12 * kD, 12 * kD, 12 * kD, false);
-  compare_with_brute_force(v, mixture(v), rough_params(), 2000, 1e-12, 1e-12);
+  compare_with_brute_force(v, mixture(v, 5.0), params(), 2000, 0.0, 0.0);
 }
 
-TEST(EventEngine, EqualsBruteForceWithLargeSpheresPeriodic) {
-  // A periodic axis must hold twice the largest diameter plus six cells (cell neighbours are
-  // then nearest images): 20 σ for the 5 σ spheres.
-  const geometry::Vessel v = box(20 * kD, 20 * kD, 20 * kD, true);
-  compare_with_brute_force(v, mixture(v), rough_params(), 2000, 1e-12, 1e-12);
+TEST_P(BruteForceEquality, SizeRatio5Periodic) {
+  // A periodic axis must hold twice the largest diameter plus six cells for the cell list, and
+  // four cells of (largest diameter + skin) for the lists: 24 σ for the 5 σ spheres.
+  const geometry::Vessel v = box(24 * kD, 24 * kD, 24 * kD, true);
+  compare_with_brute_force(v, mixture(v, 5.0), params(), 2000, 0.0, 0.0);
 }
+
+TEST_P(BruteForceEquality, SizeRatio10) {
+  // With the TC model on, as in a real bed: without it the small spheres caught in the 1 σ gaps
+  // between the large ones and the walls collapse inelastically (hundreds of collisions at one
+  // instant, the brute force's included), and the comparison would end there.
+  const geometry::Vessel v = box(24 * kD, 24 * kD, 24 * kD, false);
+  EngineParams ep = rough_params();
+  ep.tc_s = 1e-5;
+  compare_with_brute_force(v, mixture(v, 10.0), params(ep), 2000, 0.0, 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Policies, BruteForceEquality,
+                         ::testing::Values(Search::cell_crossings, Search::neighbour_lists),
+                         policy_name);
 
 TEST(EventEngine, QueuesAgreeBitForBit) {
   const geometry::Vessel v = box(12 * kD, 12 * kD, 12 * kD, true);
@@ -217,14 +257,17 @@ TEST(EventEngine, QueuesAgreeBitForBit) {
   }
 }
 
-TEST(EventEngine, ResumeAtStepBoundaryIsBitForBit) {
-  // "Run 10 steps" equals "run 4, hand the store to a fresh engine, run 6": the queue and cell
-  // list are rebuilt from the store at every step.
+class KeptStructures : public ::testing::TestWithParam<Search> {};
+
+TEST_P(KeptStructures, ResumeAtStepBoundaryIsBitForBit) {
+  // "Run 10 steps" equals "run 4, hand the store to a fresh engine, run 6": what an engine keeps
+  // across steps (the neighbour lists' order, centres and lists) never changes the result.
   const geometry::Vessel v = box(10 * kD, 10 * kD, 20 * kD, false);
   particles::ParticleStore a = lattice_gas(v, 500, kD, 1.2 * kD, 0.5, 31);
   particles::ParticleStore b = a;
   EngineParams ep = rough_params();
   ep.tc_s = 1e-5;
+  ep.search = GetParam();
   auto step = [&](EventEngine& e, particles::ParticleStore& p, int k) {
     for (auto& u : p.velocity) u.z() -= 9.81 * 1e-4;
     e.advance(p, k * 1e-4, 1e-4);
@@ -242,6 +285,70 @@ TEST(EventEngine, ResumeAtStepBoundaryIsBitForBit) {
   EXPECT_EQ(a.angular_velocity, b.angular_velocity);
   EXPECT_EQ(a.last_collision_time, b.last_collision_time);
 }
+
+TEST_P(KeptStructures, EqualAFreshEngineEveryStepThroughGrowthAndDisplacement) {
+  // One engine for 40 steps of a bed falling onto the floor, against a new engine at every step,
+  // with what happens between steps in a sprayed bed: spheres grow (resolved by set_diameters,
+  // which moves them) at steps 10, 20 and 30, the largest beyond the lists' 5 % headroom at 30,
+  // and the store is reordered (a resumed run may hold another order) at step 25. Periodic
+  // sideways so that wrapped positions meet kept centres. Bit for bit at every step.
+  geometry::Vessel v = box(12 * kD, 12 * kD, 24 * kD, true);
+  v.periodic = {true, true, false};
+  particles::ParticleStore a = lattice_gas(v, 800, kD, 1.2 * kD, 0.3, 41);
+  particles::ParticleStore b = a;
+  EngineParams ep = rough_params();
+  ep.tc_s = 1e-5;
+  ep.search = GetParam();
+  EventEngine kept(v, ep);
+  std::uint64_t collisions = 0;
+  for (int k = 0; k < 40; ++k) {
+    if (k == 10 || k == 20 || k == 30) {
+      std::vector<DiameterChange> grow;
+      for (std::size_t i = static_cast<std::size_t>(k); i < a.size(); i += 97) {
+        const double d = a.diameter[i] * (k == 30 && i == 30 ? 1.2 : 1.01);
+        grow.push_back({i, d, particles::sphere_mass(d, 2500.0)});
+      }
+      (void)kept.set_diameters(a, grow);
+      EventEngine resolver(v, ep);
+      (void)resolver.set_diameters(b, grow);
+      ASSERT_EQ(a.position, b.position) << "growth at step " << k;
+    }
+    if (k == 25) {
+      // Reverse the store order of both copies (ids move with their spheres).
+      particles::ParticleStore ra = a, rb = b;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::size_t s = a.size() - 1 - i;
+        ra.id[i] = a.id[s];
+        ra.position[i] = a.position[s];
+        ra.velocity[i] = a.velocity[s];
+        ra.angular_velocity[i] = a.angular_velocity[s];
+        ra.diameter[i] = a.diameter[s];
+        ra.mass[i] = a.mass[s];
+        ra.last_collision_time[i] = a.last_collision_time[s];
+      }
+      rb = ra;
+      a = ra;
+      b = rb;
+    }
+    for (auto& u : a.velocity) u.z() -= 9.81 * 2e-4;
+    for (auto& u : b.velocity) u.z() -= 9.81 * 2e-4;
+    const StepStats sa = kept.advance(a, k * 2e-4, 2e-4);
+    EventEngine fresh(v, ep);
+    const StepStats sb = fresh.advance(b, k * 2e-4, 2e-4);
+    collisions += sa.collisions();
+    ASSERT_EQ(sa.pair_events, sb.pair_events) << "step " << k;
+    ASSERT_EQ(sa.wall_events, sb.wall_events) << "step " << k;
+    ASSERT_EQ(sa.overlaps, 0u) << "step " << k;
+    ASSERT_EQ(a.position, b.position) << "step " << k;
+    ASSERT_EQ(a.velocity, b.velocity) << "step " << k;
+    ASSERT_EQ(a.angular_velocity, b.angular_velocity) << "step " << k;
+  }
+  EXPECT_GT(collisions, 2000u);  // the comparison covers a colliding bed, not a free fall
+}
+
+INSTANTIATE_TEST_SUITE_P(Policies, KeptStructures,
+                         ::testing::Values(Search::cell_crossings, Search::neighbour_lists),
+                         policy_name);
 
 TEST(EventEngine, EventCapEndsTheStepAndIsReported) {
   // Inelastic collapse: three spheres nearly touching in a row between two walls, e = 0.05,

@@ -58,6 +58,70 @@ struct GridGeometry {
   }
 };
 
+/// Calls f(c) for the linear index c of each of the up to 27 cells around cell (cx, cy, cz) (z,
+/// then y, then x ascending: a fixed order, so that a scan's ties are deterministic), wrapped on
+/// periodic axes and leaving out those beyond a wall. The neighbour scan of every cell search in
+/// the project: the engine's neighbour lists and cell crossings, the growth resolver and the
+/// spray's capture search.
+template <class F>
+void for_each_neighbour_cell(const GridGeometry& g, int cx, int cy, int cz, F&& f) {
+  for (int dz = -1; dz <= 1; ++dz) {
+    const int z = g.wrap(cz + dz, 2);
+    if (z < 0) continue;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int y = g.wrap(cy + dy, 1);
+      if (y < 0) continue;
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int x = g.wrap(cx + dx, 0);
+        if (x < 0) continue;
+        f(g.linear(x, y, z));
+      }
+    }
+  }
+}
+
+/// Static binning of points into the cells of a grid (compressed rows: a counting sort, stable
+/// in index order). For searches over a set that does not move while it is searched (the spray's
+/// particles within a step, the engine's initial order); CellList below is the one that moves.
+class CellBins {
+ public:
+  /// Bins n points; position(i) returns point i's coordinates (any type with operator[]),
+  /// wrapped into the box on periodic axes.
+  template <class Position>
+  void build(const GridGeometry& g, std::size_t n, Position&& position) {
+    start_.assign(g.count() + 1, 0);
+    cell_of_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& x = position(i);
+      cell_of_[i] = g.linear(g.coord(x[0], 0), g.coord(x[1], 1), g.coord(x[2], 2));
+      ++start_[cell_of_[i] + 1];
+    }
+    for (std::size_t c = 0; c < g.count(); ++c) start_[c + 1] += start_[c];
+    order_.resize(n);
+    rank_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t r = start_[cell_of_[i]]++;
+      order_[r] = static_cast<std::uint32_t>(i);
+      rank_[i] = r;
+    }
+    // start_[c] now holds the end of cell c: shift back to the starts.
+    for (std::size_t c = g.count(); c > 0; --c) start_[c] = start_[c - 1];
+    start_[0] = 0;
+  }
+  /// The points of cell c, in index order.
+  std::span<const std::uint32_t> cell(std::uint32_t c) const {
+    return {order_.data() + start_[c], order_.data() + start_[c + 1]};
+  }
+  /// Every point, cell by cell (the sorted order), and each point's place in it.
+  const std::vector<std::uint32_t>& order() const { return order_; }
+  const std::vector<std::uint32_t>& rank() const { return rank_; }
+  /// Linear cell of each point.
+  const std::vector<std::uint32_t>& cell_of() const { return cell_of_; }
+
+ private:
+  std::vector<std::uint32_t> start_, order_, rank_, cell_of_;
+};
+
 /// The largest diameter within a factor 1.6 of the median (see the header comment); 0 if empty.
 double auto_cell_size(std::span<const double> diameters);
 

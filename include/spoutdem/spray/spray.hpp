@@ -35,6 +35,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "spoutdem/collisions/cell_list.hpp"
 #include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
 #include "spoutdem/geometry/vessel.hpp"
@@ -128,7 +129,7 @@ class Spray {
   geometry::Vessel vessel_;
   SprayParams params_;
   // Scratch reused between steps.
-  std::vector<std::uint32_t> cell_start_, order_, cell_of_;
+  collisions::CellBins bins_;  // the particles at the step's end, for the capture search
   std::vector<std::uint8_t> keep_;
 };
 

@@ -1,4 +1,4 @@
-#include "engine_state.hpp"
+#include "search_cells.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,21 +8,11 @@
 #include "spoutdem/core/error.hpp"
 
 namespace spoutdem::collisions::detail {
-namespace {
 
-// A pair that has just collided with each other cannot meet again on straight lines before one
-// of them has another collision (in the same periodic image). Right after the collision they
-// touch to round-off (gap² ~ 1e-13 σ² for coordinates up to 10³ σ), and a grazing or e_n = 0
-// contact may then look "approaching" by round-off: below this gap² / σ² such a pair is not
-// re-predicted. Far above round-off, far below any genuine approach of another image.
-constexpr double kJustCollided = 1e-10;
+CellCrossings::CellCrossings(const geometry::Vessel& vessel, const EngineParams& params)
+    : EventCore(vessel, params) {}
 
-}  // namespace
-
-EngineState::EngineState(const geometry::Vessel& vessel, const EngineParams& params)
-    : FlightSet(vessel, params) {}
-
-void EngineState::load(const particles::ParticleStore& p, double t0, double dt, bool predict_all) {
+void CellCrossings::load(const particles::ParticleStore& p, double t0, double dt, bool predict_all) {
   const std::size_t n = p.size();
   double target = params_.cell_size_m > 0.0 ? params_.cell_size_m : auto_cell_size(p.diameter);
   if (!(target > 0.0)) target = vessel_.size.maxCoeff();
@@ -30,7 +20,8 @@ void EngineState::load(const particles::ParticleStore& p, double t0, double dt, 
   g_ = GridGeometry::make(vessel_, target * (1.0 + 1e-9), 32 * n + 65536);
   const double small_limit = g_.min_cell() * (1.0 - 1e-12);
   margin_ = 1e-9 * g_.min_cell();
-  const std::vector<std::uint32_t> cell_of = load_spheres(p, t0, dt);
+  const std::vector<std::uint32_t> cell_of = order_by_cell(p);
+  load_flights(p, t0, dt);
 
   bool any_large = false;
   for (double d : p.diameter) any_large = any_large || !(d <= small_limit);
@@ -56,7 +47,8 @@ void EngineState::load(const particles::ParticleStore& p, double t0, double dt, 
       for (int k = 0; k < 3; ++k) {
         const int widest = static_cast<int>(std::ceil(2.0 * (f.r + margin_) / g_.cell[k])) + 1;
         if (g_.periodic[k] && 2 * (widest + 2) > g_.n[k])
-          throw InputError("vessel.periodic", std::to_string(p.diameter[s]) + " m",
+          throw InputError("/vessel/periodic/" + std::string(1, "xyz"[k]),
+                           std::to_string(p.diameter[s]) + " m",
                            "a periodic axis must be at least twice the largest diameter plus "
                            "six cells (" +
                                std::to_string(g_.cell[k]) + " m)");
@@ -68,7 +60,7 @@ void EngineState::load(const particles::ParticleStore& p, double t0, double dt, 
     for (std::uint32_t i = 0; i < n; ++i) predict(i, 0.0);
 }
 
-void EngineState::set_box(std::uint32_t i) {
+void CellCrossings::set_box(std::uint32_t i) {
   const Flight& f = flight_[i];
   const double r = f.r + margin_;
   for (int k = 0; k < 3; ++k) {
@@ -83,7 +75,7 @@ void EngineState::set_box(std::uint32_t i) {
   }
 }
 
-void EngineState::register_layer(std::uint32_t i, int axis, int layer, bool add) {
+void CellCrossings::register_layer(std::uint32_t i, int axis, int layer, bool add) {
   int lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
     lo[k] = box_[i].lo[k];
@@ -105,7 +97,7 @@ void EngineState::register_layer(std::uint32_t i, int axis, int layer, bool add)
 }
 
 template <bool Smalls, bool Larges, class F>
-void EngineState::scan(std::uint32_t i, const int lo[3], const int hi[3], F&& f) {
+void CellCrossings::scan(std::uint32_t i, const int lo[3], const int hi[3], F&& f) {
   const bool larges = Larges && cells_.has_large();
   if (larges && ++stamp_ == 0) {
     std::fill(seen_.begin(), seen_.end(), 0);
@@ -140,7 +132,7 @@ void EngineState::scan(std::uint32_t i, const int lo[3], const int hi[3], F&& f)
 }
 
 template <class F>
-void EngineState::scan_all(std::uint32_t i, F&& f) {
+void CellCrossings::scan_all(std::uint32_t i, F&& f) {
   int lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
     lo[k] = box_[i].lo[k] - 1;
@@ -149,35 +141,7 @@ void EngineState::scan_all(std::uint32_t i, F&& f) {
   scan<true, true>(i, lo, hi, f);
 }
 
-inline void EngineState::consider(std::uint32_t i, std::uint32_t k, double now, Best& b) const {
-  const Flight& a = flight_[i];
-  const Flight& c = flight_[k];
-  const PairPrediction pp = predict_pair(a, c, img_, now);
-  double t = pp.t;
-  if (!(t < tend_)) return;  // beyond the step, or never
-  if (t < now) t = now;
-  if (t > b.t || (t == b.t && k > b.partner)) return;
-  if (last_[i] == k && last_[k] == i) {
-    const double s = a.r + c.r;
-    if (pp.gap2 < kJustCollided * s * s) return;
-  }
-  b = Best{t, k, ver_[k]};
-}
-
-void EngineState::consider_walls(std::uint32_t i, double now, Best& b) const {
-  const Flight& f = flight_[i];
-  for (int k = 0; k < 3; ++k) {
-    if (g_.periodic[k]) continue;
-    const WallPrediction w = predict_wall(f, k, g_.length[k]);
-    if (!(w.t < tend_)) continue;
-    const std::uint32_t partner = kWallBase + static_cast<std::uint32_t>(2 * k + w.side);
-    if (last_[i] == partner) continue;  // cannot hit the same wall twice in a row
-    const double t = w.t < now ? now : w.t;
-    if (t < b.t || (t == b.t && partner < b.partner)) b = Best{t, partner, 0};
-  }
-}
-
-void EngineState::predict_crossing(std::uint32_t i, double now) {
+void CellCrossings::predict_crossing(std::uint32_t i, double now) {
   const Flight& f = flight_[i];
   const Box& bx = box_[i];
   double best = kNever;
@@ -221,43 +185,7 @@ void EngineState::predict_crossing(std::uint32_t i, double now) {
   ccode_[i] = code;
 }
 
-void EngineState::predict(std::uint32_t i, double now) {
-  Best b{kNever, kNoParticle, 0};
-  consider_walls(i, now, b);
-  scan_all(i, [&](std::uint32_t k) { consider(i, k, now, b); });
-  best_[i] = b;
-  predict_crossing(i, now);
-}
-
-Rekeyed EngineState::execute(std::uint32_t i, double t) {
-  if (cross_[i] < best_[i].t) {
-    if (flags_[i] & kLarge) {
-      do_crossing_large(i, t);
-    } else {
-      do_crossing_small(i, t);
-    }
-    return {i};
-  }
-  const Best e = best_[i];
-  if (e.partner < kWallBase) {
-    const std::uint32_t j = e.partner;
-    if (ver_[j] != e.aux) {
-      ++stats_.stale_events;
-      predict(i, t);
-      return {i};
-    }
-    do_pair(i, j, t);
-    predict(i, t);
-    predict(j, t);
-    return {i, j};
-  }
-  do_wall(i, e.partner - kWallBase, t);
-  predict(i, t);
-  return {i};
-}
-
-void EngineState::do_wall(std::uint32_t i, std::uint32_t code, double t) {
-  place_on_wall(i, code, t);
+void CellCrossings::after_wall_placement(std::uint32_t i) {
   if (flags_[i] & kLarge) {
     const Box old = box_[i];
     set_box(i);
@@ -271,10 +199,9 @@ void EngineState::do_wall(std::uint32_t i, std::uint32_t code, double t) {
       for (int z = now.lo[2]; z <= now.hi[2]; ++z) register_layer(i, 2, z, true);
     }
   }
-  wall_impulse(i, code, t);
 }
 
-void EngineState::do_crossing_small(std::uint32_t i, double t) {
+void CellCrossings::do_crossing_small(std::uint32_t i, double t) {
   const int k = ccode_[i] >> 1;
   const int dir = (ccode_[i] & 1) ? 1 : -1;
   Box& bx = box_[i];
@@ -296,7 +223,7 @@ void EngineState::do_crossing_small(std::uint32_t i, double t) {
   ++stats_.cell_events;
 }
 
-void EngineState::do_crossing_large(std::uint32_t i, double t) {
+void CellCrossings::do_crossing_large(std::uint32_t i, double t) {
   const int k = ccode_[i] >> 2;
   const bool up = ccode_[i] & 1;
   const bool lose = ccode_[i] & 2;
@@ -337,22 +264,10 @@ void EngineState::do_crossing_large(std::uint32_t i, double t) {
   ++stats_.cell_events;
 }
 
-std::uint64_t EngineState::count_overlaps() {
-  std::uint64_t count = 0;
-  const std::uint32_t n = size();
-  for (std::uint32_t i = 0; i < n; ++i) {
-    scan_all(i, [&](std::uint32_t k) {
-      if (k > i && pair_overlaps(i, k)) ++count;
-    });
-    count += static_cast<std::uint64_t>(wall_overlaps(i));
-  }
-  return count;
+StepStats CellCrossings::advance(particles::ParticleStore& p, double t0, double dt, Queues& q) {
+  return advance_with(*this, q, p, t0, dt);
 }
 
-StepStats EngineState::finish(particles::ParticleStore& p) {
-  synchronise();
-  if (params_.check_overlaps) stats_.overlaps = count_overlaps();
-  return write_back(p);
-}
+template class EventCore<CellCrossings>;
 
 }  // namespace spoutdem::collisions::detail

@@ -1,14 +1,16 @@
-// Private to the collisions module: the engine's struct-of-arrays state for one flow step and the
-// operations on one sphere (predict, execute a pair / wall / crossing event). The queue is not
-// part of it: execute() reports which spheres got a new key and the scheduling loop
-// (event_engine.cpp) re-keys them in whichever queue it runs. Internal times are relative to
-// the start of the step (τ = t − t0 ∈ [0, dt]), which keeps them exact and small.
+// Private to the collisions module: the cell-crossing neighbour search, a policy of the event core
+// (event_core.hpp). A cell list of edge auto_cell_size (cell_list.hpp): a small sphere is listed
+// in the cell of its centre and finds its partners in the 27 cells around it, a large one is
+// registered in every cell its bounding box covers; cell-face crossings are events. Rebuilt from
+// the store at every step (a crossing per cell edge travelled is cheap in a fast dilute gas, and
+// it is the only policy for wide size ratios). The queue is not part of it: execute() reports
+// which spheres got a new key and the scheduling loop (event_engine.cpp) re-keys them.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
-#include "flight_set.hpp"
+#include "event_core.hpp"
 #include "spoutdem/collisions/cell_list.hpp"
 #include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/collisions/prediction.hpp"
@@ -23,30 +25,36 @@ struct Box {
   int hi[3];
 };
 
-class EngineState : public FlightSet {
+class CellCrossings : public EventCore<CellCrossings> {
  public:
-  EngineState(const geometry::Vessel& vessel, const EngineParams& params);
+  CellCrossings(const geometry::Vessel& vessel, const EngineParams& params);
 
   /// Rebuilds everything from p for the step [t0, t0 + dt]; with `predict`, every sphere's
   /// first events too.
   void load(const particles::ParticleStore& p, double t0, double dt, bool predict);
-  /// Synchronises every sphere at the end of the step and writes the state back into p.
-  StepStats finish(particles::ParticleStore& p);
-  /// Overlaps at the current (synchronised) positions.
-  std::uint64_t count_overlaps();
+  /// One flow step with queue q (EventEngine::advance).
+  StepStats advance(particles::ParticleStore& p, double t0, double dt, Queues& q);
 
-  double key(std::uint32_t i) const { return best_[i].t < cross_[i] ? best_[i].t : cross_[i]; }
-  /// Executes the earliest event of sphere i, due at τ = t.
-  Rekeyed execute(std::uint32_t i, double t);
+  // The policy (event_core.hpp).
+  template <class F>
+  void for_each_candidate(std::uint32_t i, F&& f) {
+    scan_all(i, f);
+  }
+  double structure_time(std::uint32_t i) const { return cross_[i]; }
+  void structure_event(std::uint32_t i, double t) {
+    if (flags_[i] & kLarge) {
+      do_crossing_large(i, t);
+    } else {
+      do_crossing_small(i, t);
+    }
+  }
+  void predict_structure(std::uint32_t i, double now) { predict_crossing(i, now); }
+  void after_wall_placement(std::uint32_t i);
 
  private:
   static constexpr std::uint8_t kLarge = 1;  // kFrozen (2) is FlightSet's
 
-  void predict(std::uint32_t i, double now);
-  void consider(std::uint32_t i, std::uint32_t k, double now, Best& b) const;
-  void consider_walls(std::uint32_t i, double now, Best& b) const;
   void predict_crossing(std::uint32_t i, double now);
-  void do_wall(std::uint32_t i, std::uint32_t code, double t);
   void do_crossing_small(std::uint32_t i, double t);
   void do_crossing_large(std::uint32_t i, double t);
   void register_layer(std::uint32_t i, int axis, int layer, bool add);
@@ -73,12 +81,6 @@ class EngineState : public FlightSet {
   std::vector<std::uint32_t> seen_;  // dedup stamp for large spheres
 };
 
-/// EventEngine::set_diameter (growth.cpp).
-GrowthResult grow_sphere(particles::ParticleStore& p, std::size_t i, double diameter_m,
-                         double mass_kg, const geometry::Vessel& vessel);
-/// EventEngine::set_diameters (growth.cpp): one set-up for the batch.
-std::vector<GrowthResult> grow_spheres(particles::ParticleStore& p,
-                                       std::span<const DiameterChange> changes,
-                                       const geometry::Vessel& vessel);
+extern template class EventCore<CellCrossings>;
 
 }  // namespace spoutdem::collisions::detail

@@ -1,0 +1,201 @@
+// Private to the collisions module: the event core, written once. Prediction (walls and pair
+// candidates), execution (stale check, pair and wall collisions, re-prediction), the end of the
+// step and the overlap count, over the flight states of flight_set.hpp. The neighbour search is
+// the policy the core is built with (CRTP): a Search class derives from EventCore<Search> and
+// provides
+//   template <class F> void for_each_candidate(std::uint32_t i, F&& f)
+//       every sphere k ≠ i that i can touch before its next structure event (a superset is fine);
+//   double structure_time(std::uint32_t i) const
+//       when i's neighbour structure must change (a cell-face crossing, a neighbourhood exit);
+//   void structure_event(std::uint32_t i, double t)
+//       that change, leaving i's predictions valid (it may add candidates or re-predict i);
+//   void predict_structure(std::uint32_t i, double now)
+//       schedules i's next structure event after its path changed;
+//   void after_wall_placement(std::uint32_t i)
+//       a sphere was moved exactly onto a wall (a large sphere's cell box may change).
+// Policies: CellCrossings (search_cells.hpp) and NeighbourLists (search_nlist.hpp).
+#pragma once
+
+#include <cstdint>
+
+#include "flight_set.hpp"
+#include "spoutdem/collisions/event_queue.hpp"
+
+namespace spoutdem::collisions::detail {
+
+// A pair that has just collided with each other cannot meet again on straight lines before one
+// of them has another collision (in the same periodic image). Right after the collision they
+// touch to round-off (gap² ~ 1e-13 σ² for coordinates up to 10³ σ), and a grazing or e_n = 0
+// contact may then look "approaching" by round-off: below this gap² / σ² such a pair is not
+// re-predicted. Far above round-off, far below any genuine approach of another image.
+inline constexpr double kJustCollided = 1e-10;
+
+template <class Search>
+class EventCore : public FlightSet {
+ public:
+  /// Time of sphere i's next event: its earliest collision or structure event.
+  double key(std::uint32_t i) const {
+    const double s = self().structure_time(i);
+    return best_[i].t < s ? best_[i].t : s;
+  }
+
+  /// Executes the earliest event of sphere i, due at τ = t; returns the spheres re-keyed.
+  Rekeyed execute(std::uint32_t i, double t);
+  /// Pairs and sphere–wall contacts overlapping beyond 1e-9 σ at the spheres' own times.
+  std::uint64_t count_overlaps();
+  /// Synchronises every sphere at the end of the step and writes the state back into p.
+  StepStats finish(particles::ParticleStore& p);
+
+ protected:
+  EventCore(const geometry::Vessel& vessel, const EngineParams& params)
+      : FlightSet(vessel, params) {}
+
+  /// Sphere i's earliest collision from `now` (walls, then every candidate) and its next
+  /// structure event.
+  void predict(std::uint32_t i, double now);
+  /// Keeps in b the earlier of b and i's contact with k (equal times: the lower rank).
+  void consider(std::uint32_t i, std::uint32_t k, double now, Best& b) const;
+  /// The walls sphere i moves towards (never the wall it has just hit).
+  void consider_walls(std::uint32_t i, double now, Best& b) const;
+
+ private:
+  Search& self() { return static_cast<Search&>(*this); }
+  const Search& self() const { return static_cast<const Search&>(*this); }
+};
+
+// Out of the class: instantiated once, in the policy's own translation unit (search_*.cpp).
+
+template <class Search>
+Rekeyed EventCore<Search>::execute(std::uint32_t i, double t) {
+  if (self().structure_time(i) < best_[i].t) {
+    self().structure_event(i, t);
+    return {i};
+  }
+  const Best e = best_[i];
+  if (e.partner < kWallBase) {
+    const std::uint32_t j = e.partner;
+    if (ver_[j] != e.aux) {  // the partner collided since: predict again
+      ++stats_.stale_events;
+      predict(i, t);
+      return {i};
+    }
+    do_pair(i, j, t);
+    predict(i, t);
+    predict(j, t);
+    return {i, j};
+  }
+  const std::uint32_t code = e.partner - kWallBase;
+  place_on_wall(i, code, t);
+  self().after_wall_placement(i);
+  wall_impulse(i, code, t);
+  predict(i, t);
+  return {i};
+}
+
+template <class Search>
+std::uint64_t EventCore<Search>::count_overlaps() {
+  std::uint64_t count = 0;
+  const std::uint32_t n = size();
+  for (std::uint32_t i = 0; i < n; ++i) {
+    self().for_each_candidate(i, [&](std::uint32_t k) {
+      if (k > i && pair_overlaps(i, k)) ++count;
+    });
+    count += static_cast<std::uint64_t>(wall_overlaps(i));
+  }
+  return count;
+}
+
+template <class Search>
+StepStats EventCore<Search>::finish(particles::ParticleStore& p) {
+  synchronise();
+  if (params_.check_overlaps) stats_.overlaps = count_overlaps();
+  return write_back(p);
+}
+
+template <class Search>
+void EventCore<Search>::predict(std::uint32_t i, double now) {
+  Best b{kNever, kNoParticle, 0};
+  consider_walls(i, now, b);
+  self().for_each_candidate(i, [&](std::uint32_t k) { consider(i, k, now, b); });
+  best_[i] = b;
+  self().predict_structure(i, now);
+}
+
+template <class Search>
+inline void EventCore<Search>::consider(std::uint32_t i, std::uint32_t k, double now,
+                                        Best& b) const {
+  const Flight& a = flight_[i];
+  const Flight& c = flight_[k];
+  const PairPrediction pp = predict_pair(a, c, img_, now);
+  double t = pp.t;
+  if (!(t < tend_)) return;  // beyond the step, or never
+  if (t < now) t = now;
+  if (t > b.t || (t == b.t && rank(k) > rank(b.partner))) return;
+  if (last_[i] == k && last_[k] == i) {
+    const double s = a.r + c.r;
+    if (pp.gap2 < kJustCollided * s * s) return;
+  }
+  b = Best{t, k, ver_[k]};
+}
+
+template <class Search>
+void EventCore<Search>::consider_walls(std::uint32_t i, double now, Best& b) const {
+  const Flight& f = flight_[i];
+  for (int k = 0; k < 3; ++k) {
+    if (g_.periodic[k]) continue;
+    const WallPrediction w = predict_wall(f, k, g_.length[k]);
+    if (!(w.t < tend_)) continue;
+    const std::uint32_t partner = kWallBase + static_cast<std::uint32_t>(2 * k + w.side);
+    if (last_[i] == partner) continue;  // cannot hit the same wall twice in a row
+    const double t = w.t < now ? now : w.t;
+    if (t < b.t || (t == b.t && partner < b.partner)) b = Best{t, partner, 0};
+  }
+}
+
+/// The three queues of event_queue.hpp, one of which runs the step (EngineParams::queue).
+struct Queues {
+  QueueKind kind = QueueKind::tournament_tree;
+  TournamentTree tree;
+  IndexedHeap heap;
+  LazyHeap lazy;
+};
+
+/// The scheduling loop: pop the earliest sphere, execute its event, re-key the spheres it
+/// changed. The queue is keyed by store index, so equal times go to the lower store index
+/// whatever the internal order. Every execute() either consumes a collision (at most N × cap of
+/// them), a structure event (finitely many between two collisions) or a stale event (at most
+/// one per re-prediction), so the loop ends.
+template <class State, class Queue>
+void run_events(State& s, Queue& q) {
+  const std::uint32_t n = s.size();
+  q.reset(n);
+  for (std::uint32_t i = 0; i < n; ++i) q.set(s.store_index(i), s.key(i));
+  const double end = s.end();
+  for (;;) {
+    const double t = q.top_time();
+    if (!(t < end)) break;
+    const Rekeyed r = s.execute(s.internal_index(q.top()), t);
+    q.set(s.store_index(r.a), s.key(r.a));
+    if (r.b != kNoParticle) q.set(s.store_index(r.b), s.key(r.b));
+  }
+}
+
+/// One flow step of policy State: load (predicting every sphere), run the events, finish.
+template <class State>
+StepStats advance_with(State& s, Queues& q, particles::ParticleStore& p, double t0, double dt) {
+  s.load(p, t0, dt, true);
+  switch (q.kind) {
+    case QueueKind::tournament_tree:
+      run_events(s, q.tree);
+      break;
+    case QueueKind::indexed_heap:
+      run_events(s, q.heap);
+      break;
+    case QueueKind::lazy_heap:
+      run_events(s, q.lazy);
+      break;
+  }
+  return s.finish(p);
+}
+
+}  // namespace spoutdem::collisions::detail

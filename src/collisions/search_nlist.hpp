@@ -1,0 +1,108 @@
+// Private to the collisions module: the neighbour-list search, a policy of the event core
+// (event_core.hpp), after Donev, Torquato & Stillinger, J. Comput. Phys. 202 (2005) 737
+// ("bounding neighbourhoods"). Each sphere owns a neighbourhood: a ball of radius skin/2 around a
+// centre c_i (its position when the neighbourhood was last built), which its centre never
+// leaves. Two spheres can only touch while their neighbourhoods overlap
+// (|c_i − c_k| < R_i + R_k + skin), so each sphere predicts collisions against its neighbour list
+// only, kept symmetric; its structure event is the moment its centre reaches the neighbourhood's
+// edge, at which the neighbourhood is rebuilt around the current position from a cell list of
+// centres (cell edge ≥ d_max + skin, 27 cells). In a dense bed a sphere moves far less than the
+// skin in a flow step, so it tests ~8 neighbours instead of the ~30–80 spheres of its 27 cells.
+//
+// Kept across flow steps: the internal order (spheres sorted by cell when the lists are built),
+// the centres, the cell list of centres and the lists. At each load only the spheres whose centre
+// has left its neighbourhood between steps (growth moved it) or whose radius changed (growth) are
+// rebuilt; everything is rebuilt from the store when the sphere count, the ids in the kept order,
+// or the largest diameter (beyond a 5 % headroom) change, and when half the spheres have changed
+// cells since the last sort (the order has decayed). The lists are a superset of the possible
+// partners whatever their history, and every tie is broken by store index (flight_set.hpp), so
+// the events and the bits are those of a fresh build: a run resumed from a checkpoint, which
+// builds them anew, ends equal to the uninterrupted one.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "event_core.hpp"
+#include "spoutdem/collisions/cell_list.hpp"
+
+namespace spoutdem::collisions::detail {
+
+class NeighbourLists : public EventCore<NeighbourLists> {
+ public:
+  NeighbourLists(const geometry::Vessel& vessel, const EngineParams& params);
+
+  /// Loads the step [t0, t0 + dt] from p, keeping what is still valid of the previous step's
+  /// structures (see above); with `predict`, every sphere's first events too.
+  void load(const particles::ParticleStore& p, double t0, double dt, bool predict);
+  /// One flow step with queue q (EventEngine::advance).
+  StepStats advance(particles::ParticleStore& p, double t0, double dt, Queues& q);
+  /// Drops the kept structures: the next load builds everything from the store.
+  void forget() { kept_ = false; }
+
+  /// Full builds and single-sphere rebuilds made at loads (diagnostics, tests).
+  std::uint64_t full_builds() const { return full_builds_; }
+  std::uint64_t load_rebuilds() const { return load_rebuilds_; }
+
+  // The policy (event_core.hpp).
+  template <class F>
+  void for_each_candidate(std::uint32_t i, F&& f) const {
+    const std::uint32_t* l = nbr_.data() + static_cast<std::size_t>(i) * cap_;
+    const std::uint32_t m = nn_[i];
+    // The neighbours' flights are scattered over the bed: ask for all of them before the first
+    // is needed, so that their cache misses overlap.
+    for (std::uint32_t a = 0; a < m; ++a) __builtin_prefetch(&flight_[l[a]]);
+    for (std::uint32_t a = 0; a < m; ++a) f(l[a]);
+  }
+  double structure_time(std::uint32_t i) const { return exit_[i]; }
+  void structure_event(std::uint32_t i, double t) {
+    rebuild(i, t);
+    ++stats_.cell_events;
+    predict(i, t);
+  }
+  void predict_structure(std::uint32_t i, double now) { predict_exit(i, now); }
+  void after_wall_placement(std::uint32_t) {}
+
+ private:
+  void build_all(const particles::ParticleStore& p, double dmax);
+  bool can_keep(const particles::ParticleStore& p, double dmax) const;
+  void predict_exit(std::uint32_t i, double now);
+  /// Re-centres i's neighbourhood on its position at t and relinks it.
+  void rebuild(std::uint32_t i, double t);
+  /// Adds i to the lists of every sphere whose neighbourhood overlaps its own, and them to its
+  /// list (with higher_only, only spheres of higher index: the initial build).
+  void link(std::uint32_t i, bool higher_only);
+  void unlink(std::uint32_t i);
+  void push(std::uint32_t i, std::uint32_t k) {
+    if (nn_[i] == cap_) grow_lists();
+    nbr_[static_cast<std::size_t>(i) * cap_ + nn_[i]++] = k;
+  }
+  void grow_lists();
+  std::uint32_t cell_of_centre(std::uint32_t i) const;
+  bool neighbourhoods_overlap(std::uint32_t i, std::uint32_t k) const;
+
+  CellList cells_;
+  double skin_ = 0.0;   // neighbourhood diameter of a centre (m)
+  double half2_ = 0.0;  // (skin/2)²
+  double dcap_ = 0.0;   // largest diameter the grid holds with the skin (m)
+
+  // Per sphere, in internal order, beside FlightSet's.
+  std::vector<double> exit_;  // time the centre reaches the neighbourhood's edge
+  std::vector<std::array<double, 3>> centre_;
+  std::vector<std::uint32_t> cell_;
+  std::vector<std::uint32_t> nbr_;  // the lists, cap_ slots per sphere
+  std::vector<std::uint32_t> nn_;   // list lengths
+  std::uint32_t cap_ = 0;
+
+  // Kept from the previous load.
+  bool kept_ = false;
+  std::vector<std::uint64_t> ids_;  // store id of each internal index
+  std::vector<double> radius_;      // radius the sphere was linked with
+  std::uint64_t moved_ = 0;         // cell changes since the last sort
+  std::uint64_t full_builds_ = 0, load_rebuilds_ = 0;
+};
+
+extern template class EventCore<NeighbourLists>;
+
+}  // namespace spoutdem::collisions::detail
