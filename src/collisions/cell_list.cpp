@@ -54,9 +54,12 @@ double auto_cell_size(std::span<const double> diameters) {
 }
 
 void CellList::reset(std::size_t cells, std::size_t particles, bool with_large) {
-  head_.assign(cells, kNoParticle);
-  next_.assign(particles, kNoParticle);
-  prev_.assign(particles, kNoParticle);
+  // Four slots hold a packed bed's centres per cell of edge d_max (at most ~2 on average); a
+  // denser cell (small spheres in a polydisperse bed) doubles the capacity once and for all.
+  if (cap_ == 0) cap_ = 4;
+  count_.assign(cells, 0);
+  if (slots_.size() < cells * cap_) slots_.resize(cells * cap_);
+  slot_of_.resize(particles);
   if (with_large) {
     if (large_.size() != cells) {
       large_.assign(cells, {});
@@ -66,6 +69,17 @@ void CellList::reset(std::size_t cells, std::size_t particles, bool with_large) 
   } else {
     large_.clear();
   }
+}
+
+void CellList::grow() {
+  const std::size_t cells = count_.size();
+  const std::uint32_t cap = 2 * cap_;
+  std::vector<std::uint32_t> wider(cells * cap);
+  for (std::size_t c = 0; c < cells; ++c)
+    std::copy_n(slots_.begin() + static_cast<std::ptrdiff_t>(c * cap_), count_[c],
+                wider.begin() + static_cast<std::ptrdiff_t>(c * cap));
+  slots_.swap(wider);
+  cap_ = cap;
 }
 
 void CellList::remove_large(std::uint32_t cell, std::uint32_t i) {

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 
-#include "spoutdem/collisions/growth.hpp"
 #include "search_cells.hpp"
 #include "search_nlist.hpp"
+#include "spoutdem/collisions/growth.hpp"
 
 namespace spoutdem::collisions {
 

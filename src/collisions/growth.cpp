@@ -52,7 +52,7 @@ class LocalGrid {
     const double ra = 0.5 * p_.diameter[a];
     const int cx = g_.coord(xa[0], 0), cy = g_.coord(xa[1], 1), cz = g_.coord(xa[2], 2);
     for_each_neighbour_cell(g_, cx, cy, cz, [&](std::uint32_t c) {
-      for (std::uint32_t b = cells_.head(c); b != kNoParticle; b = cells_.next(b)) {
+      for (const std::uint32_t b : cells_.members(c)) {
         if (b == a) continue;
         Vec3 r = xa - p_.position[b];
         for (int k = 0; k < 3; ++k)

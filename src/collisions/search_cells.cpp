@@ -12,7 +12,8 @@ namespace spoutdem::collisions::detail {
 CellCrossings::CellCrossings(const geometry::Vessel& vessel, const EngineParams& params)
     : EventCore(vessel, params) {}
 
-void CellCrossings::load(const particles::ParticleStore& p, double t0, double dt, bool predict_all) {
+void CellCrossings::load(const particles::ParticleStore& p, double t0, double dt,
+                         bool predict_all) {
   const std::size_t n = p.size();
   double target = params_.cell_size_m > 0.0 ? params_.cell_size_m : auto_cell_size(p.diameter);
   if (!(target > 0.0)) target = vessel_.size.maxCoeff();
@@ -115,7 +116,7 @@ void CellCrossings::scan(std::uint32_t i, const int lo[3], const int hi[3], F&& 
         if (wx < 0) continue;
         const std::uint32_t c = row + static_cast<std::uint32_t>(wx);
         if constexpr (Smalls) {
-          for (std::uint32_t k = cells_.head(c); k != kNoParticle; k = cells_.next(k))
+          for (const std::uint32_t k : cells_.members(c))
             if (k != i) f(k);
         }
         if constexpr (Larges) {

@@ -35,7 +35,7 @@ std::uint32_t NeighbourLists::cell_of_centre(std::uint32_t i) const {
   return g_.linear(c[0], c[1], c[2]);
 }
 
-bool NeighbourLists::neighbourhoods_overlap(std::uint32_t i, std::uint32_t k) const {
+inline bool NeighbourLists::neighbourhoods_overlap(std::uint32_t i, std::uint32_t k) const {
   double d2 = 0.0;
   for (int a = 0; a < 3; ++a) {
     double dx = centre_[i][a] - centre_[k][a];
@@ -157,7 +157,7 @@ void NeighbourLists::link(std::uint32_t i, bool higher_only) {
   const auto cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
              cz = static_cast<int>(c / (nx * ny));
   for_each_neighbour_cell(g_, cx, cy, cz, [&](std::uint32_t cell) {
-    for (std::uint32_t k = cells_.head(cell); k != kNoParticle; k = cells_.next(k)) {
+    for (const std::uint32_t k : cells_.members(cell)) {
       if (k == i || (higher_only && k < i) || !neighbourhoods_overlap(i, k)) continue;
       push(i, k);
       push(k, i);

@@ -129,9 +129,9 @@ void compare_with_brute_force(const geometry::Vessel& v, particles::ParticleStor
     const EventRecord& a = log[k];
     const EventRecord& b = ref.log[k];
     ASSERT_TRUE(a.kind == b.kind && std::minmax(a.i, a.j) == std::minmax(b.i, b.j))
-        << "event " << k << ": engine " << a.i << "-" << a.j << " kind "
-        << static_cast<int>(a.kind) << " at " << a.time_s << " s, brute force " << b.i << "-"
-        << b.j << " kind " << static_cast<int>(b.kind) << " at " << b.time_s << " s";
+        << "event " << k << ": engine " << a.i << "-" << a.j << " kind " << static_cast<int>(a.kind)
+        << " at " << a.time_s << " s, brute force " << b.i << "-" << b.j << " kind "
+        << static_cast<int>(b.kind) << " at " << b.time_s << " s";
   }
   ASSERT_EQ(log.size(), K);
   double worst = 0.0;
@@ -185,8 +185,7 @@ TEST_P(BruteForceEquality, ClosedBox) {
   // N = 200 rough inelastic spheres at packing 0.15 in a box with walls, K = 2000 events (10
   // per sphere).
   const geometry::Vessel v = box(9 * kD, 9 * kD, 9 * kD, false);
-  compare_with_brute_force(v, lattice_gas(v, 200, kD, 1.5 * kD, 1.0, 11), params(), 2000, 0.0,
-                           0.0);
+  compare_with_brute_force(v, lattice_gas(v, 200, kD, 1.5 * kD, 1.0, 11), params(), 2000, 0.0, 0.0);
 }
 
 TEST_P(BruteForceEquality, PeriodicBox) {
@@ -219,8 +218,8 @@ TEST_P(BruteForceEquality, SizeRatio5) {
 
 TEST_P(BruteForceEquality, SizeRatio5Periodic) {
   // A periodic axis must hold twice the largest diameter plus six cells for the cell list, and
-  // four cells of (largest diameter + skin) for the lists: 24 σ for the 5 σ spheres.
-  const geometry::Vessel v = box(24 * kD, 24 * kD, 24 * kD, true);
+  // four cells of (largest diameter + skin) for the lists: 26 σ for the 5 σ spheres (skin 1.25 σ).
+  const geometry::Vessel v = box(26 * kD, 26 * kD, 26 * kD, true);
   compare_with_brute_force(v, mixture(v, 5.0), params(), 2000, 0.0, 0.0);
 }
 

@@ -235,14 +235,19 @@ namespace {
 
 /// Runs `name`.json uninterrupted in one root and, in another, SIGKILL after the first
 /// checkpoint, SIGTERM after a later one, then `resume`; the final states (particles, scalars
-/// and gas arrays) and the psd_samples rows must be equal bit for bit.
-void expect_resume_bit_for_bit(const std::string& name) {
+/// and gas arrays) and the psd_samples rows must be equal bit for bit. `sets` are --set
+/// overrides given to both runs (the run folder's manifest keeps them for the resume).
+void expect_resume_bit_for_bit(const std::string& name, const std::vector<std::string>& sets = {}) {
   const fs::path manifest = service_manifest(name + ".json");
   TempDir ref("spoutdem-" + name + "-ref"), root("spoutdem-" + name);
-  ASSERT_EQ(cli({"run", manifest.string(), "--root", ref.path().string()}).exit_code, 0);
+  std::vector<std::string> ref_args = {"run", manifest.string(), "--root", ref.path().string()};
+  for (const auto& s : sets) ref_args.insert(ref_args.end(), {"--set", s});
+  const auto first = cli(ref_args);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
   const fs::path run = root.path() / "runs" / name;
-  const std::vector<std::string> argv = {spoutdem_binary().string(), "run", manifest.string(),
-                                         "--root", root.path().string()};
+  std::vector<std::string> argv = {spoutdem_binary().string(), "run", manifest.string(), "--root",
+                                   root.path().string()};
+  for (const auto& s : sets) argv.insert(argv.end(), {"--set", s});
   pid_t pid = spawn_process(argv, root.path() / "a.log");
   EXPECT_TRUE(wait_for_checkpoints(run, 1));
   ::kill(pid, SIGKILL);
@@ -303,4 +308,11 @@ TEST(Service, SprayedBedKilledWhileSprayingResumesWithTheSameGrowthEvents) {
   const auto events = rows(root.path(), "growth_events", "sprayed", "event_id");
   EXPECT_EQ(events.rows.size(), st.nozzles.merged[0]);
   EXPECT_EQ(st.next_growth_event_id, st.nozzles.merged[0]);
+}
+
+TEST(Service, SprayedBedOnTwoThreadsKilledAndResumedIsBitForBit) {
+  // numerics.threads = 2: the threaded mapping, exchange, gas predictor and pressure solver
+  // partition their work by the thread count only, and the engine's kept neighbour structures
+  // are rebuilt anew by the resumed process: the same bits as the uninterrupted 2-thread run.
+  expect_resume_bit_for_bit("sprayed", {"/numerics/threads=2"});
 }

@@ -125,29 +125,31 @@ class CellBins {
 /// The largest diameter within a factor 1.6 of the median (see the header comment); 0 if empty.
 double auto_cell_size(std::span<const double> diameters);
 
-/// Membership: doubly linked lists of small spheres per cell (O(1) insert and remove) and, only
-/// when large spheres exist, a vector of registered large spheres per cell.
+/// Membership that moves: per cell a contiguous run of `capacity` slots holding its small
+/// spheres (insert appends, remove swaps the last one into the hole: O(1) both; the capacity
+/// doubles, re-laid out, when a cell fills), so that a scan reads each cell's members as one
+/// array instead of chasing list links; and, only when large spheres exist, a vector of
+/// registered large spheres per cell. Order within a cell is not meaningful.
 class CellList {
  public:
   void reset(std::size_t cells, std::size_t particles, bool with_large);
   void insert(std::uint32_t i, std::uint32_t cell) {
-    const std::uint32_t h = head_[cell];
-    next_[i] = h;
-    prev_[i] = kNoParticle;
-    if (h != kNoParticle) prev_[h] = i;
-    head_[cell] = i;
+    if (count_[cell] == cap_) grow();
+    const std::uint32_t s = count_[cell]++;
+    slots_[static_cast<std::size_t>(cell) * cap_ + s] = i;
+    slot_of_[i] = s;
   }
   void remove(std::uint32_t i, std::uint32_t cell) {
-    const std::uint32_t a = prev_[i], b = next_[i];
-    if (a == kNoParticle) {
-      head_[cell] = b;
-    } else {
-      next_[a] = b;
-    }
-    if (b != kNoParticle) prev_[b] = a;
+    std::uint32_t* base = slots_.data() + static_cast<std::size_t>(cell) * cap_;
+    const std::uint32_t last = base[--count_[cell]];
+    base[slot_of_[i]] = last;
+    slot_of_[last] = slot_of_[i];
   }
-  std::uint32_t head(std::uint32_t cell) const { return head_[cell]; }
-  std::uint32_t next(std::uint32_t i) const { return next_[i]; }
+  /// The small spheres of a cell.
+  std::span<const std::uint32_t> members(std::uint32_t cell) const {
+    const std::uint32_t* base = slots_.data() + static_cast<std::size_t>(cell) * cap_;
+    return {base, base + count_[cell]};
+  }
 
   bool has_large() const { return !large_.empty(); }
   void add_large(std::uint32_t cell, std::uint32_t i) { large_[cell].push_back(i); }
@@ -155,7 +157,10 @@ class CellList {
   const std::vector<std::uint32_t>& large(std::uint32_t cell) const { return large_[cell]; }
 
  private:
-  std::vector<std::uint32_t> head_, next_, prev_;
+  void grow();
+
+  std::uint32_t cap_ = 0;
+  std::vector<std::uint32_t> count_, slots_, slot_of_;
   std::vector<std::vector<std::uint32_t>> large_;
 };
 

@@ -43,7 +43,7 @@ struct EngineParams {
   double cell_size_m = 0.0;    ///< 0: auto_cell_size of the diameters at each step
   bool check_overlaps = true;  ///< count overlaps at the end of every advance()
   Search search = Search::automatic;
-  double skin_fraction = 0.1;  ///< neighbourhood diameter / largest sphere diameter
+  double skin_fraction = 0.25;  ///< neighbourhood diameter / largest sphere diameter
 };
 
 enum class EventKind : std::uint8_t { pair, wall, cell };

@@ -5,8 +5,8 @@
 // event counter when it reaches the top, and the particle is re-predicted then.
 //
 // Three interchangeable queues with the same interface (reset / set / top / top_time):
-//  - TournamentTree: complete binary tree of (time, index) winners; set() walks leaf to root and
-//    stops as soon as a node is unchanged. No allocation in the loop.
+//  - TournamentTree: complete 4-ary tree of (time, index) winners (four siblings per cache line);
+//    set() walks leaf to root and stops as soon as a node is unchanged. No allocation in the loop.
 //  - IndexedHeap: binary min-heap with a position index (decrease/increase key in place).
 //  - LazyHeap: std::push_heap of (time, index, stamp); a re-keyed particle leaves its old entry
 //    behind, dropped when it surfaces (the textbook "binary heap with lazy deletion").
@@ -39,31 +39,51 @@ inline bool before(const Key& a, const Key& b) {
 
 class TournamentTree {
  public:
+  TournamentTree() = default;
+  TournamentTree(const TournamentTree&) = delete;  // node_ points into store_
+  TournamentTree& operator=(const TournamentTree&) = delete;
+  TournamentTree(TournamentTree&&) noexcept = default;  // the buffer moves with store_
+  TournamentTree& operator=(TournamentTree&&) noexcept = default;
+
+  // A 4-ary tree: the four children of a node share one 64-byte cache line, so a walk from a
+  // leaf to the root touches half the levels (and lines) of a binary tree.
   void reset(std::size_t n) {
     leaves_ = 1;
-    while (leaves_ < n) leaves_ <<= 1;
-    node_.assign(2 * leaves_, detail::Key{std::numeric_limits<double>::infinity(), 0});
-    for (std::size_t k = 0; k < leaves_; ++k) node_[leaves_ + k].i = static_cast<std::uint32_t>(k);
-    for (std::size_t p = leaves_ - 1; p >= 1; --p) node_[p] = node_[2 * p];
+    while (leaves_ < n) leaves_ *= 4;
+    inner_ = (leaves_ - 1) / 3;  // nodes above the leaves
+    // Storage index = node + 3, and the block starts on a 64-byte boundary: the children
+    // 4p + 1 … 4p + 4 of node p sit at 4p + 4 … 4p + 7, one aligned line.
+    store_.assign(inner_ + leaves_ + 3 + 4, detail::Key{kInf, 0});
+    const auto addr = reinterpret_cast<std::uintptr_t>(store_.data());
+    const std::size_t skew = (64 - addr % 64) % 64 / sizeof(detail::Key);
+    node_ = store_.data() + skew + 3;
+    for (std::size_t k = 0; k < leaves_; ++k) node_[inner_ + k].i = static_cast<std::uint32_t>(k);
+    for (std::size_t p = inner_; p-- > 0;) node_[p] = best_child(p);
   }
   void set(std::uint32_t i, double t) {
-    std::size_t p = leaves_ + i;
+    std::size_t p = inner_ + i;
     node_[p].t = t;
-    while (p > 1) {
-      const detail::Key& a = node_[p];
-      const detail::Key& b = node_[p ^ 1];
-      const detail::Key& w = detail::before(a, b) ? a : b;
-      p >>= 1;
+    while (p > 0) {
+      p = (p - 1) / 4;
+      const detail::Key w = best_child(p);
       if (node_[p].t == w.t && node_[p].i == w.i) break;
       node_[p] = w;
     }
   }
-  std::uint32_t top() const { return node_[1].i; }
-  double top_time() const { return node_[1].t; }
+  std::uint32_t top() const { return node_[0].i; }
+  double top_time() const { return node_[0].t; }
 
  private:
-  std::size_t leaves_ = 1;
-  std::vector<detail::Key> node_;  // node_[1] is the root; leaves at [leaves_, 2 leaves_)
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  detail::Key best_child(std::size_t p) const {
+    const detail::Key* c = node_ + 4 * p + 1;
+    const detail::Key& a = detail::before(c[0], c[1]) ? c[0] : c[1];
+    const detail::Key& b = detail::before(c[2], c[3]) ? c[2] : c[3];
+    return detail::before(a, b) ? a : b;
+  }
+  std::size_t leaves_ = 1, inner_ = 0;
+  std::vector<detail::Key> store_;
+  detail::Key* node_ = nullptr;  // node_[0] is the root; leaves at [inner_, inner_ + leaves_)
 };
 
 class IndexedHeap {

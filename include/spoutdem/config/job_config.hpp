@@ -137,7 +137,7 @@ struct CollisionsConfig {
   double tc_s = 0.0;  ///< TC model (Luding & McNamara): elastic within tc of the last
   int max_events_per_particle_per_step = 1000;
   NeighbourSearch neighbour_search = NeighbourSearch::automatic;
-  double skin_fraction = 0.1;  ///< neighbourhood diameter / largest particle diameter
+  double skin_fraction = 0.25;  ///< neighbourhood diameter / largest particle diameter
 };
 
 struct NozzleConfig {

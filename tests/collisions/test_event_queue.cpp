@@ -1,0 +1,53 @@
+// The three event queues against a linear scan: after every re-key the top is the lexicographic
+// minimum of (time, index) over all entries (ties to the lower index), for sizes that fill the
+// 4-ary tournament tree's leaves exactly, leave most of them empty, or are a single entry.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "spoutdem/collisions/event_queue.hpp"
+#include "spoutdem/core/rng.hpp"
+
+using namespace spoutdem;
+using namespace spoutdem::collisions;
+
+namespace {
+
+template <class Queue>
+void check_against_scan(std::uint32_t n, std::uint64_t seed) {
+  Queue q;
+  q.reset(n);
+  std::vector<double> t(n, std::numeric_limits<double>::infinity());
+  for (std::uint64_t step = 0; step < 20 * n + 50; ++step) {
+    CounterRng r(seed, RngStream::test, step);
+    const auto i = static_cast<std::uint32_t>(r.uniform() * n) % n;
+    // Coarse times (multiples of 1/8) so that ties are frequent; sometimes "never".
+    const double u = r.uniform();
+    t[i] = u < 0.1 ? std::numeric_limits<double>::infinity() : static_cast<int>(u * 64) / 8.0;
+    q.set(i, t[i]);
+    std::uint32_t best = 0;
+    for (std::uint32_t k = 1; k < n; ++k)
+      if (t[k] < t[best]) best = k;
+    ASSERT_EQ(q.top_time(), t[best]) << "n " << n << " step " << step;
+    if (t[best] < std::numeric_limits<double>::infinity()) {
+      ASSERT_EQ(q.top(), best) << "n " << n << " step " << step;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(EventQueue, TournamentTreeTopIsTheMinimumWithTiesToTheLowerIndex) {
+  for (std::uint32_t n : {1u, 3u, 4u, 5u, 16u, 17u, 64u, 1000u})
+    check_against_scan<TournamentTree>(n, n);
+}
+
+TEST(EventQueue, IndexedHeapTopIsTheMinimumWithTiesToTheLowerIndex) {
+  for (std::uint32_t n : {1u, 3u, 5u, 17u, 1000u}) check_against_scan<IndexedHeap>(n, n + 7);
+}
+
+TEST(EventQueue, LazyHeapTopIsTheMinimumWithTiesToTheLowerIndex) {
+  for (std::uint32_t n : {1u, 3u, 5u, 17u, 1000u}) check_against_scan<LazyHeap>(n, n + 11);
+}
