@@ -161,22 +161,23 @@ struct Queues {
 };
 
 /// The scheduling loop: pop the earliest sphere, execute its event, re-key the spheres it
-/// changed. The queue is keyed by store index, so equal times go to the lower store index
-/// whatever the internal order. Every execute() either consumes a collision (at most N × cap of
-/// them), a structure event (finitely many between two collisions) or a stale event (at most
-/// one per re-prediction), so the loop ends.
+/// changed. The queue runs on internal indices (spatially close spheres share tree paths) with
+/// the store index as tie-break rank, so equal times go to the lower store index whatever the
+/// internal order. Every execute() either consumes a collision (at most N × cap of them), a
+/// structure event (finitely many between two collisions) or a stale event (at most one per
+/// re-prediction), so the loop ends.
 template <class State, class Queue>
 void run_events(State& s, Queue& q) {
   const std::uint32_t n = s.size();
-  q.reset(n);
-  for (std::uint32_t i = 0; i < n; ++i) q.set(s.store_index(i), s.key(i));
+  q.reset(n, s.store_order());
+  for (std::uint32_t i = 0; i < n; ++i) q.set(i, s.key(i));
   const double end = s.end();
   for (;;) {
     const double t = q.top_time();
     if (!(t < end)) break;
-    const Rekeyed r = s.execute(s.internal_index(q.top()), t);
-    q.set(s.store_index(r.a), s.key(r.a));
-    if (r.b != kNoParticle) q.set(s.store_index(r.b), s.key(r.b));
+    const Rekeyed r = s.execute(q.top(), t);
+    q.set(r.a, s.key(r.a));
+    if (r.b != kNoParticle) q.set(r.b, s.key(r.b));
   }
 }
 

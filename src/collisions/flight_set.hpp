@@ -46,6 +46,8 @@ class FlightSet {
   /// Store index of internal sphere i, and back.
   std::uint32_t store_index(std::uint32_t i) const { return orig_[i]; }
   std::uint32_t internal_index(std::uint32_t s) const { return pos_[s]; }
+  /// The store index of every internal index (the queue's tie-break ranks).
+  const std::uint32_t* store_order() const { return orig_.data(); }
   double end() const { return tend_; }
   void set_log(std::vector<EventRecord>* log) { log_ = log; }
   const GridGeometry& grid() const { return g_; }

@@ -1,12 +1,14 @@
 // Scheduling for the event-driven engine: a priority queue over per-particle minima. Each
-// particle holds only its earliest predicted event (event_engine.hpp); the queue orders particles
-// by the key (time, particle index), so ties are broken by index and nothing depends on pointer
+// particle holds only its earliest predicted event (event_engine.hpp); the queue orders entries
+// by the key (time, rank), the rank given at reset (the engine passes each sphere's store index,
+// so that its tie-breaks do not depend on its internal order), and nothing depends on pointer
 // values or insertion order. Invalidation is cheap: a stale event is detected by the partner's
 // event counter when it reaches the top, and the particle is re-predicted then.
 //
 // Three interchangeable queues with the same interface (reset / set / top / top_time):
-//  - TournamentTree: complete 4-ary tree of (time, index) winners (four siblings per cache line);
-//    set() walks leaf to root and stops as soon as a node is unchanged. No allocation in the loop.
+//  - TournamentTree: complete binary tree of (time, rank) winners; set() walks leaf to root and
+//    stops as soon as a node is unchanged. No allocation in the loop. (A 4-ary tree, four
+//    siblings per cache line, measured level with it on the phi = 0.3 gas of 1e5 spheres.)
 //  - IndexedHeap: binary min-heap with a position index (decrease/increase key in place).
 //  - LazyHeap: std::push_heap of (time, index, stamp); a re-keyed particle leaves its old entry
 //    behind, dropped when it surfaces (the textbook "binary heap with lazy deletion").
@@ -30,69 +32,58 @@ enum class QueueKind { tournament_tree, indexed_heap, lazy_heap };
 namespace detail {
 struct Key {
   double t;
-  std::uint32_t i;
+  std::uint32_t i;     // the entry (the engine's internal sphere index)
+  std::uint32_t rank;  // its tie-break key (the sphere's store index)
 };
 inline bool before(const Key& a, const Key& b) {
-  return a.t < b.t || (a.t == b.t && a.i < b.i);
+  return a.t < b.t || (a.t == b.t && a.rank < b.rank);
+}
+inline std::uint32_t rank_of(const std::uint32_t* rank, std::size_t k) {
+  return rank != nullptr ? rank[k] : static_cast<std::uint32_t>(k);
 }
 }  // namespace detail
 
 class TournamentTree {
  public:
-  TournamentTree() = default;
-  TournamentTree(const TournamentTree&) = delete;  // node_ points into store_
-  TournamentTree& operator=(const TournamentTree&) = delete;
-  TournamentTree(TournamentTree&&) noexcept = default;  // the buffer moves with store_
-  TournamentTree& operator=(TournamentTree&&) noexcept = default;
-
-  // A 4-ary tree: the four children of a node share one 64-byte cache line, so a walk from a
-  // leaf to the root touches half the levels (and lines) of a binary tree.
-  void reset(std::size_t n) {
+  void reset(std::size_t n, const std::uint32_t* rank = nullptr) {
     leaves_ = 1;
-    while (leaves_ < n) leaves_ *= 4;
-    inner_ = (leaves_ - 1) / 3;  // nodes above the leaves
-    // Storage index = node + 3, and the block starts on a 64-byte boundary: the children
-    // 4p + 1 … 4p + 4 of node p sit at 4p + 4 … 4p + 7, one aligned line.
-    store_.assign(inner_ + leaves_ + 3 + 4, detail::Key{kInf, 0});
-    const auto addr = reinterpret_cast<std::uintptr_t>(store_.data());
-    const std::size_t skew = (64 - addr % 64) % 64 / sizeof(detail::Key);
-    node_ = store_.data() + skew + 3;
-    for (std::size_t k = 0; k < leaves_; ++k) node_[inner_ + k].i = static_cast<std::uint32_t>(k);
-    for (std::size_t p = inner_; p-- > 0;) node_[p] = best_child(p);
+    while (leaves_ < n) leaves_ <<= 1;
+    node_.assign(2 * leaves_, detail::Key{std::numeric_limits<double>::infinity(), 0, 0});
+    for (std::size_t k = 0; k < leaves_; ++k) {
+      node_[leaves_ + k].i = static_cast<std::uint32_t>(k);
+      node_[leaves_ + k].rank = k < n ? detail::rank_of(rank, k) : static_cast<std::uint32_t>(k);
+    }
+    for (std::size_t p = leaves_ - 1; p >= 1; --p)
+      node_[p] = detail::before(node_[2 * p], node_[2 * p + 1]) ? node_[2 * p] : node_[2 * p + 1];
   }
   void set(std::uint32_t i, double t) {
-    std::size_t p = inner_ + i;
+    std::size_t p = leaves_ + i;
     node_[p].t = t;
-    while (p > 0) {
-      p = (p - 1) / 4;
-      const detail::Key w = best_child(p);
+    while (p > 1) {
+      const detail::Key& a = node_[p];
+      const detail::Key& b = node_[p ^ 1];
+      const detail::Key& w = detail::before(a, b) ? a : b;
+      p >>= 1;
       if (node_[p].t == w.t && node_[p].i == w.i) break;
       node_[p] = w;
     }
   }
-  std::uint32_t top() const { return node_[0].i; }
-  double top_time() const { return node_[0].t; }
+  std::uint32_t top() const { return node_[1].i; }
+  double top_time() const { return node_[1].t; }
 
  private:
-  static constexpr double kInf = std::numeric_limits<double>::infinity();
-  detail::Key best_child(std::size_t p) const {
-    const detail::Key* c = node_ + 4 * p + 1;
-    const detail::Key& a = detail::before(c[0], c[1]) ? c[0] : c[1];
-    const detail::Key& b = detail::before(c[2], c[3]) ? c[2] : c[3];
-    return detail::before(a, b) ? a : b;
-  }
-  std::size_t leaves_ = 1, inner_ = 0;
-  std::vector<detail::Key> store_;
-  detail::Key* node_ = nullptr;  // node_[0] is the root; leaves at [inner_, inner_ + leaves_)
+  std::size_t leaves_ = 1;
+  std::vector<detail::Key> node_;  // node_[1] is the root; leaves at [leaves_, 2 leaves_)
 };
 
 class IndexedHeap {
  public:
-  void reset(std::size_t n) {
+  void reset(std::size_t n, const std::uint32_t* rank = nullptr) {
     heap_.resize(n);
     pos_.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
-      heap_[k] = {std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(k)};
+      heap_[k] = {std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(k),
+                  detail::rank_of(rank, k)};
       pos_[k] = static_cast<std::uint32_t>(k);
     }
   }
@@ -143,16 +134,18 @@ class IndexedHeap {
 
 class LazyHeap {
  public:
-  void reset(std::size_t n) {
+  void reset(std::size_t n, const std::uint32_t* rank = nullptr) {
     heap_.clear();
     stamp_.assign(n, 0);
+    rank_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) rank_[k] = detail::rank_of(rank, k);
     time_.assign(n, std::numeric_limits<double>::infinity());
   }
   void set(std::uint32_t i, double t) {
     ++stamp_[i];
     time_[i] = t;
     if (t == std::numeric_limits<double>::infinity()) return;
-    heap_.push_back({t, i, stamp_[i]});
+    heap_.push_back({t, i, stamp_[i], rank_[i]});
     std::push_heap(heap_.begin(), heap_.end(), later);
     if (heap_.size() > 4 * stamp_.size() + 64) compact();
   }
@@ -170,9 +163,10 @@ class LazyHeap {
     double t;
     std::uint32_t i;
     std::uint32_t stamp;
+    std::uint32_t rank;
   };
   static bool later(const Entry& a, const Entry& b) {
-    return a.t > b.t || (a.t == b.t && a.i > b.i);
+    return a.t > b.t || (a.t == b.t && a.rank > b.rank);
   }
   void clean() {
     while (!heap_.empty() && heap_.front().stamp != stamp_[heap_.front().i]) {
@@ -185,7 +179,7 @@ class LazyHeap {
     std::make_heap(heap_.begin(), heap_.end(), later);
   }
   std::vector<Entry> heap_;
-  std::vector<std::uint32_t> stamp_;
+  std::vector<std::uint32_t> stamp_, rank_;
   std::vector<double> time_;
 };
 
