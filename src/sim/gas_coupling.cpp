@@ -3,12 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numbers>
 #include <string>
+#include <utility>
 
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/core/logging.hpp"
-#include "spoutdem/core/parallel.hpp"
 
 namespace spoutdem::sim::detail {
 namespace {
@@ -81,20 +80,12 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   const auto t_map = Clock::now();
   // ε_f at the particles' positions now (the end of the previous step); one set of stencils per
   // particle serves every gather and spread of the step (positions do not move until the flight).
-  mapper_.stencils(p, stencils_);
-  mapper_.solid_fraction(p, stencils_, eps_p_);
+  mapper_.stencils(p, stencils_, eps_p_);
   clipped_ = coupling::void_fraction(eps_p_, job_.gas->min_void_fraction, eps_new_);
-  // Accelerations held over the step: gravity and the pressure-gradient force −V_p ∇p / m.
-  const grid::FaceFields grad = coupling::pressure_gradient(solver_.grid(), solver_.pressure());
-  std::vector<Vec3> accel(p.size());
-  parallel::for_each_index(mapper_.threads(), p.size(), [&](std::size_t i) {
-    const double d = p.diameter[i];
-    const double vp = std::numbers::pi / 6.0 * d * d * d;
-    accel[i] =
-        job_.gravity_m_s2 - (vp / p.mass[i]) * coupling::Mapper::velocity(stencils_[i], grad);
-  });
-  const coupling::ExchangePlan plan =
-      exchange_.prepare(p, stencils_, eps_new_, solver_.velocities(), accel, dt, beta_, vp_);
+  // Accelerations held over the step: gravity and the pressure-gradient force −V_p ∇p / m, the
+  // face gradient of the pressure gathered in the exchange's pass over the particles.
+  exchange_.prepare(p, stencils_, eps_new_, solver_.velocities(), solver_.pressure(),
+                    job_.gravity_m_s2, dt, plan_, beta_, vp_);
   timings.mapping_s += seconds_since(t_map);
 
   const auto t_gas = Clock::now();
@@ -113,12 +104,14 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
         state.time_s + dt, last_.pressure.iterations, last_.pressure.relative_residual);
 
   const auto t_apply = Clock::now();
-  impulses_.drag_N_s = exchange_.apply(p, stencils_, plan, solver_.velocities());
+  impulses_.drag_N_s = exchange_.apply(p, stencils_, plan_, solver_.velocities());
   impulses_.pressure_N_s = Vec3::Zero();
   if (budget_)  // a diagnostic: not summed in production steps
     for (std::size_t i = 0; i < p.size(); ++i)
-      impulses_.pressure_N_s += p.mass[i] * dt * (accel[i] - job_.gravity_m_s2);
-  eps_prev_ = eps_new_;
+      impulses_.pressure_N_s += p.mass[i] * dt * (plan_.accel_m_s2[i] - job_.gravity_m_s2);
+  // eps_new_ becomes the previous step's field; its old content is overwritten by the next
+  // step's void_fraction (both carry ghosts 1.0, which nothing reads).
+  std::swap(eps_prev_, eps_new_);
   save(state);
   timings.mapping_s += seconds_since(t_apply);
 }

@@ -67,7 +67,9 @@ class GasCoupling {
   coupling::Exchange exchange_;
   grid::Field eps_prev_, eps_new_, eps_p_;
   grid::FaceFields beta_, vp_;
-  std::vector<coupling::ParticleStencils> stencils_;
+  // The step's buffers, kept between steps (no per-step allocation of particle-sized vectors).
+  coupling::StepStencils stencils_;
+  coupling::ExchangePlan plan_;
   gas::GasStepStats last_;
   CouplingImpulses impulses_;
   bool budget_ = false;

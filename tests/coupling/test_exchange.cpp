@@ -1,5 +1,6 @@
 // Momentum exchange: the drag impulse the particles receive equals the one the gas gives to
-// round-off, for any end-of-step gas field; a particle far stiffer than the flow step
+// round-off, for any end-of-step gas field, with every kernel (the compact stencils of trilinear
+// and cube and the general ones give the same bits); a particle far stiffer than the flow step
 // (τ_p/Δt = 1e-3) lands on its slip velocity in one step and stays there (no oscillation); a
 // sphere settling in still air reaches the drag law's terminal velocity.
 #include <gtest/gtest.h>
@@ -15,9 +16,9 @@ using namespace spoutdem;
 
 namespace {
 
-grid::StaggeredGrid make_grid(std::array<bool, 3> periodic) {
+grid::StaggeredGrid make_grid(std::array<bool, 3> periodic, std::array<int, 3> cells = {6, 4, 8}) {
   grid::GridSpec spec;
-  spec.cells = {6, 4, 8};
+  spec.cells = cells;
   spec.size_m = Vec3(0.06, 0.04, 0.08);
   spec.periodic = periodic;
   return grid::StaggeredGrid(spec);
@@ -50,35 +51,134 @@ grid::FaceFields random_faces(const grid::StaggeredGrid& g, std::uint64_t seed, 
 
 TEST(Exchange, ParticlesReceiveWhatTheGasGivesToRoundOff) {
   for (auto periodic :
-       {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, false}}) {
-    const grid::StaggeredGrid g = make_grid(periodic);
-    const coupling::Mapper m(g, config::MappingKernel::smooth);
-    const coupling::Exchange ex(g, m, {});
-    particles::ParticleStore p;
-    std::vector<Vec3> accel;
-    for (std::uint64_t k = 0; k < 400; ++k) {
-      CounterRng r(3, RngStream::test, k);
-      const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
-                   g.size().z() * r.uniform());
-      // 0.1–3 mm: response times from ~0.03 s down to 1e-4 s, against Δt = 1e-3 s.
-      add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
-      accel.push_back(Vec3(0.0, 0.0, -9.81) + 3.0 * Vec3(r.normal(), r.normal(), r.normal()));
+       {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, false}})
+    for (auto kernel : {config::MappingKernel::smooth, config::MappingKernel::trilinear,
+                        config::MappingKernel::cube}) {
+      const grid::StaggeredGrid g = make_grid(periodic);
+      const coupling::Mapper m(g, kernel);
+      const coupling::Exchange ex(g, m, {});
+      particles::ParticleStore p;
+      std::vector<Vec3> accel;
+      for (std::uint64_t k = 0; k < 400; ++k) {
+        CounterRng r(3, RngStream::test, k);
+        const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
+                     g.size().z() * r.uniform());
+        // 0.1–3 mm: response times from ~0.03 s down to 1e-4 s, against Δt = 1e-3 s.
+        add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
+        accel.push_back(Vec3(0.0, 0.0, -9.81) + 3.0 * Vec3(r.normal(), r.normal(), r.normal()));
+      }
+      grid::Field eps = g.make_cell_field(0.7);
+      grid::FaceFields beta, vp;
+      const auto u0 = random_faces(g, 1, 2.0);
+      const auto plan = ex.prepare(p, eps, u0, accel, 1e-3, beta, vp);
+      const auto u1 = random_faces(g, 2, 2.0);  // whatever the gas solve produced
+      const Vec3 gas = ex.gas_impulse(beta, vp, u1, 1e-3);
+      double scale = 0.0;
+      particles::ParticleStore before = p;
+      const Vec3 got = ex.apply(p, plan, u1);
+      for (std::size_t i = 0; i < p.size(); ++i)
+        scale += p.mass[i] * ((p.velocity[i] - before.velocity[i]).norm() + 1e-3 * accel[i].norm());
+      EXPECT_LT((got - gas).norm(), 1e-12 * scale)
+          << "particles " << got.transpose() << " gas " << gas.transpose();
+      EXPECT_GT(got.norm(), 1e-3 * scale);  // a real exchange, not two zeros
     }
-    grid::Field eps = g.make_cell_field(0.7);
-    grid::FaceFields beta, vp;
-    const auto u0 = random_faces(g, 1, 2.0);
-    const auto plan = ex.prepare(p, eps, u0, accel, 1e-3, beta, vp);
-    const auto u1 = random_faces(g, 2, 2.0);  // whatever the gas solve produced
-    const Vec3 gas = ex.gas_impulse(beta, vp, u1, 1e-3);
-    double scale = 0.0;
-    particles::ParticleStore before = p;
-    const Vec3 got = ex.apply(p, plan, u1);
-    for (std::size_t i = 0; i < p.size(); ++i)
-      scale += p.mass[i] * ((p.velocity[i] - before.velocity[i]).norm() + 1e-3 * accel[i].norm());
-    EXPECT_LT((got - gas).norm(), 1e-12 * scale)
-        << "particles " << got.transpose() << " gas " << gas.transpose();
-    EXPECT_GT(got.norm(), 1e-3 * scale);  // a real exchange, not two zeros
+}
+
+namespace {
+
+/// Particles over the whole box, walls and periodic boundaries included, 0.1–3 mm.
+particles::ParticleStore random_particles(const grid::StaggeredGrid& g, std::size_t n,
+                                          std::uint64_t seed) {
+  particles::ParticleStore p;
+  for (std::uint64_t k = 0; k < n; ++k) {
+    CounterRng r(seed, RngStream::test, k);
+    const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
+                 g.size().z() * r.uniform());
+    add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
   }
+  return p;
+}
+
+}  // namespace
+
+TEST(Exchange, CompactAndGeneralStencilsGiveTheSameBits) {
+  // The step's form (ε_f, u and the face gradient of p gathered and β, momentum spread in one pass
+  // over compact stencils) against the general stencils of the same kernel with −V_p ∇p gathered
+  // beforehand from pressure_gradient: β, v_p, the plan and the relaxed velocities agree bit for
+  // bit, in closed boxes, with periodic axes (∇p across the periodic face), a collapsed axis and
+  // an axis of two cells.
+  struct Case {
+    std::array<bool, 3> periodic;
+    std::array<int, 3> cells;
+  };
+  const Case cases[] = {{{false, false, false}, {6, 4, 8}},
+                        {{true, false, true}, {6, 4, 8}},
+                        {{false, false, false}, {6, 1, 8}},  // 2-D: y collapsed
+                        {{true, true, false}, {2, 1, 3}}};   // two cells along x, periodic
+  for (const Case& cs : cases)
+    for (auto kernel : {config::MappingKernel::trilinear, config::MappingKernel::cube}) {
+      const auto periodic = cs.periodic;
+      const grid::StaggeredGrid g = make_grid(periodic, cs.cells);
+      const coupling::Mapper m(g, kernel);
+      const coupling::Exchange ex(g, m, {});
+      const particles::ParticleStore p0 = random_particles(g, 800, 11);
+      coupling::StepStencils compact, general;
+      m.stencils(p0, compact);
+      ASSERT_TRUE(compact.compact);
+      general.general.resize(p0.size());
+      for (std::size_t i = 0; i < p0.size(); ++i)
+        for (int f = -1; f < 3; ++f)
+          general.general[i][static_cast<std::size_t>(f + 1)] =
+              m.stencil(f, p0.position[i], p0.diameter[i]);
+      grid::Field eps = g.make_cell_field(1.0);
+      m.solid_fraction(p0, compact, eps);
+      for (double& e : eps.data()) e = 1.0 - e;
+      const auto u0 = random_faces(g, 1, 2.0), u1 = random_faces(g, 2, 2.0);
+      grid::Field pressure = g.make_cell_field();
+      for (std::size_t k = 0; k < pressure.data().size(); ++k) {
+        CounterRng r(4, RngStream::test, k);
+        pressure.data()[k] = 1e5 + 50.0 * r.normal();
+      }
+      const auto grad = coupling::pressure_gradient(g, pressure);
+      const Vec3 gravity(0.0, 0.0, -9.81);
+      std::vector<Vec3> accel(p0.size());
+      for (std::size_t i = 0; i < p0.size(); ++i) {
+        const double d = p0.diameter[i];
+        const double vp = std::numbers::pi / 6.0 * d * d * d;
+        accel[i] =
+            gravity - (vp / p0.mass[i]) * coupling::Mapper::velocity(general.general[i], grad);
+      }
+      coupling::ExchangePlan pc, pg;
+      grid::FaceFields bc, vc, bg, vg;
+      ex.prepare(p0, compact, eps, u0, pressure, gravity, 1e-3, pc, bc, vc);
+      ex.prepare(p0, general, eps, u0, accel, 1e-3, pg, bg, vg);
+      EXPECT_EQ(pc.accel_m_s2, pg.accel_m_s2);
+      EXPECT_EQ(pc.accel_m_s2, accel);
+      EXPECT_EQ(pc.tau_s, pg.tau_s);
+      EXPECT_EQ(pc.one_minus_e, pg.one_minus_e);
+      for (int d = 0; d < 3; ++d) {
+        EXPECT_EQ(bc[d].data(), bg[d].data()) << "family " << d;
+        EXPECT_EQ(vc[d].data(), vg[d].data()) << "family " << d;
+      }
+      particles::ParticleStore p1 = p0, p2 = p0;
+      const Vec3 jc = ex.apply(p1, compact, pc, u1);
+      const Vec3 jg = ex.apply(p2, general, pg, u1);
+      EXPECT_EQ(p1.velocity, p2.velocity);
+      EXPECT_EQ(jc, jg);
+      // Conserved along the axes with unknowns (a collapsed axis has no faces normal to it: the
+      // gas there neither gives nor takes).
+      Vec3 gas = ex.gas_impulse(bc, vc, u1, 1e-3), got = jc;
+      for (int a = 0; a < 3; ++a)
+        if (g.collapsed(a)) gas[a] = got[a] = 0.0;
+      EXPECT_LT((got - gas).norm(), 1e-12 * got.norm());
+      if (periodic[0] && !g.collapsed(0)) {  // the duplicate face n of a periodic family
+        for (int k = 0; k < g.n(2); ++k)
+          for (int j = 0; j < g.n(1); ++j) {
+            EXPECT_EQ(bc[0](g.n(0), j, k), bc[0](0, j, k));
+            EXPECT_EQ(vc[0](g.n(0), j, k), vc[0](0, j, k));
+          }
+      }
+    }
 }
 
 TEST(Exchange, TwoThreadsConserveToRoundOffAndRepeatTheirBits) {
@@ -86,45 +186,48 @@ TEST(Exchange, TwoThreadsConserveToRoundOffAndRepeatTheirBits) {
   // balances to round-off; two runs with 2 threads give the same bits; against 1 thread the
   // fields differ only by the summation order (1e-13 relative).
   const grid::StaggeredGrid g = make_grid({false, false, false});
-  auto run = [&](int threads, grid::FaceFields& beta, grid::Field& eps_p) {
-    coupling::Mapper m(g, config::MappingKernel::smooth);
-    m.set_threads(threads);
-    const coupling::Exchange ex(g, m, {});
-    particles::ParticleStore p;
-    std::vector<Vec3> accel;
-    for (std::uint64_t k = 0; k < 2000; ++k) {
-      CounterRng r(5, RngStream::test, k);
-      const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
-                   g.size().z() * r.uniform());
-      add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
-      accel.push_back(Vec3(0.0, 0.0, -9.81));
-    }
-    std::vector<coupling::ParticleStencils> st;
-    m.stencils(p, st);
-    eps_p = g.make_cell_field(0.0);
-    m.solid_fraction(p, st, eps_p);
-    grid::Field eps = g.make_cell_field(0.7);
-    grid::FaceFields vp;
-    const auto u0 = random_faces(g, 1, 2.0);
-    const auto plan = ex.prepare(p, st, eps, u0, accel, 1e-3, beta, vp);
-    const auto u1 = random_faces(g, 2, 2.0);
-    const Vec3 gas = ex.gas_impulse(beta, vp, u1, 1e-3);
-    const Vec3 got = ex.apply(p, st, plan, u1);
-    EXPECT_LT((got - gas).norm(), 1e-12 * got.norm()) << threads << " threads";
-    return p;
-  };
-  grid::FaceFields b1, b2, b2b;
-  grid::Field e1, e2, e2b;
-  const auto p1 = run(1, b1, e1);
-  const auto p2 = run(2, b2, e2);
-  const auto p2b = run(2, b2b, e2b);
-  EXPECT_EQ(p2.velocity, p2b.velocity);
-  EXPECT_EQ(e2.data(), e2b.data());
-  for (int d = 0; d < 3; ++d) EXPECT_EQ(b2[d].data(), b2b[d].data());
-  for (std::size_t k = 0; k < e1.data().size(); ++k)
-    EXPECT_NEAR(e2.data()[k], e1.data()[k], 1e-13 * (1.0 + e1.data()[k]));
-  for (std::size_t i = 0; i < p1.size(); ++i)
-    EXPECT_LT((p2.velocity[i] - p1.velocity[i]).norm(), 1e-12 * (1.0 + p1.velocity[i].norm()));
+  for (auto kernel : {config::MappingKernel::smooth, config::MappingKernel::trilinear}) {
+    auto run = [&](int threads, grid::FaceFields& beta, grid::Field& eps_p) {
+      coupling::Mapper m(g, kernel);
+      m.set_threads(threads);
+      const coupling::Exchange ex(g, m, {});
+      particles::ParticleStore p;
+      std::vector<Vec3> accel;
+      for (std::uint64_t k = 0; k < 2000; ++k) {
+        CounterRng r(5, RngStream::test, k);
+        const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
+                     g.size().z() * r.uniform());
+        add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
+        accel.push_back(Vec3(0.0, 0.0, -9.81));
+      }
+      coupling::StepStencils st;
+      m.stencils(p, st);
+      eps_p = g.make_cell_field(0.0);
+      m.solid_fraction(p, st, eps_p);
+      grid::Field eps = g.make_cell_field(0.7);
+      grid::FaceFields vp;
+      const auto u0 = random_faces(g, 1, 2.0);
+      coupling::ExchangePlan plan;
+      ex.prepare(p, st, eps, u0, accel, 1e-3, plan, beta, vp);
+      const auto u1 = random_faces(g, 2, 2.0);
+      const Vec3 gas = ex.gas_impulse(beta, vp, u1, 1e-3);
+      const Vec3 got = ex.apply(p, st, plan, u1);
+      EXPECT_LT((got - gas).norm(), 1e-12 * got.norm()) << threads << " threads";
+      return p;
+    };
+    grid::FaceFields b1, b2, b2b;
+    grid::Field e1, e2, e2b;
+    const auto p1 = run(1, b1, e1);
+    const auto p2 = run(2, b2, e2);
+    const auto p2b = run(2, b2b, e2b);
+    EXPECT_EQ(p2.velocity, p2b.velocity);
+    EXPECT_EQ(e2.data(), e2b.data());
+    for (int d = 0; d < 3; ++d) EXPECT_EQ(b2[d].data(), b2b[d].data());
+    for (std::size_t k = 0; k < e1.data().size(); ++k)
+      EXPECT_NEAR(e2.data()[k], e1.data()[k], 1e-13 * (1.0 + e1.data()[k]));
+    for (std::size_t i = 0; i < p1.size(); ++i)
+      EXPECT_LT((p2.velocity[i] - p1.velocity[i]).norm(), 1e-12 * (1.0 + p1.velocity[i].norm()));
+  }
 }
 
 TEST(Exchange, StiffParticleLandsOnItsSlipVelocityWithoutOscillation) {
@@ -189,5 +292,8 @@ TEST(Exchange, PressureGradientOfALinearField) {
   const auto grad = coupling::pressure_gradient(g, pf);
   EXPECT_NEAR(grad[0](3, 1, 2), 40.0, 1e-6);
   EXPECT_NEAR(grad[2](2, 1, 5), -12000.0, 1e-6);
-  EXPECT_NEAR(grad[1](2, 0, 2), 0.0, 1e-9);  // periodic y: p does not vary along it
+  EXPECT_NEAR(grad[1](2, 0, 2), 0.0, 1e-9);            // periodic y: p does not vary along it
+  EXPECT_EQ(grad[1](2, g.n(1), 2), grad[1](2, 0, 2));  // its duplicate face
+  EXPECT_EQ(grad[0](0, 1, 2), 0.0);                    // wall faces: no two cells
+  EXPECT_EQ(grad[2](1, 1, g.n(2)), 0.0);
 }

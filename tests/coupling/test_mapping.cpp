@@ -2,10 +2,13 @@
 // every family, at walls, on periodic and collapsed axes (so mapped volume and spread forces are
 // conserved to round-off and the momentum a particle gets equals what the gas gives); the
 // trilinear kernel interpolates linear fields exactly away from walls; the void fraction is
-// clipped at its floor and the clipped cells are counted.
+// clipped at its floor and the clipped cells are counted. The compact stencils (two nodes per
+// axis, trilinear and small cubes) give the same weights, to the bit, as the general ones, at
+// walls, on periodic and collapsed axes, and the step's mapping through them the same fields.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <numbers>
 
 #include "spoutdem/core/error.hpp"
@@ -157,6 +160,136 @@ TEST(Mapping, TrilinearInterpolatesLinearFieldsExactlyInside) {
     for (int a = 0; a < 3; ++a)
       x[a] = g.h(a) * (0.5 + (g.n(a) - 1) * r.uniform());  // between centres
     EXPECT_NEAR(m.gather(-1, x, 0.002, f), linear(x), 1e-12);
+  }
+}
+
+namespace {
+
+using NodeWeights = std::map<std::array<int, 3>, double>;
+
+/// The weight of every node of a general stencil, and of a compact one (its two slots of a node
+/// summed, nodes of weight 0 left out).
+NodeWeights weights_of(const coupling::Stencil& s) {
+  NodeWeights out;
+  s.for_each([&](int i, int j, int k, double w) { out[{i, j, k}] += w; });
+  return out;
+}
+NodeWeights weights_of(const coupling::CompactStencil& s, int family) {
+  NodeWeights out;
+  coupling::for_each(s, family, [&](int i, int j, int k, double w) { out[{i, j, k}] += w; });
+  std::erase_if(out, [](const auto& e) { return e.second == 0.0; });
+  return out;
+}
+
+/// Random positions as random_position, then positions exactly on nodes, walls and half cells.
+std::vector<Vec3> probe_positions(const grid::StaggeredGrid& g) {
+  std::vector<Vec3> out;
+  for (std::uint64_t k = 0; k < 1500; ++k) out.push_back(random_position(g, 40000 + k));
+  for (int k = 0; k <= 2 * std::max({g.n(0), g.n(1), g.n(2)}); ++k) {
+    Vec3 x;
+    for (int a = 0; a < 3; ++a) x[a] = std::min(0.5 * k * g.h(a), g.size()[a]);
+    out.push_back(x);
+    out.push_back(Vec3(x.x(), g.size().y() - x.y(), x.z()));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Mapping, CompactStencilEqualsTheGeneralOneToTheBit) {
+  // Trilinear, cube (d_p up to 1.2 h of the finest axis) and smooth at one cell: every node's
+  // weight is the general stencil's, bit for bit, in closed and periodic boxes, on collapsed axes
+  // and on axes of two cells (one interior face: both nodes fold onto it).
+  struct Case {
+    std::array<bool, 3> periodic;
+    std::array<int, 3> cells;
+  };
+  const Case cases[] = {{{false, false, false}, {6, 5, 7}},  {{true, true, false}, {6, 5, 7}},
+                        {{false, false, false}, {8, 1, 10}}, {{true, false, false}, {2, 2, 3}},
+                        {{false, true, true}, {3, 2, 2}},    {{false, false, true}, {1, 4, 1}}};
+  for (const Case& c : cases) {
+    const grid::StaggeredGrid g = make_grid(c.periodic, c.cells);
+    double h_min = 1e9;
+    for (int a = 0; a < 3; ++a)
+      if (!g.collapsed(a)) h_min = std::min(h_min, g.h(a));
+    for (MappingKernel kernel : kKernels) {
+      const coupling::Mapper m(g, kernel, 1.0);
+      const std::vector<Vec3> xs = probe_positions(g);
+      for (std::size_t k = 0; k < xs.size(); ++k) {
+        const double d = h_min * (0.2 + 1.0 * static_cast<double>(k % 6) / 5.0);
+        ASSERT_TRUE(m.compact_for(d));
+        coupling::CompactStencil cs;
+        ASSERT_TRUE(m.compact_stencil(xs[k], d, cs));
+        for (int family = -1; family < 3; ++family) {
+          if (family >= 0 && g.collapsed(family)) continue;
+          const coupling::Stencil s = m.stencil(family, xs[k], d);
+          EXPECT_EQ(weights_of(cs, family), weights_of(s))
+              << "kernel " << static_cast<int>(kernel) << " family " << family << " at "
+              << xs[k].transpose() << " cells " << c.cells[0] << c.cells[1] << c.cells[2];
+        }
+      }
+    }
+  }
+}
+
+TEST(Mapping, StepStencilsTakeTheCompactFormWhereItAppliesAndMapTheSameBits) {
+  for (auto periodic :
+       {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, true}}) {
+    const grid::StaggeredGrid g = make_grid(periodic);
+    particles::ParticleStore p;
+    p.resize(700);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      p.position[i] = random_position(g, 20000 + i);
+      p.diameter[i] = 0.002 + 0.0075 * static_cast<double>(i % 11) / 10.0;  // up to 1.19 h_y
+    }
+    grid::FaceFields u = g.make_face_fields();
+    for (int d = 0; d < 3; ++d)
+      for (std::size_t k = 0; k < u[d].data().size(); ++k)
+        u[d].data()[k] = std::sin(0.37 * static_cast<double>(k) + d);
+    for (MappingKernel kernel : kKernels) {
+      for (int threads : {1, 2}) {
+        coupling::Mapper m(g, kernel);
+        m.set_threads(threads);
+        coupling::StepStencils st;
+        m.stencils(p, st);
+        EXPECT_EQ(st.compact, kernel != MappingKernel::smooth);
+        grid::Field by_step = g.make_cell_field(), by_particle = g.make_cell_field();
+        m.solid_fraction(p, st, by_step);
+        m.solid_fraction(p, by_particle);
+        if (threads == 1) {
+          EXPECT_EQ(by_step.data(), by_particle.data());
+        } else {  // per-thread partial sums: another summation order
+          for (std::size_t k = 0; k < by_step.data().size(); ++k)
+            EXPECT_NEAR(by_step.data()[k], by_particle.data()[k], 1e-13);
+        }
+        // The stencils and ε_p in one pass: the same stencils and the same bits as two passes
+        // (into a field holding something else before).
+        coupling::StepStencils fused;
+        grid::Field by_fused = g.make_cell_field(7.0);
+        m.stencils(p, fused, by_fused);
+        EXPECT_EQ(fused.compact, st.compact);
+        EXPECT_EQ(by_fused.data(), by_step.data());
+        if (st.compact) {
+          for (std::size_t i = 0; i < p.size(); ++i)
+            for (std::size_t a = 0; a < 6; ++a) {
+              EXPECT_EQ(fused.pairs[i][a].node, st.pairs[i][a].node);
+              EXPECT_EQ(fused.pairs[i][a].weight, st.pairs[i][a].weight);
+            }
+        }
+        for (std::size_t i = 0; i < p.size(); i += 7) {
+          const Vec3 general(m.gather(0, p.position[i], p.diameter[i], u[0]),
+                             m.gather(1, p.position[i], p.diameter[i], u[1]),
+                             m.gather(2, p.position[i], p.diameter[i], u[2]));
+          EXPECT_EQ(m.velocity(u, p.position[i], p.diameter[i]), general);
+        }
+      }
+    }
+    // A cube wider than a cell takes the general form.
+    p.diameter[3] = 0.015;
+    coupling::StepStencils st;
+    coupling::Mapper(g, MappingKernel::cube).stencils(p, st);
+    EXPECT_FALSE(st.compact);
+    EXPECT_EQ(st.general.size(), p.size());
   }
 }
 

@@ -14,8 +14,19 @@
 // (w_if the kernel weights of particle i on face f), so the momentum the gas loses in the step,
 // Σ_f β_f (u_f − v_pf) V_cell Δt, equals Σ_i J_i to round-off for whatever u the gas solve
 // produces. Units SI.
+//
+// With the step's stencils (Mapper::stencils), prepare is one pass over the particles: for each
+// it gathers ε_f and, per face family, u and ∂p/∂x_d (packed side by side per face beforehand,
+// the gradient formed from the pressure in that packing), evaluates the drag, and spreads K'/V_cell
+// and the momentum into per-face pairs (β V_cell, Σ w (K' v0 − m c a)), each family's node
+// offsets and weights formed once for its gather and its spread; the pairs are then unpacked into
+// β and v_p = momentum / β. The buffers have no ghosts and are kept (and left zeroed) between
+// steps. With several threads each thread spreads into its own pairs and every face sums them in
+// thread order. The sums, and so the bits, are those of spreading particle by particle in store
+// order, face family by face family.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "spoutdem/config/job_config.hpp"
@@ -44,7 +55,8 @@ class Exchange {
   /// Before the gas solve: the drag coefficient of every particle from ε_f (cell centres) and
   /// the slip against u (the start-of-step gas velocity), and the face fields β and v_p that make
   /// the gas side's implicit drag the exact counterpart of the particles' impulses. accel holds
-  /// a per particle. beta and particle_velocity are overwritten.
+  /// a per particle. beta and particle_velocity are made when their shape is not the grid's, and
+  /// their faces overwritten (the ghost layers are not written: 0 in fields made by the grid).
   ExchangePlan prepare(const particles::ParticleStore& p, const grid::Field& eps_f,
                        const grid::FaceFields& u, const std::vector<Vec3>& accel, double dt,
                        grid::FaceFields& beta, grid::FaceFields& particle_velocity) const;
@@ -54,22 +66,45 @@ class Exchange {
   Vec3 apply(particles::ParticleStore& p, const ExchangePlan& plan,
              const grid::FaceFields& u) const;
 
-  /// The same two with the particles' stencils precomputed (Mapper::stencils), for the step.
-  ExchangePlan prepare(const particles::ParticleStore& p, const std::vector<ParticleStencils>& st,
-                       const grid::Field& eps_f, const grid::FaceFields& u,
-                       const std::vector<Vec3>& accel, double dt, grid::FaceFields& beta,
-                       grid::FaceFields& particle_velocity) const;
-  Vec3 apply(particles::ParticleStore& p, const std::vector<ParticleStencils>& st,
-             const ExchangePlan& plan, const grid::FaceFields& u) const;
+  /// The same with the step's stencils (Mapper::stencils) and the plan's buffers reused: one pass
+  /// over the particles gathers ε_f and u, evaluates the drag and spreads β and the momentum of
+  /// every face family.
+  void prepare(const particles::ParticleStore& p, const StepStencils& st, const grid::Field& eps_f,
+               const grid::FaceFields& u, const std::vector<Vec3>& accel, double dt,
+               ExchangePlan& plan, grid::FaceFields& beta,
+               grid::FaceFields& particle_velocity) const;
+  /// The coupled step's form: a = gravity − (V_p / m) ∇p, with ∇p the face pressure gradient
+  /// of pressure (as pressure_gradient, formed while the gas velocity is packed for the pass) and
+  /// gathered with the face weights in the same pass; plan.accel_m_s2 receives a.
+  void prepare(const particles::ParticleStore& p, const StepStencils& st, const grid::Field& eps_f,
+               const grid::FaceFields& u, const grid::Field& pressure, const Vec3& gravity,
+               double dt, ExchangePlan& plan, grid::FaceFields& beta,
+               grid::FaceFields& particle_velocity) const;
+  Vec3 apply(particles::ParticleStore& p, const StepStencils& st, const ExchangePlan& plan,
+             const grid::FaceFields& u) const;
 
   /// Σ_f β_f (u_f − v_pf) V_cell Δt over the faces with unknowns: the drag impulse the gas gave.
   Vec3 gas_impulse(const grid::FaceFields& beta, const grid::FaceFields& particle_velocity,
                    const grid::FaceFields& u, double dt) const;
 
  private:
+  void prepare_impl(const particles::ParticleStore& p, const StepStencils& st,
+                    const grid::Field& eps_f, const grid::FaceFields& u,
+                    const grid::Field* pressure, const Vec3& gravity,
+                    const std::vector<Vec3>* accel, double dt, ExchangePlan& plan,
+                    grid::FaceFields& beta, grid::FaceFields& particle_velocity) const;
+
+  /// (u, ∂p/∂x_d) of every face of family d side by side, without ghosts (∂p 0 without pressure).
+  void pack(int d, const grid::Field& u, const grid::Field* pressure,
+            std::vector<double>& out) const;
+
   const grid::StaggeredGrid& grid_;
   const Mapper& mapper_;
-  mutable std::vector<grid::FaceFields> partial_beta_, partial_momentum_;  ///< per thread
+  // Per face family, the faces without ghosts: (u, ∂p/∂x_d) side by side for the gathers, and
+  // the spread sums (β V_cell, momentum) side by side, in total and per thread.
+  mutable std::array<std::vector<double>, 3> gathered_, sum_;
+  mutable std::vector<std::array<std::vector<double>, 3>> partial_;
+  mutable bool sums_zero_ = true;  ///< sum_ and partial_ hold zeros (the unpacking leaves them so)
   GasProperties gas_;
 };
 

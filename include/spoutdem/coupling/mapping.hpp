@@ -18,6 +18,16 @@
 // w + 1 nodes per axis at most, for cells not much larger than the
 // particles). A collapsed axis (one cell) has a single node of weight 1 and no normal faces.
 // Lengths in m.
+//
+// A weight is a product of three per-axis weights, and along axis a only two node sets occur: the
+// centred nodes (k + ½) h_a of the cell centres and of the two face families tangential to a, and
+// the normal nodes k h_a of the faces of family a. The per-step stencils (StepStencils) store the
+// weights of each particle once per axis and node set, shared by the four families. With at most
+// two nodes per axis (trilinear always; cube while s ≤ h on every axis, i.e. d_p ≤ 1.24 h; smooth
+// at w = 1) they are the compact form: two (node, weight) pairs per axis and set, 144 bytes per
+// particle; otherwise the general Stencil of every family. Both give the same weights (the
+// compact form is built by the same arithmetic, a fold that lands both nodes on one keeps the
+// second with weight 0), so both forms map and interpolate to the same bits.
 #pragma once
 
 #include <array>
@@ -39,8 +49,7 @@ struct Stencil {
   // them.
   static constexpr int kMax = 6;
   std::array<int, 3> count = {0, 0, 0};
-  // Only the first count[a] entries of each axis are meaningful (left uninitialised: a stencil is
-  // built for every particle and family at every step).
+  // Only the first count[a] entries of each axis are meaningful (left uninitialised).
   std::array<std::array<int, kMax>, 3> node;
   std::array<std::array<double, kMax>, 3> weight;
 
@@ -54,10 +63,46 @@ struct Stencil {
   }
 };
 
-/// The stencils of one particle: [0] cell centres, [1 + d] the faces of family d. Computed once
-/// per particle and step (positions do not change between mapping and relaxation) and reused by
-/// every gather and spread of that step.
+/// The general stencils of one particle: [0] cell centres, [1 + d] the faces of family d.
 using ParticleStencils = std::array<Stencil, 4>;
+
+/// Two nodes of one axis and their weights (compact stencils). Where a fold or the clamp at a wall
+/// lands both on one node, node[1] == node[0] and weight[1] == 0, so every loop visits exactly two
+/// nodes per axis. On a collapsed axis: node 0, weights (1, 0).
+struct NodePair {
+  std::array<std::int32_t, 2> node;
+  std::array<double, 2> weight;
+};
+
+/// One particle's compact stencil: [2 a] the centred nodes of axis a (cell centres and the face
+/// families tangential to a), [2 a + 1] its normal nodes (the faces of family a; unused where a is
+/// collapsed). Family f (−1 cells, 0–2 faces) takes the normal set on axis f, the centred set on
+/// the others.
+using CompactStencil = std::array<NodePair, 6>;
+
+/// Calls f(i, j, k, w) for the 2 × 2 × 2 nodes of family `family` (−1 cell centres, 0–2 faces; a
+/// family with unknowns) of a compact stencil, in the order of Stencil::for_each and with its
+/// weights w_x w_y w_z (the slots of weight 0 included).
+template <class F>
+void for_each(const CompactStencil& s, int family, F&& f) {
+  const NodePair& x = s[family == 0 ? 1 : 0];
+  const NodePair& y = s[family == 1 ? 3 : 2];
+  const NodePair& z = s[family == 2 ? 5 : 4];
+  for (int c = 0; c < 2; ++c)
+    for (int b = 0; b < 2; ++b)
+      for (int a = 0; a < 2; ++a)
+        f(x.node[a], y.node[b], z.node[c], x.weight[a] * y.weight[b] * z.weight[c]);
+}
+
+/// Every particle's stencils for one flow step (store order), computed once by Mapper::stencils and
+/// reused by every gather and spread of the step (positions do not change between the mapping and
+/// the relaxation). Buffers are kept between steps.
+struct StepStencils {
+  bool compact = false;                   ///< which of the two vectors holds them
+  std::vector<CompactStencil> pairs;      ///< compact form
+  std::vector<ParticleStencils> general;  ///< general form
+  std::size_t size() const { return compact ? pairs.size() : general.size(); }
+};
 
 class Mapper {
  public:
@@ -68,18 +113,30 @@ class Mapper {
   /// partial fields in thread order: the same count gives the same bits (core/parallel.hpp).
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
   int threads() const { return threads_; }
+  const grid::StaggeredGrid& grid() const { return grid_; }
 
   /// family −1: cell centres; 0, 1, 2: the faces normal to that axis. The face family normal to a
   /// collapsed axis has no unknowns: its stencil is empty.
   Stencil stencil(int family, const Vec3& x, double d_p) const;
+  /// The compact stencil of a particle; false (out unspecified) where the kernel covers more than
+  /// two nodes along some axis for this diameter.
+  bool compact_stencil(const Vec3& x, double d_p, CompactStencil& out) const;
+  /// Whether every particle of diameter at most d_max has a compact stencil (the kernel's box
+  /// side is at most a cell on every axis that is not collapsed).
+  bool compact_for(double d_max) const;
 
-  /// The four stencils of every particle of p.
-  void stencils(const particles::ParticleStore& p, std::vector<ParticleStencils>& out) const;
+  /// The stencils of every particle of p for one step: the compact form where compact_for holds
+  /// for the largest diameter (and no particle's stencil covers a third node), else the general
+  /// form. Threads split the particles into fixed chunks (set_threads).
+  void stencils(const particles::ParticleStore& p, StepStencils& out) const;
+  /// The same and, in the same pass over the particles, the solid fraction ε_p (as
+  /// solid_fraction) written into eps_p.
+  void stencils(const particles::ParticleStore& p, StepStencils& out, grid::Field& eps_p) const;
 
   /// Solid volume fraction ε_p at cell centres (Σ V_p D / V_cell), written into eps_p.
   void solid_fraction(const particles::ParticleStore& p, grid::Field& eps_p) const;
-  /// The same with precomputed stencils.
-  void solid_fraction(const particles::ParticleStore& p, const std::vector<ParticleStencils>& st,
+  /// The same with the step's stencils.
+  void solid_fraction(const particles::ParticleStore& p, const StepStencils& st,
                       grid::Field& eps_p) const;
 
   /// Adds value × weight to every node of the family (spreads a particle quantity; divide by the
@@ -87,17 +144,23 @@ class Mapper {
   void spread(int family, const Vec3& x, double d_p, double value, grid::Field& f) const;
   /// Σ weight × f over the nodes (interpolation with the same weights).
   double gather(int family, const Vec3& x, double d_p, const grid::Field& f) const;
-  /// The gas velocity at a particle: each component gathered from its face family.
+  /// The gas velocity at a particle: each component gathered from its face family (through the
+  /// compact stencil where it applies: the same weights).
   Vec3 velocity(const grid::FaceFields& u, const Vec3& x, double d_p) const;
 
   /// Spread and gather with a precomputed stencil of the family.
   void spread(int family, const Stencil& s, double value, grid::Field& f) const;
   static double gather(const Stencil& s, const grid::Field& f);
   static Vec3 velocity(const ParticleStencils& s, const grid::FaceFields& u);
+  /// The gas velocity with a compact stencil (grid: the mapper's, for the collapsed families).
+  Vec3 velocity(const CompactStencil& s, const grid::FaceFields& u) const;
 
  private:
-  void axis_weights(int family, int axis, double x, double d_p, Stencil& s) const;
+  /// Nodes and weights along one axis for the normal or the centred node set (count ≤ kMax).
+  void axis_nodes(bool normal, int axis, double x, double d_p, int& count, int* node,
+                  double* weight) const;
   double box_side(int axis, double d_p) const;
+  void build(const particles::ParticleStore& p, StepStencils& out, grid::Field* eps_p) const;
 
   const grid::StaggeredGrid& grid_;
   config::MappingKernel kernel_;
