@@ -7,12 +7,16 @@
 #include <utility>
 
 #include "face_value.hpp"
+#include "parallel_loops.hpp"
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 
 namespace spoutdem::gas {
 
 using detail::face_value;
+using detail::for_ranges;
+using detail::Range;
+using detail::reduce_ranges;
 
 namespace {
 
@@ -27,7 +31,9 @@ enum class Ghost { wrap, even, odd, copy };
 
 /// Fills the two ghost layers of f along axis a. staggered: the points along a are faces
 /// 0..N (N = interior - 1), so reflections are about the boundary face, not between points.
-void fill_axis(grid::Field& f, int a, Ghost lo, Ghost hi, bool staggered) {
+/// Every line along a writes its ghosts from its own interior points: the lines split across
+/// threads.
+void fill_axis(grid::Field& f, int a, Ghost lo, Ghost hi, bool staggered, int threads) {
   const auto& in = f.interior();
   const int g = grid::Field::ghosts;
   const int n = in[a];
@@ -71,27 +77,52 @@ void fill_axis(grid::Field& f, int a, Ghost lo, Ghost hi, bool staggered) {
   }
   const std::ptrdiff_t sa = f.stride(a);
   const int b1 = a == 0 ? 1 : 0, b2 = a == 2 ? 1 : 2;  // the two other axes
-  std::array<int, 3> p{};
   double* v = f.data().data();
-  for (p[b2] = -g; p[b2] < in[b2] + g; ++p[b2])
-    for (p[b1] = -g; p[b1] < in[b1] + g; ++p[b1]) {
-      p[a] = 0;
-      const std::ptrdiff_t base = static_cast<std::ptrdiff_t>(f.index(p));
-      for (std::size_t l = 0; l < dst.size(); ++l)
-        v[base + dst[l] * sa] = sign[l] * v[base + src[l] * sa];
-    }
+  const auto lines = static_cast<std::size_t>(in[b2] + 2 * g);
+  const auto work = lines * static_cast<std::size_t>(in[b1] + 2 * g) * dst.size();
+  for_ranges(threads, lines, work, [&](Range r) {
+    std::array<int, 3> p{};
+    for (p[b2] = static_cast<int>(r.begin) - g; p[b2] < static_cast<int>(r.end) - g; ++p[b2])
+      for (p[b1] = -g; p[b1] < in[b1] + g; ++p[b1]) {
+        p[a] = 0;
+        const std::ptrdiff_t base = static_cast<std::ptrdiff_t>(f.index(p));
+        for (std::size_t l = 0; l < dst.size(); ++l)
+          v[base + dst[l] * sa] = sign[l] * v[base + src[l] * sa];
+      }
+  });
 }
 
-/// Largest |value| over the interior points of f.
-double max_abs_interior(const grid::Field& f) {
+/// Points of an interior box (the work of a loop over it).
+std::size_t points(const std::array<int, 3>& in) {
+  return static_cast<std::size_t>(in[0]) * static_cast<std::size_t>(in[1]) *
+         static_cast<std::size_t>(in[2]);
+}
+
+/// Calls f(k) for k in [lo, hi) (planes normal to z), the planes split across threads; work: the
+/// points of the whole loop.
+template <class F>
+void for_planes(int threads, int lo, int hi, std::size_t work, F&& f) {
+  for_ranges(threads, static_cast<std::size_t>(hi - lo), work, [&](Range r) {
+    for (int k = lo + static_cast<int>(r.begin); k < lo + static_cast<int>(r.end); ++k) f(k);
+  });
+}
+
+/// Largest |value| over the interior points of f (a max: the same for any partition).
+double max_abs_interior(const grid::Field& f, int threads) {
   const auto& in = f.interior();
-  double m = 0.0;
-  for (int k = 0; k < in[2]; ++k)
-    for (int j = 0; j < in[1]; ++j) {
-      const std::size_t b = f.index(0, j, k);
-      for (int i = 0; i < in[0]; ++i) m = std::max(m, std::abs(f[b + static_cast<std::size_t>(i)]));
-    }
-  return m;
+  return reduce_ranges<double>(
+      threads, static_cast<std::size_t>(in[2]), points(in),
+      [&](Range r) {
+        double m = 0.0;
+        for (auto k = static_cast<int>(r.begin); k < static_cast<int>(r.end); ++k)
+          for (int j = 0; j < in[1]; ++j) {
+            const std::size_t b = f.index(0, j, k);
+            for (int i = 0; i < in[0]; ++i)
+              m = std::max(m, std::abs(f[b + static_cast<std::size_t>(i)]));
+          }
+        return m;
+      },
+      [](double a, double b) { return std::max(a, b); });
 }
 
 }  // namespace
@@ -173,7 +204,9 @@ void GasSolver::build_links() {
           face[d] = c[d] + 1;
           if (face[d] == n[d] && grid_.periodic(d)) face[d] = 0;
           links.emplace_back(grid_.cell_id(c[0], c[1], c[2]), grid_.cell_id(nb[0], nb[1], nb[2]));
-          link_faces_.push_back({d, u_[d].index(face)});
+          std::array<int, 3> right = c;  // the cell right of the face (a ghost where it wraps)
+          right[d] = c[d] + 1;
+          link_faces_.push_back({d, u_[d].index(face), eps_n_.index(right)});
         }
   }
   const int cells = grid_.cell_count();
@@ -188,7 +221,12 @@ void GasSolver::build_links() {
   // constant.
   pressure_solver_.emplace(grid_.cells(), std::move(links), std::move(axis), !outlet_ && !ideal_,
                            params_.preconditioner, params_.pressure_tolerance,
-                           params_.pressure_max_iterations);
+                           params_.pressure_max_iterations, params_.smoother);
+}
+
+void GasSolver::set_threads(int threads) {
+  threads_ = threads < 1 ? 1 : threads;
+  pressure_solver_->set_threads(threads_);
 }
 
 double GasSolver::inflow_velocity(int i, int j, double t) const {
@@ -200,7 +238,7 @@ double GasSolver::inflow_velocity(int i, int j, double t) const {
 void GasSolver::fill_cell_ghosts(grid::Field& f) const {
   for (int a = 0; a < 3; ++a) {
     const Ghost g = (grid_.periodic(a) || collapsed_[a]) ? Ghost::wrap : Ghost::even;
-    fill_axis(f, a, g, g, false);
+    fill_axis(f, a, g, g, false, threads_);
   }
 }
 
@@ -232,7 +270,7 @@ void GasSolver::fill_velocity_ghosts(int d, grid::Field& f) const {
     } else {
       lo = hi = no_slip ? Ghost::odd : Ghost::even;
     }
-    fill_axis(f, a, lo, hi, a == d);
+    fill_axis(f, a, lo, hi, a == d, threads_);
   }
 }
 
@@ -261,8 +299,9 @@ void GasSolver::set_boundary_faces(double t, const grid::Field& eps) {
     grid::Field& u = ustar_[d];
     const auto& in = u.interior();
     const int nd = grid_.n(d);
-    std::array<int, 3> p{};
-    for (p[2] = 0; p[2] < in[2]; ++p[2])
+    for_planes(threads_, 0, in[2], points(in), [&](int k) {
+      std::array<int, 3> p{};
+      p[2] = k;
       for (p[1] = 0; p[1] < in[1]; ++p[1])
         for (p[0] = 0; p[0] < in[0]; ++p[0]) {
           if (p[d] == 0 && d == 2) {
@@ -273,13 +312,14 @@ void GasSolver::set_boundary_faces(double t, const grid::Field& eps) {
             u[u.index(p)] = 0.0;
           }
         }
+    });
   }
 }
 
 void GasSolver::continuity_residual(double dt, const grid::FaceFields& u,
                                     const grid::Field& rho_new, grid::Field& out) const {
   const auto& n = grid_.cells();
-  for (int k = 0; k < n[2]; ++k)
+  for_planes(threads_, 0, n[2], points(n), [&](int k) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
         const std::size_t c = eps_n_.index(i, j, k);
@@ -294,6 +334,7 @@ void GasSolver::continuity_residual(double dt, const grid::FaceFields& u,
         }
         out[c] = r;
       }
+  });
 }
 
 double GasSolver::stable_dt(double cfl) const {
@@ -301,7 +342,7 @@ double GasSolver::stable_dt(double cfl) const {
   double inv_h2 = 0.0;
   for (int d = 0; d < 3; ++d) {
     if (!collapsed_[d] && grid_.n(d) > 1) inv_h2 += 1.0 / (grid_.h(d) * grid_.h(d));
-    double umax = max_abs_interior(u_[d]);
+    double umax = max_abs_interior(u_[d], threads_);
     // The floor's inflow may start or ramp up within the next step.
     if (d == 2 && outlet_)
       umax = std::max(
@@ -324,26 +365,33 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   const bool tvd = params_.convection == config::ConvectionScheme::tvd;
   const bool conservative = params_.conservative_convection;
   const double t_new = time_s_ + dt;
+  const int nt = threads_;
+  const std::size_t cells = points(n);
 
   // eps_f at both levels, with ghosts.
   const auto copy_interior = [&](const grid::Field& src, grid::Field& dst) {
-    for (int k = 0; k < n[2]; ++k)
+    for_planes(nt, 0, n[2], cells, [&](int k) {
       for (int j = 0; j < n[1]; ++j)
         for (int i = 0; i < n[0]; ++i) dst(i, j, k) = src(i, j, k);
+    });
     fill_cell_ghosts(dst);
   };
   copy_interior(in.eps_old, eps_o_);
   copy_interior(in.eps_new, eps_n_);
   fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);  // p may have been set from outside
   // Density at the start of the step and the mass fractions eps rho at both eps levels.
-  for (int k = 0; k < n[2]; ++k)
+  for_planes(nt, 0, n[2], cells, [&](int k) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) rho_(i, j, k) = ideal_ ? psi_ * p_(i, j, k) : rho0;
+  });
   fill_cell_ghosts(rho_);
-  for (std::size_t c = 0; c < rho_.data().size(); ++c) {
-    erho_o_[c] = eps_o_[c] * rho_[c];
-    erho_n_[c] = eps_n_[c] * rho_[c];
-  }
+  const std::size_t all = rho_.data().size();  // cells with ghosts
+  for_ranges(nt, all, all, [&](Range r) {
+    for (std::size_t c = r.begin; c < r.end; ++c) {
+      erho_o_[c] = eps_o_[c] * rho_[c];
+      erho_n_[c] = eps_n_[c] * rho_[c];
+    }
+  });
 
   // Old velocities with ghosts; mass fluxes rho eps^n u^n on every face with both cells known.
   for (int d = 0; d < 3; ++d) fill_velocity_ghosts(d, u_[d]);
@@ -351,9 +399,10 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     grid::Field& m = mflux_[d];
     const auto& ext = m.interior();
     const int g = grid::Field::ghosts;
-    std::array<int, 3> p{};
     // The stencils read these fluxes one point into the ghosts at most.
-    for (p[2] = 1 - g; p[2] < ext[2] + g - 1; ++p[2])
+    for_planes(nt, 1 - g, ext[2] + g - 1, points(ext), [&](int k) {
+      std::array<int, 3> p{};
+      p[2] = k;
       for (p[1] = 1 - g; p[1] < ext[1] + g - 1; ++p[1])
         for (p[0] = 1 - g; p[0] < ext[0] + g - 1; ++p[0]) {
           const std::size_t f = m.index(p);
@@ -363,9 +412,10 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
           }
           m[f] = face_eps(d, erho_o_, eps_o_.index(p)) * u_[d][f];
         }
+    });
   }
   // Cell divergence of u^n (for the -(2/3) mu div u part of the stress), cells -1..n.
-  for (int k = -1; k <= n[2]; ++k)
+  for_planes(nt, -1, n[2] + 1, cells, [&](int k) {
     for (int j = -1; j <= n[1]; ++j)
       for (int i = -1; i <= n[0]; ++i) {
         double dv = 0.0;
@@ -375,6 +425,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
         }
         div_(i, j, k) = dv;
       }
+  });
 
   // Momentum predictor u* on the unknown faces of each family.
   for (int d = 0; d < 3; ++d) {
@@ -413,59 +464,69 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     const double* eo = eps_o_.data().data();
     const double* dv = div_.data().data();
     const double* pp = p_.data().data();
-    for (int k = rlo[2]; k <= rhi[2]; ++k)
-      for (int j = rlo[1]; j <= rhi[1]; ++j) {
-        const std::size_t f0 = u.index(rlo[0], j, k);
-        const std::size_t c0 = eps_n_.index(rlo[0], j, k);
-        std::array<std::size_t, 2> b0{};
-        for (int q = 0; q < ntr; ++q)
-          b0[static_cast<std::size_t>(q)] = tr[static_cast<std::size_t>(q)].ut->index(rlo[0], j, k);
-        for (int i = 0; i <= rhi[0] - rlo[0]; ++i) {
-          const std::ptrdiff_t f = static_cast<std::ptrdiff_t>(f0) + i;
-          const std::ptrdiff_t cr = static_cast<std::ptrdiff_t>(c0) + i, cl = cr - cd;
-          const double up = uu[f];
-          // Along d: CV faces at the cell centres cl (west) and cr (east).
-          const double fe = 0.5 * (md[f] + md[f + sd]);
-          const double fw = 0.5 * (md[f - sd] + md[f]);
-          const double pe = face_value(fe, uu[f - sd], up, uu[f + sd], uu[f + 2 * sd], tvd);
-          const double pw = face_value(fw, uu[f - 2 * sd], uu[f - sd], up, uu[f + sd], tvd);
-          double conv = (fe * (pe - up) - fw * (pw - up)) / hd;
-          double div_f = (fe - fw) / hd;  // the control volume's mass-flux divergence
-          const double sig_e = mu * (2.0 * (uu[f + sd] - up) / hd - (2.0 / 3.0) * dv[cr]);
-          const double sig_w = mu * (2.0 * (up - uu[f - sd]) / hd - (2.0 / 3.0) * dv[cl]);
-          double visc = (eo[cr] * sig_e - eo[cl] * sig_w) / hd;
-          for (int q = 0; q < ntr; ++q) {
-            const Transverse& T = tr[static_cast<std::size_t>(q)];
-            const double* ut = T.ut->data().data();
-            const double* mt = T.mt->data().data();
-            const std::ptrdiff_t so = T.su, tt = T.tt, td = T.td, ct = T.ct;
-            // t-face at p[t], cell p[d] along d.
-            const std::ptrdiff_t b =
-                static_cast<std::ptrdiff_t>(b0[static_cast<std::size_t>(q)]) + i;
-            const double fn = 0.5 * (mt[b + tt] + mt[b + tt - td]);
-            const double fs = 0.5 * (mt[b] + mt[b - td]);
-            const double pn = face_value(fn, uu[f - so], up, uu[f + so], uu[f + 2 * so], tvd);
-            const double ps = face_value(fs, uu[f - 2 * so], uu[f - so], up, uu[f + so], tvd);
-            conv += (fn * (pn - up) - fs * (ps - up)) / T.ht;
-            div_f += (fn - fs) / T.ht;
-            const double en = 0.25 * (eo[cr] + eo[cl] + eo[cr + ct] + eo[cl + ct]);
-            const double es = 0.25 * (eo[cr] + eo[cl] + eo[cr - ct] + eo[cl - ct]);
-            const double sig_n =
-                mu * ((uu[f + so] - up) / T.ht + (ut[b + tt] - ut[b + tt - td]) / hd);
-            const double sig_s = mu * ((up - uu[f - so]) / T.ht + (ut[b] - ut[b - td]) / hd);
-            visc += (en * sig_n - es * sig_s) / T.ht;
+    // Every unknown face is updated from u^n alone: the rows (j, k) split across threads.
+    const int nj = rhi[1] - rlo[1] + 1;
+    const int rows = std::max(rhi[2] - rlo[2] + 1, 0) * std::max(nj, 0);
+    const auto row_work = static_cast<std::size_t>(std::max(rhi[0] - rlo[0] + 1, 0));
+    for_ranges(
+        nt, static_cast<std::size_t>(rows), static_cast<std::size_t>(rows) * row_work,
+        [&](Range rr) {
+          for (auto row = static_cast<int>(rr.begin); row < static_cast<int>(rr.end); ++row) {
+            const int k = rlo[2] + row / nj, j = rlo[1] + row % nj;
+            const std::size_t f0 = u.index(rlo[0], j, k);
+            const std::size_t c0 = eps_n_.index(rlo[0], j, k);
+            std::array<std::size_t, 2> b0{};
+            for (int q = 0; q < ntr; ++q)
+              b0[static_cast<std::size_t>(q)] =
+                  tr[static_cast<std::size_t>(q)].ut->index(rlo[0], j, k);
+            for (int i = 0; i <= rhi[0] - rlo[0]; ++i) {
+              const std::ptrdiff_t f = static_cast<std::ptrdiff_t>(f0) + i;
+              const std::ptrdiff_t cr = static_cast<std::ptrdiff_t>(c0) + i, cl = cr - cd;
+              const double up = uu[f];
+              // Along d: CV faces at the cell centres cl (west) and cr (east).
+              const double fe = 0.5 * (md[f] + md[f + sd]);
+              const double fw = 0.5 * (md[f - sd] + md[f]);
+              const double pe = face_value(fe, uu[f - sd], up, uu[f + sd], uu[f + 2 * sd], tvd);
+              const double pw = face_value(fw, uu[f - 2 * sd], uu[f - sd], up, uu[f + sd], tvd);
+              double conv = (fe * (pe - up) - fw * (pw - up)) / hd;
+              double div_f = (fe - fw) / hd;  // the control volume's mass-flux divergence
+              const double sig_e = mu * (2.0 * (uu[f + sd] - up) / hd - (2.0 / 3.0) * dv[cr]);
+              const double sig_w = mu * (2.0 * (up - uu[f - sd]) / hd - (2.0 / 3.0) * dv[cl]);
+              double visc = (eo[cr] * sig_e - eo[cl] * sig_w) / hd;
+              for (int q = 0; q < ntr; ++q) {
+                const Transverse& T = tr[static_cast<std::size_t>(q)];
+                const double* ut = T.ut->data().data();
+                const double* mt = T.mt->data().data();
+                const std::ptrdiff_t so = T.su, tt = T.tt, td = T.td, ct = T.ct;
+                // t-face at p[t], cell p[d] along d.
+                const std::ptrdiff_t b =
+                    static_cast<std::ptrdiff_t>(b0[static_cast<std::size_t>(q)]) + i;
+                const double fn = 0.5 * (mt[b + tt] + mt[b + tt - td]);
+                const double fs = 0.5 * (mt[b] + mt[b - td]);
+                const double pn = face_value(fn, uu[f - so], up, uu[f + so], uu[f + 2 * so], tvd);
+                const double ps = face_value(fs, uu[f - 2 * so], uu[f - so], up, uu[f + so], tvd);
+                conv += (fn * (pn - up) - fs * (ps - up)) / T.ht;
+                div_f += (fn - fs) / T.ht;
+                const double en = 0.25 * (eo[cr] + eo[cl] + eo[cr + ct] + eo[cl + ct]);
+                const double es = 0.25 * (eo[cr] + eo[cl] + eo[cr - ct] + eo[cl - ct]);
+                const double sig_n =
+                    mu * ((uu[f + so] - up) / T.ht + (ut[b + tt] - ut[b + tt - td]) / hd);
+                const double sig_s = mu * ((up - uu[f - so]) / T.ht + (ut[b] - ut[b - td]) / hd);
+                visc += (en * sig_n - es * sig_s) / T.ht;
+              }
+              const std::size_t fu = static_cast<std::size_t>(f),
+                                cru = static_cast<std::size_t>(cr);
+              const double e = face_eps(d, eps_n_, cru), er = face_eps(d, erho_n_, cru);
+              const double a = er / dt + beta[fu];
+              const double grad_p = (pp[cr] - pp[cl]) / hd;
+              // The mass that carries u^n into the step: the face mass of the end of the step
+              // (advective form), or the start's less what the fluxes take out (conservative form).
+              const double m0 = conservative ? face_eps(d, erho_o_, cru) - dt * div_f : er;
+              us[fu] = (m0 * up / dt - conv + visc - e * grad_p + er * gd + beta[fu] * vp[fu]) / a;
+              cf[fu] = e / a;
+            }
           }
-          const std::size_t fu = static_cast<std::size_t>(f), cru = static_cast<std::size_t>(cr);
-          const double e = face_eps(d, eps_n_, cru), er = face_eps(d, erho_n_, cru);
-          const double a = er / dt + beta[fu];
-          const double grad_p = (pp[cr] - pp[cl]) / hd;
-          // The mass that carries u^n into the step: the face mass of the end of the step
-          // (advective form), or the start's less what the fluxes take out (conservative form).
-          const double m0 = conservative ? face_eps(d, erho_o_, cru) - dt * div_f : er;
-          us[fu] = (m0 * up / dt - conv + visc - e * grad_p + er * gd + beta[fu] * vp[fu]) / a;
-          cf[fu] = e / a;
-        }
-      }
+        });
     sync_periodic_faces(d, us);
   }
   set_boundary_faces(t_new, eps_n_);
@@ -473,35 +534,32 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   // Pressure correction: L p' = -R*, L = -div(eps coef grad), coef = eps/a.
   continuity_residual(dt, ustar_, rho_, residual_);
   {
-    double s2 = 0.0;
-    for (int k = 0; k < n[2]; ++k)
-      for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) {
-          const double r = residual_(i, j, k);
-          rhs_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] = -r;
-          s2 += r * r;
-        }
+    // Sums over planes in chunks of planes, the chunks' partials added in chunk order.
+    const double s2 = detail::sum_ranges(nt, static_cast<std::size_t>(n[2]), cells, [&](Range r) {
+      double s = 0.0;
+      for (auto k = static_cast<int>(r.begin); k < static_cast<int>(r.end); ++k)
+        for (int j = 0; j < n[1]; ++j)
+          for (int i = 0; i < n[0]; ++i) {
+            const double v = residual_(i, j, k);
+            rhs_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] = -v;
+            s += v * v;
+          }
+      return s;
+    });
     st.rms_predictor_imbalance_s = std::sqrt(s2 / grid_.cell_count()) / rho0;
   }
   // Link coefficients: eps_face * coef / h^2 (eps_face recomputed from the cell pair).
   {
-    std::size_t l = 0;
-    for (int d = 0; d < 3; ++d) {
-      if (n[d] == 1) continue;
-      const double h2 = grid_.h(d) * grid_.h(d);
-      for (int k = 0; k < n[2]; ++k)
-        for (int j = 0; j < n[1]; ++j)
-          for (int i = 0; i < n[0]; ++i) {
-            std::array<int, 3> c = {i, j, k};
-            if (c[d] == n[d] - 1 && !grid_.periodic(d)) continue;
-            std::array<int, 3> fi = c;
-            fi[d] = c[d] + 1;
-            const std::size_t cr = eps_n_.index(fi);  // the cell right of the face (ghost if wrap)
-            const double er = face_eps(d, erho_n_, cr);
-            link_coeff_[l] = er * coef_[d][link_faces_[l].face] / h2;
-            ++l;
-          }
-    }
+    std::array<double, 3> h2{};
+    for (int d = 0; d < 3; ++d) h2[static_cast<std::size_t>(d)] = grid_.h(d) * grid_.h(d);
+    const std::size_t nl = link_faces_.size();
+    for_ranges(nt, nl, nl, [&](Range r) {
+      for (std::size_t l = r.begin; l < r.end; ++l) {
+        const LinkFace& lf = link_faces_[l];
+        const double er = face_eps(lf.d, erho_n_, lf.cell_right);
+        link_coeff_[l] = er * coef_[lf.d][lf.face] / h2[static_cast<std::size_t>(lf.d)];
+      }
+    });
   }
   std::fill(diag_.begin(), diag_.end(), 0.0);
   if (outlet_) {
@@ -516,10 +574,11 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   }
   if (ideal_) {
     // d(eps rho)/dt gains eps psi p'/dt: the compressibility on the diagonal.
-    for (int k = 0; k < n[2]; ++k)
+    for_planes(nt, 0, n[2], cells, [&](int k) {
       for (int j = 0; j < n[1]; ++j)
         for (int i = 0; i < n[0]; ++i)
           diag_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] += eps_n_(i, j, k) * psi_ / dt;
+    });
   }
   // Warm start from the old pressure: p' = 0. (The previous step's correction as the guess saves
   // ~4 % of the iterations but is state outside u, p and t, which would break a bit-for-bit
@@ -530,10 +589,11 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     throw RuntimeError("gas: pressure solve did not converge in " +
                        std::to_string(st.pressure.iterations) + " iterations (residual " +
                        std::to_string(st.pressure.relative_residual) + ")");
-  for (int k = 0; k < n[2]; ++k)
+  for_planes(nt, 0, n[2], cells, [&](int k) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i)
         dp_(i, j, k) = x_[static_cast<std::size_t>(grid_.cell_id(i, j, k))];
+  });
   fill_pressure_ghosts(dp_, 0.0);
 
   // Velocity correction on the unknown faces.
@@ -543,8 +603,9 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     const std::ptrdiff_t cd = eps_n_.stride(d);
     const auto& ext = u.interior();
     const auto [lo, hi] = unknown_range_[d];
-    std::array<int, 3> p{};
-    for (p[2] = 0; p[2] < ext[2]; ++p[2])
+    for_planes(nt, 0, ext[2], points(ext), [&](int k) {
+      std::array<int, 3> p{};
+      p[2] = k;
       for (p[1] = 0; p[1] < ext[1]; ++p[1])
         for (p[0] = 0; p[0] < ext[0]; ++p[0]) {
           if (p[d] < lo || p[d] > hi) continue;
@@ -552,32 +613,50 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
           const std::size_t cr = dp_.index(p), cl = cr - static_cast<std::size_t>(cd);
           u[f] -= coef_[d][f] * (dp_[cr] - dp_[cl]) / grid_.h(d);
         }
+    });
     sync_periodic_faces(d, u);
   }
   // The budget reads p^n and p' apart, as the update applied them.
   if (params_.momentum_budget) st.momentum = momentum_budget(dt, in);
-  for (int k = 0; k < n[2]; ++k)
+  for_planes(nt, 0, n[2], cells, [&](int k) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) p_(i, j, k) += dp_(i, j, k);
+  });
 
   // Diagnostics (the density at the end of the step is rho + psi p').
   grid::Field& rho_new = div_;  // scratch
-  for (std::size_t c = 0; c < rho_new.data().size(); ++c)
-    rho_new[c] = ideal_ ? rho_[c] + psi_ * dp_[c] : rho0;
+  for_ranges(nt, all, all, [&](Range r) {
+    for (std::size_t c = r.begin; c < r.end; ++c)
+      rho_new[c] = ideal_ ? rho_[c] + psi_ * dp_[c] : rho0;
+  });
   continuity_residual(dt, u_, rho_new, residual_);
-  double s2 = 0.0, mass_rate = 0.0;
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        const double r = residual_(i, j, k);
-        st.max_cell_imbalance_s = std::max(st.max_cell_imbalance_s, std::abs(r) / rho0);
-        s2 += r * r;
-        const std::size_t c = eps_n_.index(i, j, k);
-        mass_rate += (eps_n_[c] * rho_new[c] - erho_o_[c]) / dt;
-      }
-  st.rms_cell_imbalance_s = std::sqrt(s2 / grid_.cell_count()) / rho0;
+  // Per chunk of planes: the largest |R|, the sums of R^2 and of the storage rate; the chunks
+  // combined in chunk order.
+  struct Sums {
+    double max_r = 0.0, s2 = 0.0, mass_rate = 0.0;
+  };
+  const Sums sums = reduce_ranges<Sums>(
+      nt, static_cast<std::size_t>(n[2]), cells,
+      [&](Range rg) {
+        Sums a;
+        for (auto k = static_cast<int>(rg.begin); k < static_cast<int>(rg.end); ++k)
+          for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+              const double r = residual_(i, j, k);
+              a.max_r = std::max(a.max_r, std::abs(r) / rho0);
+              a.s2 += r * r;
+              const std::size_t c = eps_n_.index(i, j, k);
+              a.mass_rate += (eps_n_[c] * rho_new[c] - erho_o_[c]) / dt;
+            }
+        return a;
+      },
+      [](const Sums& a, const Sums& b) {
+        return Sums{std::max(a.max_r, b.max_r), a.s2 + b.s2, a.mass_rate + b.mass_rate};
+      });
+  st.max_cell_imbalance_s = sums.max_r;
+  st.rms_cell_imbalance_s = std::sqrt(sums.s2 / grid_.cell_count()) / rho0;
   const double vc = grid_.cell_volume();
-  st.storage_kg_s = mass_rate * vc;
+  st.storage_kg_s = sums.mass_rate * vc;
   if (outlet_) {
     const double area = grid_.h(0) * grid_.h(1);
     for (int j = 0; j < n[1]; ++j)
@@ -588,7 +667,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   }
   st.global_imbalance_kg_s = st.storage_kg_s + st.outflow_kg_s - st.inflow_kg_s;
   for (int d = 0; d < 3; ++d) {
-    const double umax = max_abs_interior(u_[d]);
+    const double umax = max_abs_interior(u_[d], threads_);
     st.max_cfl = std::max(st.max_cfl, umax * dt / grid_.h(d));
   }
   time_s_ = t_new;

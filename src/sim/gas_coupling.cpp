@@ -40,6 +40,7 @@ GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
       eps_new_(solver_.grid().make_cell_field(1.0)),
       eps_p_(solver_.grid().make_cell_field(0.0)) {
   mapper_.set_threads(job.numerics.threads);
+  solver_.set_threads(job.numerics.threads);
   solver_.set_time(state.time_s);
   if (state.gas_p.empty()) {
     map_void_fraction(state, eps_prev_);

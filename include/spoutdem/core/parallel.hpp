@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstddef>
+#include <vector>
 
 namespace spoutdem::parallel {
 
@@ -39,6 +40,27 @@ void for_each_index(int chunks, std::size_t n, F&& f) {
     const Range r = chunk(n, c, chunks);
     for (std::size_t i = r.begin; i < r.end; ++i) f(i);
   });
+}
+
+/// Combines f(chunk(n, c, chunks)) over c in [0, chunks): each chunk's value is computed on its own
+/// thread, then the values are combined in chunk order, result = combine(... combine(v_0, v_1) ...,
+/// v_{chunks-1}). The bits depend on n and chunks only (never on `#pragma omp reduction`, whose
+/// order is unspecified); with chunks = 1 it is f({0, n}). T must be default-constructible.
+template <class T, class F, class Combine>
+T reduce_chunks(int chunks, std::size_t n, F&& f, Combine&& combine) {
+  if (chunks <= 1) return f(Range{0, n});
+  std::vector<T> part(static_cast<std::size_t>(chunks));
+  for_chunks(chunks, [&](int c) { part[static_cast<std::size_t>(c)] = f(chunk(n, c, chunks)); });
+  T acc = part[0];
+  for (std::size_t c = 1; c < part.size(); ++c) acc = combine(acc, part[c]);
+  return acc;
+}
+
+/// The sum of f(range) over the chunks of [0, n), added in chunk order (a deterministic dot
+/// product: f returns the partial sum over its range).
+template <class F>
+double sum_chunks(int chunks, std::size_t n, F&& f) {
+  return reduce_chunks<double>(chunks, n, f, [](double a, double b) { return a + b; });
 }
 
 }  // namespace spoutdem::parallel

@@ -39,6 +39,9 @@ struct GasParams {
   double pressure_tolerance = 1e-8;
   int pressure_max_iterations = 500;
   Preconditioner preconditioner = Preconditioner::multigrid;
+  /// The multigrid's smoother (pressure_solver.hpp): multicolour, the default, is faster on one
+  /// thread and threaded; gauss_seidel gives the results of the builds before issue 10.
+  Smoother smoother = Smoother::multicolour;
   double temperature_K = 293.15;        ///< isothermal ideal gas
   double molar_mass_kg_mol = 0.028964;  ///< air
   Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
@@ -171,6 +174,16 @@ class GasSolver {
 
   const grid::StaggeredGrid& grid() const { return grid_; }
   const GasParams& params() const { return params_; }
+  /// Threads of the step (numerics.threads; 1 by default): the predictor, the mass fluxes, the
+  /// ghost layers, the pressure equation's assembly, the corrections, the diagnostics and the
+  /// multigrid-preconditioned CG (PressureSolver::set_threads). Loops split into fixed per-thread
+  /// chunks and sums add per-thread partials in thread order: the same count gives the same bits;
+  /// another count differs only in the order of the sums (round-off). Serial: work on one plane
+  /// (the outlet's ghosts and diagonal, the inflow/outflow sums, periodic duplicate faces), the
+  /// copy u* = u^n, the momentum budget (off by default), and in the CG the lexicographic
+  /// Gauss-Seidel smoother (GasParams::smoother = multicolour threads it) and the coarsest solve.
+  void set_threads(int threads);
+  int threads() const { return threads_; }
   /// Turns the per-step momentum budget (GasStepStats::momentum) on or off.
   void set_momentum_budget(bool on) { params_.momentum_budget = on; }
   double time() const { return time_s_; }
@@ -212,6 +225,7 @@ class GasSolver {
   std::array<bool, 3> collapsed_ = {false, false, false};  ///< one cell in x or y: a 2-D run
   bool outlet_ = true;                                     ///< z is not periodic
   double time_s_ = 0.0;
+  int threads_ = 1;
 
   grid::FaceFields u_, ustar_, coef_, mflux_;
   grid::Field p_, dp_, div_, residual_, eps_o_, eps_n_;
@@ -221,7 +235,8 @@ class GasSolver {
   std::array<std::array<int, 2>, 3> unknown_range_{};  ///< unknown face indices along d
   struct LinkFace {
     int d;
-    std::size_t face;
+    std::size_t face;        ///< its face on family d
+    std::size_t cell_right;  ///< the cell on its high side (a ghost where it wraps)
   };
   std::vector<LinkFace> link_faces_;
   std::vector<double> link_coeff_, diag_, rhs_, x_;
