@@ -51,7 +51,7 @@ inline bool NeighbourLists::neighbourhoods_overlap(std::uint32_t i, std::uint32_
 bool NeighbourLists::can_keep(const particles::ParticleStore& p, double dmax) const {
   const std::size_t n = p.size();
   if (!kept_ || ids_.size() != n || orig_.size() != n || !(dmax <= dcap_)) return false;
-  if (2 * moved_ > n) return false;  // the order has decayed: sort again
+  if (8 * moved_ > n) return false;  // the order has decayed: sort again
   for (std::size_t i = 0; i < n; ++i)
     if (p.id[orig_[i]] != ids_[i]) return false;  // another store, or reordered
   return true;

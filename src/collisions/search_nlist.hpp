@@ -13,8 +13,9 @@
 // the centres, the cell list of centres and the lists. At each load only the spheres whose centre
 // has left its neighbourhood between steps (growth moved it) or whose radius changed (growth) are
 // rebuilt; everything is rebuilt from the store when the sphere count, the ids in the kept order,
-// or the largest diameter (beyond a 5 % headroom) change, and when half the spheres have changed
-// cells since the last sort (the order has decayed). The lists are a superset of the possible
+// or the largest diameter (beyond a 5 % headroom) change, and when an eighth of the spheres have
+// changed cells since the last sort (the order has decayed; BM_SettlingBed: resorting at one
+// half ran 10 % slower than at one eighth, one thirty-second was level with it). The lists are a superset of the possible
 // partners whatever their history, and every tie is broken by store index (flight_set.hpp), so
 // the events and the bits are those of a fresh build: a run resumed from a checkpoint, which
 // builds them anew, ends equal to the uninterrupted one.

@@ -3,8 +3,8 @@
 // refined r times in each direction. Each benchmark first runs 300 steps at CFL 0.5 (with
 // multigrid) so that the jet is developing, then measures steps with the chosen preconditioner.
 //   BM_FlatBedGas/r/pc/t : CG preconditioned with pc = 0 Jacobi, 1 incomplete Cholesky,
-//   2 one aggregation-multigrid V-cycle (the default; lexicographic Gauss-Seidel smoother),
-//   3 the same with the multicolour smoother (gas::Smoother), on t threads
+//   2 one aggregation-multigrid V-cycle with the lexicographic Gauss-Seidel smoother,
+//   3 the same with the multicolour smoother (gas::Smoother, the default), on t threads
 //   (GasSolver::set_threads; t = 2 only with multigrid). Times are wall times (UseRealTime).
 // Counters: cell_updates/s, pressure_ms per step (wall, preconditioner set-up and solve),
 // other_ms (the rest of the step: predictor, assembly, corrections, diagnostics), iterations per
