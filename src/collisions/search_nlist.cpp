@@ -79,6 +79,7 @@ void NeighbourLists::build_all(const particles::ParticleStore& p, double dmax) {
   ids_.resize(n);
   for (std::size_t i = 0; i < n; ++i) ids_[i] = p.id[orig_[i]];
   moved_ = 0;
+  moved_flag_.assign(n, 0);
   ++full_builds_;
   kept_ = true;
 }
@@ -190,7 +191,10 @@ void NeighbourLists::rebuild(std::uint32_t i, double t) {
     cells_.remove(i, cell_[i]);
     cells_.insert(i, c);
     cell_[i] = c;
-    ++moved_;
+    if (!moved_flag_[i]) {
+      moved_flag_[i] = 1;
+      ++moved_;
+    }
   }
   link(i, false);
 }
