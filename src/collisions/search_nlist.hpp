@@ -15,10 +15,10 @@
 // rebuilt; everything is rebuilt from the store when the sphere count, the ids in the kept order,
 // or the largest diameter (beyond a 5 % headroom) change, and when an eighth of the spheres have
 // changed cells since the last sort (the order has decayed). Spheres are counted once however
-// often they move, so that the few fast ones of a spout do not trigger a sort every few steps. The lists are a superset of the possible
-// partners whatever their history, and every tie is broken by store index (flight_set.hpp), so
-// the events and the bits are those of a fresh build: a run resumed from a checkpoint, which
-// builds them anew, ends equal to the uninterrupted one.
+// often they move, so that the few fast ones of a spout do not trigger a sort every few steps.
+// The lists are a superset of the possible partners whatever their history, and every tie is broken
+// by store index (flight_set.hpp), so the events and the bits are those of a fresh build: a run
+// resumed from a checkpoint, which builds them anew, ends equal to the uninterrupted one.
 #pragma once
 
 #include <array>
@@ -98,8 +98,8 @@ class NeighbourLists : public EventCore<NeighbourLists> {
 
   // Kept from the previous load.
   bool kept_ = false;
-  std::vector<std::uint64_t> ids_;  // store id of each internal index
-  std::vector<double> radius_;      // radius the sphere was linked with
+  std::vector<std::uint64_t> ids_;        // store id of each internal index
+  std::vector<double> radius_;            // radius the sphere was linked with
   std::uint64_t moved_ = 0;               // spheres that changed cells since the last sort
   std::vector<std::uint8_t> moved_flag_;  // whether each has
   std::uint64_t full_builds_ = 0, load_rebuilds_ = 0;
