@@ -30,7 +30,7 @@ EventEngine& EventEngine::operator=(EventEngine&&) noexcept = default;
 namespace {
 
 // automatic: neighbour lists pay off when spheres move less than a skin per step (a dense or
-// slow bed: few rebuilds, ~8 candidates per prediction); in a fast dilute gas every sphere would
+// slow bed: few rebuilds, a few candidates per prediction); in a fast dilute gas every sphere would
 // rebuild its neighbourhood several times per step and the cell list is cheaper (bench_collisions:
 // BM_ElasticGas vs BM_ElasticGasCellCrossings, BM_SettlingBed*). A pure function of (p, dt), so a
 // resumed run makes the same choice.

@@ -54,7 +54,6 @@ std::vector<std::uint32_t> FlightSet::order_by_cell(const particles::ParticleSto
     return x;
   });
   orig_ = bins.order();
-  pos_ = bins.rank();
   return bins.cell_of();
 }
 

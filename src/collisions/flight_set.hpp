@@ -43,9 +43,6 @@ double wrap_coordinate(double x, double length);
 class FlightSet {
  public:
   std::uint32_t size() const { return static_cast<std::uint32_t>(flight_.size()); }
-  /// Store index of internal sphere i, and back.
-  std::uint32_t store_index(std::uint32_t i) const { return orig_[i]; }
-  std::uint32_t internal_index(std::uint32_t s) const { return pos_[s]; }
   /// The store index of every internal index (the queue's tie-break ranks).
   const std::uint32_t* store_order() const { return orig_.data(); }
   double end() const { return tend_; }
@@ -57,7 +54,7 @@ class FlightSet {
 
   FlightSet(const geometry::Vessel& vessel, const EngineParams& params);
 
-  /// With g_ set: the internal order by cell (linear), store order within a cell (orig_, pos_);
+  /// With g_ set: the internal order by cell (linear), store order within a cell (orig_);
   /// returns the linear cell of each store index (positions wrapped on periodic axes).
   std::vector<std::uint32_t> order_by_cell(const particles::ParticleStore& p);
   /// In the current internal order: fills every per-sphere array of the step [t0, t0 + dt]
@@ -109,7 +106,6 @@ class FlightSet {
   std::vector<double> mass_;
   std::vector<double> tlast_;          // previous collision (τ), for the TC model
   std::vector<std::uint32_t> orig_;    // store index of each internal index
-  std::vector<std::uint32_t> pos_;     // internal index of each store index
   std::vector<std::uint8_t> touched_;  // collided in this step (last_collision_time changes)
 
   StepStats stats_;

@@ -57,7 +57,8 @@ bool NeighbourLists::can_keep(const particles::ParticleStore& p, double dmax) co
   return true;
 }
 
-void NeighbourLists::build_all(const particles::ParticleStore& p, double dmax) {
+void NeighbourLists::build_all(const particles::ParticleStore& p, double t0, double dt,
+                               double dmax) {
   const std::size_t n = p.size();
   skin_ = params_.skin_fraction * dmax;
   half2_ = 0.25 * skin_ * skin_;
@@ -75,66 +76,69 @@ void NeighbourLists::build_all(const particles::ParticleStore& p, double dmax) {
   for (int k = 0; k < 3; ++k)
     if (g_.n[k] > 1 || g_.periodic[k]) cell = std::min(cell, g_.cell[k]);
   dcap_ = cell / (1.0 + 1e-9) - skin_;
+
   const std::vector<std::uint32_t> cell_of = order_by_cell(p);
+  load_flights(p, t0, dt);
   ids_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) ids_[i] = p.id[orig_[i]];
+  centre_.resize(n);
+  cell_.resize(n);
+  radius_.resize(n);
+  cap_ = kFirstCapacity;
+  nbr_.assign(n * cap_, 0);
+  nn_.assign(n, 0);
+  cells_.reset(g_.count(), n, false);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    ids_[i] = p.id[orig_[i]];
+    for (int k = 0; k < 3; ++k) centre_[i][k] = flight_[i].x[k];
+    radius_[i] = flight_[i].r;
+    cell_[i] = cell_of[orig_[i]];  // the cell of the (wrapped) position: the centre's
+    cells_.insert(i, cell_[i]);
+  }
+  // Symmetric lists: each overlapping pair found once, from its lower index.
+  for (std::uint32_t i = 0; i < n; ++i) link(i, true);
   moved_ = 0;
   moved_flag_.assign(n, 0);
-  ++full_builds_;
   kept_ = true;
+}
+
+void NeighbourLists::reload(const particles::ParticleStore& p, double t0, double dt) {
+  load_flights(p, t0, dt);
+  // Between steps only growth moves a sphere or changes its radius: those are rebuilt (in
+  // internal order; each rebuild leaves the lists symmetric and valid for the spheres already
+  // done). Periodic axes: the centre is taken to the image nearest the wrapped position.
+  const std::uint32_t n = size();
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const Flight& f = flight_[i];
+    double d2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      if (g_.periodic[k]) {
+        const double l = g_.length[k];
+        const double off = f.x[k] - centre_[i][k];
+        if (off > 0.5 * l || off < -0.5 * l) centre_[i][k] += l * std::nearbyint(off / l);
+      }
+      const double dx = f.x[k] - centre_[i][k];
+      d2 += dx * dx;
+    }
+    if (f.r != radius_[i] || !(d2 < half2_ * (1.0 - 1e-9))) {
+      rebuild(i, 0.0);
+      radius_[i] = f.r;
+    }
+  }
 }
 
 void NeighbourLists::load(const particles::ParticleStore& p, double t0, double dt,
                           bool predict_all) {
-  const std::size_t n = p.size();
   double dmax = 0.0;
   for (double d : p.diameter) dmax = std::max(dmax, d);
   if (!(dmax > 0.0)) dmax = 1e-3 * vessel_.size.maxCoeff();
-  const bool keep = can_keep(p, dmax);
-  if (!keep) build_all(p, dmax);
-  load_flights(p, t0, dt);
-  exit_.assign(n, kNever);
-  if (!keep) {
-    centre_.resize(n);
-    cell_.resize(n);
-    radius_.resize(n);
-    cap_ = kFirstCapacity;
-    nbr_.assign(n * cap_, 0);
-    nn_.assign(n, 0);
-    cells_.reset(g_.count(), n, false);
-    for (std::uint32_t i = 0; i < n; ++i) {
-      for (int k = 0; k < 3; ++k) centre_[i][k] = flight_[i].x[k];
-      radius_[i] = flight_[i].r;
-      cell_[i] = cell_of_centre(i);
-      cells_.insert(i, cell_[i]);
-    }
-    // Symmetric lists: each overlapping pair found once, from its lower index.
-    for (std::uint32_t i = 0; i < n; ++i) link(i, true);
+  if (can_keep(p, dmax)) {
+    reload(p, t0, dt);
   } else {
-    // Between steps only growth moves a sphere or changes its radius: those are rebuilt (in
-    // internal order; each rebuild leaves the lists symmetric and valid for the spheres already
-    // done). Periodic axes: the centre is taken to the image nearest the wrapped position.
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const Flight& f = flight_[i];
-      double d2 = 0.0;
-      for (int k = 0; k < 3; ++k) {
-        if (g_.periodic[k]) {
-          const double l = g_.length[k];
-          const double off = f.x[k] - centre_[i][k];
-          if (off > 0.5 * l || off < -0.5 * l) centre_[i][k] += l * std::nearbyint(off / l);
-        }
-        const double dx = f.x[k] - centre_[i][k];
-        d2 += dx * dx;
-      }
-      if (f.r != radius_[i] || !(d2 < half2_ * (1.0 - 1e-9))) {
-        rebuild(i, 0.0);
-        radius_[i] = f.r;
-        ++load_rebuilds_;
-      }
-    }
+    build_all(p, t0, dt, dmax);
   }
+  exit_.assign(p.size(), kNever);
   if (predict_all)
-    for (std::uint32_t i = 0; i < n; ++i) predict(i, 0.0);
+    for (std::uint32_t i = 0; i < size(); ++i) predict(i, 0.0);
 }
 
 StepStats NeighbourLists::advance(particles::ParticleStore& p, double t0, double dt, Queues& q) {

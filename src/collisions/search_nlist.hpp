@@ -7,7 +7,8 @@
 // only, kept symmetric; its structure event is the moment its centre reaches the neighbourhood's
 // edge, at which the neighbourhood is rebuilt around the current position from a cell list of
 // centres (cell edge ≥ d_max + skin, 27 cells). In a dense bed a sphere moves far less than the
-// skin in a flow step, so it tests ~8 neighbours instead of the ~30–80 spheres of its 27 cells.
+// skin in a flow step, so it tests a few neighbours (~8 at a skin of 0.1 d, more at the default
+// 0.25 d) instead of the ~30–80 spheres of its 27 cells.
 //
 // Kept across flow steps: the internal order (spheres sorted by cell when the lists are built),
 // the centres, the cell list of centres and the lists. At each load only the spheres whose centre
@@ -39,12 +40,6 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   void load(const particles::ParticleStore& p, double t0, double dt, bool predict);
   /// One flow step with queue q (EventEngine::advance).
   StepStats advance(particles::ParticleStore& p, double t0, double dt, Queues& q);
-  /// Drops the kept structures: the next load builds everything from the store.
-  void forget() { kept_ = false; }
-
-  /// Full builds and single-sphere rebuilds made at loads (diagnostics, tests).
-  std::uint64_t full_builds() const { return full_builds_; }
-  std::uint64_t load_rebuilds() const { return load_rebuilds_; }
 
   // The policy (event_core.hpp).
   template <class F>
@@ -66,8 +61,12 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   void after_wall_placement(std::uint32_t) {}
 
  private:
-  void build_all(const particles::ParticleStore& p, double dmax);
   bool can_keep(const particles::ParticleStore& p, double dmax) const;
+  /// Everything from p: skin, grid, internal order, flights, centres, cell list and lists.
+  void build_all(const particles::ParticleStore& p, double t0, double dt, double dmax);
+  /// With the kept structures: the flights from p, and a rebuild of every sphere that has left
+  /// its neighbourhood or changed radius since the last step.
+  void reload(const particles::ParticleStore& p, double t0, double dt);
   void predict_exit(std::uint32_t i, double now);
   /// Re-centres i's neighbourhood on its position at t and relinks it.
   void rebuild(std::uint32_t i, double t);
@@ -102,7 +101,6 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   std::vector<double> radius_;            // radius the sphere was linked with
   std::uint64_t moved_ = 0;               // spheres that changed cells since the last sort
   std::vector<std::uint8_t> moved_flag_;  // whether each has
-  std::uint64_t full_builds_ = 0, load_rebuilds_ = 0;
 };
 
 extern template class EventCore<NeighbourLists>;

@@ -278,9 +278,9 @@ void expect_resume_bit_for_bit(const std::string& name, const std::vector<std::s
 }  // namespace
 
 TEST(Service, CollidingSpheresInAPeriodicBoxResumeBitForBit) {
-  // Pair collisions (event engine), periodic x, walls in y and z, TC model. The event queue and
-  // neighbour structures are rebuilt from the checkpointed state at every step, so nothing of
-  // them needs saving.
+  // Pair collisions (event engine), periodic x, walls in y and z, TC model. The resumed process
+  // builds its neighbour structures anew from the checkpointed state (the uninterrupted one keeps
+  // them across steps); neither changes an event, so nothing of them needs saving.
   expect_resume_bit_for_bit("collide");
 }
 

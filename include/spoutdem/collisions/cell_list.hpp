@@ -98,12 +98,8 @@ class CellBins {
     }
     for (std::size_t c = 0; c < g.count(); ++c) start_[c + 1] += start_[c];
     order_.resize(n);
-    rank_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t r = start_[cell_of_[i]]++;
-      order_[r] = static_cast<std::uint32_t>(i);
-      rank_[i] = r;
-    }
+    for (std::size_t i = 0; i < n; ++i)
+      order_[start_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
     // start_[c] now holds the end of cell c: shift back to the starts.
     for (std::size_t c = g.count(); c > 0; --c) start_[c] = start_[c - 1];
     start_[0] = 0;
@@ -112,14 +108,13 @@ class CellBins {
   std::span<const std::uint32_t> cell(std::uint32_t c) const {
     return {order_.data() + start_[c], order_.data() + start_[c + 1]};
   }
-  /// Every point, cell by cell (the sorted order), and each point's place in it.
+  /// Every point, cell by cell (the sorted order).
   const std::vector<std::uint32_t>& order() const { return order_; }
-  const std::vector<std::uint32_t>& rank() const { return rank_; }
   /// Linear cell of each point.
   const std::vector<std::uint32_t>& cell_of() const { return cell_of_; }
 
  private:
-  std::vector<std::uint32_t> start_, order_, rank_, cell_of_;
+  std::vector<std::uint32_t> start_, order_, cell_of_;
 };
 
 /// The largest diameter within a factor 1.6 of the median (see the header comment); 0 if empty.

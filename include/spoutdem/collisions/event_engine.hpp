@@ -26,8 +26,9 @@ namespace spoutdem::collisions {
 ///  - cell_crossings: a cell list of edge ≈ the largest "small" diameter, cell-face crossings as
 ///    events, large spheres registered in every cell they cover (size ratios up to 10 and more);
 ///  - neighbour_lists: Donev-style bounding neighbourhoods of diameter skin_fraction × d_max,
-///    rebuilt when a sphere's centre leaves its own (engine_nlist.hpp); ~8 candidates per
-///    prediction in a dense bed instead of 30–80, but every cell must hold the largest sphere;
+///    rebuilt when a sphere's centre leaves its own (search_nlist.hpp); a few candidates per
+///    prediction in a dense bed (~8 at skin 0.1) instead of 30–80, but every cell must hold the
+///    largest sphere;
 ///  - automatic: per step, neighbour lists if the size distribution has no "large" spheres
 ///    (auto_cell_size = the largest diameter) and the mean speed × dt is below the skin
 ///    (few rebuilds), else cell crossings. Both execute the same events (each equals the
@@ -112,10 +113,11 @@ class EventEngine {
 
   /// Velocities in p have already received the external kick of this step. Moves every sphere
   /// from t0 to t0 + dt with collisions executed in time order; at return every sphere is
-  /// synchronised at t0 + dt (positions wrapped into [0, L) on periodic axes). Queue and cell
-  /// list are rebuilt from p at every call, so the result depends only on (p, t0, dt):
-  /// checkpoint/resume at step boundaries is bit-for-bit. Ties are broken by time, then by the
-  /// engine's internal index, itself a pure function of p (store order within each cell).
+  /// synchronised at t0 + dt (positions wrapped into [0, L) on periodic axes). The result
+  /// depends only on (p, t0, dt): ties are broken by store index, and what the neighbour-list
+  /// search keeps from earlier calls (its order, centres and lists) is a superset of the
+  /// possible partners that changes no event, so a fresh engine (a resumed run) gives the same
+  /// bits (search_nlist.hpp).
   StepStats advance(particles::ParticleStore& p, double t0, double dt);
 
   /// Growth between steps: sets sphere i's diameter and mass. If it now overlaps neighbours or

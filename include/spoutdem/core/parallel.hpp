@@ -56,11 +56,4 @@ T reduce_chunks(int chunks, std::size_t n, F&& f, Combine&& combine) {
   return acc;
 }
 
-/// The sum of f(range) over the chunks of [0, n), added in chunk order (a deterministic dot
-/// product: f returns the partial sum over its range).
-template <class F>
-double sum_chunks(int chunks, std::size_t n, F&& f) {
-  return reduce_chunks<double>(chunks, n, f, [](double a, double b) { return a + b; });
-}
-
 }  // namespace spoutdem::parallel
