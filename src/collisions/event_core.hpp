@@ -126,7 +126,10 @@ inline void EventCore<Search>::consider(std::uint32_t i, std::uint32_t k, double
                                         Best& b) const {
   const Flight& a = flight_[i];
   const Flight& c = flight_[k];
-  const PairPrediction pp = predict_pair(a, c, img_, now);
+  // Contacts after the best so far (or the step's end) are cut before the square root; the
+  // absolute margin (1e-12 of the step) keeps an exact tie at the limit, which rank decides.
+  const double limit = (b.t < tend_ ? b.t : tend_) + 1e-12 * tend_;
+  const PairPrediction pp = predict_pair(a, c, img_, now, limit);
   double t = pp.t;
   if (!(t < tend_)) return;  // beyond the step, or never
   if (t < now) t = now;

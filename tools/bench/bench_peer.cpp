@@ -7,12 +7,15 @@
 //    then measured over advance() calls of ~20 collisions per sphere each (Enskog rate with the
 //    Carnahan–Starling contact value; every call rebuilds queue and search, as in a flow step).
 //    How long is set by --benchmark_min_time (the script passes it).
+// Environment (for exploring, not used by the script): SPOUTDEM_PEER_SEARCH=n|c forces neighbour
+// lists or cell crossings instead of the automatic choice, SPOUTDEM_PEER_SKIN the skin fraction.
 // Counters: collisions/s (pair events per wall-clock second), coll/particle (collisions per sphere
 // per advance() call, 2 × pair events / N: ≈ 20 checks the rate formula), N, overlaps at the end.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <numbers>
 
 #include "spoutdem/collisions/event_engine.hpp"
@@ -82,6 +85,9 @@ void BM_PeerCase(benchmark::State& st) {
   collisions::EngineParams ep;
   ep.particle = {.restitution = 1.0, .tangential_restitution = -1.0, .friction = 0.0};
   ep.search = collisions::Search::automatic;
+  if (const char* e = std::getenv("SPOUTDEM_PEER_SEARCH"))
+    ep.search = e[0] == 'n' ? collisions::Search::neighbour_lists : collisions::Search::cell_crossings;
+  if (const char* e = std::getenv("SPOUTDEM_PEER_SKIN")) ep.skin_fraction = std::atof(e);
   ep.check_overlaps = false;
   collisions::EventEngine engine(v, ep);
   double t = 0.0;

@@ -68,8 +68,14 @@ struct PairPrediction {
 /// miss (disc ≤ 0); returns the reference time for an approaching pair that already touches
 /// (r² ≤ σ², round-off contact): never a collision for a separating pair, always at once for an
 /// approaching one in contact. A function of the two states and the image only.
+///
+/// With a `limit`, also kNever for a contact that certainly comes after it, decided before the
+/// square root: the contact time is at least gap²/(−2b) after the reference time (the root's
+/// denominator −b + sqrt(b² − v² gap²) is at most −2b), and a pair is cut only when that bound
+/// exceeds limit − t_ref by a relative 1e-9, far above the few ulps of round-off in t. Every
+/// contact at or before the limit gets the same bits as without one.
 inline PairPrediction predict_pair(const Flight& a, const Flight& b, const Images& img,
-                                   double now) {
+                                   double now, double limit = kNever) {
   const double tref = a.t > b.t ? a.t : b.t;
   double r[3], v[3];
   relative_state(a, b, img, tref, now, r, v);
@@ -78,6 +84,7 @@ inline PairPrediction predict_pair(const Flight& a, const Flight& b, const Image
   const double gap2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - sigma * sigma;
   if (bb >= 0.0) return {kNever, gap2};
   if (gap2 <= 0.0) return {tref, gap2};
+  if (gap2 * (1.0 - 1e-9) > -2.0 * bb * (limit - tref)) return {kNever, gap2};
   const double v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
   const double disc = bb * bb - v2 * gap2;
   if (disc <= 0.0) return {kNever, gap2};
