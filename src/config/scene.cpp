@@ -73,6 +73,7 @@ GasConfig read_gas(ObjectReader r) {
   c.background_velocity_m_s =
       r.number("background_velocity_m_s", nonneg, d.background_velocity_m_s);
   c.spout_velocity_m_s = r.number("spout_velocity_m_s", nonneg, d.spout_velocity_m_s);
+  c.start_time_s = r.number("start_time_s", nonneg, d.start_time_s);
   c.ramp_time_s = r.number("ramp_time_s", nonneg, d.ramp_time_s);
   c.drag = r.choice("drag_model",
                     {{"koch_hill", DragModel::koch_hill},

@@ -134,6 +134,7 @@ GasParams GasParams::from_config(const config::GasConfig& gas, const Vec3& gravi
                    .outlet_pressure_Pa = gas.outlet_pressure_Pa,
                    .background_velocity_m_s = gas.background_velocity_m_s,
                    .spout_velocity_m_s = gas.spout_velocity_m_s,
+                   .start_time_s = gas.start_time_s,
                    .ramp_time_s = gas.ramp_time_s,
                    .convection = gas.convection,
                    .walls = gas.walls,
@@ -230,7 +231,10 @@ void GasSolver::set_threads(int threads) {
 }
 
 double GasSolver::inflow_velocity(int i, int j, double t) const {
-  const double ramp = params_.ramp_time_s > 0.0 ? std::min(1.0, t / params_.ramp_time_s) : 1.0;
+  const double since = t - params_.start_time_s;  // no inflow before the start time
+  const double ramp = since < 0.0                  ? 0.0
+                      : params_.ramp_time_s > 0.0 ? std::min(1.0, since / params_.ramp_time_s)
+                                                  : 1.0;
   const double f = grid_.spout_fraction(i, j);
   return ramp * (f * params_.spout_velocity_m_s + (1.0 - f) * params_.background_velocity_m_s);
 }

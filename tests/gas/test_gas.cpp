@@ -512,3 +512,18 @@ TEST(GasSolver, FreeSlipPlugFlowAndRamp) {
   EXPECT_NEAR(w_free, 1.0, 1e-9);
   EXPECT_GT(w_wall, 1.0 + 1e-3);
 }
+
+// gas.start_time_s: no inflow before it (a bed settles in gas at rest), then the linear ramp
+// counted from it.
+TEST(GasSolver, InflowStartsAtItsStartTimeAndRampsFromThere) {
+  const StaggeredGrid grid(GridSpec{.cells = {8, 4, 16}, .size_m = Vec3(0.04, 0.02, 0.08)});
+  GasSolver solver(grid, GasParams{.background_velocity_m_s = 2.0,
+                                   .start_time_s = 0.3,
+                                   .ramp_time_s = 0.05,
+                                   .gravity_m_s2 = Vec3::Zero()});
+  EXPECT_EQ(solver.inflow_velocity(3, 1, 0.0), 0.0);
+  EXPECT_EQ(solver.inflow_velocity(3, 1, 0.2999), 0.0);
+  EXPECT_DOUBLE_EQ(solver.inflow_velocity(3, 1, 0.3125), 0.5);
+  EXPECT_DOUBLE_EQ(solver.inflow_velocity(3, 1, 0.35), 2.0);
+  EXPECT_DOUBLE_EQ(solver.inflow_velocity(3, 1, 1.0), 2.0);
+}

@@ -56,6 +56,7 @@ struct GasConfig {
   double molar_mass_kg_mol = 0.028964;   ///< air
   double background_velocity_m_s = 0.0;  ///< distributor inflow u_bg
   double spout_velocity_m_s = 0.0;       ///< spout slot inflow u_sp
+  double start_time_s = 0.0;             ///< inflow is zero before this time
   double ramp_time_s = 0.0;              ///< inflow ramps linearly from 0 over this time
   DragModel drag = DragModel::koch_hill;
   MappingKernel kernel = MappingKernel::trilinear;

@@ -33,6 +33,7 @@ struct GasParams {
   double outlet_pressure_Pa = 101325.0;
   double background_velocity_m_s = 0.0;  ///< superficial inflow through the distributor
   double spout_velocity_m_s = 0.0;       ///< superficial inflow through the spout slot
+  double start_time_s = 0.0;             ///< no inflow before this time (a bed settles first)
   double ramp_time_s = 0.0;              ///< inflow grows linearly from 0 over this time
   config::ConvectionScheme convection = config::ConvectionScheme::tvd;
   config::WallCondition walls = config::WallCondition::no_slip;
