@@ -294,6 +294,14 @@ void Simulation::spray_step(double t0, double dt) {
   const std::vector<collisions::GrowthResult> res = grow(changes);
   for (std::size_t k = 0; k < res.size(); ++k) {
     if (!res[k].shrunk) continue;
+    // No room: the particle ends the step at the capped diameter, and its events say so (no
+    // event of the step records more than it has; in time order they still grow or stay).
+    const double cap = res[k].diameter_m;
+    for (growth::GrowthEvent& e : events_) {
+      if (e.particle_index != changes[k].index) continue;
+      e.diameter_before_m = std::min(e.diameter_before_m, cap);
+      e.diameter_after_m = std::min(e.diameter_after_m, cap);
+    }
     ++growth_shrinks_;
     if (growth_shrinks_ <= 10 || growth_shrinks_ % 1000 == 0)
       log().warn(

@@ -120,13 +120,20 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
   const double h = dt / static_cast<double>(nsub);
   st.substeps = nsub;
 
-  // Particle bins at t1 (CSR, particles in index order within a cell).
+  // Particle bins at t1 (CSR, particles in index order within a cell). The particles' paths in
+  // this step are their straight lines with the velocities at its start (a merger's momentum
+  // changes the velocity the next step starts with, not the path the others see in this one).
+  // The cells allow 2 % growth of the largest radius within the step (a merger adds ~1e-4).
   collisions::GridGeometry g;
   if (have_particles) {
-    const double reach = rp_max + rd_max + vp_max * dt + (vd_max + vp_max) * h;
+    const double reach = 1.02 * rp_max + rd_max + vp_max * dt + (vd_max + vp_max) * h;
     g = collisions::GridGeometry::make(vessel_, reach * (1.0 + 1e-9), 4 * p.size() + 65536);
     bins_.build(g, p.size(), [&](std::size_t i) -> const Vec3& { return p.position[i]; });
+    path_v_ = p.velocity;
   }
+  const auto x_at = [&](std::size_t pi, double t) -> Vec3 {
+    return p.position[pi] + (t - t1) * path_v_[pi];
+  };
 
   const Vec3 L = vessel_.size;
   for (std::uint64_t j = 0; j < nsub; ++j) {
@@ -156,86 +163,147 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
       }
     }
 
-    // 2–4. Motion, swept capture, losses.
-    keep_.assign(d.size(), 1);
-    bool removed = false;
-    for (std::size_t i = 0; i < d.size(); ++i) {
+    // 2. Motion: each droplet's segment, its earliest wall or outlet contact, and its earliest
+    // contact with a particle as the particles are at the sub-step's start.
+    const std::size_t nd = d.size();
+    path_.resize(nd);
+    heap_.clear();
+    for (std::size_t i = 0; i < nd; ++i) {
       const Nozzle& n = params_.nozzles[static_cast<std::size_t>(d.nozzle[i])];
       const double rd = 0.5 * n.droplet_diameter_m;
       const Vec3 a = d.position[i];
-      double ts = tau0;
+      Path& q = path_[i];
+      q.ts = tau0;
       if (i < n_old) {
         d.velocity[i] = gas.at(a, n.droplet_diameter_m) + n.slip_m_s;
       } else {
-        ts = d.birth_time[i];  // a new droplet leaves the nozzle at its birth time
+        q.ts = d.birth_time[i];  // a new droplet leaves the nozzle at its birth time
       }
-      const double span = tau1 - ts;
-      const Vec3 v = d.velocity[i];
-      const Vec3 seg = span * v;
+      q.span = tau1 - q.ts;
+      q.version = 0;
+      const Vec3 seg = q.span * d.velocity[i];
       ++st.droplet_moves;
 
       // Earliest wall or outlet contact along the segment (moving outwards only).
-      double lw = std::numeric_limits<double>::infinity();
-      bool outlet = false;
+      q.lw = std::numeric_limits<double>::infinity();
+      q.outlet = false;
       for (int k = 0; k < 3; ++k) {
         if (seg[k] < 0.0 && a[k] + seg[k] < rd) {
           const double l = std::max(0.0, (a[k] - rd) / -seg[k]);
-          if (l < lw) {
-            lw = l;
-            outlet = false;
+          if (l < q.lw) {
+            q.lw = l;
+            q.outlet = false;
           }
         } else if (seg[k] > 0.0 && a[k] + seg[k] > L[k] - rd) {
           const double l = std::max(0.0, (L[k] - rd - a[k]) / seg[k]);
-          if (l < lw) {
-            lw = l;
-            outlet = k == 2;
+          if (l < q.lw) {
+            q.lw = l;
+            q.outlet = k == 2;
           }
         }
       }
 
       // Earliest particle contact.
-      double lc = std::numeric_limits<double>::infinity();
-      std::size_t hit = 0;
+      q.lc = std::numeric_limits<double>::infinity();
+      q.hit = 0;
       if (have_particles) {
         const int cx = g.coord(a[0], 0), cy = g.coord(a[1], 1), cz = g.coord(a[2], 2);
         collisions::for_each_neighbour_cell(g, cx, cy, cz, [&](std::uint32_t c) {
           for (const std::uint32_t pi : bins_.cell(c)) {
-            const Vec3 xp0 = p.position[pi] + (ts - t1) * p.velocity[pi];
-            const Vec3 r0 = a - xp0;
-            const Vec3 dr = seg - span * p.velocity[pi];
+            const Vec3 r0 = a - x_at(pi, q.ts);
+            const Vec3 dr = seg - q.span * path_v_[pi];
             const double l = contact_lambda(r0, dr, 0.5 * p.diameter[pi] + rd);
-            if (l < lc) {  // the earliest contact; ties keep the first in scan order
-              lc = l;
-              hit = pi;
+            if (l < q.lc) {  // the earliest contact; ties keep the first in scan order
+              q.lc = l;
+              q.hit = pi;
             }
           }
         });
       }
+      if (q.lc <= q.lw && q.lc <= 1.0) heap_.push_back({q.ts + q.lc * q.span, d.id[i], i, 0});
+    }
 
-      if (lc <= lw && lc <= 1.0) {
-        const double tc = ts + lc * span;
-        growth::GrowthEvent e;
-        e.time_s = tc;
-        e.particle_id = p.id[hit];
-        e.particle_index = hit;
-        e.droplet_mass_kg = n.droplet_mass_kg;
-        e.position_m = p.position[hit] + (tc - t1) * p.velocity[hit];
-        e.velocity_m_s = p.velocity[hit];
-        e.nozzle = d.nozzle[i];
-        e.droplet_id = d.id[i];
-        const growth::Merger m = growth::merge(
-            p, hit,
-            growth::Droplet{n.droplet_mass_kg, n.droplet_diameter_m, n.droplet_density_kg_m3, v},
-            params_.diameter_rule);
-        e.diameter_before_m = m.diameter_before_m;
-        e.diameter_after_m = m.diameter_after_m;
-        if (events != nullptr) events->push_back(e);
-        ++book.merged[static_cast<std::size_t>(d.nozzle[i])];
-        ++st.captured;
-        keep_[i] = 0;
-        removed = true;
-      } else if (lw <= 1.0) {
-        if (outlet) {
+    // 3. Captures in the order of their times (ties: the lower droplet id). A merger grows its
+    // particle from that moment on: every droplet still airborne near it is tested again
+    // against the grown sphere for the rest of its segment, and captured earlier if it now
+    // touches it first. So each capture sees its particle as it is at the capture's time, and a
+    // particle's events, read in time order, have growing diameters.
+    keep_.assign(nd, 1);
+    bool removed = false;
+    const auto later = [](const Capture& x, const Capture& y) {
+      return x.t > y.t || (x.t == y.t && x.droplet_id > y.droplet_id);
+    };
+    std::make_heap(heap_.begin(), heap_.end(), later);
+    bool droplets_binned = false;
+    while (!heap_.empty()) {
+      std::pop_heap(heap_.begin(), heap_.end(), later);
+      const Capture c = heap_.back();
+      heap_.pop_back();
+      if (!keep_[c.index] || path_[c.index].version != c.version) continue;  // superseded
+      const std::size_t i = c.index;
+      const Nozzle& n = params_.nozzles[static_cast<std::size_t>(d.nozzle[i])];
+      const std::size_t hit = path_[i].hit;
+      growth::GrowthEvent e;
+      e.time_s = c.t;
+      e.particle_id = p.id[hit];
+      e.particle_index = hit;
+      e.droplet_mass_kg = n.droplet_mass_kg;
+      e.position_m = x_at(hit, c.t);
+      e.velocity_m_s = p.velocity[hit];
+      e.nozzle = d.nozzle[i];
+      e.droplet_id = d.id[i];
+      const growth::Merger m = growth::merge(
+          p, hit,
+          growth::Droplet{n.droplet_mass_kg, n.droplet_diameter_m, n.droplet_density_kg_m3,
+                          d.velocity[i]},
+          params_.diameter_rule);
+      e.diameter_before_m = m.diameter_before_m;
+      e.diameter_after_m = m.diameter_after_m;
+      if (events != nullptr) events->push_back(e);
+      ++book.merged[static_cast<std::size_t>(d.nozzle[i])];
+      ++st.captured;
+      keep_[i] = 0;
+      removed = true;
+
+      // The droplets that can touch `hit` start in the 27 cells around its cell (the same
+      // bound as the particle search, read the other way round).
+      if (!droplets_binned) {
+        droplet_bins_.build(g, nd, [&](std::size_t k) -> const Vec3& { return d.position[k]; });
+        droplets_binned = true;
+      }
+      const Vec3 xh = p.position[hit];
+      const int cx = g.coord(xh[0], 0), cy = g.coord(xh[1], 1), cz = g.coord(xh[2], 2);
+      collisions::for_each_neighbour_cell(g, cx, cy, cz, [&](std::uint32_t cell) {
+        for (const std::uint32_t k : droplet_bins_.cell(cell)) {
+          if (!keep_[k]) continue;
+          Path& q = path_[k];
+          const double rd = 0.5 * params_.nozzles[static_cast<std::size_t>(d.nozzle[k])]
+                                      .droplet_diameter_m;
+          // From the later of the merger and the droplet's start, on the rest of its segment.
+          const double from = c.t > q.ts ? std::min(1.0, (c.t - q.ts) / q.span) : 0.0;
+          const Vec3 seg = q.span * d.velocity[k];
+          const Vec3 dr = seg - q.span * path_v_[hit];
+          const Vec3 r0 = d.position[k] - x_at(hit, q.ts) + from * dr;
+          const double rest = contact_lambda(r0, (1.0 - from) * dr, 0.5 * p.diameter[hit] + rd);
+          if (!(rest <= 1.0)) continue;
+          const double l = from + rest * (1.0 - from);
+          if (!(l < q.lc) || !(l <= q.lw)) continue;
+          q.lc = l;
+          q.hit = static_cast<std::uint32_t>(hit);
+          ++q.version;
+          const double t = std::max(c.t, q.ts + l * q.span);  // never before this merger
+          heap_.push_back({t, d.id[k], k, q.version});
+          std::push_heap(heap_.begin(), heap_.end(), later);
+        }
+      });
+    }
+
+    // 4. Losses and moves of the droplets not captured.
+    for (std::size_t i = 0; i < nd; ++i) {
+      if (!keep_[i]) continue;
+      const Path& q = path_[i];
+      if (q.lw <= 1.0) {
+        if (q.outlet) {
           ++book.lost_outlet[static_cast<std::size_t>(d.nozzle[i])];
           ++st.lost_outlet;
         } else {
@@ -245,7 +313,7 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
         keep_[i] = 0;
         removed = true;
       } else {
-        d.position[i] = a + seg;
+        d.position[i] += q.span * d.velocity[i];
       }
     }
     if (removed) d.compact(keep_);

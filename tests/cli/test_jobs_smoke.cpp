@@ -110,3 +110,48 @@ INSTANTIATE_TEST_SUITE_P(
         if (c == '-') c = '_';
       return n;
     });
+
+// Growth events in time order (issue 11): in a sprayed bed, each particle's events read by time
+// (as the catalogue's by-particle index serves them) chain exactly — every event's diameter
+// before is the previous event's diameter after — and never shrink the particle. Checked in SQL
+// over the catalogue of a short demo run that sprays 10 g/s from t = 0 into a loose lattice (some
+// 4e4 mergers on a dozen particles, each hit many times within one step's sub-steps: the
+// processing order of the droplets broke 4e4 of these chains before captures were time-ordered).
+TEST(GrowthEvents, EachParticlesEventsInTimeOrderChainAndGrow) {
+  TempDir root("spoutdem-growth-order");
+  const ProcessResult r = run_process(
+      {spoutdem_binary().string(), "run", (source_dir() / "jobs" / "demo.json").string(),
+       "--root", root.path().string(), "--set", "/run/end_time_s=0.04", "--set",
+       "/spray/nozzles/0/start_time_s=0", "--set", "/spray/nozzles/0/mass_rate_kg_s=0.01", "--set",
+       "/particles/insertion/gap_fraction=0.6", "--set",
+       "/particles/insertion/region/max_m=[0.154,0.014,0.3]", "--set",
+       "/spray/nozzles/0/cone_half_angle_deg=30"});
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto query = [&](const std::string& sql) {
+    const ProcessResult q = run_process(
+        {spoutdem_binary().string(), "query", "--root", root.path().string(), "--json", sql});
+    EXPECT_EQ(q.exit_code, 0) << q.output;
+    return nlohmann::json::parse(q.output);
+  };
+  const auto totals = query(
+      "SELECT count(*) AS n, count(DISTINCT particle_id) AS particles FROM growth_events");
+  ASSERT_EQ(totals.size(), 1u);
+  const std::int64_t n = totals[0]["n"];
+  const std::int64_t particles = totals[0]["particles"];
+  ASSERT_GT(n, 1000) << "too few mergers to test the order";
+  ASSERT_LT(particles, n) << "no particle merged twice";
+  const auto bad = query(
+      "SELECT count(*) AS broken, sum(after < before) AS shrinking, "
+      "sum(prev_t IS NOT NULL AND t < prev_t) AS backwards FROM ("
+      "  SELECT time_s AS t, diameter_before_m AS before, diameter_after_m AS after,"
+      "    LAG(diameter_after_m) OVER w AS prev, LAG(time_s) OVER w AS prev_t"
+      "  FROM growth_events"
+      "  WINDOW w AS (PARTITION BY job_id, particle_id ORDER BY time_s, event_id))"
+      " WHERE (prev IS NOT NULL AND before != prev) OR after < before");
+  EXPECT_EQ(bad[0]["broken"], 0) << bad.dump();
+  // Event ids follow time: the catalogue's insertion order is the time order.
+  const auto order = query(
+      "SELECT count(*) AS n FROM (SELECT time_s, LAG(time_s) OVER (PARTITION BY job_id ORDER BY "
+      "event_id) AS prev FROM growth_events) WHERE time_s < prev");
+  EXPECT_EQ(order[0]["n"], 0) << order.dump();
+}

@@ -23,12 +23,17 @@
 //     R_max + r_d + v_p,max dt + the sub-step travel: the 27 cells around the droplet's start
 //     hold every particle it can touch. The earliest contact wins; a droplet whose segment
 //     reaches a wall plane (or the outlet at the top, z = L_z) first is removed and counted by
-//     cause instead. Droplets are processed in store order, so the result is a pure function of
-//     the state at t0: bit-for-bit across restarts.
-//  4. merger: growth::merge (mass, momentum, spin, diameter rule); the event is returned for the
-//     catalogue. The merged particle's collision events are re-predicted by the next step's
-//     engine (it rebuilds its queue from the store), and the overlap a larger diameter creates is
-//     resolved by collisions::EventEngine::set_diameters after the spray step (sim).
+//     cause instead. The particles' paths are their straight lines with the velocities at the
+//     step's start;
+//  4. merger, in time order: the captures of the sub-step are executed by capture time (ties:
+//     lower droplet id). growth::merge (mass, momentum, spin, diameter rule) grows the particle
+//     from that moment, and every droplet still airborne near it is tested again against the
+//     grown sphere for the rest of its segment (captured earlier if it now touches it first), so
+//     each capture sees its particle as it was at that moment and a particle's events, in time
+//     order, have growing diameters. The event is returned for the catalogue. The result is a
+//     pure function of the state at t0: bit-for-bit across restarts. The merged particle's
+//     collision events are re-predicted by the next step's engine, and the overlap a larger
+//     diameter creates is resolved by collisions::grow_spheres after the spray step (sim).
 // Droplets do not enter ε_f, do not interact with each other and have no spin.
 #pragma once
 
@@ -116,8 +121,8 @@ class Spray {
   Spray(const geometry::Vessel& vessel, SprayParams params);
 
   /// One flow step from t0 to t0 + dt, particles at t0 + dt. Mergers are applied to p at once;
-  /// their events (event_id unset) are appended to *events in the order they happened in the
-  /// processing (sub-step by sub-step, droplets in store order).
+  /// their events (event_id unset) are appended to *events in time order (sub-step by sub-step,
+  /// captures by time, ties by droplet id).
   SprayStepStats advance(SprayState s, particles::ParticleStore& p, const VelocityField& gas,
                          double t0, double dt, std::vector<growth::GrowthEvent>* events);
 
@@ -128,8 +133,27 @@ class Spray {
  private:
   geometry::Vessel vessel_;
   SprayParams params_;
+  /// One droplet's segment in a sub-step: start time, length, earliest wall/outlet and particle
+  /// contact (fractions of the segment) and that particle; version counts re-tests.
+  struct Path {
+    double ts, span, lw, lc;
+    std::uint32_t hit;
+    std::uint32_t version;
+    bool outlet;
+  };
+  /// A pending capture (the heap orders them by time, then droplet id).
+  struct Capture {
+    double t;
+    std::uint64_t droplet_id;
+    std::size_t index;
+    std::uint32_t version;
+  };
   // Scratch reused between steps.
-  collisions::CellBins bins_;  // the particles at the step's end, for the capture search
+  collisions::CellBins bins_;          // the particles at the step's end, for the capture search
+  collisions::CellBins droplet_bins_;  // the droplets at a sub-step's start, for re-tests
+  std::vector<Vec3> path_v_;           // the particles' velocities at the step's start
+  std::vector<Path> path_;
+  std::vector<Capture> heap_;
   std::vector<std::uint8_t> keep_;
 };
 
