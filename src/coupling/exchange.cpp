@@ -363,6 +363,74 @@ Vec3 Exchange::apply(particles::ParticleStore& p, const StepStencils& st, const 
   return total;
 }
 
+Vec3 Exchange::pressure_kick(particles::ParticleStore& p, const StepStencils& st,
+                             const ExchangePlan& plan, const grid::Field& pressure,
+                             const Vec3& gravity) const {
+  SPOUTDEM_ASSERT(plan.accel_m_s2.size() == p.size(), "exchange plan of another particle set");
+  SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
+  SPOUTDEM_ASSERT(pressure.interior() == grid_.cell_extent(), "pressure of another grid");
+  const double dt = plan.dt_s;
+  // ḡ_c per axis at the cell centres: the mean of the gradients on the cell's two faces along d,
+  // each face gradient as pack() forms it (0 on faces without an unknown).
+  const auto n = grid_.cell_extent();
+  for (int d = 0; d < 3; ++d) {
+    grid::Field& g = cell_gradient_[static_cast<std::size_t>(d)];
+    if (g.interior() != n) g = grid_.make_cell_field(0.0);
+    if (grid_.collapsed(d)) continue;
+    const int m = grid_.n(d);
+    const double h = grid_.h(d);
+    const bool periodic = grid_.periodic(d);
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          std::array<int, 3> c = {i, j, k};
+          const int id = c[static_cast<std::size_t>(d)];
+          // Face id (low side of the cell) and id + 1 (high side).
+          const auto face = [&](int f) {
+            if (f >= 1 && f < m) {
+              std::array<int, 3> lo = c, hi = c;
+              lo[static_cast<std::size_t>(d)] = f - 1;
+              hi[static_cast<std::size_t>(d)] = f;
+              return (pressure(hi[0], hi[1], hi[2]) - pressure(lo[0], lo[1], lo[2])) / h;
+            }
+            if (!periodic) return 0.0;
+            std::array<int, 3> lo = c, hi = c;
+            lo[static_cast<std::size_t>(d)] = m - 1;
+            hi[static_cast<std::size_t>(d)] = 0;
+            return (pressure(hi[0], hi[1], hi[2]) - pressure(lo[0], lo[1], lo[2])) / h;
+          };
+          g(i, j, k) = 0.5 * (face(id) + face(id + 1));
+        }
+  }
+  const detail::Layout cells = detail::layout(cell_gradient_[0]);
+  const std::array<const double*, 3> gd = {cell_gradient_[0].data().data(),
+                                           cell_gradient_[1].data().data(),
+                                           cell_gradient_[2].data().data()};
+  const int threads = mapper_.threads();
+  std::vector<Vec3> partial(static_cast<std::size_t>(threads), Vec3::Zero());
+  parallel::for_chunks(threads, [&](int c) {
+    const parallel::Range r = parallel::chunk(p.size(), c, threads);
+    Vec3 sum = Vec3::Zero();
+    detail::for_each_particle(st, r.begin, r.end, [&](std::size_t i, const auto& s) {
+      Vec3 grad = Vec3::Zero();
+      detail::for_each_node(s, -1, cells, [&](std::ptrdiff_t at, double w) {
+        for (int d = 0; d < 3; ++d) grad[d] += w * gd[static_cast<std::size_t>(d)][at];
+      });
+      const double dp = p.diameter[i];
+      const double volume = std::numbers::pi / 6.0 * dp * dp * dp;
+      const Vec3 force = -volume * grad;
+      const Vec3 held = plan.accel_m_s2[i] - gravity;  // the pressure part the step was given
+      const Vec3 dv = dt * (force / p.mass[i] - held);
+      p.velocity[i] += dv;
+      sum += p.mass[i] * (dt * held + dv);  // what the particle got from the pressure in all
+    });
+    partial[static_cast<std::size_t>(c)] = sum;
+  });
+  Vec3 total = Vec3::Zero();
+  for (const Vec3& x : partial) total += x;
+  return total;
+}
+
 Vec3 Exchange::gas_impulse(const grid::FaceFields& beta, const grid::FaceFields& vp,
                            const grid::FaceFields& u, double dt) const {
   Vec3 total = Vec3::Zero();

@@ -106,10 +106,10 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
 
   const auto t_apply = Clock::now();
   impulses_.drag_N_s = exchange_.apply(p, stencils_, plan_, solver_.velocities());
-  impulses_.pressure_N_s = Vec3::Zero();
-  if (budget_)  // a diagnostic: not summed in production steps
-    for (std::size_t i = 0; i < p.size(); ++i)
-      impulses_.pressure_N_s += p.mass[i] * dt * (plan_.accel_m_s2[i] - job_.gravity_m_s2);
+  // The pressure force made the counterpart of the gas's −ε_f ∇p^{n+1} (Exchange::pressure_kick):
+  // the step was prepared with ∇p^n, the new pressure replaces it.
+  impulses_.pressure_N_s =
+      exchange_.pressure_kick(p, stencils_, plan_, solver_.pressure(), job_.gravity_m_s2);
   // eps_new_ becomes the previous step's field; its old content is overwritten by the next
   // step's void_fraction (both carry ghosts 1.0, which nothing reads).
   std::swap(eps_prev_, eps_new_);

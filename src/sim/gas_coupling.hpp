@@ -1,7 +1,9 @@
 // Private to sim: the gas phase of a scene and its two-way coupling with the particles for one
 // flow step (DESIGN.md §2): map the particles to ε_f, build the exact implicit exchange
 // (coupling::Exchange), solve the gas, relax every particle's velocity exactly against the new gas
-// velocity (the kick: drag, −V_p ∇p and gravity together). The gas state lives in the solver and
+// velocity (the kick: drag, −V_p ∇p^n and gravity together), then replace the pressure force by
+// −V_p ∇p^{n+1} gathered with the weights of ε_p (Exchange::pressure_kick), so that it is exactly
+// what the gas's −ε_f ∇p^{n+1} gave the solids. The gas state lives in the solver and
 // is mirrored into SimState's grid arrays after every step, so a checkpoint at any step boundary
 // holds it and a resume restores it bit for bit.
 #pragma once
@@ -45,8 +47,7 @@ class GasCoupling {
   void kick(SimState& state, double dt, StepTimings& timings);
 
   const gas::GasStepStats& last_gas() const { return last_; }
-  /// What the exchange gave the particles in the last step (N s): drag, and −V_p ∇p dt (the
-  /// latter summed only while the momentum budget is on).
+  /// What the exchange gave the particles in the last step (N s): drag, and −V_p ∇p^{n+1} dt.
   const CouplingImpulses& last_impulses() const { return impulses_; }
   void set_momentum_budget(bool on) {
     solver_.set_momentum_budget(on);

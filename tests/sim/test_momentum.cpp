@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
+
+#include "spoutdem/grid/field.hpp"
 
 #include "spoutdem/config/manifest.hpp"
 #include "spoutdem/sim/simulation.hpp"
@@ -58,23 +61,26 @@ TEST(MomentumBalance, ParticlesPlusWallsCloseEveryStepToRoundOff) {
   RecordProperty("worst_relative_residual", std::to_string(worst));
 }
 
-TEST(MomentumBalance, GasPlusParticlesPlusWallsCloseEveryStepExceptTheInterphasePressureTerm) {
+TEST(MomentumBalance, GasPlusParticlesPlusWallsCloseEveryStepWithTheInterphasePressurePair) {
   // The fluidized bed of the service tests (1500 beads, constant-density air at 2 m/s, walls,
   // floor inflow, top outlet), the gas's momentum budget on. Every step:
   //  (a) particles: Δ Σ m v = M g dt + J_walls + drag + pressure impulse, to round-off;
   //  (b) gas: its change equals its budget's forces to round-off (gas::GasMomentumBudget);
   //  (c) drag: what the particles received is what the gas lost, to round-off;
-  //  (d) total: Δ(gas + particles) = gravity (both) + the gas's boundary impulses + J_walls
-  //      + (pressure_solids + particles' pressure impulse), to round-off. The last bracket is the
-  //      interphase pressure force, −ε_f ∇p^{n+1} face-averaged on the gas side and −V_p ∇p^n
-  //      gathered with the kernel on the particle side: it does not cancel exactly (reported).
+  //  (e) the interphase pressure pair: the gas's solids share (1 − ε_f) ∇p^{n+1} of −ε_f ∇p
+  //      (pressure_solids) and the particles' −V_p ∇p impulse cancel to round-off
+  //      (Exchange::pressure_kick gathers the same pressure with the weights of ε_p);
+  //  (d) total: Δ(gas + particles) = gravity (both) + the gas's boundary impulses + J_walls, to
+  //      round-off: nothing else is exchanged.
+  // The pair is bounded by 1e-12 of its two members' size (a sum over ~1500 particles and
+  // ~1800 faces; before the consistent kick it missed by 5.6 % of the bed weight per step).
   auto m = config::load_manifest(testutil::source_dir() / "tests/data/service/fluidized.json");
   m.config.run.end_time_s = 0.03;
   sim::Simulation sim(m.config, sim::initial_state(m.config));
   sim.set_gas_momentum_budget(true);
   double mass = 0.0;
   for (double x : sim.state().particles.mass) mass += x;
-  double worst_mismatch = 0.0, late_mismatch = 0.0;
+  double worst_mismatch = 0.0, late_mismatch = 0.0, late_share = 0.0;
   int steps = 0;
   while (!sim.finished()) {
     double s0 = 0.0, s1 = 0.0;
@@ -100,20 +106,84 @@ TEST(MomentumBalance, GasPlusParticlesPlusWallsCloseEveryStepExceptTheInterphase
     // (c)
     ASSERT_LT((x.drag_N_s + b.drag).norm(), 1e-12 * (x.drag_N_s.norm() + 1e-30))
         << "step " << steps;
+    // (e)
+    const Vec3 pressure_pair = b.pressure_solids + x.pressure_N_s;
+    ASSERT_LT(pressure_pair.norm(), 1e-12 * (b.pressure_solids.norm() + x.pressure_N_s.norm()))
+        << "step " << steps;
     // (d)
     const Vec3 total_change = (p1 - p0) + b.change;
     const Vec3 external = g_p + b.gravity + b.pressure_boundary() + b.stress_boundary() +
                           b.convection_boundary() + st.wall_impulse_N_s;
-    const Vec3 pressure_pair = b.pressure_solids + x.pressure_N_s;
-    ASSERT_LT((total_change - external - pressure_pair).norm(), 1e-12 * (scale_p + b.scale.norm()))
+    ASSERT_LT((total_change - external).norm(), 1e-12 * (scale_p + b.scale.norm()))
         << "step " << steps;
     worst_mismatch = std::max(worst_mismatch, pressure_pair.norm() / g_p.norm());
-    if (steps > 200) late_mismatch += pressure_pair.norm() / g_p.norm();
+    if (steps > 200) {
+      late_mismatch += pressure_pair.norm() / g_p.norm();
+      late_share += x.pressure_N_s.norm() / g_p.norm();
+    }
   }
-  EXPECT_GT(steps, 100);
+  EXPECT_GT(steps, 250);
+  // The pair is not vacuous: over steps 201-300 (0.02-0.03 s, the gas still building up through
+  // the bed) the pressure impulse on the particles is some 7 % of their weight's.
+  EXPECT_GT(late_share / (steps - 200), 0.02);
   RecordProperty("interphase_pressure_mismatch_relative", std::to_string(worst_mismatch));
   std::printf(
       "interphase pressure mismatch |pressure_solids + particles' pressure impulse| / "
-      "|bed weight impulse|: worst %.3g over %d steps, mean %.3g over steps 201-%d\n",
-      worst_mismatch, steps, late_mismatch / (steps - 200), steps);
+      "|bed weight impulse|: worst %.3g over %d steps, mean %.3g over steps 201-%d; particles' "
+      "pressure impulse / bed weight impulse: mean %.3g\n",
+      worst_mismatch, steps, late_mismatch / (steps - 200), steps, late_share / (steps - 200));
+}
+
+TEST(MomentumBalance, FluidizedBedPressureDropIsItsBuoyantWeightPerArea) {
+  // With the interphase pressure pair closed, a fluidized bed's time-averaged pressure drop
+  // carries its buoyant weight: (p(floor) − p_out − ρ_f g H) A = (ρ_p − ρ_f) V_p g, up to the
+  // walls' share (particle–wall friction; the gas walls are free-slip) and the bed's
+  // fluctuations. 4000 beads of 2 mm, seven cells deep, at 2 m/s (U_mf ≈ 1.1 m/s): a slugging
+  // bed whose drop swings by ±50 % from step to step; averaged over 0.2–0.5 s in six blocks of
+  // 0.05 s. Tolerance: 3 standard errors of the block means plus 3 % for the walls' share.
+  auto m = config::load_manifest(testutil::source_dir() / "tests/data/sim/fluidized_deep.json");
+  sim::Simulation sim(m.config, sim::initial_state(m.config));
+  const auto& vc = m.config.vessel;
+  const auto& gc = *m.config.gas;
+  const double area = vc.width_m * vc.depth_m;
+  const double g = std::abs(m.config.gravity_m_s2.z());
+  double buoyant = 0.0;
+  for (std::size_t i = 0; i < sim.state().particles.size(); ++i) {
+    const double d = sim.state().particles.diameter[i];
+    buoyant += (m.config.particles.density_kg_m3 - gc.density_kg_m3) * std::numbers::pi / 6.0 *
+               d * d * d * g;
+  }
+  const double expected = buoyant / area;
+  const std::array<int, 3> n = {gc.grid.nx, gc.grid.ny, gc.grid.nz};
+  grid::Field p(n);
+  const double h = vc.height_m / n[2];
+  std::vector<double> blocks;
+  double block = 0.0;
+  int in_block = 0;
+  while (!sim.finished()) {
+    sim.step();
+    if (sim.state().time_s < 0.2 + 1e-9) continue;
+    p.data() = sim.state().gas_p;
+    double floor = 0.0;
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) floor += p(i, j, 0);
+    floor /= n[0] * n[1];
+    // The first cells' centres are h/2 above the floor; the gas column's own head removed.
+    const double dp = floor - gc.outlet_pressure_Pa - gc.density_kg_m3 * g * (vc.height_m - 0.5 * h);
+    block += dp;
+    if (++in_block == 500) {
+      blocks.push_back(block / in_block);
+      block = 0.0;
+      in_block = 0;
+    }
+  }
+  ASSERT_EQ(blocks.size(), 6u);
+  double mean = 0.0, var = 0.0;
+  for (double b : blocks) mean += b / static_cast<double>(blocks.size());
+  for (double b : blocks) var += (b - mean) * (b - mean) / static_cast<double>(blocks.size() - 1);
+  const double se = std::sqrt(var / static_cast<double>(blocks.size()));
+  std::printf("fluidized bed: dp = %.2f +- %.2f Pa (%zu blocks), buoyant weight / area %.2f Pa\n",
+              mean, se, blocks.size(), expected);
+  RecordProperty("dp_over_buoyant_weight", std::to_string(mean / expected));
+  EXPECT_NEAR(mean, expected, 3.0 * se + 0.03 * expected);
 }

@@ -83,6 +83,19 @@ class Exchange {
   Vec3 apply(particles::ParticleStore& p, const StepStencils& st, const ExchangePlan& plan,
              const grid::FaceFields& u) const;
 
+  /// After the gas solve: the pressure-gradient force made the exact counterpart of the gas's
+  /// −ε_f ∇p. The gas applies −ε_f,face ∇p^{n+1} on each face with unknowns, ε_f,face the mean of
+  /// its two cells; the solids' share (1 − ε_f,face) ∇p V_cell is, with ε_p = Σ_i V_i w_ic /
+  /// V_cell, Σ_i V_i (w_iL + w_iR)/2 ∇p_f. So each particle gets −V_i G_i with
+  /// G_i = Σ_c w_ic ḡ_c, ḡ_c the mean of the face gradients ∂p^{n+1}/∂x_d on the two faces of cell
+  /// c along d (0 on faces without an unknown), w_ic its cell weights (those of ε_p): summed over
+  /// the particles this is exactly what the gas gave the solids, wherever ε_f is not clipped.
+  /// Each particle's velocity changes by Δt (−V_i G_i / m_i − a_p,i), a_p,i = plan a − gravity
+  /// (the pressure part of the acceleration the step was prepared with, from ∇p^n). Returns
+  /// Σ_i m_i (Δt a_p,i + Δv_i) = Σ_i −V_i G_i Δt to round-off, the pressure impulse the
+  /// particles received in the whole step (N s).
+  Vec3 pressure_kick(particles::ParticleStore& p, const StepStencils& st, const ExchangePlan& plan,
+                     const grid::Field& pressure, const Vec3& gravity) const;
   /// Σ_f β_f (u_f − v_pf) V_cell Δt over the faces with unknowns: the drag impulse the gas gave.
   Vec3 gas_impulse(const grid::FaceFields& beta, const grid::FaceFields& particle_velocity,
                    const grid::FaceFields& u, double dt) const;
@@ -104,6 +117,7 @@ class Exchange {
   // the spread sums (β V_cell, momentum) side by side, in total and per thread.
   mutable std::array<std::vector<double>, 3> gathered_, sum_;
   mutable std::vector<std::array<std::vector<double>, 3>> partial_;
+  mutable std::array<grid::Field, 3> cell_gradient_;  ///< ḡ of pressure_kick, per axis
   mutable bool sums_zero_ = true;  ///< sum_ and partial_ hold zeros (the unpacking leaves them so)
   GasProperties gas_;
 };

@@ -36,7 +36,8 @@ struct StepTimings {
 
 /// The gas's momentum exchange with the particles in one step, as the particles received it (N s):
 /// the drag (exactly what the gas lost, coupling::Exchange) and the pressure-gradient force
-/// Σ −V_p ∇p dt (summed only while set_gas_momentum_budget is on; zero otherwise).
+/// Σ −V_p ∇p^{n+1} dt (coupling::Exchange::pressure_kick: the counterpart of the gas's
+/// −ε_f ∇p^{n+1} on the solids, to round-off).
 struct CouplingImpulses {
   Vec3 drag_N_s = Vec3::Zero();
   Vec3 pressure_N_s = Vec3::Zero();
