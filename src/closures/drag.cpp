@@ -20,10 +20,11 @@ double beetstra_over_eps_p(const DragState& s) {
   const double eps_p = 1.0 - s.eps_f;
   const double y = s.y;
   // Polydisperse factor, normalised to 1 at y = 1 so that a monodisperse bed gets the
-  // monodisperse F (as printed, ε y + φ y² + 0.064 ε y³ is 1 + 0.064 ε at y = 1).
+  // monodisperse F (as printed, ε y + φ y² + 0.064 ε y³ is 1 + 0.064 ε at y = 1), times F at
+  // the Reynolds number of the mean diameter ⟨d⟩ = d_p / y (Re_p / 1 is Re_p to the bit).
   const double poly =
       (s.eps_f * y + eps_p * y * y + 0.064 * s.eps_f * y * y * y) / (1.0 + 0.064 * s.eps_f);
-  return 18.0 * s.mu_f * s.eps_f / (s.d_p * s.d_p) * poly * beetstra_force(eps_p, reynolds(s));
+  return 18.0 * s.mu_f * s.eps_f / (s.d_p * s.d_p) * poly * beetstra_force(eps_p, reynolds(s) / y);
 }
 
 /// 24/Re (1 + 0.15 Re^0.687) times Re/24, i.e. C_D Re / 24: finite at Re = 0.

@@ -62,6 +62,9 @@ struct PreparePass {
   const particles::ParticleStore& p;
   const GasProperties& gas;
   const double* eps;  // ε_f at cell centres (ghosted layout `cells`)
+  const double* rho;  // ρ_f at cell centres (layout `cells`); nullptr: gas.density_kg_m3
+  const double* m2;   // Σ w d², Σ w d³ at cell centres (layout `cells`); nullptr: y = 1
+  const double* m3;
   std::array<const double*, 3> ug;
   detail::Layout cells;
   std::array<detail::Layout, 3> faces;  // pair layouts
@@ -74,8 +77,24 @@ struct PreparePass {
   /// faces (into the pair buffers out), for particle i with its stencil s.
   template <bool kGrad, class S>
   void particle(std::size_t i, const S& s, const std::array<double*, 3>& out) const {
-    double ef = 0.0;
-    detail::for_each_node(s, -1, cells, [&](std::ptrdiff_t at, double w) { ef += w * eps[at]; });
+    double ef = 0.0, rho_f = gas.density_kg_m3, y = 1.0;
+    if (rho == nullptr && m3 == nullptr) {
+      detail::for_each_node(s, -1, cells, [&](std::ptrdiff_t at, double w) { ef += w * eps[at]; });
+    } else {
+      // The local density and the diameter moments with the same weights as ε_f.
+      double r = 0.0, s2 = 0.0, s3 = 0.0;
+      detail::for_each_node(s, -1, cells, [&](std::ptrdiff_t at, double w) {
+        ef += w * eps[at];
+        if (rho != nullptr) r += w * rho[at];
+        if (m3 != nullptr) {
+          s2 += w * m2[at];
+          s3 += w * m3[at];
+        }
+      });
+      if (rho != nullptr) rho_f = r;
+      // ⟨d⟩ = s3 / s2; s3 > 0: the particle's own d³ is among the moments it gathers.
+      if (m3 != nullptr) y = p.diameter[i] * s2 / s3;
+    }
     Vec3 uf, gp;
     // Each face family's nodes and weights are formed once, for the gather and the spread.
     const std::array<decltype(detail::family_nodes(s, 0, faces[0])), 3> nodes = {
@@ -105,8 +124,9 @@ struct PreparePass {
     const closures::DragState ds{.eps_f = ef,
                                  .d_p = d_p,
                                  .slip = slip.norm(),
-                                 .rho_f = gas.density_kg_m3,
-                                 .mu_f = gas.viscosity_Pa_s};
+                                 .rho_f = rho_f,
+                                 .mu_f = gas.viscosity_Pa_s,
+                                 .y = y};
     const double kd = closures::particle_drag_coefficient(gas.drag, ds);
     const double tau = kd > 0.0 ? m / kd : std::numeric_limits<double>::infinity();
     const double x_rel = dt / tau;
@@ -137,11 +157,12 @@ Exchange::Exchange(const grid::StaggeredGrid& grid, const Mapper& mapper, GasPro
 
 ExchangePlan Exchange::prepare(const particles::ParticleStore& p, const grid::Field& eps_f,
                                const grid::FaceFields& u, const std::vector<Vec3>& accel, double dt,
-                               grid::FaceFields& beta, grid::FaceFields& particle_velocity) const {
+                               grid::FaceFields& beta, grid::FaceFields& particle_velocity,
+                               const grid::Field* rho_f) const {
   StepStencils st;
   mapper_.stencils(p, st);
   ExchangePlan plan;
-  prepare(p, st, eps_f, u, accel, dt, plan, beta, particle_velocity);
+  prepare(p, st, eps_f, u, accel, dt, plan, beta, particle_velocity, rho_f);
   return plan;
 }
 
@@ -155,28 +176,41 @@ Vec3 Exchange::apply(particles::ParticleStore& p, const ExchangePlan& plan,
 void Exchange::prepare(const particles::ParticleStore& p, const StepStencils& st,
                        const grid::Field& eps_f, const grid::FaceFields& u,
                        const std::vector<Vec3>& accel, double dt, ExchangePlan& plan,
-                       grid::FaceFields& beta, grid::FaceFields& particle_velocity) const {
+                       grid::FaceFields& beta, grid::FaceFields& particle_velocity,
+                       const grid::Field* rho_f) const {
   SPOUTDEM_ASSERT(accel.size() == p.size(), "one acceleration per particle");
-  prepare_impl(p, st, eps_f, u, nullptr, Vec3::Zero(), &accel, dt, plan, beta, particle_velocity);
+  prepare_impl(p, st, eps_f, u, nullptr, Vec3::Zero(), &accel, rho_f, dt, plan, beta,
+               particle_velocity);
 }
 
 void Exchange::prepare(const particles::ParticleStore& p, const StepStencils& st,
                        const grid::Field& eps_f, const grid::FaceFields& u,
                        const grid::Field& pressure, const Vec3& gravity, double dt,
                        ExchangePlan& plan, grid::FaceFields& beta,
-                       grid::FaceFields& particle_velocity) const {
+                       grid::FaceFields& particle_velocity, const grid::Field* rho_f) const {
   SPOUTDEM_ASSERT(pressure.interior() == grid_.cell_extent(), "pressure of another grid");
-  prepare_impl(p, st, eps_f, u, &pressure, gravity, nullptr, dt, plan, beta, particle_velocity);
+  prepare_impl(p, st, eps_f, u, &pressure, gravity, nullptr, rho_f, dt, plan, beta,
+               particle_velocity);
 }
 
 void Exchange::prepare_impl(const particles::ParticleStore& p, const StepStencils& st,
                             const grid::Field& eps_f, const grid::FaceFields& u,
                             const grid::Field* pressure, const Vec3& gravity,
-                            const std::vector<Vec3>* accel, double dt, ExchangePlan& plan,
-                            grid::FaceFields& beta, grid::FaceFields& particle_velocity) const {
+                            const std::vector<Vec3>* accel, const grid::Field* rho_f, double dt,
+                            ExchangePlan& plan, grid::FaceFields& beta,
+                            grid::FaceFields& particle_velocity) const {
   SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
   if (!(dt > 0.0)) throw InputError("exchange", std::to_string(dt), "flow step must be positive");
   SPOUTDEM_ASSERT(eps_f.interior() == grid_.cell_extent(), "eps_f of another grid");
+  SPOUTDEM_ASSERT(rho_f == nullptr || rho_f->interior() == grid_.cell_extent(),
+                  "gas density of another grid");
+  // Beetstra's polydisperse factor: the diameter moments of this step, mapped with the cell
+  // weights of ε_p (same interior as eps_f, so the same flat layout).
+  const bool poly = gas_.drag == config::DragModel::beetstra;
+  if (poly) {
+    if (m2_.interior() != grid_.cell_extent()) m2_ = m3_ = grid_.make_cell_field(0.0);
+    mapper_.diameter_moments(p, st, m2_, m3_);
+  }
   plan.dt_s = dt;
   plan.tau_s.resize(p.size());
   plan.one_minus_e.resize(p.size());
@@ -187,6 +221,9 @@ void Exchange::prepare_impl(const particles::ParticleStore& p, const StepStencil
   PreparePass pass{.p = p,
                    .gas = gas_,
                    .eps = eps_f.data().data(),
+                   .rho = rho_f != nullptr ? rho_f->data().data() : nullptr,
+                   .m2 = poly ? m2_.data().data() : nullptr,
+                   .m3 = poly ? m3_.data().data() : nullptr,
                    .ug = {},
                    .cells = detail::layout(eps_f),
                    .faces = {},

@@ -403,6 +403,49 @@ void Mapper::solid_fraction(const particles::ParticleStore& p, const StepStencil
   add_partials(part, eps_p, threads_);
 }
 
+void Mapper::diameter_moments(const particles::ParticleStore& p, const StepStencils& st,
+                              grid::Field& m2, grid::Field& m3) const {
+  SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
+  SPOUTDEM_ASSERT(m2.interior() == grid_.cell_extent() && m3.interior() == grid_.cell_extent(),
+                  "diameter moments of another grid");
+  const detail::Layout cells = detail::layout(m2);  // m3's too: the same shape
+  auto spread_range = [&](grid::Field& f2, grid::Field& f3, parallel::Range r) {
+    double* o2 = f2.data().data();
+    double* o3 = f3.data().data();
+    detail::for_each_particle(st, r.begin, r.end, [&](std::size_t i, const auto& s) {
+      const double d = p.diameter[i];
+      const double d2 = d * d;
+      const double d3 = d2 * d;
+      detail::for_each_node(s, -1, cells, [&](std::ptrdiff_t at, double w) {
+        o2[at] += w * d2;
+        o3[at] += w * d3;
+      });
+    });
+  };
+  m2.fill(0.0);
+  m3.fill(0.0);
+  if (threads_ == 1) {
+    spread_range(m2, m3, {0, p.size()});
+    return;
+  }
+  moment_partial_.resize(2 * static_cast<std::size_t>(threads_));
+  parallel::for_chunks(threads_, [&](int c) {
+    grid::Field& f2 = moment_partial_[2 * static_cast<std::size_t>(c)];
+    grid::Field& f3 = moment_partial_[2 * static_cast<std::size_t>(c) + 1];
+    if (f2.data().size() != m2.data().size()) f2 = f3 = m2;
+    f2.fill(0.0);
+    f3.fill(0.0);
+    spread_range(f2, f3, parallel::chunk(p.size(), c, threads_));
+  });
+  std::vector<const grid::Field*> part2, part3;
+  for (std::size_t t = 0; t < moment_partial_.size(); t += 2) {
+    part2.push_back(&moment_partial_[t]);
+    part3.push_back(&moment_partial_[t + 1]);
+  }
+  add_partials(part2, m2, threads_);
+  add_partials(part3, m3, threads_);
+}
+
 void add_partials(const std::vector<const grid::Field*>& partial, grid::Field& out, int threads) {
   auto& o = out.data();
   // Cells split across threads; each cell sums the partials in thread order.

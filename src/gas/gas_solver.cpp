@@ -225,6 +225,17 @@ void GasSolver::build_links() {
                            params_.pressure_max_iterations, params_.smoother);
 }
 
+void GasSolver::current_density(grid::Field& rho) const {
+  SPOUTDEM_ASSERT(rho.interior() == grid_.cell_extent(), "density of another grid");
+  const auto& n = grid_.cells();
+  const double rho0 = params_.density_kg_m3;
+  for_planes(threads_, 0, n[2], points(n), [&](int k) {
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) rho(i, j, k) = ideal_ ? psi_ * p_(i, j, k) : rho0;
+  });
+  fill_cell_ghosts(rho);
+}
+
 void GasSolver::set_threads(int threads) {
   threads_ = threads < 1 ? 1 : threads;
   pressure_solver_->set_threads(threads_);

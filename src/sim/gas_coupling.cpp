@@ -38,7 +38,8 @@ GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
       exchange_(solver_.grid(), mapper_, properties(*job.gas)),
       eps_prev_(solver_.grid().make_cell_field(1.0)),
       eps_new_(solver_.grid().make_cell_field(1.0)),
-      eps_p_(solver_.grid().make_cell_field(0.0)) {
+      eps_p_(solver_.grid().make_cell_field(0.0)),
+      rho_(solver_.grid().make_cell_field(job.gas->density_kg_m3)) {
   mapper_.set_threads(job.numerics.threads);
   solver_.set_threads(job.numerics.threads);
   solver_.set_time(state.time_s);
@@ -84,9 +85,12 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   mapper_.stencils(p, stencils_, eps_p_);
   clipped_ = coupling::void_fraction(eps_p_, job_.gas->min_void_fraction, eps_new_);
   // Accelerations held over the step: gravity and the pressure-gradient force −V_p ∇p / m, the
-  // face gradient of the pressure gathered in the exchange's pass over the particles.
+  // face gradient of the pressure gathered in the exchange's pass over the particles. The ideal
+  // gas's drag takes the local density ψ p (gathered like ε_f); the constant model its constant.
+  const bool ideal = job_.gas->density_model == config::DensityModel::ideal_gas;
+  if (ideal) solver_.current_density(rho_);
   exchange_.prepare(p, stencils_, eps_new_, solver_.velocities(), solver_.pressure(),
-                    job_.gravity_m_s2, dt, plan_, beta_, vp_);
+                    job_.gravity_m_s2, dt, plan_, beta_, vp_, ideal ? &rho_ : nullptr);
   timings.mapping_s += seconds_since(t_map);
 
   const auto t_gas = Clock::now();

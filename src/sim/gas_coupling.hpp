@@ -1,9 +1,10 @@
 // Private to sim: the gas phase of a scene and its two-way coupling with the particles for one
 // flow step (DESIGN.md §2): map the particles to ε_f, build the exact implicit exchange
-// (coupling::Exchange), solve the gas, relax every particle's velocity exactly against the new gas
-// velocity (the kick: drag, −V_p ∇p and gravity together). The gas state lives in the solver and
-// is mirrored into SimState's grid arrays after every step, so a checkpoint at any step boundary
-// holds it and a resume restores it bit for bit.
+// (coupling::Exchange; with the ideal gas the drag sees the local density ψ p of the step's start,
+// the density the gas step uses), solve the gas, relax every particle's velocity exactly against
+// the new gas velocity (the kick: drag, −V_p ∇p and gravity together). The gas state lives in the
+// solver and is mirrored into SimState's grid arrays after every step, so a checkpoint at any step
+// boundary holds it and a resume restores it bit for bit.
 #pragma once
 
 #include <cstdint>
@@ -66,6 +67,7 @@ class GasCoupling {
   coupling::Mapper mapper_;
   coupling::Exchange exchange_;
   grid::Field eps_prev_, eps_new_, eps_p_;
+  grid::Field rho_;  ///< the ideal gas's density for the drag (unused at constant density)
   grid::FaceFields beta_, vp_;
   // The step's buffers, kept between steps (no per-step allocation of particle-sized vectors).
   coupling::StepStencils stencils_;

@@ -113,6 +113,36 @@ TEST(Jobs, BouncingBallIsOneBeadWithOneLatticeSite) {
   EXPECT_NEAR(r.min_m.z() + 0.5 * s, 0.1, 1e-12);
 }
 
+TEST(Jobs, ElasticGasIsAtThePackingFractionItStates) {
+  // "4096 elastic smooth spheres of 2.5 mm in a fully periodic cube at packing fraction 0.3, no
+  // gravity": count π/6 d³ / L³ = 0.3 (the box side 48.16 mm rounds it to 0.29999), and the
+  // insertion lattice (spacing (1 + gap) d = 3 mm) has 16 sites per axis, exactly the count, so
+  // the spheres start spread over the whole box.
+  const JobConfig c = load_job("elastic-gas").config;
+  ASSERT_TRUE(std::holds_alternative<MonoPsd>(c.particles.size));
+  const double d = std::get<MonoPsd>(c.particles.size).diameter_m;
+  EXPECT_EQ(d, 0.0025);
+  EXPECT_EQ(c.particles.count, 4096);
+  const double box = c.vessel.width_m * c.vessel.depth_m * c.vessel.height_m;
+  const double phi = double(c.particles.count) * std::numbers::pi / 6.0 * d * d * d / box;
+  EXPECT_NEAR(phi, 0.3, 1e-4);
+  EXPECT_EQ(c.vessel.periodic, (std::array<bool, 3>{true, true, true}));
+  EXPECT_EQ(c.gravity_m_s2, Vec3::Zero());
+  EXPECT_FALSE(c.gas.has_value());
+  EXPECT_TRUE(c.collisions.particle_particle);
+  EXPECT_EQ(c.collisions.particle.restitution, 1.0);              // elastic
+  EXPECT_EQ(c.collisions.particle.tangential_restitution, -1.0);  // smooth
+  EXPECT_EQ(c.collisions.particle.friction, 0.0);
+  const Box& r = c.particles.insertion.region;
+  const double spacing = (1.0 + c.particles.insertion.gap_fraction) * d;
+  double sites = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(r.max_m[k] - r.min_m[k], c.vessel.width_m) << "the region is the whole box";
+    sites *= std::floor((r.max_m[k] - r.min_m[k]) / spacing);
+  }
+  EXPECT_EQ(sites, double(c.particles.count));
+}
+
 // Mean of d^3 for a normal cut symmetrically at +/- k sd: mu^3 + 3 mu var_cut (odd central
 // moments vanish), var_cut = sd^2 (1 - 2 k phi(k) / (2 Phi(k) - 1)).
 double mean_cube_cut_normal(const NormalPsd& n) {

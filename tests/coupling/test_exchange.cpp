@@ -2,9 +2,12 @@
 // round-off, for any end-of-step gas field, with every kernel (the compact stencils of trilinear
 // and cube and the general ones give the same bits); a particle far stiffer than the flow step
 // (τ_p/Δt = 1e-3) lands on its slip velocity in one step and stays there (no oscillation); a
-// sphere settling in still air reaches the drag law's terminal velocity.
+// sphere settling in still air reaches the drag law's terminal velocity. The drag sees each
+// particle's local state: in a bidisperse fixed bed each species gets Beetstra's polydisperse
+// drag for the mixture's composition, and a given gas density field enters at the particle.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -185,48 +188,176 @@ TEST(Exchange, TwoThreadsConserveToRoundOffAndRepeatTheirBits) {
   // numerics.threads = 2: per-thread partial fields summed in thread order. The exchange still
   // balances to round-off; two runs with 2 threads give the same bits; against 1 thread the
   // fields differ only by the summation order (1e-13 relative).
+  // Beetstra adds the diameter moments, mapped with per-thread partials too.
   const grid::StaggeredGrid g = make_grid({false, false, false});
-  for (auto kernel : {config::MappingKernel::smooth, config::MappingKernel::trilinear}) {
-    auto run = [&](int threads, grid::FaceFields& beta, grid::Field& eps_p) {
-      coupling::Mapper m(g, kernel);
-      m.set_threads(threads);
-      const coupling::Exchange ex(g, m, {});
-      particles::ParticleStore p;
-      std::vector<Vec3> accel;
-      for (std::uint64_t k = 0; k < 2000; ++k) {
-        CounterRng r(5, RngStream::test, k);
-        const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
-                     g.size().z() * r.uniform());
-        add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
-        accel.push_back(Vec3(0.0, 0.0, -9.81));
+  for (auto drag : {config::DragModel::koch_hill, config::DragModel::beetstra})
+    for (auto kernel : {config::MappingKernel::smooth, config::MappingKernel::trilinear}) {
+      auto run = [&](int threads, grid::FaceFields& beta, grid::Field& eps_p) {
+        coupling::Mapper m(g, kernel);
+        m.set_threads(threads);
+        const coupling::Exchange ex(g, m, {.drag = drag});
+        particles::ParticleStore p;
+        std::vector<Vec3> accel;
+        for (std::uint64_t k = 0; k < 2000; ++k) {
+          CounterRng r(5, RngStream::test, k);
+          const Vec3 x(g.size().x() * r.uniform(), g.size().y() * r.uniform(),
+                       g.size().z() * r.uniform());
+          add_particle(p, x, Vec3(r.normal(), r.normal(), r.normal()), 1e-4 + 2.9e-3 * r.uniform());
+          accel.push_back(Vec3(0.0, 0.0, -9.81));
+        }
+        coupling::StepStencils st;
+        m.stencils(p, st);
+        eps_p = g.make_cell_field(0.0);
+        m.solid_fraction(p, st, eps_p);
+        grid::Field eps = g.make_cell_field(0.7);
+        grid::FaceFields vp;
+        const auto u0 = random_faces(g, 1, 2.0);
+        coupling::ExchangePlan plan;
+        ex.prepare(p, st, eps, u0, accel, 1e-3, plan, beta, vp);
+        const auto u1 = random_faces(g, 2, 2.0);
+        const Vec3 gas = ex.gas_impulse(beta, vp, u1, 1e-3);
+        const Vec3 got = ex.apply(p, st, plan, u1);
+        EXPECT_LT((got - gas).norm(), 1e-12 * got.norm()) << threads << " threads";
+        return p;
+      };
+      grid::FaceFields b1, b2, b2b;
+      grid::Field e1, e2, e2b;
+      const auto p1 = run(1, b1, e1);
+      const auto p2 = run(2, b2, e2);
+      const auto p2b = run(2, b2b, e2b);
+      EXPECT_EQ(p2.velocity, p2b.velocity);
+      EXPECT_EQ(e2.data(), e2b.data());
+      for (int d = 0; d < 3; ++d) EXPECT_EQ(b2[d].data(), b2b[d].data());
+      for (std::size_t k = 0; k < e1.data().size(); ++k)
+        EXPECT_NEAR(e2.data()[k], e1.data()[k], 1e-13 * (1.0 + e1.data()[k]));
+      for (std::size_t i = 0; i < p1.size(); ++i)
+        EXPECT_LT((p2.velocity[i] - p1.velocity[i]).norm(), 1e-12 * (1.0 + p1.velocity[i].norm()));
+    }
+}
+
+namespace {
+
+/// Beetstra, van der Hoef & Kuipers (AIChE J. 53, 2007, 489), written here from the paper: the
+/// monodisperse drag F(φ, Re) on one sphere over 3π μ d U, U the superficial velocity and Re on
+/// it, and the factor of species i in a polydisperse bed, (ε y + φ y² + 0.064 ε y³) normalised to
+/// 1 at y = 1, applied to F at the Reynolds number of the Sauter mean ⟨d⟩.
+double beetstra_paper(double phi, double re) {
+  const double e = 1.0 - phi;
+  return 10.0 * phi / (e * e) + e * e * (1.0 + 1.5 * std::sqrt(phi)) +
+         0.413 * re / (24.0 * e * e) * (1.0 / e + 3.0 * phi * e + 8.4 * std::pow(re, -0.343)) /
+             (1.0 + std::pow(10.0, 3.0 * phi) * std::pow(re, -(1.0 + 4.0 * phi) / 2.0));
+}
+double beetstra_species_factor(double phi, double y) {
+  const double e = 1.0 - phi;
+  return (e * y + phi * y * y + 0.064 * e * y * y * y) / (1.0 + 0.064 * e);
+}
+
+}  // namespace
+
+TEST(Exchange, BidisperseFixedBedFeelsBeetstraPerSpecies) {
+  // A fixed bed of 2 mm and 3 mm glass spheres at rest, uniformly mixed (each species on its own
+  // simple cubic lattice of spacing a = 4 mm, the second shifted by a/2 along every axis, equal
+  // numbers), in a fully periodic box of 4³ cells of h = 2a, gas flowing up at 1 m/s
+  // (interstitial). Each species' lattice is commensurate with the cells, so the mapped ε_p and
+  // diameter moments are uniform to round-off with the trilinear tent (its samples at spacing
+  // h/2 sum to 2 whatever the offset) and with the smooth box of 3h = 6a (it covers exactly six
+  // lattice planes per axis): the mapping's discretisation error is zero here and the drag on each
+  // sphere must be Beetstra's for the known composition: φ = (π/6)(d_A³ + d_B³)/a³ = 0.28634,
+  // ⟨d⟩ = (d_A³ + d_B³)/(d_A² + d_B²) = 2.6923 mm, y_A = 0.743, y_B = 1.114, U = ε_f × 1 m/s,
+  // ⟨Re⟩ = ρ U ⟨d⟩ / μ = 128.1. Tolerance 1e-12 relative: round-off of the mapping (a few
+  // ulps of ε_p and of the moments) through the closure. Both species also differ from the
+  // monodisperse law on their own diameter by far more (−19 % and +8.5 %), so the factor and
+  // ⟨Re⟩ are really applied.
+  const double a = 0.004, h = 2.0 * a, d_a = 0.002, d_b = 0.003, slip = 1.0;
+  grid::GridSpec spec;
+  spec.cells = {4, 4, 4};
+  spec.size_m = Vec3(4 * h, 4 * h, 4 * h);
+  spec.periodic = {true, true, true};
+  const grid::StaggeredGrid g(spec);
+  particles::ParticleStore p;
+  for (int k = 0; k < 8; ++k)
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) {
+        const Vec3 site(i * a, j * a, k * a);
+        add_particle(p, site + Vec3(0.25, 0.25, 0.25) * a, Vec3::Zero(), d_a);
+        add_particle(p, site + Vec3(0.75, 0.75, 0.75) * a, Vec3::Zero(), d_b);
       }
-      coupling::StepStencils st;
-      m.stencils(p, st);
-      eps_p = g.make_cell_field(0.0);
-      m.solid_fraction(p, st, eps_p);
-      grid::Field eps = g.make_cell_field(0.7);
-      grid::FaceFields vp;
-      const auto u0 = random_faces(g, 1, 2.0);
-      coupling::ExchangePlan plan;
-      ex.prepare(p, st, eps, u0, accel, 1e-3, plan, beta, vp);
-      const auto u1 = random_faces(g, 2, 2.0);
-      const Vec3 gas = ex.gas_impulse(beta, vp, u1, 1e-3);
-      const Vec3 got = ex.apply(p, st, plan, u1);
-      EXPECT_LT((got - gas).norm(), 1e-12 * got.norm()) << threads << " threads";
-      return p;
+  const double phi = std::numbers::pi / 6.0 * (d_a * d_a * d_a + d_b * d_b * d_b) / (a * a * a);
+  const double mean_d = (d_a * d_a * d_a + d_b * d_b * d_b) / (d_a * d_a + d_b * d_b);
+  const double mu = 1.8e-5, rho = 1.2;
+  for (auto kernel : {config::MappingKernel::trilinear, config::MappingKernel::smooth}) {
+    coupling::Mapper m(g, kernel, 3.0);
+    const coupling::Exchange ex(
+        g, m, {.density_kg_m3 = rho, .viscosity_Pa_s = mu, .drag = config::DragModel::beetstra});
+    coupling::StepStencils st;
+    grid::Field eps_p = g.make_cell_field(), eps_f = g.make_cell_field(1.0);
+    m.stencils(p, st, eps_p);
+    coupling::void_fraction(eps_p, 0.3, eps_f);
+    for (int c = 0; c < 64; ++c) {
+      const int i = c % 4, j = (c / 4) % 4, k = c / 16;
+      ASSERT_NEAR(eps_f(i, j, k), 1.0 - phi, 1e-14) << "cell " << i << " " << j << " " << k;
+    }
+    grid::FaceFields u = g.make_face_fields(0.0), beta, vp;
+    for (auto& f : u[2].data()) f = slip;
+    const std::vector<Vec3> accel(p.size(), Vec3::Zero());
+    coupling::ExchangePlan plan;
+    ex.prepare(p, st, eps_f, u, accel, 1e-3, plan, beta, vp);
+    const double e = eps_f(0, 0, 0);  // the mapped ε_f
+    const double u_s = e * slip;
+    const double re = rho * u_s * mean_d / mu;
+    const double f_mono = beetstra_paper(1.0 - e, re);
+    double worst = 0.0;
+    for (std::size_t n = 0; n < p.size(); ++n) {
+      const double d = p.diameter[n];
+      const double force = p.mass[n] / plan.tau_s[n] * slip;  // K slip, K = m / τ
+      const double want = 3.0 * std::numbers::pi * mu * d * u_s *
+                          beetstra_species_factor(1.0 - e, d / mean_d) * f_mono;
+      worst = std::max(worst, std::abs(force / want - 1.0));
+      const double mono =
+          3.0 * std::numbers::pi * mu * d * u_s * beetstra_paper(1.0 - e, rho * u_s * d / mu);
+      EXPECT_GT(std::abs(force / mono - 1.0), 0.05) << "sphere " << n;
+    }
+    EXPECT_LT(worst, 1e-12) << "kernel " << static_cast<int>(kernel);
+  }
+}
+
+TEST(Exchange, DragTakesTheLocalGasDensity) {
+  // The ideal gas's density varies with the pressure; the drag must take the density at the
+  // particle (the cell field gathered with the cell weights of ε_f), not the reference constant.
+  // ρ_f = 1.2 + 40 z kg/m³ (1.2 at the floor, 4.4 at the top of the 8 cm box); the trilinear
+  // tent interpolates a linear field exactly between the first and last cell centres, so each
+  // sphere's drag coefficient must be Koch–Hill's at ρ_f(z_p) to round-off (1e-12).
+  const grid::StaggeredGrid g = make_grid({false, false, false});
+  const coupling::Mapper m(g, config::MappingKernel::trilinear);
+  const double rho_ref = 1.2, mu = 1.8e-5;
+  const coupling::Exchange ex(g, m, {.density_kg_m3 = rho_ref, .viscosity_Pa_s = mu});
+  particles::ParticleStore p;
+  for (std::uint64_t k = 0; k < 50; ++k) {
+    CounterRng r(9, RngStream::test, k);
+    const Vec3 x(0.005 + 0.05 * r.uniform(), 0.005 + 0.03 * r.uniform(),
+                 0.005 + 0.07 * r.uniform());
+    add_particle(p, x, Vec3::Zero(), 0.002);
+  }
+  grid::Field rho = g.make_cell_field(), eps = g.make_cell_field(0.7);
+  for (int k = 0; k < g.n(2); ++k)
+    for (int j = 0; j < g.n(1); ++j)
+      for (int i = 0; i < g.n(0); ++i) rho(i, j, k) = 1.2 + 40.0 * g.cell_centre(i, j, k).z();
+  grid::FaceFields u = g.make_face_fields(0.0), beta, vp;
+  for (auto& f : u[2].data()) f = 2.0;  // Re ≈ 150-550: the inertial term carries ρ_f
+  const std::vector<Vec3> accel(p.size(), Vec3::Zero());
+  const auto local = ex.prepare(p, eps, u, accel, 1e-3, beta, vp, &rho);
+  const auto constant = ex.prepare(p, eps, u, accel, 1e-3, beta, vp);
+  for (std::size_t n = 0; n < p.size(); ++n) {
+    const double rho_p = 1.2 + 40.0 * p.position[n].z();
+    auto k_at = [&](double density) {
+      return closures::particle_drag_coefficient(
+          config::DragModel::koch_hill,
+          {.eps_f = 0.7, .d_p = 0.002, .slip = 2.0, .rho_f = density, .mu_f = mu});
     };
-    grid::FaceFields b1, b2, b2b;
-    grid::Field e1, e2, e2b;
-    const auto p1 = run(1, b1, e1);
-    const auto p2 = run(2, b2, e2);
-    const auto p2b = run(2, b2b, e2b);
-    EXPECT_EQ(p2.velocity, p2b.velocity);
-    EXPECT_EQ(e2.data(), e2b.data());
-    for (int d = 0; d < 3; ++d) EXPECT_EQ(b2[d].data(), b2b[d].data());
-    for (std::size_t k = 0; k < e1.data().size(); ++k)
-      EXPECT_NEAR(e2.data()[k], e1.data()[k], 1e-13 * (1.0 + e1.data()[k]));
-    for (std::size_t i = 0; i < p1.size(); ++i)
-      EXPECT_LT((p2.velocity[i] - p1.velocity[i]).norm(), 1e-12 * (1.0 + p1.velocity[i].norm()));
+    const double k_local = p.mass[n] / local.tau_s[n];
+    const double k_constant = p.mass[n] / constant.tau_s[n];
+    EXPECT_NEAR(k_local / k_at(rho_p), 1.0, 1e-12) << "z " << p.position[n].z();
+    EXPECT_NEAR(k_constant / k_at(rho_ref), 1.0, 1e-12);
   }
 }
 

@@ -122,6 +122,59 @@ TEST(Mapping, SolidVolumeIsConserved) {
   }
 }
 
+TEST(Mapping, DiameterMomentsAreSpreadWithTheWeightsOfTheSolidFraction) {
+  // Beetstra's local Sauter mean: m2 = Σ w d², m3 = Σ w d³ per cell. They conserve Σ d² and Σ d³
+  // (partition of unity) to round-off, (π/6) m3 / V_cell is ε_p to round-off (the same weights),
+  // and with 2 threads they repeat their bits and differ from 1 thread by the summation order.
+  for (auto periodic :
+       {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, true}}) {
+    const grid::StaggeredGrid g = make_grid(periodic);
+    particles::ParticleStore p;
+    p.resize(600);
+    double sum2 = 0.0, sum3 = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      p.position[i] = random_position(g, 30000 + i);
+      p.diameter[i] = i % 2 == 0 ? 0.002 : 0.003;
+      sum2 += p.diameter[i] * p.diameter[i];
+      sum3 += p.diameter[i] * p.diameter[i] * p.diameter[i];
+    }
+    for (MappingKernel kernel : kKernels) {
+      std::array<grid::Field, 2> m2, m3;
+      for (int threads : {1, 2}) {
+        coupling::Mapper m(g, kernel);
+        m.set_threads(threads);
+        coupling::StepStencils st;
+        grid::Field eps_p = g.make_cell_field();
+        m.stencils(p, st, eps_p);
+        grid::Field& f2 = m2[static_cast<std::size_t>(threads - 1)];
+        grid::Field& f3 = m3[static_cast<std::size_t>(threads - 1)];
+        f2 = g.make_cell_field(5.0);  // overwritten, not added to
+        f3 = g.make_cell_field(5.0);
+        m.diameter_moments(p, st, f2, f3);
+        double mapped2 = 0.0, mapped3 = 0.0;
+        for (int k = 0; k < g.n(2); ++k)
+          for (int j = 0; j < g.n(1); ++j)
+            for (int i = 0; i < g.n(0); ++i) {
+              mapped2 += f2(i, j, k);
+              mapped3 += f3(i, j, k);
+              EXPECT_NEAR(std::numbers::pi / 6.0 * f3(i, j, k) / g.cell_volume(), eps_p(i, j, k),
+                          1e-14);
+            }
+        EXPECT_NEAR(mapped2, sum2, 1e-12 * sum2);
+        EXPECT_NEAR(mapped3, sum3, 1e-12 * sum3);
+        grid::Field again2 = g.make_cell_field(), again3 = g.make_cell_field();
+        m.diameter_moments(p, st, again2, again3);
+        EXPECT_EQ(again2.data(), f2.data());
+        EXPECT_EQ(again3.data(), f3.data());
+      }
+      for (std::size_t k = 0; k < m2[0].data().size(); ++k) {
+        EXPECT_NEAR(m2[1].data()[k], m2[0].data()[k], 1e-13 * 9e-6);
+        EXPECT_NEAR(m3[1].data()[k], m3[0].data()[k], 1e-13 * 2.7e-8);
+      }
+    }
+  }
+}
+
 TEST(Mapping, SpreadThenGatherIsTheSameWeights) {
   // A force spread to the faces sums to the force (exact exchange), and gathering a uniform
   // field returns it: the same weights both ways.

@@ -1,7 +1,8 @@
 // The coupled step with a gas phase (issue 5): a 1.5 mm glass sphere in an upward air stream at
 // its Koch–Hill terminal velocity hovers (drag, buoyancy through −V_p ∇p, gravity and the exact
-// relaxation together), and a coupled run stopped half-way and continued from its state (as a
-// resume from a checkpoint does) ends bit for bit where the uninterrupted run ends.
+// relaxation together), also in the compressed ideal gas, whose drag takes the local density,
+// and a coupled run stopped half-way and continued from its state (as a resume from a
+// checkpoint does) ends bit for bit where the uninterrupted run ends.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -46,6 +47,37 @@ TEST(Coupled, SphereHoversInAStreamAtItsTerminalVelocity) {
   EXPECT_TRUE(sim.last_gas_stats()->pressure.converged);
   EXPECT_LT(std::abs(sim.last_gas_stats()->global_imbalance_kg_s), 1e-9);
   EXPECT_EQ(sim.clipped_cells(), 0);
+}
+
+TEST(Coupled, SphereHoversInCompressedIdealGasAtTheLocalTerminalVelocity) {
+  // The same sphere in the isothermal ideal gas at 4 atm: ρ_f = p M/(R T) = 4.8163 kg/m³ while
+  // /gas/density_kg_m3 stays 1.2 (the reference, used only for the start). The stream is the
+  // Koch–Hill terminal velocity at the local density, 3.035 m/s; with the reference density the
+  // drag would balance the weight only at 6.03 m/s and the sphere would fall to the floor, 0.2 m
+  // below, within the run (measured: 0.19 m down, 0.18 m/s, when the drag takes 1.2). The
+  // hydrostatic variation of ρ_f between the floor and the sphere is 2e-5 of it (ρ g z / p), and
+  // the start's pressure field (hydrostatic at 1.2 kg/m³) relaxes within the first steps; the
+  // bound is the one of SphereHoversInAStreamAtItsTerminalVelocity.
+  auto m = hover_manifest();
+  auto& gas = *m.config.gas;
+  gas.density_model = config::DensityModel::ideal_gas;
+  gas.outlet_pressure_Pa = 4.0 * 101325.0;
+  const double rho_local =
+      gas.outlet_pressure_Pa * gas.molar_mass_kg_mol / (8.314462618 * gas.temperature_K);
+  ASSERT_NEAR(rho_local, 4.8163, 1e-4);
+  ASSERT_EQ(gas.density_kg_m3, 1.2);
+  const double ut =
+      closures::terminal_velocity_koch_hill_closed_form(0.0015, 2505.0, rho_local, 1.8e-5, 9.81);
+  ASSERT_NEAR(ut, 3.03, 0.01);
+  gas.background_velocity_m_s = ut;
+  sim::Simulation sim(m.config, sim::initial_state(m.config));
+  const double z0 = sim.state().particles.position[0].z();
+  while (!sim.finished()) sim.step();
+  const Vec3 v = sim.state().particles.velocity[0];
+  EXPECT_LT(v.norm(), 0.002 * ut) << v.transpose();
+  EXPECT_LT(std::abs(sim.state().particles.position[0].z() - z0), 0.01);
+  ASSERT_NE(sim.last_gas_stats(), nullptr);
+  EXPECT_TRUE(sim.last_gas_stats()->pressure.converged);
 }
 
 TEST(Coupled, ContinuingFromAMidRunStateIsBitForBit) {

@@ -13,10 +13,13 @@
 // References:
 //  - D. L. Koch, R. J. Hill, Annu. Rev. Fluid Mech. 33 (2001) 619–647 (as corrected in
 //    DESIGN.md §1.3: F = F0 + ½ F3 Re with Re on the diameter).
-//  - R. Beetstra, M. A. van der Hoef, J. A. M. Kuipers, AIChE J. 53 (2007) 489–501, eq. for the
-//    monodisperse F(φ, Re) and the polydisperse factor (ε y + φ y² + 0.064 ε y³), y = d_i/⟨d⟩,
-//    applied here divided by its value at y = 1 (1 + 0.064 ε) so that y = 1 is the monodisperse
-//    law. The factor is quoted from secondary sources and not yet checked against the paper.
+//  - R. Beetstra, M. A. van der Hoef, J. A. M. Kuipers, AIChE J. 53 (2007) 489–501: the
+//    monodisperse F(φ, Re) (Re on the superficial velocity ε_f |u_f − v_p|) and, for a
+//    polydisperse bed, F_i = (ε y_i + φ y_i² + 0.064 ε y_i³) F(φ, ⟨Re⟩) with y_i = d_i/⟨d⟩,
+//    ⟨d⟩ the Sauter mean Σ d³/Σ d² and ⟨Re⟩ the Reynolds number on ⟨d⟩ (the form the MFIX
+//    code implements; the factor is not checked against the paper itself). The factor is applied
+//    divided by its value at y = 1, 1 + 0.064 ε, so that y = 1 is exactly the monodisperse law.
+//    The coupling sets y from the local diameter moments (coupling/exchange.hpp).
 //  - D. Gidaspow, Multiphase Flow and Fluidization (1994): Ergun (1952) for ε_f < 0.8, Wen & Yu
 //    (1966) above.
 //  - L. Schiller, A. Naumann, Z. Ver. Dtsch. Ing. 77 (1933) 318: C_D = 24/Re (1 + 0.15 Re^0.687)
@@ -29,12 +32,14 @@ namespace spoutdem::closures {
 
 /// The local state a closure sees. eps_f in (0, 1], slip = |u_f − v_p| ≥ 0.
 struct DragState {
-  double eps_f;    ///< gas volume fraction
-  double d_p;      ///< particle diameter (m)
-  double slip;     ///< |u_f − v_p| (m/s)
-  double rho_f;    ///< gas density (kg/m³)
-  double mu_f;     ///< gas dynamic viscosity (Pa s)
-  double y = 1.0;  ///< d_p / ⟨d⟩ (Sauter mean) for the Beetstra polydisperse factor
+  double eps_f;  ///< gas volume fraction
+  double d_p;    ///< particle diameter (m)
+  double slip;   ///< |u_f − v_p| (m/s)
+  double rho_f;  ///< gas density at the particle (kg/m³)
+  double mu_f;   ///< gas dynamic viscosity (Pa s)
+  /// d_p / ⟨d⟩, ⟨d⟩ the local Sauter mean Σ d³ / Σ d²: Beetstra's polydisperse factor and
+  /// ⟨Re⟩ = Re_p / y (1: monodisperse; the other closures ignore it).
+  double y = 1.0;
 };
 
 /// Re_p = ε_f ρ_f |u_f − v_p| d_p / μ_f.
@@ -42,7 +47,7 @@ double reynolds(const DragState& s);
 
 /// Koch–Hill dimensionless force F = F0(ε_p) + ½ F3(ε_p) Re.
 double koch_hill_force(double eps_p, double re);
-/// Beetstra et al. monodisperse dimensionless force F(φ, Re).
+/// Beetstra et al. monodisperse dimensionless force F(φ, Re), Re on the superficial velocity.
 double beetstra_force(double eps_p, double re);
 /// Schiller–Naumann single-sphere drag coefficient.
 double schiller_naumann_cd(double re);

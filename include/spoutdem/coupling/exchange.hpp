@@ -24,6 +24,13 @@
 // steps. With several threads each thread spreads into its own pairs and every face sums them in
 // thread order. The sums, and so the bits, are those of spreading particle by particle in store
 // order, face family by face family.
+//
+// The drag is evaluated at each particle's own state: ε_f and, where given, the gas density ρ_f
+// (the ideal gas's ψ p per cell) gathered with the cell-centre weights of the mapping, otherwise
+// the constant GasProperties::density_kg_m3. With the Beetstra closure the pass first maps the
+// diameter moments Σ w d², Σ w d³ to the cells (Mapper::diameter_moments, the weights of ε_p) and
+// gathers them with ε_f: y = d_p / ⟨d⟩, ⟨d⟩ = Σ w m3 / Σ w m2 the local Sauter mean (the other
+// closures skip this and keep y = 1).
 #pragma once
 
 #include <array>
@@ -57,9 +64,12 @@ class Exchange {
   /// the gas side's implicit drag the exact counterpart of the particles' impulses. accel holds
   /// a per particle. beta and particle_velocity are made when their shape is not the grid's, and
   /// their faces overwritten (the ghost layers are not written: 0 in fields made by the grid).
+  /// rho_f: the gas density at cell centres (kg/m³, a cell field of this grid), gathered to each
+  /// particle like ε_f; nullptr: the constant GasProperties::density_kg_m3.
   ExchangePlan prepare(const particles::ParticleStore& p, const grid::Field& eps_f,
                        const grid::FaceFields& u, const std::vector<Vec3>& accel, double dt,
-                       grid::FaceFields& beta, grid::FaceFields& particle_velocity) const;
+                       grid::FaceFields& beta, grid::FaceFields& particle_velocity,
+                       const grid::Field* rho_f = nullptr) const;
 
   /// After the gas solve: every particle's velocity relaxed exactly over the step against the
   /// new gas velocity u. Returns Σ_i J_i, the drag impulse the particles received (N s).
@@ -71,15 +81,15 @@ class Exchange {
   /// every face family.
   void prepare(const particles::ParticleStore& p, const StepStencils& st, const grid::Field& eps_f,
                const grid::FaceFields& u, const std::vector<Vec3>& accel, double dt,
-               ExchangePlan& plan, grid::FaceFields& beta,
-               grid::FaceFields& particle_velocity) const;
+               ExchangePlan& plan, grid::FaceFields& beta, grid::FaceFields& particle_velocity,
+               const grid::Field* rho_f = nullptr) const;
   /// The coupled step's form: a = gravity − (V_p / m) ∇p, with ∇p the face pressure gradient
   /// of pressure (as pressure_gradient, formed while the gas velocity is packed for the pass) and
   /// gathered with the face weights in the same pass; plan.accel_m_s2 receives a.
   void prepare(const particles::ParticleStore& p, const StepStencils& st, const grid::Field& eps_f,
                const grid::FaceFields& u, const grid::Field& pressure, const Vec3& gravity,
                double dt, ExchangePlan& plan, grid::FaceFields& beta,
-               grid::FaceFields& particle_velocity) const;
+               grid::FaceFields& particle_velocity, const grid::Field* rho_f = nullptr) const;
   Vec3 apply(particles::ParticleStore& p, const StepStencils& st, const ExchangePlan& plan,
              const grid::FaceFields& u) const;
 
@@ -91,8 +101,9 @@ class Exchange {
   void prepare_impl(const particles::ParticleStore& p, const StepStencils& st,
                     const grid::Field& eps_f, const grid::FaceFields& u,
                     const grid::Field* pressure, const Vec3& gravity,
-                    const std::vector<Vec3>* accel, double dt, ExchangePlan& plan,
-                    grid::FaceFields& beta, grid::FaceFields& particle_velocity) const;
+                    const std::vector<Vec3>* accel, const grid::Field* rho_f, double dt,
+                    ExchangePlan& plan, grid::FaceFields& beta,
+                    grid::FaceFields& particle_velocity) const;
 
   /// (u, ∂p/∂x_d) of every face of family d side by side, without ghosts (∂p 0 without pressure).
   void pack(int d, const grid::Field& u, const grid::Field* pressure,
@@ -105,6 +116,7 @@ class Exchange {
   mutable std::array<std::vector<double>, 3> gathered_, sum_;
   mutable std::vector<std::array<std::vector<double>, 3>> partial_;
   mutable bool sums_zero_ = true;  ///< sum_ and partial_ hold zeros (the unpacking leaves them so)
+  mutable grid::Field m2_, m3_;    ///< Beetstra only: the diameter moments of the step
   GasProperties gas_;
 };
 

@@ -139,6 +139,15 @@ class Mapper {
   void solid_fraction(const particles::ParticleStore& p, const StepStencils& st,
                       grid::Field& eps_p) const;
 
+  /// The diameter moments at cell centres with the cell weights of solid_fraction and the step's
+  /// stencils: m2 = Σ_i w_ic d_i², m3 = Σ_i w_ic d_i³ (m², m³; not divided by the cell volume,
+  /// so (π/6) m3 / V_cell is ε_p). Gathered back to a particle with the same weights, their ratio
+  /// Σ w m3 / Σ w m2 is the local Sauter mean diameter (Beetstra's polydisperse drag). m2 and m3
+  /// are cell fields of this grid. Threads as solid_fraction (per-thread partials summed in
+  /// thread order: the same count gives the same bits).
+  void diameter_moments(const particles::ParticleStore& p, const StepStencils& st, grid::Field& m2,
+                        grid::Field& m3) const;
+
   /// Adds value × weight to every node of the family (spreads a particle quantity; divide by the
   /// cell volume for a density). Keeps a periodic family's duplicate face in step.
   void spread(int family, const Vec3& x, double d_p, double value, grid::Field& f) const;
@@ -166,7 +175,8 @@ class Mapper {
   config::MappingKernel kernel_;
   double width_cells_;
   int threads_ = 1;
-  mutable std::vector<grid::Field> partial_;  ///< per-thread spread buffers
+  mutable std::vector<grid::Field> partial_;         ///< per-thread spread buffers
+  mutable std::vector<grid::Field> moment_partial_;  ///< per thread: m2, m3 (diameter_moments)
 };
 
 /// out += Σ_t *partial[t] for t = 0 … threads − 1, in that order at every point.

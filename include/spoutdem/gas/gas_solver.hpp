@@ -199,6 +199,10 @@ class GasSolver {
   const grid::Field& pressure() const { return p_; }
   /// Cell-centre gas density at the start of the last step (kg/m^3).
   const grid::Field& density() const { return rho_; }
+  /// The density the next step starts from, written into rho (a cell field of this grid, ghosts
+  /// included): psi p of the present pressure for the ideal gas (the values the step will use),
+  /// density_kg_m3 for the constant model. For the drag, which is evaluated before the step.
+  void current_density(grid::Field& rho) const;
   /// The last step's pressure correction p' (Pa, one value per cell, compact order). Not state:
   /// each solve starts from p' = 0 (the old pressure), so restoring it is harmless but unneeded.
   std::vector<double>& pressure_correction() { return x_; }
