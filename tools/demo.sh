@@ -33,5 +33,5 @@ build/bin/spoutdem query --root "$ROOT" \
           droplets_lost_wall, injected_kg, merged_kg
      FROM liquid_balance ORDER BY sample_index DESC LIMIT 1"
 build/bin/spoutdem status --root "$ROOT"
-echo "run folder: $ROOT/runs/demo (manifest.json, checkpoints/, snapshots/particles.xdmf, log.txt)"
+echo "run folder: $ROOT/runs/demo (manifest.json, checkpoints/, snapshots/particles.xdmf and gas.xdmf, log.txt)"
 echo "catalogue:  $ROOT/catalog.sqlite (sqlite3 $ROOT/catalog.sqlite)"

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <thread>
@@ -224,6 +225,22 @@ struct Catalog::Impl {
     }
   }
 
+  /// Adds the columns of detail::kAddedColumns that a table of an older file lacks. Inside the
+  /// schema transaction.
+  void add_missing_columns() {
+    for (const detail::AddedColumn& c : detail::kAddedColumns) {
+      Stmt has(db, "SELECT 1 FROM pragma_table_info(?1) WHERE name = ?2");
+      has.bind(1, std::string_view(c.table));
+      has.bind(2, std::string_view(c.column));
+      if (has.step()) continue;
+      has.reset();
+      log().info("catalogue {}: adding column {}.{}", db.file().string(), c.table, c.column);
+      db.exec(
+          ("ALTER TABLE " + std::string(c.table) + " ADD COLUMN " + c.column + " " + c.definition)
+              .c_str());
+    }
+  }
+
   /// detail::kPlannerStatsSql, unless the file has statistics for growth_events already (an
   /// earlier open, or an ANALYZE). Inside the schema transaction.
   void write_planner_stats() {
@@ -272,9 +289,11 @@ struct Catalog::Impl {
                            " is not one this build reads (1 to " + ours +
                            "); use a matching spoutdem");
       }
+      add_missing_columns();
       if (found < detail::kSchemaVersion) {
-        // kSchemaSql above created the tables this version adds; from now on an older build,
-        // which would not keep them in the exactly-once protocol, refuses the file.
+        // kSchemaSql above created the tables this version adds, add_missing_columns() the
+        // columns; from now on an older build, which would not keep them in the exactly-once
+        // protocol (or would not fill them), refuses the file.
         Stmt up(db, "UPDATE schema_info SET value = ?1 WHERE key = 'schema_version'");
         up.bind(1, ours);
         up.run();
@@ -531,9 +550,14 @@ void Catalog::append(const std::string& job_id, const std::vector<GrowthEventRow
     if (!samples.empty()) {
       StmtUse s(impl_->prepared(
           "INSERT INTO psd_samples(job_id, sample_index, time_s, particle_count, mean_diameter_m, "
-          "sd_diameter_m, d10_m, d50_m, d90_m, total_mass_kg) "
-          "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)"));
+          "sd_diameter_m, d10_m, d50_m, d90_m, total_mass_kg, bed_pressure_drop_Pa) "
+          "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)"));
       for (const PsdSampleRow& p : samples) {
+        // The column is nullable (no gas), so SQLite would store a NaN as NULL without a word.
+        if (p.bed_pressure_drop_Pa && std::isnan(*p.bed_pressure_drop_Pa))
+          throw RuntimeError("catalogue " + file().string() + ": job " + job_id + ", PSD sample " +
+                             std::to_string(p.sample_index) +
+                             ": bed_pressure_drop_Pa is NaN; the whole batch was rolled back");
         s->bind(1, job_id);
         s->bind_id(2, p.sample_index, "PSD sample index");
         s->bind(3, p.time_s);
@@ -544,6 +568,11 @@ void Catalog::append(const std::string& job_id, const std::vector<GrowthEventRow
         s->bind(8, p.d50_m);
         s->bind(9, p.d90_m);
         s->bind(10, p.total_mass_kg);
+        if (p.bed_pressure_drop_Pa) {
+          s->bind(11, *p.bed_pressure_drop_Pa);
+        } else {
+          s->bind_null(11);
+        }
         try {
           s->run();
         } catch (const detail::SqliteError& err) {
@@ -643,7 +672,8 @@ std::vector<PsdSampleRow> Catalog::psd_samples(const std::string& job_id) {
     std::vector<PsdSampleRow> out;
     StmtUse s(impl_->prepared(
         "SELECT sample_index, time_s, particle_count, mean_diameter_m, sd_diameter_m, d10_m, "
-        "d50_m, d90_m, total_mass_kg FROM psd_samples WHERE job_id = ?1 ORDER BY sample_index"));
+        "d50_m, d90_m, total_mass_kg, bed_pressure_drop_Pa FROM psd_samples WHERE job_id = ?1 "
+        "ORDER BY sample_index"));
     s->bind(1, job_id);
     while (s->step()) {
       out.push_back({.sample_index = s->column_id(0),
@@ -654,7 +684,10 @@ std::vector<PsdSampleRow> Catalog::psd_samples(const std::string& job_id) {
                      .d10_m = s->column_double(5),
                      .d50_m = s->column_double(6),
                      .d90_m = s->column_double(7),
-                     .total_mass_kg = s->column_double(8)});
+                     .total_mass_kg = s->column_double(8),
+                     .bed_pressure_drop_Pa = s->column_type(9) == SQLITE_NULL
+                                                 ? std::nullopt
+                                                 : std::optional<double>(s->column_double(9))});
     }
     return out;
   });

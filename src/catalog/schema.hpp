@@ -12,11 +12,14 @@ namespace spoutdem::catalog::detail {
 ///   1: jobs, particles, growth_events (+ by_particle (job_id, particle_id), by_time), psd_samples.
 ///   2: + liquid_balance; growth_events_by_particle on (job_id, particle_id, time_s); planner
 ///      statistics in sqlite_stat1 (kPlannerStatsSql).
-inline constexpr int kSchemaVersion = 2;
+///   3: + psd_samples.bed_pressure_drop_Pa (kAddedColumns; NULL in rows of older files).
+inline constexpr int kSchemaVersion = 3;
 
 /// Idempotent DDL (IF NOT EXISTS), run inside one IMMEDIATE transaction at every open.
 /// The run tables are WITHOUT ROWID (small rows, always looked up by (job_id, id)); every REAL of
-/// them is NOT NULL, which also refuses NaN (SQLite stores a NaN as NULL).
+/// them is NOT NULL, which also refuses NaN (SQLite stores a NaN as NULL), except the columns that
+/// are NULL by design (psd_samples.bed_pressure_drop_Pa without gas; the catalogue refuses a NaN
+/// for them itself).
 inline constexpr const char* kSchemaSql = R"sql(
 CREATE TABLE IF NOT EXISTS schema_info(
   key   TEXT PRIMARY KEY NOT NULL,
@@ -79,6 +82,11 @@ CREATE TABLE IF NOT EXISTS psd_samples(
   d50_m           REAL NOT NULL,
   d90_m           REAL NOT NULL,
   total_mass_kg   REAL NOT NULL,
+  -- Mean gas pressure of the bottom layer of cells (centres at z = h_z/2) minus the outlet
+  -- pressure prescribed at the top face (z = L_z), at time_s, in Pa; it includes the gas column's
+  -- own weight rho_g g (L_z - h_z/2), not the drop across the lower half of the bottom layer
+  -- (diagnostics/bed_pressure.hpp). NULL without gas (and in rows written under schema 1 or 2).
+  bed_pressure_drop_Pa REAL,
   PRIMARY KEY(job_id, sample_index)
 ) WITHOUT ROWID;
 
@@ -102,6 +110,19 @@ CREATE TABLE IF NOT EXISTS liquid_balance(
   PRIMARY KEY(job_id, sample_index, nozzle)
 ) WITHOUT ROWID;
 )sql";
+
+/// Columns that later versions added to a table of an earlier one (kSchemaSql has them for a new
+/// file; CREATE TABLE IF NOT EXISTS leaves an old table as it is). At every open, inside the schema
+/// transaction, a table that lacks one gets it with ALTER TABLE ... ADD COLUMN `definition`; the
+/// rows it had read NULL there. Only nullable columns can be added this way.
+struct AddedColumn {
+  const char* table;
+  const char* column;
+  const char* definition;  // after the column name: type and constraints
+};
+inline constexpr AddedColumn kAddedColumns[] = {
+    {"psd_samples", "bed_pressure_drop_Pa", "REAL"},  // version 3
+};
 
 /// The secondary indexes of growth_events, created after kSchemaSql. At every open an index of that
 /// name with other columns (a file of an older build) is dropped and built again from `sql`:

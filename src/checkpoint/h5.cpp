@@ -94,6 +94,15 @@ void write_attribute(hid_t obj, const char* name, hid_t type, const void* value)
   check_status(H5Awrite(attr.get(), type, value), what);
 }
 
+void write_array_attribute(hid_t obj, const char* name, hid_t type, const void* values,
+                           std::size_t count) {
+  const std::string what = std::string("writing attribute ") + name;
+  const hsize_t dims[1] = {count};
+  Handle space = dataspace(H5Screate_simple(1, dims, nullptr), what);
+  Handle attr = attribute(H5Acreate2(obj, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), what);
+  check_status(H5Awrite(attr.get(), type, values), what);
+}
+
 void write_string_attribute(hid_t obj, const char* name, const std::string& value) {
   const std::string what = std::string("writing attribute ") + name;
   Handle type = string_type(value.size());
@@ -126,6 +135,20 @@ Handle open_scalar_attribute(hid_t obj, const char* name) {
 void read_attribute(hid_t obj, const char* name, hid_t type, void* value) {
   Handle attr = open_scalar_attribute(obj, name);
   check_status(H5Aread(attr.get(), type, value), std::string("reading attribute ") + name);
+}
+
+void read_array_attribute(hid_t obj, const char* name, hid_t type, void* values,
+                          std::size_t count) {
+  const std::string what = std::string("reading attribute ") + name;
+  if (!has_attribute(obj, name)) throw Error(what + ": attribute missing");
+  Handle attr = attribute(H5Aopen(obj, name, H5P_DEFAULT), what);
+  Handle space = dataspace(H5Aget_space(attr.get()), what);
+  hsize_t dims[1] = {0};
+  if (H5Sget_simple_extent_type(space.get()) != H5S_SIMPLE ||
+      H5Sget_simple_extent_ndims(space.get()) != 1 ||
+      H5Sget_simple_extent_dims(space.get(), dims, nullptr) != 1 || dims[0] != count)
+    throw Error(what + ": not a list of " + std::to_string(count) + " values");
+  check_status(H5Aread(attr.get(), type, values), what);
 }
 
 std::string read_string_attribute(hid_t obj, const char* name) {

@@ -1,1 +1,2 @@
-spoutdem_module(diagnostics SOURCES psd.cpp DEPS spoutdem::particles spoutdem::core)
+spoutdem_module(diagnostics SOURCES psd.cpp bed_pressure.cpp
+  DEPS spoutdem::particles spoutdem::grid spoutdem::core)

@@ -1,7 +1,8 @@
-// Snapshot files and their XDMF 3 indices, one series per store (particles, droplets). Generic
-// over SPOUTDEM_PARTICLE_FIELDS and SPOUTDEM_DROPLET_FIELDS: every field with in_snapshot == true
-// is written and indexed (position_m as the geometry, the others as attributes), so a new
-// snapshot field needs no change here.
+// Snapshot files and their XDMF 3 indices, one series per store (particles, droplets), and the
+// gas series beside them (gas_snapshot.cpp). Generic over SPOUTDEM_PARTICLE_FIELDS and
+// SPOUTDEM_DROPLET_FIELDS: every field with in_snapshot == true is written and indexed
+// (position_m as the geometry, the others as attributes), so a new snapshot field needs no change
+// here.
 #include "spoutdem/output/snapshot.hpp"
 
 #include <unistd.h>
@@ -16,6 +17,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "series.hpp"
 #include "spoutdem/checkpoint/durable_file.hpp"
 #include "spoutdem/checkpoint/h5.hpp"
 #include "spoutdem/core/logging.hpp"
@@ -80,24 +82,6 @@ const std::vector<Series>& all_series() {
   return s;
 }
 
-std::optional<std::uint64_t> index_of(const std::string& name, std::string_view series) {
-  const std::string kPrefix = std::string(series) + "_";
-  constexpr std::string_view kSuffix = ".h5";
-  if (name.size() < kPrefix.size() + 6 + kSuffix.size()) return std::nullopt;
-  if (!name.starts_with(kPrefix) || !name.ends_with(kSuffix)) return std::nullopt;
-  const std::string digits =
-      name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
-  if (digits.size() > 19 ||
-      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
-    return std::nullopt;
-  return std::stoull(digits);
-}
-
-fs::path temporary_for(const fs::path& final_path) {
-  return final_path.parent_path() /
-         ("." + final_path.filename().string() + ".tmp-" + std::to_string(::getpid()));
-}
-
 /// The snapshot file, built in memory (default, oldest object formats: readable by any ParaView).
 template <class Store>
 h5::Image build_snapshot(const fs::path& name, std::uint64_t index, double time_s, const Store& p) {
@@ -109,8 +93,7 @@ h5::Image build_snapshot(const fs::path& name, std::uint64_t index, double time_
   return h5::build_image(name.string(), bytes + kMetadataAllowance, false, [&](hid_t f) {
     h5::write_attribute(f, "time_s", time_s);
     h5::write_attribute(f, "index", index);
-    Handle dcpl = h5::plist(H5Pcreate(H5P_DATASET_CREATE), "dataset creation properties");
-    check_status(H5Pset_obj_track_times(dcpl.get(), false), "dataset creation properties");
+    const Handle dcpl = detail::snapshot_dataset_properties();
     p.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
       if (!info.in_snapshot) return;
       using T = typename std::decay_t<decltype(v)>::value_type;
@@ -168,19 +151,11 @@ std::string data_item(const Entry& e, const SnapshotField& f) {
 
 std::string xdmf_text(const std::vector<Entry>& entries, const std::vector<SnapshotField>& fields,
                       std::string_view grid_name) {
-  std::string x =
-      "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
-      "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-      "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
-      "  <Domain>\n"
-      "    <Grid Name=\"" +
-      std::string(grid_name) + "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  std::string x = detail::xdmf_begin(grid_name);
   for (const Entry& e : entries) {
-    char time[64];
-    std::snprintf(time, sizeof time, "%.17g", e.time_s);  // round-trips the double
     const std::string stem = e.file_name.substr(0, e.file_name.size() - 3);
     x += "      <Grid Name=\"" + stem + "\" GridType=\"Uniform\">\n";
-    x += "        <Time Value=\"" + std::string(time) + "\"/>\n";
+    x += "        <Time Value=\"" + detail::time_text(e.time_s) + "\"/>\n";
     x += "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" +
          std::to_string(e.rows) + "\" NodesPerElement=\"1\"/>\n";
     for (const SnapshotField& f : fields) {
@@ -196,8 +171,7 @@ std::string xdmf_text(const std::vector<Entry>& entries, const std::vector<Snaps
     }
     x += "      </Grid>\n";
   }
-  x += "    </Grid>\n  </Domain>\n</Xdmf>\n";
-  return x;
+  return x + detail::xdmf_end();
 }
 
 }  // namespace
@@ -208,6 +182,84 @@ std::string snapshot_file_name(std::uint64_t index, std::string_view series) {
   return std::string(series) + buf;
 }
 
+namespace detail {
+
+std::optional<std::uint64_t> index_of(const std::string& name, std::string_view series) {
+  const std::string kPrefix = std::string(series) + "_";
+  constexpr std::string_view kSuffix = ".h5";
+  if (name.size() < kPrefix.size() + 6 + kSuffix.size()) return std::nullopt;
+  if (!name.starts_with(kPrefix) || !name.ends_with(kSuffix)) return std::nullopt;
+  const std::string digits =
+      name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
+  if (digits.size() > 19 ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return std::nullopt;
+  return std::stoull(digits);
+}
+
+std::vector<std::pair<std::uint64_t, fs::path>> series_files(const fs::path& dir,
+                                                             std::string_view series) {
+  std::vector<std::pair<std::uint64_t, fs::path>> files;
+  std::error_code ec;
+  for (const fs::directory_entry& d : fs::directory_iterator(dir, ec)) {
+    const auto index = index_of(d.path().filename().string(), series);
+    std::error_code type_ec;
+    if (index && d.is_regular_file(type_ec)) files.emplace_back(*index, d.path());
+  }
+  if (ec) throw RuntimeError("cannot list " + dir.string() + ": " + ec.message());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+fs::path temporary_for(const fs::path& final_path) {
+  return final_path.parent_path() /
+         ("." + final_path.filename().string() + ".tmp-" + std::to_string(::getpid()));
+}
+
+void write_snapshot_image(const fs::path& file, const h5::Image& image) {
+  try {
+    checkpoint::write_file_atomically(file, temporary_for(file), image.data.get(), image.size,
+                                      false);
+  } catch (const RuntimeError& e) {
+    throw RuntimeError("writing snapshot " + file.string() + " failed: " + e.what());
+  }
+}
+
+void write_index_text(const fs::path& path, const std::string& text) {
+  try {
+    checkpoint::write_file_atomically(path, temporary_for(path), text.data(), text.size(), false);
+  } catch (const RuntimeError& e) {
+    throw RuntimeError("writing " + path.string() + " failed: " + e.what());
+  }
+}
+
+std::string xdmf_begin(std::string_view grid_name) {
+  return "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+         "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+         "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
+         "  <Domain>\n"
+         "    <Grid Name=\"" +
+         std::string(grid_name) + "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+}
+
+std::string xdmf_end() {
+  return "    </Grid>\n  </Domain>\n</Xdmf>\n";
+}
+
+std::string time_text(double time_s) {
+  char time[64];
+  std::snprintf(time, sizeof time, "%.17g", time_s);  // round-trips the double
+  return time;
+}
+
+Handle snapshot_dataset_properties() {
+  Handle dcpl = h5::plist(H5Pcreate(H5P_DATASET_CREATE), "dataset creation properties");
+  check_status(H5Pset_obj_track_times(dcpl.get(), false), "dataset creation properties");
+  return dcpl;
+}
+
+}  // namespace detail
+
 namespace {
 
 /// Rewrites dir/<series>.xdmf from the series' files present; returns its path (none: no file
@@ -216,15 +268,7 @@ std::optional<fs::path> write_series_index(const fs::path& snapshot_dir, const S
   SPOUTDEM_ASSERT(std::any_of(series.fields.begin(), series.fields.end(),
                               [](const SnapshotField& f) { return f.name == kGeometryField; }),
                   "position_m must be a snapshot field");
-  std::vector<std::pair<std::uint64_t, fs::path>> files;
-  std::error_code ec;
-  for (const fs::directory_entry& d : fs::directory_iterator(snapshot_dir, ec)) {
-    const auto index = index_of(d.path().filename().string(), series.name);
-    std::error_code type_ec;
-    if (index && d.is_regular_file(type_ec)) files.emplace_back(*index, d.path());
-  }
-  if (ec) throw RuntimeError("cannot list " + snapshot_dir.string() + ": " + ec.message());
-  std::sort(files.begin(), files.end());
+  const auto files = detail::series_files(snapshot_dir, series.name);
   const fs::path index_path = snapshot_dir / (std::string(series.name) + ".xdmf");
   std::error_code ex_ec;
   if (files.empty() && !fs::exists(index_path, ex_ec) && series.name != "particles")
@@ -239,13 +283,7 @@ std::optional<fs::path> write_series_index(const fs::path& snapshot_dir, const S
                  e.what());
     }
   }
-  const fs::path tmp = temporary_for(index_path);
-  try {
-    const std::string text = xdmf_text(entries, series.fields, series.name);
-    checkpoint::write_file_atomically(index_path, tmp, text.data(), text.size(), false);
-  } catch (const RuntimeError& e) {
-    throw RuntimeError("writing " + index_path.string() + " failed: " + e.what());
-  }
+  detail::write_index_text(index_path, xdmf_text(entries, series.fields, series.name));
   return index_path;
 }
 
@@ -253,13 +291,13 @@ template <class Store>
 void write_one(const fs::path& dir, std::string_view series, std::uint64_t index, double time_s,
                const Store& p) {
   const fs::path file = dir / snapshot_file_name(index, series);
-  const fs::path tmp = temporary_for(file);
+  std::optional<h5::Image> image;
   try {
-    const h5::Image image = build_snapshot(tmp, index, time_s, p);
-    checkpoint::write_file_atomically(file, tmp, image.data.get(), image.size, false);
+    image = build_snapshot(detail::temporary_for(file), index, time_s, p);
   } catch (const RuntimeError& e) {
     throw RuntimeError("writing snapshot " + file.string() + " failed: " + e.what());
   }
+  detail::write_snapshot_image(file, *image);
 }
 
 }  // namespace
@@ -271,11 +309,13 @@ fs::path write_xdmf_index(const fs::path& snapshot_dir) {
     const auto path = write_series_index(snapshot_dir, s);
     if (s.name == "particles") particles_index = *path;
   }
+  (void)detail::write_gas_index(snapshot_dir);
   return particles_index;
 }
 
 fs::path write_snapshot(const fs::path& run_dir, std::uint64_t index, double time_s,
-                        const particles::ParticleStore& p, const spray::DropletStore* droplets) {
+                        const particles::ParticleStore& p, const spray::DropletStore* droplets,
+                        const GasSnapshot* gas) {
   h5::silence_errors();
   SPOUTDEM_ASSERT(p.consistent(), "particle fields differ in length");
   const fs::path dir = run_dir / "snapshots";
@@ -290,6 +330,7 @@ fs::path write_snapshot(const fs::path& run_dir, std::uint64_t index, double tim
     SPOUTDEM_ASSERT(droplets->consistent(), "droplet fields differ in length");
     write_one(dir, "droplets", index, time_s, *droplets);
   }
+  if (gas != nullptr) detail::write_gas_file(dir, index, time_s, *gas);
   write_xdmf_index(dir);
   return file;
 }

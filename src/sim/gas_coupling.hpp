@@ -54,6 +54,9 @@ class GasCoupling {
   }
   std::int64_t clipped_cells() const { return clipped_; }
   const gas::GasSolver& solver() const { return solver_; }
+  /// eps_f of the last gas step's end (state.gas_eps_f_prev); before the first step, the mapped
+  /// initial particles.
+  const grid::Field& void_fraction() const { return eps_prev_; }
   /// The gas velocity of the last step for the spray.
   GasVelocity velocity_field() const { return GasVelocity(mapper_, solver_.velocities()); }
 

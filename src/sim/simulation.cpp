@@ -138,6 +138,14 @@ const gas::GasStepStats* Simulation::last_gas_stats() const {
   return gas_ ? &gas_->last_gas() : nullptr;
 }
 
+const gas::GasSolver* Simulation::gas_solver() const {
+  return gas_ ? &gas_->solver() : nullptr;
+}
+
+const grid::Field* Simulation::gas_void_fraction() const {
+  return gas_ ? &gas_->void_fraction() : nullptr;
+}
+
 const CouplingImpulses* Simulation::last_coupling_impulses() const {
   return gas_ ? &gas_->last_impulses() : nullptr;
 }

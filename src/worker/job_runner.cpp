@@ -6,12 +6,15 @@
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "spoutdem/catalog/catalog.hpp"
 #include "spoutdem/checkpoint/checkpoint.hpp"
 #include "spoutdem/core/logging.hpp"
+#include "spoutdem/diagnostics/bed_pressure.hpp"
 #include "spoutdem/diagnostics/psd.hpp"
+#include "spoutdem/output/gas_snapshot.hpp"
 #include "spoutdem/output/snapshot.hpp"
 #include "spoutdem/sim/simulation.hpp"
 #include "spoutdem/worker/run_folder.hpp"
@@ -56,6 +59,14 @@ SprayTotals spray_totals(const spray::SprayParams& sp, const sim::SimState& s) {
     t.merged_kg += static_cast<double>(s.nozzles.merged[k]) * sp.nozzles[k].droplet_mass_kg;
   }
   return t;
+}
+
+/// The bed pressure drop of the simulation's current gas pressure (diagnostics/bed_pressure.hpp);
+/// none without gas.
+std::optional<double> bed_pressure_drop(const sim::Simulation& sim) {
+  const gas::GasSolver* g = sim.gas_solver();
+  if (g == nullptr) return std::nullopt;
+  return diagnostics::bed_pressure_drop_Pa(g->pressure(), g->params().outlet_pressure_Pa);
 }
 
 /// Everything one run of one job needs; the loop of run_locked() reads like DESIGN.md §2 step 5.
@@ -132,7 +143,8 @@ void Run::record_due_outputs() {
            s.time_s + slack) {
       const auto st = diagnostics::psd_stats(s.particles);
       pending_samples_.push_back({s.next_psd_sample_index, s.time_s, st.count, st.mean_m, st.sd_m,
-                                  st.d10_m, st.d50_m, st.d90_m, st.total_mass_kg});
+                                  st.d10_m, st.d50_m, st.d90_m, st.total_mass_kg,
+                                  bed_pressure_drop(*sim_)});
       if (const spray::SprayParams* sp = sim_->spray_params()) {
         const auto airborne = spray::airborne_per_nozzle(s.droplets, sp->nozzles.size());
         for (std::size_t k = 0; k < sp->nozzles.size(); ++k) {
@@ -155,9 +167,14 @@ void Run::record_due_outputs() {
       ++s.next_snapshot_index;
       due = true;
     }
-    if (due)
+    if (due) {
+      std::optional<output::GasSnapshot> gas;
+      if (const gas::GasSolver* g = sim_->gas_solver())
+        gas = output::sample_gas(g->grid(), g->velocities(), g->pressure(),
+                                 *sim_->gas_void_fraction(), g->params().outlet_pressure_Pa);
       output::write_snapshot(dir_, s.next_snapshot_index - 1, s.time_s, s.particles,
-                             job_.spray ? &s.droplets : nullptr);
+                             job_.spray ? &s.droplets : nullptr, gas ? &*gas : nullptr);
+    }
   }
 }
 
@@ -216,7 +233,8 @@ void Run::write_status(const std::string& state) {
                 {"max_cfl", g->max_cfl},
                 {"max_cell_imbalance_1_s", g->max_cell_imbalance_s},
                 {"global_imbalance_kg_s", g->global_imbalance_kg_s},
-                {"clipped_cells", sim_->clipped_cells()}};
+                {"clipped_cells", sim_->clipped_cells()},
+                {"bed_pressure_drop_Pa", *bed_pressure_drop(*sim_)}};
   }
   if (const spray::SprayParams* sp = sim_->spray_params()) {
     const SprayTotals tot = spray_totals(*sp, s);
@@ -252,11 +270,11 @@ void Run::report_progress(bool force) {
     const auto pct = [&](double x) { return total > 0.0 ? 100.0 * x / total : 0.0; };
     log().info(
         "{}: gas: {} pressure iterations (residual {:.1e}), max CFL {:.2f}, mass imbalance "
-        "{:.2e} kg/s, {} clipped cells; time: gas {:.0f} %, mapping {:.0f} %, collisions {:.0f} %, "
-        "spray {:.0f} %, other {:.0f} %",
+        "{:.2e} kg/s, {} clipped cells, bed pressure drop {:.1f} Pa; time: gas {:.0f} %, mapping "
+        "{:.0f} %, collisions {:.0f} %, spray {:.0f} %, other {:.0f} %",
         job_.id, g->pressure.iterations, g->pressure.relative_residual, g->max_cfl,
-        g->global_imbalance_kg_s, sim_->clipped_cells(), pct(t.gas_s), pct(t.mapping_s),
-        pct(t.collisions_s), pct(t.spray_s), pct(t.other_s));
+        g->global_imbalance_kg_s, sim_->clipped_cells(), *bed_pressure_drop(*sim_), pct(t.gas_s),
+        pct(t.mapping_s), pct(t.collisions_s), pct(t.spray_s), pct(t.other_s));
   }
   if (const spray::SprayParams* sp = sim_->spray_params()) {
     const SprayTotals tot = spray_totals(*sp, s);

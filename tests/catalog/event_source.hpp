@@ -8,6 +8,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "spoutdem/catalog/catalog.hpp"
@@ -58,7 +59,10 @@ inline PsdSampleRow make_sample(std::uint64_t index) {
           .d10_m = any_double(k, 3),
           .d50_m = any_double(k, 4),
           .d90_m = any_double(k, 5),
-          .total_mass_kg = any_double(k, 6)};
+          .total_mass_kg = any_double(k, 6),
+          // Every third sample without gas (NULL), the others any finite double.
+          .bed_pressure_drop_Pa =
+              index % 3 == 0 ? std::nullopt : std::optional<double>(any_double(k, 7))};
 }
 
 inline ParticleRow make_particle(std::uint64_t id) {
@@ -125,6 +129,9 @@ inline std::string diff(const PsdSampleRow& a, const PsdSampleRow& b) {
   if (bits(a.d50_m) != bits(b.d50_m)) return "d50_m";
   if (bits(a.d90_m) != bits(b.d90_m)) return "d90_m";
   if (bits(a.total_mass_kg) != bits(b.total_mass_kg)) return "total_mass_kg";
+  if (a.bed_pressure_drop_Pa.has_value() != b.bed_pressure_drop_Pa.has_value() ||
+      (a.bed_pressure_drop_Pa && bits(*a.bed_pressure_drop_Pa) != bits(*b.bed_pressure_drop_Pa)))
+    return "bed_pressure_drop_Pa";
   return {};
 }
 

@@ -76,6 +76,18 @@ void expect_samples_exactly(Catalog& cat, const std::string& job, std::uint64_t 
   }
 }
 
+/// The job's samples are make_sample(0 .. n-1) without the bed pressure drop: the rows of a file
+/// written before the column existed.
+void expect_old_samples_exactly(Catalog& cat, const std::string& job, std::uint64_t n) {
+  const auto rows = cat.psd_samples(job);
+  ASSERT_EQ(rows.size(), n);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    PsdSampleRow want = make_sample(i);
+    want.bed_pressure_drop_Pa = std::nullopt;
+    ASSERT_EQ(diff(rows[i], want), "") << "PSD sample " << i;
+  }
+}
+
 /// The job's liquid balance is liquid(0, n): samples 0 to n-1, each nozzle of kNozzles, in
 /// (sample_index, nozzle) order.
 void expect_liquid_exactly(Catalog& cat, const std::string& job, std::uint64_t n) {
@@ -136,7 +148,7 @@ TEST(CatalogSchema, CreatingTwiceKeepsTheDataAndOneVersionRow) {
   const auto version = query_readonly(file, "SELECT key, value FROM schema_info");
   ASSERT_EQ(version.rows.size(), 1u);
   EXPECT_EQ(std::get<std::string>(version.rows[0][0]), "schema_version");
-  EXPECT_EQ(std::get<std::string>(version.rows[0][1]), "2");
+  EXPECT_EQ(std::get<std::string>(version.rows[0][1]), "3");
 
   const auto tables =
       query_readonly(file, "SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name");
@@ -160,9 +172,10 @@ TEST(CatalogSchema, AVersionOneFileIsUpgradedAndKeepsItsRows) {
     cat.append("a", events(0, 30), samples(0, 3));
   }
   // What a version-1 build leaves: no liquid_balance, no planner statistics, the per-particle
-  // index on (job_id, particle_id), version 1.
+  // index on (job_id, particle_id), no psd_samples.bed_pressure_drop_Pa, version 1.
   raw_exec(file,
            "DROP TABLE liquid_balance; DROP TABLE sqlite_stat1; "
+           "ALTER TABLE psd_samples DROP COLUMN bed_pressure_drop_Pa; "
            "DROP INDEX growth_events_by_particle; "
            "CREATE INDEX growth_events_by_particle ON growth_events(job_id, particle_id); "
            "UPDATE schema_info SET value = '1' WHERE key = 'schema_version'");
@@ -177,12 +190,13 @@ TEST(CatalogSchema, AVersionOneFileIsUpgradedAndKeepsItsRows) {
   ASSERT_EQ(index_columns(), (std::vector<std::string>{"job_id", "particle_id"}));
 
   Catalog cat(file);
-  EXPECT_EQ(schema_version(file), "2");
+  EXPECT_EQ(schema_version(file), "3");
   EXPECT_EQ(index_columns(), (std::vector<std::string>{"job_id", "particle_id", "time_s"}));
   expect_events_exactly(cat, "a", 30);
-  expect_samples_exactly(cat, "a", 3);
+  expect_old_samples_exactly(cat, "a", 3);
   EXPECT_TRUE(cat.liquid_balance("a").empty());
   cat.append("a", {}, samples(3, 4), liquid(0, 4));
+  EXPECT_EQ(diff(cat.psd_samples("a").back(), make_sample(3)), "");
   expect_liquid_exactly(cat, "a", 4);
   const auto stats = query_readonly(file, "SELECT count(*) FROM sqlite_stat1");
   EXPECT_EQ(std::get<std::int64_t>(stats.rows.at(0).at(0)), 3);
@@ -195,6 +209,49 @@ TEST(CatalogSchema, AVersionOneFileIsUpgradedAndKeepsItsRows) {
           std::to_string(e.particle_id));
   ASSERT_EQ(found.rows.size(), 1u);
   EXPECT_EQ(std::get<std::int64_t>(found.rows[0][0]), 17);
+}
+
+TEST(CatalogSchema, AVersionTwoFileGetsTheBedPressureColumnAndKeepsItsRows) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  {
+    Catalog cat(file);
+    cat.submit_job("a", kManifest, "sha", 1.0);
+    cat.append("a", events(0, 5), samples(0, 4), liquid(0, 4));
+  }
+  // What a version-2 build leaves: psd_samples without the column, version 2.
+  raw_exec(file,
+           "ALTER TABLE psd_samples DROP COLUMN bed_pressure_drop_Pa; "
+           "UPDATE schema_info SET value = '2' WHERE key = 'schema_version'");
+  const auto columns = [&] {
+    const auto r = query_readonly(file, "SELECT name FROM pragma_table_info('psd_samples')");
+    std::vector<std::string> names;
+    for (const auto& row : r.rows) names.push_back(std::get<std::string>(row[0]));
+    return names;
+  };
+  const auto before = columns();
+  ASSERT_EQ(std::count(before.begin(), before.end(), "bed_pressure_drop_Pa"), 0);
+  {
+    Catalog cat(file);
+    EXPECT_EQ(schema_version(file), "3");
+    const auto names = columns();
+    EXPECT_EQ(names.back(), "bed_pressure_drop_Pa");
+    EXPECT_EQ(names.size(), 11u);
+    // The old rows keep every value and read NULL in the new column; new rows fill it.
+    expect_old_samples_exactly(cat, "a", 4);
+    expect_events_exactly(cat, "a", 5);
+    expect_liquid_exactly(cat, "a", 4);
+    cat.append("a", {}, samples(4, 7), liquid(4, 7));
+    const auto rows = cat.psd_samples("a");
+    ASSERT_EQ(rows.size(), 7u);
+    for (std::uint64_t i = 4; i < 7; ++i) EXPECT_EQ(diff(rows[i], make_sample(i)), "") << i;
+  }
+  { Catalog again(file); }  // a second open adds nothing
+  EXPECT_EQ(columns().size(), 11u);
+  const auto nulls =
+      query_readonly(file, "SELECT count(*) FROM psd_samples WHERE bed_pressure_drop_Pa IS NULL");
+  // Samples 0-3 from before the upgrade, and sample 6 (make_sample: every third without gas).
+  EXPECT_EQ(std::get<std::int64_t>(nulls.rows.at(0).at(0)), 5);
 }
 
 TEST(CatalogSchema, RebuildingAnOldIndexReplacesTheStatisticsThatDescribedIt) {
@@ -216,7 +273,7 @@ TEST(CatalogSchema, RebuildingAnOldIndexReplacesTheStatisticsThatDescribedIt) {
 }
 
 TEST(CatalogSchema, ANewerOrUnreadableSchemaVersionIsRefused) {
-  for (const char* version : {"3", "10", "0", "two", ""}) {
+  for (const char* version : {"4", "10", "0", "two", ""}) {
     TempDir dir("catalog");
     const auto file = Catalog::default_path(dir.path());
     { Catalog cat(file); }
@@ -568,6 +625,33 @@ TEST(CatalogRows, SpecialDoublesRoundTripAndTheTwoSqliteExceptions) {
   GrowthEventRow nan = make_event(101);
   nan.y_m = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(cat.append("a", {nan}, {}), RuntimeError);
+  EXPECT_EQ(cat.count_growth_events("a"), rows.size() + 1);
+
+  // The nullable bed pressure drop keeps every value above (infinities too) and refuses NaN,
+  // which SQLite would store as NULL (no gas) without a word; the batch is rolled back.
+  std::vector<PsdSampleRow> samples;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    PsdSampleRow p = make_sample(i);
+    p.bed_pressure_drop_Pa = values[i];
+    samples.push_back(p);
+  }
+  cat.append("a", {}, samples);
+  const auto back_samples = cat.psd_samples("a");
+  ASSERT_EQ(back_samples.size(), samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    EXPECT_EQ(diff(back_samples[i], samples[i]), "") << i;
+  PsdSampleRow bad = make_sample(values.size());
+  bad.bed_pressure_drop_Pa = std::numeric_limits<double>::quiet_NaN();
+  try {
+    cat.append("a", {make_event(102)}, {bad});
+    ADD_FAILURE() << "a NaN bed pressure drop was stored";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("PSD sample " + std::to_string(values.size()) +
+                                         ": bed_pressure_drop_Pa is NaN"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(cat.psd_samples("a").size(), samples.size());
   EXPECT_EQ(cat.count_growth_events("a"), rows.size() + 1);
 }
 

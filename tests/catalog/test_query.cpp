@@ -129,7 +129,7 @@ TEST_F(Query, ReadingPragmasAndSchemaQueriesWork) {
   EXPECT_EQ(info.rows.size(), 15u);
   const auto cols =
       query_readonly(file_, "SELECT name FROM pragma_table_info('psd_samples') ORDER BY cid");
-  EXPECT_EQ(cols.rows.size(), 10u);
+  EXPECT_EQ(cols.rows.size(), 11u);  // with bed_pressure_drop_Pa (schema 3)
   EXPECT_EQ(query_readonly(file_,
                            "EXPLAIN QUERY PLAN SELECT * FROM growth_events "
                            "WHERE job_id = 'a' AND particle_id = 3")

@@ -72,6 +72,11 @@ TEST(Cli, QueryIsReadOnlyAndStatusReportsJobs) {
   EXPECT_EQ(q.exit_code, 0) << q.output;
   // end 0.1 s, a sample every 0.01 s from t = 0: 11 rows.
   EXPECT_NE(q.output.find("n\n11"), std::string::npos) << q.output;
+  // No gas in this scene: no bed pressure drop in any sample.
+  q = cli({"query", "--root", root.path().string(), "--csv",
+           "SELECT COUNT(*) AS n FROM psd_samples WHERE job_id = 'w1' AND "
+           "bed_pressure_drop_Pa IS NULL"});
+  EXPECT_NE(q.output.find("n\n11"), std::string::npos) << q.output;
   for (const char* sql :
        {"DELETE FROM jobs", "DROP TABLE jobs", "INSERT INTO jobs(job_id) VALUES('x')",
         "UPDATE jobs SET state = 'queued'", "SELEC nonsense"}) {

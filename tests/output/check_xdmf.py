@@ -1,12 +1,18 @@
 #!/usr/bin/python3
-"""Checks a particles.xdmf written by spoutdem::output against the HDF5 files it references.
+"""Checks the XDMF indices written by spoutdem::output (particles.xdmf, droplets.xdmf, gas.xdmf)
+against the HDF5 files they reference.
 
 usage: check_xdmf.py [--grids N] XDMF...
 Prints "XDMF: ok" or "XDMF: FAIL <the problem>" per file; exit 0 if all are well-formed and
-consistent, 1 otherwise; 77 if h5py is missing (Debian: python3-h5py). Checks: XML parses; an XDMF 3 temporal collection; every grid is a
-Polyvertex with a Time, XYZ geometry and attributes; every DataItem is HDF, names an existing file
-(relative to the XDMF) and dataset whose shape matches Dimensions and whose type matches
-NumberType/Precision; element counts agree within a grid; times strictly increase.
+consistent, 1 otherwise; 77 if h5py is missing (Debian: python3-h5py). Checks: XML parses; an XDMF
+3 temporal collection; every grid has a Time and attributes; every DataItem is HDF, names an
+existing file (relative to the XDMF) and dataset whose shape matches Dimensions and whose type
+matches NumberType/Precision; times strictly increase. A Polyvertex grid (particles, droplets) has
+an XYZ geometry and node attributes of its element count. A 3DCoRectMesh grid (gas) has node
+Dimensions (nz+1, ny+1, nx+1), an ORIGIN_DXDYDZ geometry of two XML DataItems of 3 values (z, y,
+x order) with positive spacing, and cell attributes shaped (nz, ny, nx), vectors (nz, ny, nx, 3);
+where the file states its grid (root attributes cells = (nx, ny, nz) and spacing_m, origin_m in x,
+y, z order) the XDMF must say the same.
 """
 import os
 import sys
@@ -29,13 +35,14 @@ def fail(msg):
     raise Bad(msg)
 
 
-def check_item(item, folder, rows, columns, where):
+def check_item(item, folder, want, where):
+    """The DataItem is HDF, Dimensions == want, and its dataset exists with that shape; returns the
+    h5py file name and dataset path."""
     if item is None:
         fail(where + ": no DataItem")
     if item.get("Format") != "HDF":
         fail(where + ": Format is not HDF")
     dims = tuple(int(d) for d in item.get("Dimensions", "").split())
-    want = (rows,) if columns == 1 else (rows, columns)
     if dims != want:
         fail("%s: Dimensions %s, expected %s" % (where, dims, want))
     text = (item.text or "").strip()
@@ -57,6 +64,74 @@ def check_item(item, folder, rows, columns, where):
         if d.dtype.kind != kind or d.dtype.itemsize != int(item.get("Precision", "4")):
             fail("%s: %s:%s is %s, DataItem says %s %s" % (where, file_name, dataset, d.dtype,
                                                            item.get("NumberType"), item.get("Precision")))
+    return path
+
+
+def check_polyvertex(grid, name, folder):
+    topo = grid.find("Topology")
+    rows = int(topo.get("NumberOfElements"))
+    geometry = grid.find("Geometry")
+    if geometry is None or geometry.get("GeometryType") != "XYZ":
+        fail(name + ": no XYZ geometry")
+    check_item(geometry.find("DataItem"), folder, (rows, 3), name + "/Geometry")
+    attributes = grid.findall("Attribute")
+    if not attributes:
+        fail(name + ": no attributes")
+    for a in attributes:
+        columns = {"Vector": 3, "Scalar": 1}.get(a.get("AttributeType"))
+        if columns is None:
+            fail(name + ": attribute type " + str(a.get("AttributeType")))
+        if a.get("Center", "Node") != "Node":
+            fail("%s/%s: Center is %s, not Node" % (name, a.get("Name", "?"), a.get("Center")))
+        want = (rows,) if columns == 1 else (rows, columns)
+        check_item(a.find("DataItem"), folder, want, name + "/" + a.get("Name", "?"))
+
+
+def xml_values(item, where):
+    if item is None or item.get("Format") != "XML" or item.get("Dimensions") != "3":
+        fail(where + ": not an XML DataItem of Dimensions 3")
+    values = [float(v) for v in (item.text or "").split()]
+    if len(values) != 3:
+        fail("%s: %d values, expected 3" % (where, len(values)))
+    return values
+
+
+def check_corect(grid, name, folder):
+    topo = grid.find("Topology")
+    nodes = tuple(int(d) for d in topo.get("Dimensions", "").split())
+    if len(nodes) != 3 or min(nodes) < 2:
+        fail("%s: 3DCoRectMesh Dimensions %s are not 3 node counts of at least 2" % (name, nodes))
+    cells = tuple(n - 1 for n in nodes)  # (nz, ny, nx)
+    geometry = grid.find("Geometry")
+    if geometry is None or geometry.get("GeometryType") != "ORIGIN_DXDYDZ":
+        fail(name + ": no ORIGIN_DXDYDZ geometry")
+    items = geometry.findall("DataItem")
+    if len(items) != 2:
+        fail(name + ": ORIGIN_DXDYDZ needs two DataItems (origin, spacing)")
+    origin = xml_values(items[0], name + "/Geometry origin")
+    spacing = xml_values(items[1], name + "/Geometry spacing")
+    if not all(h > 0 for h in spacing):
+        fail("%s: spacing %s is not positive" % (name, spacing))
+    attributes = grid.findall("Attribute")
+    if not attributes:
+        fail(name + ": no attributes")
+    for a in attributes:
+        where = name + "/" + a.get("Name", "?")
+        kind = a.get("AttributeType")
+        if kind not in ("Scalar", "Vector"):
+            fail(where + ": attribute type " + str(kind))
+        if a.get("Center") != "Cell":
+            fail("%s: Center is %s, not Cell" % (where, a.get("Center")))
+        want = cells if kind == "Scalar" else cells + (3,)
+        path = check_item(a.find("DataItem"), folder, want, where)
+        with h5py.File(path, "r") as f:
+            if "cells" in f.attrs and tuple(int(c) for c in f.attrs["cells"])[::-1] != cells:
+                fail("%s: the file says cells (nx, ny, nz) = %s, the XDMF %s" %
+                     (where, tuple(f.attrs["cells"]), cells[::-1]))
+            for key, stated in (("spacing_m", spacing), ("origin_m", origin)):
+                if key in f.attrs and [float(v) for v in f.attrs[key]][::-1] != stated:
+                    fail("%s: the file says %s (x, y, z) = %s, the XDMF (z, y, x) %s" %
+                         (where, key, list(f.attrs[key]), stated))
 
 
 def check(xdmf, want_grids):
@@ -85,21 +160,13 @@ def check(xdmf, want_grids):
             fail("%s: time %r does not increase (previous %r)" % (name, t, last_time))
         last_time = t
         topo = grid.find("Topology")
-        if topo is None or topo.get("TopologyType") != "Polyvertex":
-            fail(name + ": topology is not Polyvertex")
-        rows = int(topo.get("NumberOfElements"))
-        geometry = grid.find("Geometry")
-        if geometry is None or geometry.get("GeometryType") != "XYZ":
-            fail(name + ": no XYZ geometry")
-        check_item(geometry.find("DataItem"), folder, rows, 3, name + "/Geometry")
-        attributes = grid.findall("Attribute")
-        if not attributes:
-            fail(name + ": no attributes")
-        for a in attributes:
-            columns = {"Vector": 3, "Scalar": 1}.get(a.get("AttributeType"))
-            if columns is None:
-                fail(name + ": attribute type " + str(a.get("AttributeType")))
-            check_item(a.find("DataItem"), folder, rows, columns, name + "/" + a.get("Name", "?"))
+        kind = topo.get("TopologyType") if topo is not None else None
+        if kind == "Polyvertex":
+            check_polyvertex(grid, name, folder)
+        elif kind == "3DCoRectMesh":
+            check_corect(grid, name, folder)
+        else:
+            fail(name + ": topology is neither Polyvertex nor 3DCoRectMesh")
     return len(grids)
 
 

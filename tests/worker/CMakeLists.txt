@@ -1,2 +1,5 @@
 spoutdem_test(test_service SOURCES test_service.cpp
   DEPS spoutdem::checkpoint spoutdem::catalog nlohmann_json::nlohmann_json LABELS service)
+spoutdem_test(test_gas_output SOURCES test_gas_output.cpp
+  DEPS spoutdem::checkpoint spoutdem::catalog nlohmann_json::nlohmann_json HDF5::HDF5
+  LABELS service)

@@ -1,6 +1,6 @@
 // The SQLite catalogue of a service root, `<root>/catalog.sqlite`: the job queue and, per run, its
-// initial particles, growth events, PSD samples and liquid balance (table names in CONTRACT.md,
-// "Catalogue").
+// initial particles, growth events, PSD samples (with the bed pressure drop) and liquid balance
+// (table names in CONTRACT.md, "Catalogue").
 // Units: SI throughout, as the column names say (`_m`, `_kg`, `_s`, `_m_s`); times are simulated.
 //
 // Concurrency: every run and worker under a root shares the one file. It is opened in WAL mode
@@ -20,7 +20,8 @@
 //
 // Values: doubles are stored as REAL and read back bit for bit, with two exceptions set by SQLite:
 // -0.0 reads back as +0.0 (equal as numbers), and NaN cannot be stored (every REAL column of the
-// run tables is NOT NULL, so a NaN is refused with RuntimeError). Ids are uint64 stored as int64;
+// run tables is NOT NULL, so a NaN is refused with RuntimeError; the one nullable REAL,
+// psd_samples.bed_pressure_drop_Pa, is checked before the insert). Ids are uint64 stored as int64;
 // an id of 2^63 or more is refused with RuntimeError.
 #pragma once
 
@@ -64,12 +65,16 @@ struct GrowthEventRow {
   std::uint64_t droplet_id;
 };
 
-/// One particle-size-distribution sample of the bed at time_s.
+/// One particle-size-distribution sample of the bed at time_s, with the bed pressure drop of the
+/// same instant: the mean gas pressure of the bottom layer of cells minus the outlet pressure (Pa;
+/// diagnostics/bed_pressure.hpp), none in a scene without gas (NULL in the table). A NaN there is
+/// refused with RuntimeError.
 struct PsdSampleRow {
   std::uint64_t sample_index;
   double time_s;
   std::uint64_t particle_count;
   double mean_diameter_m, sd_diameter_m, d10_m, d50_m, d90_m, total_mass_kg;
+  std::optional<double> bed_pressure_drop_Pa = std::nullopt;
 };
 
 /// The spray's liquid balance of one nozzle at psd sample sample_index (counts since the start of

@@ -130,6 +130,12 @@ template <class T>
 void write_attribute(hid_t obj, const char* name, const T& value) {
   write_attribute(obj, name, native_type<T>(), &value);
 }
+/// Writes a one-dimensional attribute of `count` values of native type `type`.
+void write_array_attribute(hid_t obj, const char* name, hid_t type, const void* values,
+                           std::size_t count);
+/// Reads a one-dimensional attribute of exactly `count` values, converting to `type` (throws Error
+/// if absent, of another rank or of another length).
+void read_array_attribute(hid_t obj, const char* name, hid_t type, void* values, std::size_t count);
 /// Writes a fixed-length UTF-8 string attribute (NUL-padded; "" is stored as one NUL).
 void write_string_attribute(hid_t obj, const char* name, const std::string& value);
 

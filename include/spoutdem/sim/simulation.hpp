@@ -77,6 +77,12 @@ class Simulation {
   /// Gas diagnostics of the last step (pressure iterations and residual, CFL, mass balance);
   /// null in a scene without gas.
   const gas::GasStepStats* last_gas_stats() const;
+  /// The gas solver: its grid, face velocities and cell pressure at the end of the last step (at
+  /// time state().time_s); null in a scene without gas.
+  const gas::GasSolver* gas_solver() const;
+  /// eps_f at the cell centres as the last gas step used it (its end-of-step field, mapped from
+  /// the particles at the start of that step; the checkpoint's /gas/eps_f_prev); null without gas.
+  const grid::Field* gas_void_fraction() const;
   /// The exchange's impulses on the particles in the last step; null without gas.
   const CouplingImpulses* last_coupling_impulses() const;
   /// Turns the gas solver's per-step momentum budget on (gas::GasStepStats::momentum; a
