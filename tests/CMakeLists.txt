@@ -36,3 +36,12 @@ if(DEBIAN_PYTHON3)
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(schema.python_jsonschema PROPERTIES LABELS "schema")
 endif()
+
+# tools/yue2020_profiles.py on a small run of jobs/yue2020.json, against an independent
+# computation from the snapshots (python3-h5py, python3-numpy, python3-matplotlib).
+if(DEBIAN_PYTHON3)
+  add_test(NAME tools.yue2020_profiles
+           COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_yue2020_profiles.py
+                   $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(tools.yue2020_profiles PROPERTIES LABELS "tools")
+endif()
