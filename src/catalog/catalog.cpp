@@ -302,6 +302,7 @@ struct Catalog::Impl {
       }
       create_growth_event_indexes();
       write_planner_stats();
+      db.exec(detail::kViewsSql);
     });
   }
 };

@@ -13,7 +13,9 @@ namespace spoutdem::catalog::detail {
 ///   2: + liquid_balance; growth_events_by_particle on (job_id, particle_id, time_s); planner
 ///      statistics in sqlite_stat1 (kPlannerStatsSql).
 ///   3: + psd_samples.bed_pressure_drop_Pa (kAddedColumns; NULL in rows of older files).
-inline constexpr int kSchemaVersion = 3;
+///   4: + the views of kViewsSql (growth per particle, by height, by distance from the spout
+///      mouth, per particle over time).
+inline constexpr int kSchemaVersion = 4;
 
 /// Idempotent DDL (IF NOT EXISTS), run inside one IMMEDIATE transaction at every open.
 /// The run tables are WITHOUT ROWID (small rows, always looked up by (job_id, id)); every REAL of
@@ -109,6 +111,98 @@ CREATE TABLE IF NOT EXISTS liquid_balance(
   lost_wall_kg         REAL NOT NULL,
   PRIMARY KEY(job_id, sample_index, nozzle)
 ) WITHOUT ROWID;
+)sql";
+
+/// The views for the common questions of a granulation study, dropped and created again at every
+/// writer's open inside the schema transaction (a view holds no data: its definition is that of
+/// the build that last wrote the file, and an older build refuses a file of this version anyway).
+/// Lengths in m, masses in kg, times in s; the bands are fixed (1 cm, 0.1 s): other bands are a
+/// GROUP BY on growth_events_located away.
+///  - growth_per_particle: every particle of the particles table (those never hit too): its
+///    initial diameter and mass, initial_size_quartile (1 = smallest quarter of the job's initial
+///    diameters, 4 = largest; ties in particle id order), events, mass gained, final diameter (its
+///    last event's diameter_after_m, which in time order is the largest), diameter change, mass
+///    gained per initial projected area π d0²/4 (kg/m²), first and last event times.
+///  - growth_events_located: every growth event with its height band (floor(z / 1 cm)) and its
+///    distance from the centre of the spout mouth (x_spout, depth/2, 0); x_spout is the manifest's
+///    vessel.spout.center_x_m (default the vessel's centre line); NULL distance without a spout.
+///  - growth_by_height: per job and 1 cm band of the event's height: events, particles hit, mass.
+///  - growth_by_spout_distance: the same per 1 cm band of distance from the spout mouth.
+///  - particle_growth_rate: per particle and 0.1 s window of event time: events, mass gained and
+///    the mean rate mass / 0.1 s (kg/s); windows without events have no row.
+inline constexpr const char* kViewsSql = R"sql(
+DROP VIEW IF EXISTS growth_per_particle;
+DROP VIEW IF EXISTS growth_by_height;
+DROP VIEW IF EXISTS growth_by_spout_distance;
+DROP VIEW IF EXISTS particle_growth_rate;
+DROP VIEW IF EXISTS growth_events_located;
+
+CREATE VIEW growth_per_particle AS
+SELECT p.job_id AS job_id,
+       p.particle_id AS particle_id,
+       p.initial_diameter_m AS initial_diameter_m,
+       p.initial_mass_kg AS initial_mass_kg,
+       NTILE(4) OVER (PARTITION BY p.job_id ORDER BY p.initial_diameter_m, p.particle_id)
+         AS initial_size_quartile,
+       count(e.event_id) AS events,
+       total(e.droplet_mass_kg) AS mass_gained_kg,
+       coalesce(max(e.diameter_after_m), p.initial_diameter_m) AS final_diameter_m,
+       coalesce(max(e.diameter_after_m), p.initial_diameter_m) - p.initial_diameter_m
+         AS diameter_change_m,
+       total(e.droplet_mass_kg) /
+         (0.25 * 3.141592653589793 * p.initial_diameter_m * p.initial_diameter_m)
+         AS growth_per_projected_area_kg_m2,
+       min(e.time_s) AS first_event_s,
+       max(e.time_s) AS last_event_s
+FROM particles p
+LEFT JOIN growth_events e ON e.job_id = p.job_id AND e.particle_id = p.particle_id
+GROUP BY p.job_id, p.particle_id;
+
+CREATE VIEW growth_events_located AS
+SELECT e.*,
+       CAST(floor(e.z_m / 0.01) AS INTEGER) AS height_band,
+       CASE WHEN json_extract(j.manifest_json, '$.vessel.spout') IS NULL THEN NULL
+            ELSE sqrt((e.x_m - coalesce(json_extract(j.manifest_json, '$.vessel.spout.center_x_m'),
+                                        0.5 * json_extract(j.manifest_json, '$.vessel.width_m')))
+                        * (e.x_m - coalesce(json_extract(j.manifest_json,
+                                                         '$.vessel.spout.center_x_m'),
+                                            0.5 * json_extract(j.manifest_json, '$.vessel.width_m')))
+                      + (e.y_m - 0.5 * json_extract(j.manifest_json, '$.vessel.depth_m'))
+                        * (e.y_m - 0.5 * json_extract(j.manifest_json, '$.vessel.depth_m'))
+                      + e.z_m * e.z_m) END AS spout_distance_m
+FROM growth_events e JOIN jobs j ON j.job_id = e.job_id;
+
+CREATE VIEW growth_by_height AS
+SELECT job_id,
+       height_band,
+       0.01 * height_band AS band_bottom_m,
+       count(*) AS events,
+       count(DISTINCT particle_id) AS particles,
+       total(droplet_mass_kg) AS mass_gained_kg
+FROM growth_events_located
+GROUP BY job_id, height_band;
+
+CREATE VIEW growth_by_spout_distance AS
+SELECT job_id,
+       CAST(floor(spout_distance_m / 0.01) AS INTEGER) AS distance_band,
+       0.01 * CAST(floor(spout_distance_m / 0.01) AS INTEGER) AS band_inner_m,
+       count(*) AS events,
+       count(DISTINCT particle_id) AS particles,
+       total(droplet_mass_kg) AS mass_gained_kg
+FROM growth_events_located
+WHERE spout_distance_m IS NOT NULL
+GROUP BY job_id, distance_band;
+
+CREATE VIEW particle_growth_rate AS
+SELECT job_id,
+       particle_id,
+       CAST(floor(time_s / 0.1) AS INTEGER) AS window,
+       0.1 * CAST(floor(time_s / 0.1) AS INTEGER) AS window_start_s,
+       count(*) AS events,
+       total(droplet_mass_kg) AS mass_gained_kg,
+       total(droplet_mass_kg) / 0.1 AS mass_rate_kg_s
+FROM growth_events
+GROUP BY job_id, particle_id, window;
 )sql";
 
 /// Columns that later versions added to a table of an earlier one (kSchemaSql has them for a new

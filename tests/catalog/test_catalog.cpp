@@ -11,6 +11,9 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <map>
+#include <tuple>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -148,7 +151,7 @@ TEST(CatalogSchema, CreatingTwiceKeepsTheDataAndOneVersionRow) {
   const auto version = query_readonly(file, "SELECT key, value FROM schema_info");
   ASSERT_EQ(version.rows.size(), 1u);
   EXPECT_EQ(std::get<std::string>(version.rows[0][0]), "schema_version");
-  EXPECT_EQ(std::get<std::string>(version.rows[0][1]), "3");
+  EXPECT_EQ(std::get<std::string>(version.rows[0][1]), "4");
 
   const auto tables =
       query_readonly(file, "SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name");
@@ -190,7 +193,7 @@ TEST(CatalogSchema, AVersionOneFileIsUpgradedAndKeepsItsRows) {
   ASSERT_EQ(index_columns(), (std::vector<std::string>{"job_id", "particle_id"}));
 
   Catalog cat(file);
-  EXPECT_EQ(schema_version(file), "3");
+  EXPECT_EQ(schema_version(file), "4");
   EXPECT_EQ(index_columns(), (std::vector<std::string>{"job_id", "particle_id", "time_s"}));
   expect_events_exactly(cat, "a", 30);
   expect_old_samples_exactly(cat, "a", 3);
@@ -233,7 +236,7 @@ TEST(CatalogSchema, AVersionTwoFileGetsTheBedPressureColumnAndKeepsItsRows) {
   ASSERT_EQ(std::count(before.begin(), before.end(), "bed_pressure_drop_Pa"), 0);
   {
     Catalog cat(file);
-    EXPECT_EQ(schema_version(file), "3");
+    EXPECT_EQ(schema_version(file), "4");
     const auto names = columns();
     EXPECT_EQ(names.back(), "bed_pressure_drop_Pa");
     EXPECT_EQ(names.size(), 11u);
@@ -273,7 +276,7 @@ TEST(CatalogSchema, RebuildingAnOldIndexReplacesTheStatisticsThatDescribedIt) {
 }
 
 TEST(CatalogSchema, ANewerOrUnreadableSchemaVersionIsRefused) {
-  for (const char* version : {"4", "10", "0", "two", ""}) {
+  for (const char* version : {"5", "10", "0", "two", ""}) {
     TempDir dir("catalog");
     const auto file = Catalog::default_path(dir.path());
     { Catalog cat(file); }
@@ -1032,6 +1035,159 @@ TEST(CatalogProcesses, ConcurrentClaimsNeverShareAJob) {
   }
   EXPECT_EQ(claimed.size(), static_cast<std::size_t>(kJobs));
   for (int i = 0; i < kJobs; ++i) EXPECT_EQ(claimed.count("j" + std::to_string(i)), 1u) << i;
+}
+
+}  // namespace
+}  // namespace spoutdem::catalog
+
+namespace spoutdem::catalog {
+namespace {
+
+/// A deterministic growth history for the views: 40 particles of 4 initial sizes, 600 events on
+/// the first 30 (the last 10 never hit), positions over a 0.154 × 0.014 × 0.3 m bed with its
+/// spout at x = 0.05 m, chained diameters.
+struct ViewCase {
+  static constexpr double kSpoutX = 0.05, kDepth = 0.014;
+  std::vector<ParticleRow> parts;
+  std::vector<GrowthEventRow> events;
+  ViewCase() {
+    for (std::uint64_t i = 0; i < 40; ++i)
+      parts.push_back({.particle_id = 1000 + i,
+                       .initial_diameter_m = 0.002 + 0.0005 * static_cast<double>(i % 4),
+                       .initial_mass_kg = 1e-5 * (1.0 + static_cast<double>(i % 4))});
+    std::vector<double> d(40);
+    for (std::size_t i = 0; i < 40; ++i) d[i] = parts[i].initial_diameter_m;
+    for (std::uint64_t e = 0; e < 600; ++e) {
+      const std::size_t i = (e * 7) % 30;
+      // Two low-discrepancy sequences in [0, 1): positions spread over the bed.
+      const double a = 0.6180339887 * static_cast<double>(e), b = 0.4142135624 * static_cast<double>(e);
+      const double frac = a - std::floor(a), frac2 = b - std::floor(b);
+      GrowthEventRow r{};
+      r.event_id = e;
+      r.time_s = 0.001 * static_cast<double>(e) + 0.0003;  // 0.6 s: six 0.1 s windows
+      r.particle_id = parts[i].particle_id;
+      r.droplet_mass_kg = 6.8e-9 * (1.0 + frac);
+      r.diameter_before_m = d[i];
+      d[i] += 1e-7 * (1.0 + frac2);
+      r.diameter_after_m = d[i];
+      r.x_m = 0.154 * frac;
+      r.y_m = kDepth * frac2;
+      r.z_m = 0.3 * frac2 * frac;
+      events.push_back(r);
+    }
+  }
+};
+
+TEST(CatalogViews, TheStudyViewsEqualTheirDefinitionsComputedFromTheRows) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  const ViewCase vc;
+  {
+    Catalog cat(file);
+    cat.submit_job("v",
+                   R"({"id":"v","run":{"end_time_s":1.0},"vessel":{"width_m":0.154,)"
+                   R"("depth_m":0.014,"height_m":0.3,"spout":{"width_m":0.014,"depth_m":0.014,)"
+                   R"("center_x_m":0.05}}})",
+                   "sha", 1.0);
+    cat.begin_fresh_run("v", vc.parts);
+    cat.append("v", vc.events, {});
+  }
+  const auto num = [](const Value& v) {
+    if (std::holds_alternative<std::int64_t>(v)) return static_cast<double>(std::get<std::int64_t>(v));
+    return std::get<double>(v);
+  };
+  // growth_per_particle: every particle once, the last ten without events.
+  const auto gp = query_readonly(
+      file,
+      "SELECT particle_id, initial_size_quartile, events, mass_gained_kg, final_diameter_m, "
+      "diameter_change_m, growth_per_projected_area_kg_m2 FROM growth_per_particle "
+      "WHERE job_id = 'v' ORDER BY particle_id");
+  ASSERT_EQ(gp.rows.size(), 40u);
+  for (std::size_t i = 0; i < 40; ++i) {
+    const ParticleRow& p = vc.parts[i];
+    double mass = 0.0, dmax = p.initial_diameter_m;
+    std::int64_t n = 0;
+    for (const auto& e : vc.events)
+      if (e.particle_id == p.particle_id) {
+        mass += e.droplet_mass_kg;
+        dmax = std::max(dmax, e.diameter_after_m);
+        ++n;
+      }
+    const auto& r = gp.rows[i];
+    EXPECT_EQ(std::get<std::int64_t>(r[0]), static_cast<std::int64_t>(p.particle_id));
+    // Quartiles of 40 sizes in (diameter, id) order: the 10 smallest (i % 4 == 0) are quartile 1.
+    EXPECT_EQ(std::get<std::int64_t>(r[1]), static_cast<std::int64_t>(i % 4) + 1) << i;
+    EXPECT_EQ(std::get<std::int64_t>(r[2]), n) << i;
+    EXPECT_NEAR(num(r[3]), mass, 1e-12 * mass + 1e-300) << i;
+    EXPECT_EQ(num(r[4]), dmax) << i;
+    EXPECT_EQ(num(r[5]), dmax - p.initial_diameter_m) << i;
+    const double area = 0.25 * 3.141592653589793 * p.initial_diameter_m * p.initial_diameter_m;
+    EXPECT_NEAR(num(r[6]), mass / area, 1e-12 * mass / area + 1e-300) << i;
+    if (i >= 30) {
+      EXPECT_EQ(n, 0);
+    }
+  }
+  // growth_by_height and growth_by_spout_distance: 1 cm bands.
+  std::map<std::int64_t, std::pair<std::int64_t, double>> by_h, by_r;
+  for (const auto& e : vc.events) {
+    auto& h = by_h[static_cast<std::int64_t>(std::floor(e.z_m / 0.01))];
+    ++h.first;
+    h.second += e.droplet_mass_kg;
+    const double dx = e.x_m - ViewCase::kSpoutX, dy = e.y_m - 0.5 * ViewCase::kDepth;
+    auto& r = by_r[static_cast<std::int64_t>(
+        std::floor(std::sqrt(dx * dx + dy * dy + e.z_m * e.z_m) / 0.01))];
+    ++r.first;
+    r.second += e.droplet_mass_kg;
+  }
+  for (const auto& [view, col, want] :
+       {std::tuple{"growth_by_height", "height_band", &by_h},
+        std::tuple{"growth_by_spout_distance", "distance_band", &by_r}}) {
+    const auto rows = query_readonly(file, std::string("SELECT ") + col +
+                                               ", events, mass_gained_kg FROM " + view +
+                                               " WHERE job_id = 'v' ORDER BY " + col);
+    ASSERT_EQ(rows.rows.size(), want->size()) << view;
+    ASSERT_GT(want->size(), 5u) << view;
+    std::size_t k = 0;
+    for (const auto& [band, sums] : *want) {
+      const auto& r = rows.rows[k++];
+      EXPECT_EQ(std::get<std::int64_t>(r[0]), band) << view;
+      EXPECT_EQ(std::get<std::int64_t>(r[1]), sums.first) << view << " band " << band;
+      EXPECT_NEAR(num(r[2]), sums.second, 1e-12 * sums.second) << view << " band " << band;
+    }
+  }
+  // particle_growth_rate: per particle and 0.1 s window.
+  std::map<std::pair<std::uint64_t, std::int64_t>, double> rate;
+  for (const auto& e : vc.events)
+    rate[{e.particle_id, static_cast<std::int64_t>(std::floor(e.time_s / 0.1))}] +=
+        e.droplet_mass_kg / 0.1;
+  const auto pr = query_readonly(file,
+                                 "SELECT particle_id, window, mass_rate_kg_s FROM "
+                                 "particle_growth_rate WHERE job_id = 'v' ORDER BY particle_id, window");
+  ASSERT_EQ(pr.rows.size(), rate.size());
+  std::size_t k = 0;
+  for (const auto& [key, want] : rate) {
+    const auto& r = pr.rows[k++];
+    EXPECT_EQ(std::get<std::int64_t>(r[0]), static_cast<std::int64_t>(key.first));
+    EXPECT_EQ(std::get<std::int64_t>(r[1]), key.second);
+    EXPECT_NEAR(num(r[2]), want, 1e-12 * want);
+  }
+}
+
+TEST(CatalogViews, AJobWithoutASpoutHasNoSpoutDistance) {
+  TempDir dir("catalog");
+  const auto file = Catalog::default_path(dir.path());
+  {
+    Catalog cat(file);
+    cat.submit_job("a", kManifest, "sha", 1.0);
+    cat.begin_fresh_run("a", {make_particle(1)});
+    GrowthEventRow e = make_event(0);
+    e.particle_id = 1;
+    cat.append("a", {e}, {});
+  }
+  const auto r = query_readonly(file, "SELECT spout_distance_m FROM growth_events_located");
+  ASSERT_EQ(r.rows.size(), 1u);
+  EXPECT_TRUE(std::holds_alternative<std::monostate>(r.rows[0][0]));
+  EXPECT_EQ(query_readonly(file, "SELECT * FROM growth_by_spout_distance").rows.size(), 0u);
 }
 
 }  // namespace
