@@ -14,7 +14,8 @@ trap 'rm -rf "$tmp"' EXIT
 times=()
 for i in $(seq "$N"); do
   t0=$(date +%s.%N)
-  "$BIN" run jobs/demo.json --root "$tmp/r$i" --set /run/end_time_s=0.0001 >/dev/null 2>&1
+  "$BIN" run jobs/demo.json --root "$tmp/r$i" --set /run/end_time_s=5e-5 \
+    --set /spray/nozzles/0/start_time_s=0 >/dev/null 2>&1
   t1=$(date +%s.%N)
   times+=("$(awk -v a="$t0" -v b="$t1" 'BEGIN {print b - a}')")
 done

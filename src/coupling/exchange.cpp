@@ -402,7 +402,7 @@ Vec3 Exchange::apply(particles::ParticleStore& p, const StepStencils& st, const 
 
 Vec3 Exchange::pressure_kick(particles::ParticleStore& p, const StepStencils& st,
                              const ExchangePlan& plan, const grid::Field& pressure,
-                             const Vec3& gravity) const {
+                             const Vec3& gravity, double outlet_pressure_Pa) const {
   SPOUTDEM_ASSERT(plan.accel_m_s2.size() == p.size(), "exchange plan of another particle set");
   SPOUTDEM_ASSERT(st.size() == p.size(), "one set of stencils per particle");
   SPOUTDEM_ASSERT(pressure.interior() == grid_.cell_extent(), "pressure of another grid");
@@ -436,7 +436,12 @@ Vec3 Exchange::pressure_kick(particles::ParticleStore& p, const StepStencils& st
             hi[static_cast<std::size_t>(d)] = 0;
             return (pressure(hi[0], hi[1], hi[2]) - pressure(lo[0], lo[1], lo[2])) / h;
           };
-          g(i, j, k) = 0.5 * (face(id) + face(id + 1));
+          // The outlet face above the top cell: p there is p_out (the ghost is odd about it).
+          if (d == 2 && id == m - 1 && !std::isnan(outlet_pressure_Pa)) {
+            g(i, j, k) = 0.5 * face(id) + 2.0 * (outlet_pressure_Pa - pressure(i, j, k)) / h;
+          } else {
+            g(i, j, k) = 0.5 * (face(id) + face(id + 1));
+          }
         }
   }
   const detail::Layout cells = detail::layout(cell_gradient_[0]);

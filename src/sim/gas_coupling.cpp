@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -112,8 +113,10 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   impulses_.drag_N_s = exchange_.apply(p, stencils_, plan_, solver_.velocities());
   // The pressure force made the counterpart of the gas's −ε_f ∇p^{n+1} (Exchange::pressure_kick):
   // the step was prepared with ∇p^n, the new pressure replaces it.
-  impulses_.pressure_N_s =
-      exchange_.pressure_kick(p, stencils_, plan_, solver_.pressure(), job_.gravity_m_s2);
+  const bool outlet = !solver_.grid().periodic(2);  // as the gas solver decides its outlet
+  impulses_.pressure_N_s = exchange_.pressure_kick(
+      p, stencils_, plan_, solver_.pressure(), job_.gravity_m_s2,
+      outlet ? job_.gas->outlet_pressure_Pa : std::numeric_limits<double>::quiet_NaN());
   // eps_new_ becomes the previous step's field; its old content is overwritten by the next
   // step's void_fraction (both carry ghosts 1.0, which nothing reads).
   std::swap(eps_prev_, eps_new_);

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "spoutdem/closures/drag.hpp"
@@ -427,4 +428,76 @@ TEST(Exchange, PressureGradientOfALinearField) {
   EXPECT_EQ(grad[1](2, g.n(1), 2), grad[1](2, 0, 2));  // its duplicate face
   EXPECT_EQ(grad[0](0, 1, 2), 0.0);                    // wall faces: no two cells
   EXPECT_EQ(grad[2](1, 1, g.n(2)), 0.0);
+}
+
+// Exchange::pressure_kick is the exact counterpart of the gas's solids share of −ε_f ∇p: for any
+// pressure field and particles in every cell (the top layer under the outlet and the cells at the
+// walls included), Σ_i −V_i G_i Δt + Σ_faces (1 − ε_f,face) ∂p/∂x_d V Δt = 0 to round-off, the
+// sum over the faces with unknowns as the gas solver has them (x, y: 1..n−1; z: 1..n, the top one
+// the outlet with p_out beyond it and ε_f of the top cell), written here from that definition.
+TEST(Exchange, PressureKickIsTheCounterpartOfTheGasSolidsShareIncludingTheOutlet) {
+  for (auto kernel : {config::MappingKernel::trilinear, config::MappingKernel::smooth}) {
+    const grid::StaggeredGrid g = make_grid({false, false, false});
+    const coupling::Mapper m(g, kernel, 3.0);
+    particles::ParticleStore p;
+    for (std::uint64_t k = 0; k < 600; ++k) {
+      CounterRng r(21, RngStream::test, k);
+      const double d = 0.003;
+      add_particle(p,
+                   Vec3(0.5 * d + r.uniform() * (0.06 - d), 0.5 * d + r.uniform() * (0.04 - d),
+                        0.5 * d + r.uniform() * (0.08 - d)),
+                   Vec3::Zero(), d);
+    }
+    coupling::StepStencils st;
+    grid::Field eps_p = g.make_cell_field(0.0), eps_f = g.make_cell_field(1.0);
+    m.stencils(p, st, eps_p);
+    ASSERT_EQ(coupling::void_fraction(eps_p, 0.05, eps_f), 0);
+    grid::Field pressure = g.make_cell_field(0.0);
+    const auto n = g.cell_extent();
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          CounterRng r(22, RngStream::test, static_cast<std::uint64_t>(i + 10 * j + 100 * k));
+          pressure(i, j, k) = 101325.0 + 200.0 * (1.0 - k / 8.0) + 5.0 * r.normal();
+        }
+    const double p_out = 101325.0, dt = 1e-3;
+    const Vec3 gravity(0.0, 0.0, -9.81);
+    coupling::ExchangePlan plan;
+    plan.dt_s = dt;
+    plan.accel_m_s2.assign(p.size(), gravity);  // prepared without a pressure part
+    particles::ParticleStore q = p;
+    const coupling::Exchange ex(g, m, {});
+    const Vec3 particles_got = ex.pressure_kick(q, st, plan, pressure, gravity, p_out);
+    // The particles' momentum changed by exactly what the kick reports.
+    Vec3 dmv = Vec3::Zero();
+    for (std::size_t i = 0; i < q.size(); ++i) dmv += q.mass[i] * (q.velocity[i] - p.velocity[i]);
+    EXPECT_LT((dmv - particles_got).norm(), 1e-12 * particles_got.norm());
+    // The gas side, face by face.
+    Vec3 solids = Vec3::Zero();
+    const double vol = g.cell_volume();
+    for (int d = 0; d < 3; ++d) {
+      const int top = d == 2 ? n[2] : n[d] - 1;
+      for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+          for (int i = 0; i < n[0]; ++i) {
+            const std::array<int, 3> c = {i, j, k};
+            const int f = c[static_cast<std::size_t>(d)] + 1;  // the face above cell c along d
+            if (f > top) continue;
+            double grad = 0.0, e = 0.0;
+            if (f < n[d]) {
+              std::array<int, 3> r = c;
+              r[static_cast<std::size_t>(d)] = f;
+              grad = (pressure(r[0], r[1], r[2]) - pressure(i, j, k)) / g.h(d);
+              e = 0.5 * (eps_f(i, j, k) + eps_f(r[0], r[1], r[2]));
+            } else {  // the outlet
+              grad = 2.0 * (p_out - pressure(i, j, k)) / g.h(d);
+              e = eps_f(i, j, k);
+            }
+            solids[d] += dt * vol * (1.0 - e) * grad;
+          }
+    }
+    EXPECT_GT(particles_got.norm(), 1e-9);
+    EXPECT_LT((particles_got + solids).norm(), 1e-12 * solids.norm())
+        << "particles " << particles_got.transpose() << " gas solids share " << solids.transpose();
+  }
 }

@@ -97,15 +97,21 @@ class Exchange {
   /// −ε_f ∇p. The gas applies −ε_f,face ∇p^{n+1} on each face with unknowns, ε_f,face the mean of
   /// its two cells; the solids' share (1 − ε_f,face) ∇p V_cell is, with ε_p = Σ_i V_i w_ic /
   /// V_cell, Σ_i V_i (w_iL + w_iR)/2 ∇p_f. So each particle gets −V_i G_i with
-  /// G_i = Σ_c w_ic ḡ_c, ḡ_c the mean of the face gradients ∂p^{n+1}/∂x_d on the two faces of cell
-  /// c along d (0 on faces without an unknown), w_ic its cell weights (those of ε_p): summed over
-  /// the particles this is exactly what the gas gave the solids, wherever ε_f is not clipped.
+  /// G_i = Σ_c w_ic ḡ_c, ḡ_c half the sum of the face gradients ∂p^{n+1}/∂x_d on the two faces of
+  /// cell c along d (0 on faces without an unknown: walls and inflow), w_ic its cell weights (those
+  /// of ε_p): summed over the particles this is exactly what the gas gave the solids, wherever ε_f
+  /// is not clipped. The outlet face (the top, with `outlet_pressure_Pa`; NaN: z is periodic or
+  /// closed) is an unknown whose ε_f is its cell's (mirrored ghost): its gradient
+  /// 2 (p_out − p_top)/h_z counts in full for the top cell. Next to a wall or the inflow the wall
+  /// face has no gas momentum: a particle there feels half the wall-normal gradient of its cell,
+  /// the other half of its cell's gas being in no control volume (the floor carries it).
   /// Each particle's velocity changes by Δt (−V_i G_i / m_i − a_p,i), a_p,i = plan a − gravity
   /// (the pressure part of the acceleration the step was prepared with, from ∇p^n). Returns
   /// Σ_i m_i (Δt a_p,i + Δv_i) = Σ_i −V_i G_i Δt to round-off, the pressure impulse the
   /// particles received in the whole step (N s).
   Vec3 pressure_kick(particles::ParticleStore& p, const StepStencils& st, const ExchangePlan& plan,
-                     const grid::Field& pressure, const Vec3& gravity) const;
+                     const grid::Field& pressure, const Vec3& gravity,
+                     double outlet_pressure_Pa) const;
   /// Σ_f β_f (u_f − v_pf) V_cell Δt over the faces with unknowns: the drag impulse the gas gave.
   Vec3 gas_impulse(const grid::FaceFields& beta, const grid::FaceFields& particle_velocity,
                    const grid::FaceFields& u, double dt) const;
