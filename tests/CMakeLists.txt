@@ -45,3 +45,12 @@ if(DEBIAN_PYTHON3)
                    $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
   set_tests_properties(tools.yue2020_profiles PROPERTIES LABELS "tools")
 endif()
+
+# tools/growth_analysis.py (issue 12) on small sprayed runs, against SQL and loops written
+# independently in the test, and its peak/constant rule on synthetic event streams.
+if(DEBIAN_PYTHON3)
+  add_test(NAME tools.growth_analysis
+           COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_growth_analysis.py
+                   $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(tools.growth_analysis PROPERTIES LABELS "tools")
+endif()

@@ -126,6 +126,7 @@ CREATE TABLE IF NOT EXISTS liquid_balance(
 ///  - growth_events_located: every growth event with its height band (floor(z / 1 cm)) and its
 ///    distance from the centre of the spout mouth (x_spout, depth/2, 0); x_spout is the manifest's
 ///    vessel.spout.center_x_m (default the vessel's centre line); NULL distance without a spout.
+///    The manifests are read once per job (a materialised CTE), not once per event.
 ///  - growth_by_height: per job and 1 cm band of the event's height: events, particles hit, mass.
 ///  - growth_by_spout_distance: the same per 1 cm band of distance from the spout mouth.
 ///  - particle_growth_rate: per particle and 0.1 s window of event time: events, mass gained and
@@ -159,18 +160,19 @@ LEFT JOIN growth_events e ON e.job_id = p.job_id AND e.particle_id = p.particle_
 GROUP BY p.job_id, p.particle_id;
 
 CREATE VIEW growth_events_located AS
+WITH spout AS MATERIALIZED (
+  SELECT job_id,
+         json_extract(manifest_json, '$.vessel.spout') IS NOT NULL AS has_spout,
+         coalesce(json_extract(manifest_json, '$.vessel.spout.center_x_m'),
+                  0.5 * json_extract(manifest_json, '$.vessel.width_m')) AS sx,
+         0.5 * json_extract(manifest_json, '$.vessel.depth_m') AS sy
+  FROM jobs)
 SELECT e.*,
        CAST(floor(e.z_m / 0.01) AS INTEGER) AS height_band,
-       CASE WHEN json_extract(j.manifest_json, '$.vessel.spout') IS NULL THEN NULL
-            ELSE sqrt((e.x_m - coalesce(json_extract(j.manifest_json, '$.vessel.spout.center_x_m'),
-                                        0.5 * json_extract(j.manifest_json, '$.vessel.width_m')))
-                        * (e.x_m - coalesce(json_extract(j.manifest_json,
-                                                         '$.vessel.spout.center_x_m'),
-                                            0.5 * json_extract(j.manifest_json, '$.vessel.width_m')))
-                      + (e.y_m - 0.5 * json_extract(j.manifest_json, '$.vessel.depth_m'))
-                        * (e.y_m - 0.5 * json_extract(j.manifest_json, '$.vessel.depth_m'))
-                      + e.z_m * e.z_m) END AS spout_distance_m
-FROM growth_events e JOIN jobs j ON j.job_id = e.job_id;
+       CASE WHEN s.has_spout THEN sqrt((e.x_m - s.sx) * (e.x_m - s.sx) +
+                                       (e.y_m - s.sy) * (e.y_m - s.sy) + e.z_m * e.z_m)
+            ELSE NULL END AS spout_distance_m
+FROM growth_events e JOIN spout s ON s.job_id = e.job_id;
 
 CREATE VIEW growth_by_height AS
 SELECT job_id,
