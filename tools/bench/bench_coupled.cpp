@@ -26,8 +26,9 @@ void BM_CoupledStep(benchmark::State& st) {
     return;
   }
   const auto threads = std::to_string(st.range(0));
-  // The run's end is pushed out so that a finished run's last state can be stepped on (a
-  // nozzle without its own stop time keeps spraying).
+  // The run's end is pushed out so that a finished run's last state can be stepped on. The run
+  // folder's manifest is the resolved one: each nozzle keeps the stop time it had there (a run
+  // made with --set /run/end_time_s=1.2 --set /spray/nozzles/0/stop_time_s=2.2 still sprays).
   const auto m = config::load_manifest(fs::path(run) / "manifest.json",
                                        {config::Override{"/numerics/threads", threads},
                                         config::Override{"/run/end_time_s", "1000"}});
