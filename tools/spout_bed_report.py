@@ -3,19 +3,23 @@
 pressure drop over time, the mass balance, and with a spray the growth events' distribution and
 the liquid balance from the catalogue.
 
-usage: tools/spout_bed_report.py RUN_DIR [--from T_S] [--plot FILE.png]
+usage: tools/spout_bed_report.py RUN_DIR [--from T_S] [--to T_S] [--plot FILE.png]
 
 Definitions (stated so that numbers can be compared with other codes):
   annulus           particles with |x - x_spout| > 2 w_spout (away from the spout and fountain);
   bed height        the 95th percentile of the annulus particles' z (m);
   fountain top      the 99th percentile of z of the particles in the central column
                     |x - x_spout| < w_spout / 2 (m); fountain height = fountain top - bed height;
-  pressure drop     mean gas pressure of the bottom cell row minus that of the top row, less the
-                    gas hydrostatics rho_g g (z_top - z_bottom), compared with the bed's buoyant
-                    weight per area W/A = sum m_p g (1 - rho_g/rho_p) / (L_x L_y);
+  pressure drop     from the catalogue where it has it (every psd sample): bed_pressure_drop_Pa
+                    (mean pressure of the bottom cell layer minus the outlet pressure) less the gas
+                    column's head rho_g g (L_z - h_z/2); else from the checkpoints: mean gas
+                    pressure of the bottom cell row minus that of the top row, less the gas
+                    hydrostatics rho_g g (z_top - z_bottom); either compared with the bed's
+                    buoyant weight per area W/A = sum m_p g (1 - rho_g/rho_p) / (L_x L_y);
   growth near the   events whose particle centre lies within 3 cm of the centre of the spout
   spout mouth       mouth (x_spout, y_spout, 0), and within 3 cm of the nozzle.
-Time averages are over snapshots/checkpoints at t >= T_S (default 0.5 s: after the ramp).
+Time averages are over snapshots/samples/checkpoints with T_S <= t <= --to (default 0.5 s to the
+end).
 Needs Debian's python3-h5py and python3-numpy (python3-matplotlib for --plot)."""
 import argparse
 import glob
@@ -32,6 +36,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run_dir")
     ap.add_argument("--from", dest="t_from", type=float, default=0.5)
+    ap.add_argument("--to", dest="t_to", type=float, default=float("inf"))
     ap.add_argument("--plot")
     a = ap.parse_args()
     run = a.run_dir.rstrip("/")
@@ -76,22 +81,38 @@ def main():
             weight_per_area = mass.sum() * g * (1 - rho_g / rho_p) / (lx * ly)
             dps.append((t, dp, dp / weight_per_area))
     dps = np.array(dps)
+    source = "checkpoints"
+    cat = os.path.join(os.path.dirname(os.path.dirname(run)), "catalog.sqlite")
+    if os.path.exists(cat) and weight_per_area:
+        db = sqlite3.connect(f"file:{cat}?mode=ro", uri=True)
+        try:
+            series = db.execute("SELECT time_s, bed_pressure_drop_Pa FROM psd_samples WHERE job_id=? "
+                                "AND bed_pressure_drop_Pa IS NOT NULL ORDER BY sample_index",
+                                (m["id"],)).fetchall()
+        except sqlite3.OperationalError:  # a catalogue older than the column
+            series = []
+        if series:
+            head = rho_g * g * (lz - 0.5 * dz)
+            dps = np.array([(t, p - head, (p - head) / weight_per_area) for t, p in series])
+            source = "catalogue psd samples"
 
     print(f"run {run}: {m['id']}, {masses[-1][2] if masses else 0} particles, "
           f"{len(rows)} snapshots, {len(ck)} checkpoints, t_end {rows[-1, 0] if len(rows) else 0:.3f} s")
-    sel = rows[:, 0] >= a.t_from
+    sel = (rows[:, 0] >= a.t_from) & (rows[:, 0] <= a.t_to)
     if sel.any():
         bed, top = rows[sel, 1], rows[sel, 2]
         print(f"bed height (95th pct, annulus), t >= {a.t_from} s: {bed.mean()*100:.2f} +- {bed.std()*100:.2f} cm")
         print(f"fountain top (99th pct, spout column):    {top.mean()*100:.2f} +- {top.std()*100:.2f} cm "
               f"(max {top.max()*100:.2f} cm); fountain height above the bed {100*(top.mean()-bed.mean()):.2f} cm")
     if len(dps):
-        s = dps[:, 0] >= a.t_from
+        s = (dps[:, 0] >= a.t_from) & (dps[:, 0] <= a.t_to)
         if s.any():
-            print(f"bed pressure drop, t >= {a.t_from} s: {dps[s,1].mean():.1f} +- {dps[s,1].std():.1f} Pa "
-                  f"= {dps[s,2].mean():.3f} W/A (W/A = {weight_per_area:.1f} Pa), {s.sum()} checkpoints")
-        for t, dp, r in dps:
-            print(f"  t = {t:6.3f} s  dp = {dp:8.1f} Pa  dp/(W/A) = {r:.3f}")
+            print(f"bed pressure drop, {a.t_from} <= t <= {a.t_to} s: {dps[s,1].mean():.1f} +- "
+                  f"{dps[s,1].std():.1f} Pa = {dps[s,2].mean():.3f} W/A (W/A = {weight_per_area:.1f} Pa), "
+                  f"{s.sum()} values from the {source}")
+        if source == "checkpoints":
+            for t, dp, r in dps:
+                print(f"  t = {t:6.3f} s  dp = {dp:8.1f} Pa  dp/(W/A) = {r:.3f}")
     print(f"all particle positions finite in every snapshot: {bool(rows[:, 4].all()) if len(rows) else 'n/a'}")
     st = json.load(open(os.path.join(run, "status.json")))
     c = st.get("counters", {})
@@ -103,7 +124,6 @@ def main():
     print("time shares: " + ", ".join(f"{k} {100*v/tot:.1f} %" for k, v in tm.items()))
 
     # Spray and growth from the catalogue.
-    cat = os.path.join(os.path.dirname(os.path.dirname(run)), "catalog.sqlite")
     merged_kg = 0.0
     if "spray" in m and os.path.exists(cat):
         db = sqlite3.connect(f"file:{cat}?mode=ro", uri=True)
@@ -144,8 +164,11 @@ def main():
         ax[0].set_ylabel("height (cm)")
         ax[0].legend()
         if len(dps):
-            ax[1].plot(dps[:, 0], dps[:, 2], "o-")
+            ax[1].plot(dps[:, 0], dps[:, 2], "-" if source != "checkpoints" else "o-")
+        ax[1].axhline(1.0, color="k", lw=0.5)
         ax[1].set_ylabel("dp / (W/A)")
+        ax[0].set_title(f"{m['id']}: background {m['gas'].get('background_velocity_m_s', 0)} m/s, "
+                        f"spout {m['gas'].get('spout_velocity_m_s', 0)} m/s")
         ax[1].set_xlabel("t (s)")
         fig.savefig(a.plot, dpi=120)
         print(f"plot: {a.plot}")
