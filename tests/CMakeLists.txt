@@ -37,20 +37,15 @@ if(DEBIAN_PYTHON3)
   set_tests_properties(schema.python_jsonschema PROPERTIES LABELS "schema")
 endif()
 
-# tools/yue2020_profiles.py on a small run of jobs/yue2020.json, against an independent
-# computation from the snapshots (python3-h5py, python3-numpy, python3-matplotlib).
+# The tools' tests, each on small runs of the real executable against an independent computation:
+# yue2020_profiles (against the snapshots of a small jobs/yue2020.json run) and growth_analysis
+# (issue 12: against SQL written in the test, its peak/constant rule on synthetic streams); they
+# need python3-h5py, python3-numpy and python3-matplotlib.
 if(DEBIAN_PYTHON3)
-  add_test(NAME tools.yue2020_profiles
-           COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_yue2020_profiles.py
-                   $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(tools.yue2020_profiles PROPERTIES LABELS "tools")
-endif()
-
-# tools/growth_analysis.py (issue 12) on small sprayed runs, against SQL and loops written
-# independently in the test, and its peak/constant rule on synthetic event streams.
-if(DEBIAN_PYTHON3)
-  add_test(NAME tools.growth_analysis
-           COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_growth_analysis.py
-                   $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(tools.growth_analysis PROPERTIES LABELS "tools")
+  foreach(tool yue2020_profiles growth_analysis)
+    add_test(NAME tools.${tool}
+             COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_${tool}.py
+                     $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
+    set_tests_properties(tools.${tool} PROPERTIES LABELS "tools")
+  endforeach()
 endif()

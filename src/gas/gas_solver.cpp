@@ -243,7 +243,7 @@ void GasSolver::set_threads(int threads) {
 
 double GasSolver::inflow_velocity(int i, int j, double t) const {
   const double since = t - params_.start_time_s;  // no inflow before the start time
-  const double ramp = since < 0.0                  ? 0.0
+  const double ramp = since < 0.0                 ? 0.0
                       : params_.ramp_time_s > 0.0 ? std::min(1.0, since / params_.ramp_time_s)
                                                   : 1.0;
   const double f = grid_.spout_fraction(i, j);

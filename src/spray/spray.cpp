@@ -252,11 +252,11 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
       e.velocity_m_s = p.velocity[hit];
       e.nozzle = d.nozzle[i];
       e.droplet_id = d.id[i];
-      const growth::Merger m = growth::merge(
-          p, hit,
-          growth::Droplet{n.droplet_mass_kg, n.droplet_diameter_m, n.droplet_density_kg_m3,
-                          d.velocity[i]},
-          params_.diameter_rule);
+      const growth::Merger m =
+          growth::merge(p, hit,
+                        growth::Droplet{n.droplet_mass_kg, n.droplet_diameter_m,
+                                        n.droplet_density_kg_m3, d.velocity[i]},
+                        params_.diameter_rule);
       e.diameter_before_m = m.diameter_before_m;
       e.diameter_after_m = m.diameter_after_m;
       if (events != nullptr) events->push_back(e);
@@ -277,8 +277,8 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
         for (const std::uint32_t k : droplet_bins_.cell(cell)) {
           if (!keep_[k]) continue;
           Path& q = path_[k];
-          const double rd = 0.5 * params_.nozzles[static_cast<std::size_t>(d.nozzle[k])]
-                                      .droplet_diameter_m;
+          const double rd =
+              0.5 * params_.nozzles[static_cast<std::size_t>(d.nozzle[k])].droplet_diameter_m;
           // From the later of the merger and the droplet's start, on the rest of its segment.
           const double from = c.t > q.ts ? std::min(1.0, (c.t - q.ts) / q.span) : 0.0;
           const Vec3 seg = q.span * d.velocity[k];

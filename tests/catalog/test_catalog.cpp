@@ -12,14 +12,14 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <map>
-#include <tuple>
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "event_source.hpp"
 #include "spoutdem/core/error.hpp"
@@ -1060,7 +1060,8 @@ struct ViewCase {
     for (std::uint64_t e = 0; e < 600; ++e) {
       const std::size_t i = (e * 7) % 30;
       // Two low-discrepancy sequences in [0, 1): positions spread over the bed.
-      const double a = 0.6180339887 * static_cast<double>(e), b = 0.4142135624 * static_cast<double>(e);
+      const double a = 0.6180339887 * static_cast<double>(e),
+                   b = 0.4142135624 * static_cast<double>(e);
       const double frac = a - std::floor(a), frac2 = b - std::floor(b);
       GrowthEventRow r{};
       r.event_id = e;
@@ -1093,7 +1094,8 @@ TEST(CatalogViews, TheStudyViewsEqualTheirDefinitionsComputedFromTheRows) {
     cat.append("v", vc.events, {});
   }
   const auto num = [](const Value& v) {
-    if (std::holds_alternative<std::int64_t>(v)) return static_cast<double>(std::get<std::int64_t>(v));
+    if (std::holds_alternative<std::int64_t>(v))
+      return static_cast<double>(std::get<std::int64_t>(v));
     return std::get<double>(v);
   };
   // growth_per_particle: every particle once, the last ten without events.
@@ -1142,9 +1144,9 @@ TEST(CatalogViews, TheStudyViewsEqualTheirDefinitionsComputedFromTheRows) {
   for (const auto& [view, col, want] :
        {std::tuple{"growth_by_height", "height_band", &by_h},
         std::tuple{"growth_by_spout_distance", "distance_band", &by_r}}) {
-    const auto rows = query_readonly(file, std::string("SELECT ") + col +
-                                               ", events, mass_gained_kg FROM " + view +
-                                               " WHERE job_id = 'v' ORDER BY " + col);
+    const auto rows =
+        query_readonly(file, std::string("SELECT ") + col + ", events, mass_gained_kg FROM " +
+                                 view + " WHERE job_id = 'v' ORDER BY " + col);
     ASSERT_EQ(rows.rows.size(), want->size()) << view;
     ASSERT_GT(want->size(), 5u) << view;
     std::size_t k = 0;
@@ -1160,9 +1162,10 @@ TEST(CatalogViews, TheStudyViewsEqualTheirDefinitionsComputedFromTheRows) {
   for (const auto& e : vc.events)
     rate[{e.particle_id, static_cast<std::int64_t>(std::floor(e.time_s / 0.1))}] +=
         e.droplet_mass_kg / 0.1;
-  const auto pr = query_readonly(file,
-                                 "SELECT particle_id, window, mass_rate_kg_s FROM "
-                                 "particle_growth_rate WHERE job_id = 'v' ORDER BY particle_id, window");
+  const auto pr =
+      query_readonly(file,
+                     "SELECT particle_id, window, mass_rate_kg_s FROM "
+                     "particle_growth_rate WHERE job_id = 'v' ORDER BY particle_id, window");
   ASSERT_EQ(pr.rows.size(), rate.size());
   std::size_t k = 0;
   for (const auto& [key, want] : rate) {

@@ -120,8 +120,8 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(GrowthEvents, EachParticlesEventsInTimeOrderChainAndGrow) {
   TempDir root("spoutdem-growth-order");
   const ProcessResult r = run_process(
-      {spoutdem_binary().string(), "run", (source_dir() / "jobs" / "demo.json").string(),
-       "--root", root.path().string(), "--set", "/run/end_time_s=0.04", "--set",
+      {spoutdem_binary().string(), "run", (source_dir() / "jobs" / "demo.json").string(), "--root",
+       root.path().string(), "--set", "/run/end_time_s=0.04", "--set",
        "/spray/nozzles/0/start_time_s=0", "--set", "/spray/nozzles/0/mass_rate_kg_s=0.01", "--set",
        "/particles/insertion/gap_fraction=0.6", "--set",
        "/particles/insertion/region/max_m=[0.154,0.014,0.3]", "--set",
@@ -133,8 +133,8 @@ TEST(GrowthEvents, EachParticlesEventsInTimeOrderChainAndGrow) {
     EXPECT_EQ(q.exit_code, 0) << q.output;
     return nlohmann::json::parse(q.output);
   };
-  const auto totals = query(
-      "SELECT count(*) AS n, count(DISTINCT particle_id) AS particles FROM growth_events");
+  const auto totals =
+      query("SELECT count(*) AS n, count(DISTINCT particle_id) AS particles FROM growth_events");
   ASSERT_EQ(totals.size(), 1u);
   const std::int64_t n = totals[0]["n"];
   const std::int64_t particles = totals[0]["particles"];

@@ -7,9 +7,8 @@
 #include <cstdio>
 #include <numbers>
 
-#include "spoutdem/grid/field.hpp"
-
 #include "spoutdem/config/manifest.hpp"
+#include "spoutdem/grid/field.hpp"
 #include "spoutdem/sim/simulation.hpp"
 #include "testutil/testutil.hpp"
 
@@ -150,8 +149,8 @@ TEST(MomentumBalance, FluidizedBedPressureDropIsItsBuoyantWeightPerArea) {
   double buoyant = 0.0;
   for (std::size_t i = 0; i < sim.state().particles.size(); ++i) {
     const double d = sim.state().particles.diameter[i];
-    buoyant += (m.config.particles.density_kg_m3 - gc.density_kg_m3) * std::numbers::pi / 6.0 *
-               d * d * d * g;
+    buoyant += (m.config.particles.density_kg_m3 - gc.density_kg_m3) * std::numbers::pi / 6.0 * d *
+               d * d * g;
   }
   const double expected = buoyant / area;
   const std::array<int, 3> n = {gc.grid.nx, gc.grid.ny, gc.grid.nz};
@@ -169,7 +168,8 @@ TEST(MomentumBalance, FluidizedBedPressureDropIsItsBuoyantWeightPerArea) {
       for (int i = 0; i < n[0]; ++i) floor += p(i, j, 0);
     floor /= n[0] * n[1];
     // The first cells' centres are h/2 above the floor; the gas column's own head removed.
-    const double dp = floor - gc.outlet_pressure_Pa - gc.density_kg_m3 * g * (vc.height_m - 0.5 * h);
+    const double dp =
+        floor - gc.outlet_pressure_Pa - gc.density_kg_m3 * g * (vc.height_m - 0.5 * h);
     block += dp;
     if (++in_block == 500) {
       blocks.push_back(block / in_block);

@@ -86,7 +86,8 @@ void BM_PeerCase(benchmark::State& st) {
   ep.particle = {.restitution = 1.0, .tangential_restitution = -1.0, .friction = 0.0};
   ep.search = collisions::Search::automatic;
   if (const char* e = std::getenv("SPOUTDEM_PEER_SEARCH"))
-    ep.search = e[0] == 'n' ? collisions::Search::neighbour_lists : collisions::Search::cell_crossings;
+    ep.search =
+        e[0] == 'n' ? collisions::Search::neighbour_lists : collisions::Search::cell_crossings;
   if (const char* e = std::getenv("SPOUTDEM_PEER_SKIN")) ep.skin_fraction = std::atof(e);
   ep.check_overlaps = false;
   collisions::EventEngine engine(v, ep);

@@ -74,8 +74,8 @@ struct PairPrediction {
 /// denominator −b + sqrt(b² − v² gap²) is at most −2b), and a pair is cut only when that bound
 /// exceeds limit − t_ref by a relative 1e-9, far above the few ulps of round-off in t. Every
 /// contact at or before the limit gets the same bits as without one.
-inline PairPrediction predict_pair(const Flight& a, const Flight& b, const Images& img,
-                                   double now, double limit = kNever) {
+inline PairPrediction predict_pair(const Flight& a, const Flight& b, const Images& img, double now,
+                                   double limit = kNever) {
   const double tref = a.t > b.t ? a.t : b.t;
   double r[3], v[3];
   relative_state(a, b, img, tref, now, r, v);
