@@ -12,7 +12,11 @@
 //   void predict_structure(std::uint32_t i, double now)
 //       schedules i's next structure event after its path changed;
 //   void after_wall_placement(std::uint32_t i)
-//       a sphere was moved exactly onto a wall (a large sphere's cell box may change).
+//       a sphere was moved exactly onto a wall (a large sphere's cell box may change);
+//   static constexpr bool kRepredictsAtStructure
+//       whether every structure event predicts the sphere afresh: then a prediction may drop the
+//       contacts after the sphere's own structure event (they are found again when it happens),
+//       the peer's "first event no later than the neighbour-list update" (Smallenburg 2022).
 // Policies: CellCrossings (search_cells.hpp) and NeighbourLists (search_nlist.hpp).
 #pragma once
 
@@ -54,7 +58,8 @@ class EventCore : public FlightSet {
   /// structure event.
   void predict(std::uint32_t i, double now);
   /// Keeps in b the earlier of b and i's contact with k (equal times: the lower rank).
-  void consider(std::uint32_t i, std::uint32_t k, double now, Best& b) const;
+  /// Contacts after `cut` (and after the step) may be dropped.
+  void consider(std::uint32_t i, std::uint32_t k, double now, Best& b, double cut = kNever) const;
   /// The walls sphere i moves towards (never the wall it has just hit).
   void consider_walls(std::uint32_t i, double now, Best& b) const;
 
@@ -114,21 +119,25 @@ StepStats EventCore<Search>::finish(particles::ParticleStore& p) {
 
 template <class Search>
 void EventCore<Search>::predict(std::uint32_t i, double now) {
+  self().predict_structure(i, now);
+  const double cut = Search::kRepredictsAtStructure ? self().structure_time(i) : kNever;
   Best b{kNever, kNoParticle, 0};
   consider_walls(i, now, b);
-  self().for_each_candidate(i, [&](std::uint32_t k) { consider(i, k, now, b); });
+  self().for_each_candidate(i, [&](std::uint32_t k) { consider(i, k, now, b, cut); });
   best_[i] = b;
-  self().predict_structure(i, now);
 }
 
 template <class Search>
-inline void EventCore<Search>::consider(std::uint32_t i, std::uint32_t k, double now,
-                                        Best& b) const {
+inline void EventCore<Search>::consider(std::uint32_t i, std::uint32_t k, double now, Best& b,
+                                        double cut) const {
   const Flight& a = flight_[i];
   const Flight& c = flight_[k];
-  // Contacts after the best so far (or the step's end) are cut before the square root; the
-  // absolute margin (1e-12 of the step) keeps an exact tie at the limit, which rank decides.
-  const double limit = (b.t < tend_ ? b.t : tend_) + 1e-12 * tend_;
+  // Contacts after the best so far (or the step's end, or the cut) are dropped before the
+  // square root; the absolute margin (1e-12 of the step) keeps an exact tie at the limit, which
+  // rank decides.
+  double limit = b.t < tend_ ? b.t : tend_;
+  if (cut < limit) limit = cut;
+  limit += 1e-12 * tend_;
   const PairPrediction pp = predict_pair(a, c, img_, now, limit);
   double t = pp.t;
   if (!(t < tend_)) return;  // beyond the step, or never
@@ -172,8 +181,7 @@ struct Queues {
 template <class State, class Queue>
 void run_events(State& s, Queue& q) {
   const std::uint32_t n = s.size();
-  q.reset(n, s.store_order());
-  for (std::uint32_t i = 0; i < n; ++i) q.set(i, s.key(i));
+  q.build(n, s.store_order(), [&](std::uint32_t i) { return s.key(i); });
   const double end = s.end();
   for (;;) {
     const double t = q.top_time();

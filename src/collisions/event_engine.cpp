@@ -18,6 +18,7 @@ struct EventEngine::Impl {
   detail::CellCrossings cells;
   detail::NeighbourLists nlist;  // keeps its structures across steps (search_nlist.hpp)
   bool used_nlist = false;       // which of the two ran the last advance()
+  double free_path = -1.0;       // the last advance()'s distance per collision (m); −1: none
   detail::Queues queues;
 };
 
@@ -29,36 +30,55 @@ EventEngine& EventEngine::operator=(EventEngine&&) noexcept = default;
 
 namespace {
 
-// automatic: neighbour lists pay off when spheres move less than a skin per step (a dense or
-// slow bed: few rebuilds, a few candidates per prediction); in a fast dilute gas every sphere would
-// rebuild its neighbourhood several times per step and the cell list is cheaper (bench_collisions:
-// BM_ElasticGas vs BM_ElasticGasCellCrossings, BM_SettlingBed*). A pure function of (p, dt), so a
-// resumed run makes the same choice.
-bool use_neighbour_lists(const EngineParams& params, const particles::ParticleStore& p, double dt) {
+// automatic: neighbour lists pay off when a sphere collides at least once per half skin it
+// travels (a dense or slow bed: a rebuild costs a 27-cell scan, a prediction only the few
+// neighbours); in a dilute gas with long free paths every sphere would rebuild its
+// neighbourhood several times per collision and the cell list is cheaper (bench_peer:
+// BM_PeerCase at packing 0.1 / 0.3 / 0.5, bench_collisions: BM_SettlingBed*). The free path is
+// the previous step's distance travelled per collision; at the first step (or after a step
+// without collisions) the rule falls back to "mean speed × dt below the skin". Both policies
+// execute the same events to the bit (each equals the brute-force search), so a choice that
+// depends on the engine's history — a resumed run starts without it — changes no result.
+struct Choice {
+  bool nlist = false;
+  double mean_speed = 0.0;
+};
+Choice choose(const EngineParams& params, const particles::ParticleStore& p, double dt,
+              double free_path) {
+  Choice c;
+  if (p.size() == 0) return c;
+  double speed = 0.0;
+  for (const Vec3& v : p.velocity) speed += v.norm();
+  c.mean_speed = speed / static_cast<double>(p.size());
   switch (params.search) {
     case Search::cell_crossings:
-      return false;
+      return c;
     case Search::neighbour_lists:
-      return true;
+      c.nlist = true;
+      return c;
     case Search::automatic:
       break;
   }
-  if (p.size() == 0) return false;
   const double dmax = *std::max_element(p.diameter.begin(), p.diameter.end());
-  if (auto_cell_size(p.diameter) < dmax) return false;  // large spheres: cell crossings
-  double speed = 0.0;
-  for (const Vec3& v : p.velocity) speed += v.norm();
-  speed /= static_cast<double>(p.size());
-  return speed * dt < params.skin_fraction * dmax;
+  if (auto_cell_size(p.diameter) < dmax) return c;  // large spheres: cell crossings
+  const double skin = params.skin_fraction * dmax;
+  c.nlist = c.mean_speed * dt < skin || (free_path >= 0.0 && free_path < 0.5 * skin);
+  return c;
 }
 
 }  // namespace
 
 StepStats EventEngine::advance(particles::ParticleStore& p, double t0, double dt) {
   Impl& m = *impl_;
-  m.used_nlist = use_neighbour_lists(m.params, p, dt);
-  if (m.used_nlist) return m.nlist.advance(p, t0, dt, m.queues);
-  return m.cells.advance(p, t0, dt, m.queues);
+  const Choice c = choose(m.params, p, dt, m.free_path);
+  m.used_nlist = c.nlist;
+  const StepStats s =
+      c.nlist ? m.nlist.advance(p, t0, dt, m.queues) : m.cells.advance(p, t0, dt, m.queues);
+  const double collisions =
+      2.0 * static_cast<double>(s.pair_events) + static_cast<double>(s.wall_events);
+  m.free_path =
+      collisions > 0.0 ? c.mean_speed * dt * static_cast<double>(p.size()) / collisions : -1.0;
+  return s;
 }
 
 std::uint64_t EventEngine::count_overlaps(const particles::ParticleStore& p) const {

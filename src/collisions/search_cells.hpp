@@ -50,6 +50,8 @@ class CellCrossings : public EventCore<CellCrossings> {
   }
   void predict_structure(std::uint32_t i, double now) { predict_crossing(i, now); }
   void after_wall_placement(std::uint32_t i);
+  // A crossing adds the new cells' candidates to the kept prediction: it must stay complete.
+  static constexpr bool kRepredictsAtStructure = false;
 
  private:
   static constexpr std::uint8_t kLarge = 1;  // kFrozen (2) is FlightSet's

@@ -35,19 +35,6 @@ std::uint32_t NeighbourLists::cell_of_centre(std::uint32_t i) const {
   return g_.linear(c[0], c[1], c[2]);
 }
 
-inline bool NeighbourLists::neighbourhoods_overlap(std::uint32_t i, std::uint32_t k) const {
-  double d2 = 0.0;
-  for (int a = 0; a < 3; ++a) {
-    double dx = centre_[i][a] - centre_[k][a];
-    if (g_.periodic[a]) dx = min_image(dx, g_.length[a]);
-    d2 += dx * dx;
-  }
-  // The 1e-9 margin covers the round-off of exit times: a centre is never more than
-  // skin/2 (1 + 1e-15) from its neighbourhood's centre.
-  const double reach = flight_[i].r + flight_[k].r + skin_ * (1.0 + 1e-9);
-  return d2 < reach * reach;
-}
-
 bool NeighbourLists::can_keep(const particles::ParticleStore& p, double dmax) const {
   const std::size_t n = p.size();
   if (!kept_ || ids_.size() != n || orig_.size() != n || !(dmax <= dcap_)) return false;
@@ -82,7 +69,6 @@ void NeighbourLists::build_all(const particles::ParticleStore& p, double t0, dou
   ids_.resize(n);
   centre_.resize(n);
   cell_.resize(n);
-  radius_.resize(n);
   cap_ = kFirstCapacity;
   nbr_.assign(n * cap_, 0);
   nn_.assign(n, 0);
@@ -90,7 +76,7 @@ void NeighbourLists::build_all(const particles::ParticleStore& p, double t0, dou
   for (std::uint32_t i = 0; i < n; ++i) {
     ids_[i] = p.id[orig_[i]];
     for (int k = 0; k < 3; ++k) centre_[i][k] = flight_[i].x[k];
-    radius_[i] = flight_[i].r;
+    centre_[i][3] = flight_[i].r;
     cell_[i] = cell_of[orig_[i]];  // the cell of the (wrapped) position: the centre's
     cells_.insert(i, cell_[i]);
   }
@@ -119,10 +105,7 @@ void NeighbourLists::reload(const particles::ParticleStore& p, double t0, double
       const double dx = f.x[k] - centre_[i][k];
       d2 += dx * dx;
     }
-    if (f.r != radius_[i] || !(d2 < half2_ * (1.0 - 1e-9))) {
-      rebuild(i, 0.0);
-      radius_[i] = f.r;
-    }
+    if (f.r != centre_[i][3] || !(d2 < half2_ * (1.0 - 1e-9))) rebuild(i, 0.0);
   }
 }
 
@@ -161,13 +144,31 @@ void NeighbourLists::link(std::uint32_t i, bool higher_only) {
   const auto nx = static_cast<std::uint32_t>(g_.n[0]), ny = static_cast<std::uint32_t>(g_.n[1]);
   const auto cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
              cz = static_cast<int>(c / (nx * ny));
+  // Gather the candidates of the 27 cells first and ask for their centres, so that the cache
+  // misses of a scattered neighbourhood overlap instead of queueing one after another.
+  scratch_.clear();
   for_each_neighbour_cell(g_, cx, cy, cz, [&](std::uint32_t cell) {
-    for (const std::uint32_t k : cells_.members(cell)) {
-      if (k == i || (higher_only && k < i) || !neighbourhoods_overlap(i, k)) continue;
-      push(i, k);
-      push(k, i);
-    }
+    for (const std::uint32_t k : cells_.members(cell)) scratch_.push_back(k);
   });
+  for (const std::uint32_t k : scratch_) __builtin_prefetch(&centre_[k]);
+  // Neighbourhoods overlap when |c_i − c_k| < R_i + R_k + skin; the 1e-9 margin covers the
+  // round-off of exit times (a centre is never more than skin/2 (1 + 1e-15) from its
+  // neighbourhood's centre). Centre and radius of a candidate are one 32-byte load.
+  const std::array<double, 4> ci = centre_[i];
+  const double reach_i = ci[3] + skin_ * (1.0 + 1e-9);
+  const bool periodic = g_.periodic[0] || g_.periodic[1] || g_.periodic[2];
+  for (const std::uint32_t k : scratch_) {
+    if (k == i || (higher_only && k < i)) continue;
+    const std::array<double, 4>& ck = centre_[k];
+    double d[3] = {ci[0] - ck[0], ci[1] - ck[1], ci[2] - ck[2]};
+    if (periodic)
+      for (int a = 0; a < 3; ++a)
+        if (g_.periodic[a]) d[a] = min_image(d[a], g_.length[a]);
+    const double reach = reach_i + ck[3];
+    if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach)) continue;
+    push(i, k);
+    push(k, i);
+  }
 }
 
 void NeighbourLists::unlink(std::uint32_t i) {
@@ -190,6 +191,7 @@ void NeighbourLists::rebuild(std::uint32_t i, double t) {
   unlink(i);
   const Flight& f = flight_[i];
   for (int k = 0; k < 3; ++k) centre_[i][k] = position_at(f, k, t);
+  centre_[i][3] = f.r;
   const std::uint32_t c = cell_of_centre(i);
   if (c != cell_[i]) {
     cells_.remove(i, cell_[i]);

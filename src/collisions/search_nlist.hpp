@@ -59,6 +59,7 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   }
   void predict_structure(std::uint32_t i, double now) { predict_exit(i, now); }
   void after_wall_placement(std::uint32_t) {}
+  static constexpr bool kRepredictsAtStructure = true;  // structure_event() predicts i afresh
 
  private:
   bool can_keep(const particles::ParticleStore& p, double dmax) const;
@@ -80,7 +81,6 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   }
   void grow_lists();
   std::uint32_t cell_of_centre(std::uint32_t i) const;
-  bool neighbourhoods_overlap(std::uint32_t i, std::uint32_t k) const;
 
   CellList cells_;
   double skin_ = 0.0;   // neighbourhood diameter of a centre (m)
@@ -88,17 +88,17 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   double dcap_ = 0.0;   // largest diameter the grid holds with the skin (m)
 
   // Per sphere, in internal order, beside FlightSet's.
-  std::vector<double> exit_;  // time the centre reaches the neighbourhood's edge
-  std::vector<std::array<double, 3>> centre_;
+  std::vector<double> exit_;                   // time the centre reaches the neighbourhood's edge
+  std::vector<std::array<double, 4>> centre_;  // neighbourhood centre and the radius linked with
   std::vector<std::uint32_t> cell_;
   std::vector<std::uint32_t> nbr_;  // the lists, cap_ slots per sphere
   std::vector<std::uint32_t> nn_;   // list lengths
   std::uint32_t cap_ = 0;
+  std::vector<std::uint32_t> scratch_;  // link(): the candidates of the 27 cells
 
   // Kept from the previous load.
   bool kept_ = false;
   std::vector<std::uint64_t> ids_;        // store id of each internal index
-  std::vector<double> radius_;            // radius the sphere was linked with
   std::uint64_t moved_ = 0;               // spheres that changed cells since the last sort
   std::vector<std::uint8_t> moved_flag_;  // whether each has
 };

@@ -6,7 +6,10 @@
 //    T/m = 1 m²/s² exactly (the peer's randommovement()), melted in for 5 collisions per sphere,
 //    then measured over advance() calls of ~20 collisions per sphere each (Enskog rate with the
 //    Carnahan–Starling contact value; every call rebuilds queue and search, as in a flow step).
-//    How long is set by --benchmark_min_time (the script passes it).
+//    How long is set by --benchmark_min_time (the script passes it). The engine runs with its
+//    automatic neighbour search and the peer's neighbour shell (skin 0.5 d, the peer's
+//    shellsize 1.5): neighbour lists where the free path is below a quarter diameter (packing
+//    0.3 and 0.5), cell crossings in the dilute gas (0.1).
 // Environment (for exploring, not used by the script): SPOUTDEM_PEER_SEARCH=n|c forces neighbour
 // lists or cell crossings instead of the automatic choice, SPOUTDEM_PEER_SKIN the skin fraction.
 // Counters: collisions/s (pair events per wall-clock second), coll/particle (collisions per sphere
@@ -85,6 +88,7 @@ void BM_PeerCase(benchmark::State& st) {
   collisions::EngineParams ep;
   ep.particle = {.restitution = 1.0, .tangential_restitution = -1.0, .friction = 0.0};
   ep.search = collisions::Search::automatic;
+  ep.skin_fraction = 0.5;  // the peer's neighbour shell: (r_i + r_k) × 1.5
   if (const char* e = std::getenv("SPOUTDEM_PEER_SEARCH"))
     ep.search =
         e[0] == 'n' ? collisions::Search::neighbour_lists : collisions::Search::cell_crossings;

@@ -5,9 +5,12 @@
 // values or insertion order. Invalidation is cheap: a stale event is detected by the partner's
 // event counter when it reaches the top, and the particle is re-predicted then.
 //
-// Three interchangeable queues with the same interface (reset / set / top / top_time):
+// Three interchangeable queues with the same interface (reset / build / set / top / top_time;
+// build(n, rank, key) is reset(n, rank) followed by set(k, key(k)) for every k):
 //  - TournamentTree: complete binary tree of (time, rank) winners; set() walks leaf to root and
-//    stops as soon as a node is unchanged. No allocation in the loop. (A 4-ary tree, four
+//    stops as soon as a node is unchanged; build() fills the leaves and then every node bottom-up
+//    in one sequential pass (a flow step starts with every sphere keyed). No allocation in the
+//    loop. (A 4-ary tree, four
 //    siblings per cache line, measured level with it on the phi = 0.3 gas of 1e5 spheres.)
 //  - IndexedHeap: binary min-heap with a position index (decrease/increase key in place).
 //  - LazyHeap: std::push_heap of (time, index, stamp); a re-keyed particle leaves its old entry
@@ -56,6 +59,21 @@ class TournamentTree {
     for (std::size_t p = leaves_ - 1; p >= 1; --p)
       node_[p] = detail::before(node_[2 * p], node_[2 * p + 1]) ? node_[2 * p] : node_[2 * p + 1];
   }
+  /// reset() and set(k, key(k)) for every k < n, in one bottom-up pass (O(n), sequential).
+  template <class KeyOf>
+  void build(std::size_t n, const std::uint32_t* rank, KeyOf&& key) {
+    leaves_ = 1;
+    while (leaves_ < n) leaves_ <<= 1;
+    node_.resize(2 * leaves_);
+    for (std::size_t k = 0; k < leaves_; ++k)
+      node_[leaves_ + k] =
+          k < n ? detail::Key{key(static_cast<std::uint32_t>(k)), static_cast<std::uint32_t>(k),
+                              detail::rank_of(rank, k)}
+                : detail::Key{std::numeric_limits<double>::infinity(),
+                              static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(k)};
+    for (std::size_t p = leaves_ - 1; p >= 1; --p)
+      node_[p] = detail::before(node_[2 * p], node_[2 * p + 1]) ? node_[2 * p] : node_[2 * p + 1];
+  }
   void set(std::uint32_t i, double t) {
     std::size_t p = leaves_ + i;
     node_[p].t = t;
@@ -86,6 +104,12 @@ class IndexedHeap {
                   detail::rank_of(rank, k)};
       pos_[k] = static_cast<std::uint32_t>(k);
     }
+  }
+  template <class KeyOf>
+  void build(std::size_t n, const std::uint32_t* rank, KeyOf&& key) {
+    reset(n, rank);
+    for (std::size_t k = 0; k < n; ++k)
+      set(static_cast<std::uint32_t>(k), key(static_cast<std::uint32_t>(k)));
   }
   void set(std::uint32_t i, double t) {
     std::size_t p = pos_[i];
@@ -140,6 +164,12 @@ class LazyHeap {
     rank_.resize(n);
     for (std::size_t k = 0; k < n; ++k) rank_[k] = detail::rank_of(rank, k);
     time_.assign(n, std::numeric_limits<double>::infinity());
+  }
+  template <class KeyOf>
+  void build(std::size_t n, const std::uint32_t* rank, KeyOf&& key) {
+    reset(n, rank);
+    for (std::size_t k = 0; k < n; ++k)
+      set(static_cast<std::uint32_t>(k), key(static_cast<std::uint32_t>(k)));
   }
   void set(std::uint32_t i, double t) {
     ++stamp_[i];
