@@ -18,7 +18,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
-# Programmer errors are assertions that stay on where tests run (STYLE.md): SPOUTDEM_ASSERTS.
+# Programmer errors are assertions (SPOUTDEM_ASSERT, core/error.hpp) that stay on where tests run:
+# SPOUTDEM_ASSERTS.
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g")
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
@@ -40,7 +41,7 @@ add_library(spoutdem_warnings INTERFACE)
 target_compile_options(spoutdem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
   -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
-  -Wno-missing-field-initializers)  # designated initialisers rely on member defaults (STYLE.md)
+  -Wno-missing-field-initializers)  # designated initialisers rely on member defaults
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   # GCC 12 reports false -Wrestrict/-Warray-bounds in libstdc++'s std::string at -O3 (GCC PR 105329,
   # PR 105651); they are not about our code.
@@ -57,7 +58,7 @@ if(SPOUTDEM_SANITIZE)
   add_link_options(-fsanitize=${SPOUTDEM_SANITIZE})
 endif()
 
-# One static library per module of DESIGN.md §3; the link line enforces the layering. -----------
+# One static library per module (docs/modules.md); the link line enforces the layering. ---------
 function(spoutdem_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(spoutdem_${name} STATIC ${M_SOURCES})

@@ -1,4 +1,4 @@
-# Modules in layer order (DESIGN.md §3). Each folder declares its library with spoutdem_module().
+# Modules in layer order (docs/modules.md). Each folder declares its library with spoutdem_module().
 foreach(module core config geometry particles grid closures gas coupling collisions growth spray sim diagnostics checkpoint output catalog worker apps)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

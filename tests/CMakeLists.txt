@@ -49,3 +49,10 @@ if(DEBIAN_PYTHON3)
     set_tests_properties(tools.${tool} PROPERTIES LABELS "tools")
   endforeach()
 endif()
+
+# No file of the project names a document outside the repository (the patterns are in the
+# script): its own documents are in docs/. A CMake script over the tracked files.
+add_test(NAME repo.no_outside_docs
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/repo/no_outside_docs.cmake)
+set_tests_properties(repo.no_outside_docs PROPERTIES LABELS "unit")

@@ -23,8 +23,9 @@
 # repeat, melt-in of 5 collisions per sphere, then advance() calls of 20 collisions per sphere for
 # at least --benchmark_min_time seconds (2; --quick: 0.5).
 #
-# Usage: tools/bench_edmd.sh [PEER_DIR] [--quick] [--repeats R]
-#   PEER_DIR   the peer's checkout (default ../shared/peers/edmd from the repository root)
+# Usage: tools/bench_edmd.sh PEER_DIR [--quick] [--repeats R]
+#   PEER_DIR   a copy of Smallenburg's event-driven MD code (MIT licence; not part of this
+#              repository), the folder holding Single/mdSingle.c; needs make and gcc
 #   --quick    N = 10976 only, 1 repeat, short runs (smoke check)
 #   --repeats  repeats of each code per case (default 3)
 set -euo pipefail
@@ -36,7 +37,7 @@ die() {
   exit 1
 }
 
-PEER_DIR=../shared/peers/edmd
+PEER_DIR=
 QUICK=0
 REPEATS=""
 while [ $# -gt 0 ]; do
@@ -50,6 +51,10 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
+if [ -z "$PEER_DIR" ]; then
+  usage >&2
+  die "needs PEER_DIR: a copy of Smallenburg's EDMD code (MIT licence), the folder holding Single/mdSingle.c"
+fi
 if [ -z "$REPEATS" ]; then
   if [ "$QUICK" -eq 1 ]; then REPEATS=1; else REPEATS=3; fi
 fi

@@ -1,4 +1,5 @@
-// spoutdem: the command line of CONTRACT.md (validate, run, resume, submit, worker, status, query).
+// spoutdem: the command line of docs/service.md (validate, run, resume, submit, worker, status,
+// query).
 // Exit status: 0 done, 2 bad input, 3 stopped by a signal after a checkpoint, 1 other failure.
 #include <CLI/CLI.hpp>
 #include <cstdio>

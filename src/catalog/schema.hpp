@@ -1,5 +1,5 @@
-// The catalogue's schema (private to the catalog module). Table and column names of CONTRACT.md
-// are fixed: later versions add columns or tables, never rename.
+// The catalogue's schema (private to the catalog module). Table and column names (listed in
+// docs/service.md, "Catalogue") are fixed: later versions add columns or tables, never rename.
 #pragma once
 
 namespace spoutdem::catalog::detail {

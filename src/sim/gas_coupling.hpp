@@ -1,12 +1,12 @@
-// Private to sim: the gas phase of a scene and its two-way coupling with the particles for one
-// flow step (DESIGN.md §2): map the particles to ε_f, build the exact implicit exchange
+// Private to sim: the gas phase of a scene and its two-way coupling with the particles for one flow
+// step (docs/coupled-step.md, stage 1): map the particles to ε_f, build the exact implicit exchange
 // (coupling::Exchange; with the ideal gas the drag sees the local density ψ p of the step's start,
 // the density the gas step uses), solve the gas, relax every particle's velocity exactly against
 // the new gas velocity (the kick: drag, −V_p ∇p^n and gravity together), then replace the pressure
 // force by −V_p ∇p^{n+1} gathered with the weights of ε_p (Exchange::pressure_kick), so that it is
 // exactly what the gas's −ε_f ∇p^{n+1} gave the solids. The gas state lives in the solver and is
-// mirrored into SimState's grid arrays after every step, so a checkpoint at any step boundary
-// holds it and a resume restores it bit for bit.
+// mirrored into SimState's grid arrays after every step, so a checkpoint at any step boundary holds
+// it and a resume restores it bit for bit.
 #pragma once
 
 #include <cstdint>

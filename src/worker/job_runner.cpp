@@ -69,7 +69,8 @@ std::optional<double> bed_pressure_drop(const sim::Simulation& sim) {
   return diagnostics::bed_pressure_drop_Pa(g->pressure(), g->params().outlet_pressure_Pa);
 }
 
-/// Everything one run of one job needs; the loop of run_locked() reads like DESIGN.md §2 step 5.
+/// Everything one run of one job needs; execute() is the loop between the flow steps
+/// (docs/coupled-step.md, "Between steps").
 class Run {
  public:
   Run(const config::ParsedManifest& m, const RunOptions& opt, fs::path dir)

@@ -138,7 +138,7 @@ TEST(Checkpoint, FileHoldsEveryScalarFieldAndContractName) {
   for (const char* a : {"format_version", "time_s", "step", "manifest_sha256", "complete"})
     EXPECT_TRUE(h5::has_attribute(f.get(), a)) << a;
   for (const char* name : {"id", "position_m", "velocity_m_s", "angular_velocity_rad_s",
-                           "diameter_m", "mass_kg"})  // CONTRACT.md
+                           "diameter_m", "mass_kg"})  // docs/service.md
     EXPECT_TRUE(fields.count(name)) << name;
   EXPECT_EQ(h5::read_string_attribute(f.get(), "manifest_sha256"), kSha);
 

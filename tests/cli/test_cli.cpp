@@ -1,4 +1,4 @@
-// The command line of CONTRACT.md through the real executable: every broken manifest of the
+// The command line of docs/service.md through the real executable: every broken manifest of the
 // corpus is refused with exit 2 naming its JSON pointer and nothing is created under the root;
 // every job in jobs/ validates; query is read-only; status reports the jobs.
 #include <gtest/gtest.h>

@@ -279,7 +279,8 @@ TEST(Drag, IsolatedSlowSphereFeelsStokesDrag) {
 }
 
 TEST(Drag, TerminalVelocitiesOfGlassInAir) {
-  // DESIGN.md §6: Koch–Hill 1.5 mm 6.03 m/s, 2.5 mm 7.86 m/s (stated to 3 digits: ±0.1 %);
+  // docs/verification.md §3: Koch–Hill 1.5 mm 6.03 m/s, 2.5 mm 7.86 m/s (stated to 3 digits:
+  // ±0.1 %);
   // the iterative root equals the closed form to its 1e-14 bisection width (1e-10 stated).
   const double kh15 = terminal_velocity(DragModel::koch_hill, 0.0015, kRhoP, kRho, kMu, kG);
   const double kh25 = terminal_velocity(DragModel::koch_hill, 0.0025, kRhoP, kRho, kMu, kG);
@@ -289,15 +290,15 @@ TEST(Drag, TerminalVelocitiesOfGlassInAir) {
               1e-10 * kh15);
   EXPECT_NEAR(kh25, terminal_velocity_koch_hill_closed_form(0.0025, kRhoP, kRho, kMu, kG),
               1e-10 * kh25);
-  // Standard drag (Schiller–Naumann), 2.5 mm: "12.5 m/s" in DESIGN.md §1.3 (2 significant
+  // Standard drag (Schiller–Naumann), 2.5 mm: "12.5 m/s" in docs/model.md §4 (2 significant
   // digits after the point rounded: ±0.1 m/s).
   EXPECT_NEAR(terminal_velocity(DragModel::schiller_naumann, 0.0025, kRhoP, kRho, kMu, kG), 12.5,
               0.1);
 }
 
 TEST(Drag, MinimumFluidizationOfGlassBeads) {
-  // DESIGN.md §6: 2.5 mm glass at ε_mf = 0.40: 1.31 m/s with Koch–Hill, 1.22 m/s with Ergun
-  // (3 digits: ±0.005 m/s).
+  // docs/verification.md §3: 2.5 mm glass at ε_mf = 0.40: 1.31 m/s with Koch–Hill, 1.22 m/s with
+  // Ergun (3 digits: ±0.005 m/s).
   EXPECT_NEAR(minimum_fluidization(DragModel::koch_hill, 0.0025, 0.4), 1.31, 0.005);
   EXPECT_NEAR(minimum_fluidization(DragModel::wen_yu_ergun, 0.0025, 0.4), 1.22, 0.005);
   // Beetstra (the same group's lattice-Boltzmann data) lands within 2 % of Koch–Hill here.

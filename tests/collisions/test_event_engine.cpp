@@ -1,5 +1,5 @@
-// The event engine against closed forms (DESIGN.md §6) and against a brute-force O(N²) search:
-// head-on and oblique pair collisions executed by the engine conserve momentum and lose
+// The event engine against closed forms (docs/verification.md §1) and against a brute-force O(N²)
+// search: head-on and oblique pair collisions executed by the engine conserve momentum and lose
 // ΔKE_n = −½ m_ab (1 − e²) v_n² (+ the sticking term); wall rebound v_n' = −e_w v_n; bouncing-ball
 // apex heights h_k = e^{2k} h_0; the first K events of a random gas equal the brute-force
 // sequence; queues agree; resume at a step boundary is bit-for-bit; the event cap ends a step.

@@ -1,10 +1,10 @@
-// Verification of the event-driven engine against physical laws (issue 3 acceptance, DESIGN.md §6):
-// conservation of linear and angular momentum (spin included) over many rough inelastic
-// collisions; homogeneous cooling of smooth inelastic spheres (Haff's law, per collision and in
-// time); an elastic hard-sphere gas conserving energy over 1e6 collisions with its collisional
-// pressure on the Carnahan–Starling equation of state; a poured column that comes to rest; a
-// size-ratio-10 mixture and growth mid-run. Each test states its tolerance and where it comes
-// from; seeds are fixed.
+// Verification of the event-driven engine against physical laws (issue 3 acceptance,
+// docs/verification.md §1–2): conservation of linear and angular momentum (spin included) over many
+// rough inelastic collisions; homogeneous cooling of smooth inelastic spheres (Haff's law, per
+// collision and in time); an elastic hard-sphere gas conserving energy over 1e6 collisions with its
+// collisional pressure on the Carnahan–Starling equation of state; a poured column that comes to
+// rest; a size-ratio-10 mixture and growth mid-run. Each test states its tolerance and where it
+// comes from; seeds are fixed.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -153,7 +153,7 @@ TEST(Physics, PairRuleConservesMomentaForRandomCollisions) {
   Stopwatch sw("PairRuleConservesMomentaForRandomCollisions");
   // The rule alone, over 10⁴ random unequal pairs with spins and both friction regimes: P and L
   // about an arbitrary origin are conserved per collision, and the energy change is never
-  // positive and equals ΔKE_n + ΔKE_t for sticking contacts (DESIGN.md §6).
+  // positive and equals ΔKE_n + ΔKE_t for sticking contacts (docs/verification.md §1).
   const config::ContactParams cp{
       .restitution = 0.7, .tangential_restitution = 0.35, .friction = 0.4};
   int sticking = 0, sliding = 0;

@@ -1,5 +1,5 @@
-// Hoomans et al. (1996) collision rules against the closed forms of DESIGN.md §6: normal and
-// sticking energy loss, the sticking/sliding switch, linear and angular momentum conservation,
+// Hoomans et al. (1996) collision rules against the closed forms of docs/verification.md §1: normal
+// and sticking energy loss, the sticking/sliding switch, linear and angular momentum conservation,
 // wall rebound v_n' = -e_w v_n. Tolerances are round-off: 1e-12 relative on O(1) quantities.
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // The manifests in jobs/: each parses, its resolved echo is a fixed point (same text, same SHA),
-// defaults are filled in, and the scenes say what DESIGN.md and CONTRACT.md ask of them.
+// defaults are filled in, and the scenes are what docs/model.md §11 and docs/service.md say.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -68,8 +68,8 @@ TEST(Jobs, ResolvedEchoHasTheDefaults) {
 }
 
 TEST(Jobs, DemoIsTheShortSceneOfTheBrief) {
-  // CONTRACT.md: a short demo that finishes within minutes and prints the growth summary once the
-  // scene sprays: a small sprayed spout-fluidized bed in the flat vessel of DESIGN.md §7.
+  // The README's demo: a short scene that finishes within minutes and prints the growth summary
+  // once it sprays: a small sprayed spout-fluidized bed in the flat vessel of docs/model.md §11.
   const JobConfig c = load_job("demo").config;
   EXPECT_EQ(c.id, "demo");
   EXPECT_EQ(c.run.end_time_s, 0.4);
@@ -168,7 +168,7 @@ double solids_volume(const ParticlesConfig& p) {
 }
 
 TEST(Jobs, FourPsdScenesHaveEqualSolidsMassAndTheDesignPsds) {
-  // DESIGN.md section 7: flat bed 0.154 x 0.014 m, static bed ~0.15 m at solids fraction 0.6.
+  // docs/model.md §11: flat bed 0.154 x 0.014 m, static bed ~0.15 m at solids fraction 0.6.
   const double bed_volume = 0.154 * 0.014 * 0.15 * 0.6;
   const struct {
     const char* id;

@@ -34,7 +34,7 @@ struct Phase {
   }
 };
 
-/// Koch & Hill (2001) drag coefficient, DESIGN.md §1.3 (corrected form), kg/(m^3 s).
+/// Koch & Hill (2001) drag coefficient, docs/model.md §4 (corrected form), kg/(m^3 s).
 double koch_hill_beta(double eps_f, double rho, double mu, double d, double slip) {
   const double ep = 1.0 - eps_f;
   const double f0 =
@@ -132,7 +132,7 @@ TEST(GasVerification, SquareDuctAgainstSeriesSolution) {
 // the slip of the expected solution, v_p = 0, no gravity, inflow U = 1 m/s superficial. In the
 // steady, uniform state u = U/eps_f (continuity), convection and stress vanish and the momentum
 // equation 0 = -eps_f dp/dz - beta (u - 0) gives -dp/dz = beta u / eps_f = beta U / eps_f^2
-// (DESIGN.md §6 "packed bed"). The discrete balance has the same form, so the match is to the
+// (docs/verification.md §4). The discrete balance has the same form, so the match is to the
 // pressure-solver tolerance; 1 % is the acceptance bound.
 TEST(GasVerification, FrozenPorousBedPressureDrop) {
   const double eps = 0.4, rho = 1.2, mu = 1.8e-5, d = 2.5e-3, U = 1.0;
@@ -276,7 +276,7 @@ TEST(GasVerification, IdealGasPorousBedAgainstConstantDensity) {
   EXPECT_NE(dp_i, dp_c);
 }
 
-// The flat bed of DESIGN.md §7 without particles, as a 2-D run (30 x 1 x 200 cells of ~5 mm):
+// The flat bed of docs/model.md §11 without particles, as a 2-D run (30 x 1 x 200 cells of ~5 mm):
 // the 14 mm slot at u_sp = 40 m/s, the distributor at 2 m/s, adaptive step at CFL 0.5 under
 // 1e-4 s. Over 0.05 s (the jet head passes z = 0.5 m) the jet must stay bounded (max CFL under the
 // limit set by the step), the mass balance must close, and the centreline velocity must fall with
@@ -465,7 +465,7 @@ TEST(GasVerification, ManufacturedSolutionOrder) {
   EXPECT_LT(e64, u64);
 }
 
-// A resumed run is bit for bit the uninterrupted one (DESIGN.md §4): the solver's state is its
+// A resumed run is bit for bit the uninterrupted one (docs/service.md): the solver's state is its
 // face velocities, cell pressures and time, so a fresh solver given those continues exactly.
 TEST(GasSolver, RestartFromVelocityPressureAndTimeIsBitForBit) {
   config::VesselConfig vc{

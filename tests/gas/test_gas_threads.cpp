@@ -78,7 +78,7 @@ Result run(const Scene& s, int threads) {
   return r;
 }
 
-/// The flat bed of DESIGN.md §7 (30 x 3 x 200 cells, 18 000: large enough that every threaded
+/// The flat bed of docs/model.md §11 (30 x 3 x 200 cells, 18 000: large enough that every threaded
 /// loop of the fine level forks), the 40 m/s jet starting up, no particles.
 Scene flat_bed_jet(Smoother smoother) {
   config::VesselConfig vc{

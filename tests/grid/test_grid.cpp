@@ -37,7 +37,7 @@ TEST(StaggeredGrid, ExtentsAndCentres) {
 }
 
 TEST(StaggeredGrid, SpoutFractionsCoverTheSlotArea) {
-  // The flat bed of DESIGN.md §7: a 14 mm x 14 mm slot in a 154 mm x 14 mm floor.
+  // The flat bed of docs/model.md §11: a 14 mm x 14 mm slot in a 154 mm x 14 mm floor.
   config::VesselConfig vc{
       .width_m = 0.154,
       .depth_m = 0.014,

@@ -1,7 +1,7 @@
-// Verification: a ball bouncing on the floor under gravity, frictionless wall with restitution
-// e_w, reaches apex heights h_k = e_w^(2k) h_0 (DESIGN.md §6). The flow step applies gravity as a
-// kick and the wall event is exact, so the only error is the kick-drift splitting: the apex of a
-// rebound at speed u is off by O(g dt / u) relatively; with dt = 1e-5 s and u >= 0.5 m/s that is
+// Verification: a ball bouncing on the floor under gravity, frictionless wall with restitution e_w,
+// reaches apex heights h_k = e_w^(2k) h_0 (docs/verification.md §1). The flow step applies gravity
+// as a kick and the wall event is exact, so the only error is the kick-drift splitting: the apex of
+// a rebound at speed u is off by O(g dt / u) relatively; with dt = 1e-5 s and u >= 0.5 m/s that is
 // below 2e-4 per bounce, and 1e-3 bounds the accumulation over the first six bounces.
 #include <gtest/gtest.h>
 

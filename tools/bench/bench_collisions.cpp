@@ -3,7 +3,7 @@
 //    simple cubic lattice, equilibrated for 5 collisions per sphere, then measured over steps of
 //    ~2 collisions per sphere each (a step rebuilds queue and cell list, as in a flow step).
 //  - BM_SettlingBed/N: N = 3e4 spheres of 2.5 mm (e_n 0.9, rough, TC 1e-5 s) poured into the
-//    flat bed of DESIGN.md §7 (0.154 x 0.014 m) under gravity, flow steps of 1e-4 s, measured
+//    flat bed of docs/model.md §11 (0.154 x 0.014 m) under gravity, flow steps of 1e-4 s, measured
 //    over simulated time [0.10, 0.20] s while the bed lands and settles.
 //  - BM_Queue*: the three queues on the phi = 0.3 gas (why the tournament tree is the default).
 // Counters: collisions/s (pair + wall events per wall-clock second), per-step-per-particle.

@@ -1,4 +1,4 @@
-// Gas-phase cost (issues 4 and 10): the flat bed of DESIGN.md §7 with no particles
+// Gas-phase cost (issues 4 and 10): the flat bed of docs/model.md §11 with no particles
 // (0.154 x 0.014 x 1.0 m, 14 mm slot at u_sp = 40 m/s, distributor at 2 m/s), grid 30 x 3 x 200
 // refined r times in each direction. Each benchmark first runs 300 steps at CFL 0.5 (with
 // multigrid) so that the jet is developing, then measures steps with the chosen preconditioner.

@@ -1,6 +1,6 @@
 // The SQLite catalogue of a service root, `<root>/catalog.sqlite`: the job queue and, per run, its
 // initial particles, growth events, PSD samples (with the bed pressure drop) and liquid balance
-// (table names in CONTRACT.md, "Catalogue").
+// (table names in docs/service.md, "Catalogue").
 // Units: SI throughout, as the column names say (`_m`, `_kg`, `_s`, `_m_s`); times are simulated.
 //
 // Concurrency: every run and worker under a root shares the one file. It is opened in WAL mode
@@ -9,7 +9,7 @@
 // busy (up to two minutes, then RuntimeError). A Catalog is one connection: use it from one thread
 // at a time, and open a new one after fork().
 //
-// Exactly-once protocol for the run rows (DESIGN.md §4: "none lost, none twice"):
+// Exactly-once protocol for the run rows (docs/service.md, "Catalogue": "none lost, none twice"):
 //   1. A fresh run calls begin_fresh_run(), which clears any rows of an earlier attempt.
 //   2. The worker commits rows with append() BEFORE it writes a checkpoint; the checkpoint records
 //      the catalogue position next_event_id / next_psd_sample_index (one past the last id

@@ -1,4 +1,4 @@
-// Versioned HDF5 checkpoints of the complete run state (DESIGN.md §4, CONTRACT.md "Checkpoint").
+// Versioned HDF5 checkpoints of the complete run state (docs/service.md, "Checkpoints").
 // Layout of format_version 1: root attributes format_version, time_s (s), step, manifest_sha256,
 // state_layout, complete (= 1, written last); /manifest (the resolved manifest JSON);
 // /sim/<scalar> for every SimState scalar; /particles/<h5 name> for every ParticleStore field,

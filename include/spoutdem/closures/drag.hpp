@@ -1,4 +1,4 @@
-// Gas–particle drag closures as pure functions (DESIGN.md §1.3). SI units throughout.
+// Gas–particle drag closures as pure functions (docs/model.md §4). SI units throughout.
 //
 // Convention (the one of Link et al. 2005/2007 and of the Kuipers group): the interphase momentum
 // exchange coefficient β (kg m⁻³ s⁻¹) is such that the drag force per unit mixture volume is
@@ -12,7 +12,7 @@
 //
 // References:
 //  - D. L. Koch, R. J. Hill, Annu. Rev. Fluid Mech. 33 (2001) 619–647 (as corrected in
-//    DESIGN.md §1.3: F = F0 + ½ F3 Re with Re on the diameter).
+//    docs/model.md §4: F = F0 + ½ F3 Re with Re on the diameter).
 //  - R. Beetstra, M. A. van der Hoef, J. A. M. Kuipers, AIChE J. 53 (2007) 489–501: the
 //    monodisperse F(φ, Re) (Re on the superficial velocity ε_f |u_f − v_p|) and, for a
 //    polydisperse bed, F_i = (ε y_i + φ y_i² + 0.064 ε y_i³) F(φ, ⟨Re⟩) with y_i = d_i/⟨d⟩,
@@ -68,8 +68,9 @@ double particle_drag_coefficient(config::DragModel model, const DragState& s);
 double terminal_velocity(config::DragModel model, double d_p, double rho_p, double rho_f,
                          double mu_f, double g);
 
-/// Closed form for Koch–Hill in the dilute limit (DESIGN.md §6): u_t = (−1 + √(1 + 4 a u_St))/(2a),
-/// a = F3(0) ρ_f d / (2 μ_f), u_St = (ρ_p − ρ_f) g d² / (18 μ_f).
+/// Closed form for Koch–Hill in the dilute limit (docs/verification.md §3):
+/// u_t = (−1 + √(1 + 4 a u_St))/(2a), a = F3(0) ρ_f d / (2 μ_f),
+/// u_St = (ρ_p − ρ_f) g d² / (18 μ_f).
 double terminal_velocity_koch_hill_closed_form(double d_p, double rho_p, double rho_f, double mu_f,
                                                double g);
 

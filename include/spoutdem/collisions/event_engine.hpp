@@ -1,5 +1,5 @@
-// Event-driven hard-sphere engine for one flow step (DESIGN.md §1.2, Hoomans et al. 1996): after
-// the external kick, spheres fly on straight lines and pair collisions, wall collisions and
+// Event-driven hard-sphere engine for one flow step (docs/model.md §3.3, Hoomans et al. 1996):
+// after the external kick, spheres fly on straight lines and pair collisions, wall collisions and
 // cell-face crossings are executed in time order until the step ends. DynamO-style separation:
 // prediction.hpp (when), rules.hpp (what a collision does), lazy free flight (each sphere keeps
 // its own time), event_queue.hpp (which is next), cell_list.hpp (who can meet whom). Only the
@@ -30,9 +30,11 @@ namespace spoutdem::collisions {
 ///    prediction in a dense bed (~8 at skin 0.1) instead of 30–80, but every cell must hold the
 ///    largest sphere;
 ///  - automatic: per step, neighbour lists if the size distribution has no "large" spheres
-///    (auto_cell_size = the largest diameter) and the mean speed × dt is below the skin
-///    (few rebuilds), else cell crossings. Both execute the same events (each equals the
-///    brute-force search); the choice is a function of the step's input state only.
+///    (auto_cell_size = the largest diameter) and either the mean speed × dt is below the skin
+///    or the previous step's free path (distance travelled per collision) is below half the
+///    skin, else cell crossings. Both execute the same events (each equals the brute-force
+///    search), so the choice changes no bit: a resumed run, which has no previous step, may
+///    choose differently and still ends equal to the uninterrupted one.
 enum class Search : std::uint8_t { automatic, cell_crossings, neighbour_lists };
 
 struct EngineParams {

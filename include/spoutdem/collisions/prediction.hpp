@@ -1,4 +1,4 @@
-// Event prediction for hard spheres on straight lines (DESIGN.md §1.2): pair contact times
+// Event prediction for hard spheres on straight lines (docs/model.md §3.2): pair contact times
 // t = (−b − sqrt(b² − v²(r² − σ²)))/v² (evaluated as (r² − σ²)/(−b + sqrt(disc)) to avoid
 // cancellation), wall contact times, cell-face crossing times and minimum-image displacements.
 // Pure functions of the flight states: a prediction does not depend on when it is made, only on

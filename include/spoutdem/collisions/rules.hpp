@@ -1,5 +1,5 @@
 // Collision rules of the three-parameter hard-sphere model of Hoomans et al. (1996), as pure
-// functions (DESIGN.md §1.2): normal restitution e_n, tangential restitution beta_0 and Coulomb
+// functions (docs/model.md §3.1): normal restitution e_n, tangential restitution beta_0 and Coulomb
 // friction mu with the sticking/sliding switch. A wall is the same rule with m_b, R_b -> infinity.
 // Units: velocities m/s, spins rad/s, masses kg, radii m, impulses N s.
 #pragma once

@@ -1,9 +1,9 @@
-// Deterministic parallel loops over OpenMP (numerics.threads). Work is cut into `chunks`
-// contiguous index ranges fixed by the configured thread count, never by the runtime's team size
-// or timing, and anything summed across chunks is combined in chunk order by the caller: the
-// same build, manifest and thread count give the same bits (DESIGN.md §4), whatever the
-// scheduling. Include only from translation units compiled with OpenMP (the module links
-// OpenMP::OpenMP_CXX privately); with chunks = 1 it is a plain loop.
+// Deterministic parallel loops over OpenMP (numerics.threads). Work is cut into `chunks` contiguous
+// index ranges fixed by the configured thread count, never by the runtime's team size or timing,
+// and anything summed across chunks is combined in chunk order by the caller: the same build,
+// manifest and thread count give the same bits (docs/service.md, "Resume and determinism"),
+// whatever the scheduling. Include only from translation units compiled with OpenMP (the module
+// links OpenMP::OpenMP_CXX privately); with chunks = 1 it is a plain loop.
 #pragma once
 
 #include <cstddef>

@@ -1,5 +1,6 @@
-// Gas–particle momentum exchange over one flow step (DESIGN.md §1.5, §2), exact and stable for
-// any particle response time τ_p = m / K (K = V_p β / ε_p, closures::particle_drag_coefficient).
+// Gas–particle momentum exchange over one flow step (docs/model.md §6, docs/coupled-step.md), exact
+// and stable for any particle response time τ_p = m / K (K = V_p β / ε_p,
+// closures::particle_drag_coefficient).
 //
 // On the particle side, with the gas velocity u at the particle (the end-of-step field, gathered
 // with the mapping kernel) and the other accelerations a (gravity, −V_p ∇p / m) held over the

@@ -1,4 +1,4 @@
-// Particle–grid mapping (DESIGN.md §1.5): one kernel D maps particle volume to the solid fraction
+// Particle–grid mapping (docs/model.md §6): one kernel D maps particle volume to the solid fraction
 // at cell centres and particle reaction forces to each staggered face family, and the same weights
 // interpolate gas velocity (and any face or cell field) back to the particle, so the momentum a
 // particle receives is exactly the momentum taken from the gas. Every kernel is a partition of

@@ -1,4 +1,4 @@
-// The gas phase: volume-averaged Navier-Stokes (DESIGN.md §1.4, paper eq. 5-7) on the staggered
+// The gas phase: volume-averaged Navier-Stokes (docs/model.md §5, paper eq. 5-7) on the staggered
 // grid, density constant or the isothermal ideal gas rho = p M / (R T) (p absolute):
 //   d(eps_f rho)/dt + div(eps_f rho u) = 0
 //   d(eps_f rho u)/dt + div(eps_f rho u u) = -eps_f grad p + div(eps_f sigma) - beta (u - v_p)

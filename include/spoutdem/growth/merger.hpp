@@ -1,4 +1,4 @@
-// Droplet–particle merger (DESIGN.md §1.6): the droplet's mass and linear momentum go to the
+// Droplet–particle merger (docs/model.md §8): the droplet's mass and linear momentum go to the
 // particle at once, and its diameter follows the scene's rule:
 //   constant particle density (default): d' = (d³ + (ρ_d/ρ_p) d_d³)^(1/3), ρ_p = m/(π d³/6);
 //   additive volume:                     d' = (d³ + d_d³)^(1/3), the density becoming m'/(π d'³/6);
@@ -35,7 +35,7 @@ struct Merger {
 Merger merge(particles::ParticleStore& p, std::size_t i, const Droplet& d,
              config::DiameterRule rule);
 
-/// One growth event: the catalogue's growth_events row (CONTRACT.md) of a merger. position and
+/// One growth event: the catalogue's growth_events row (docs/service.md) of a merger. position and
 /// velocity are the particle's at time_s, before the merger.
 struct GrowthEvent {
   std::uint64_t event_id = 0;

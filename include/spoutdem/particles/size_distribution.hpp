@@ -1,4 +1,4 @@
-// Initial particle size distributions (DESIGN.md §7): monodisperse, normal cut at +/- k sd
+// Initial particle size distributions (docs/model.md §9, §11): monodisperse, normal cut at +/- k sd
 // (rejection sampling), discrete mixture by mass or by number (exact counts by largest remainder,
 // spatially shuffled), explicit list. Draws come from the counter-based stream RngStream::psd keyed
 // by particle index, so the diameters depend only on (seed, index). Diameters in m.

@@ -1,11 +1,12 @@
-// The coupled step (DESIGN.md §2), owned here and only here. Today's scene is the particle phase
-// in a closed or periodic vessel, with a gas phase two-way coupled where the scene has one: the
-// kick at the start of each flow step (gravity; with gas also drag, exactly relaxed, and −V_p ∇p,
-// after the gas step: sim/gas_coupling.hpp), then event-driven hard-sphere free flight
+// The coupled step (docs/coupled-step.md), owned here and only here. Today's scene is the particle
+// phase in a closed or periodic vessel, with a gas phase two-way coupled where the scene has one:
+// the kick at the start of each flow step (gravity; with gas also drag, exactly relaxed, and
+// −V_p ∇p, after the gas step: sim/gas_coupling.hpp), then event-driven hard-sphere free flight
 // (collisions::EventEngine: pair, wall and cell events in time order) to the end of the step;
 // without pair collisions the O(N) exact wall flight. Gas, coupling and spray slot into step() in
-// the order of §2: after the flight the spray (spray::Spray: inject, move, capture, merge) and the
-// overlaps the grown particles create (collisions::EventEngine::set_diameters). Times in s.
+// the order of docs/coupled-step.md: after the flight the spray (spray::Spray: inject, move,
+// capture, merge) and the overlaps the grown particles create
+// (collisions::EventEngine::set_diameters). Times in s.
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// The droplets of the spray (DESIGN.md §1.6) and the per-nozzle bookkeeping, as struct-of-arrays
+// The droplets of the spray (docs/model.md §7) and the per-nozzle bookkeeping, as struct-of-arrays
 // stores declared once in X-macro lists like the particle store: the checkpoint writes every
 // field as /droplets/<h5 name> and /spray/<h5 name>, so nothing of the spray's state can be
 // forgotten across a restart. Units: position m, velocity m/s, times s.

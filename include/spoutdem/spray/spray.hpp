@@ -1,11 +1,12 @@
-// The spray (DESIGN.md §1.6, §2 step 3): nozzles inject droplets, droplets move with the gas at
-// their Stokes terminal slip, and a droplet that touches a particle merges with it at once.
+// The spray (docs/model.md §7, docs/coupled-step.md stage 3): nozzles inject droplets, droplets
+// move with the gas at their Stokes terminal slip, and a droplet that touches a particle merges
+// with it at once.
 //
 // One flow step [t0, t1] runs after the particles' free flight, so the particles are at t1; inside
 // the step a particle is at x_p(τ) = x_p(t1) + v_p (τ − t1) (its straight path; collisions inside
 // the step move it by less than v dt). The step is cut into n equal sub-steps of length h, with
-// h (max droplet speed + max particle speed) ≤ the smallest particle radius (DESIGN.md), so no
-// droplet moves farther than one particle radius relative to any particle in a sub-step. In each
+// h (max droplet speed + max particle speed) ≤ the smallest particle radius (docs/model.md §7), so
+// no droplet moves farther than one particle radius relative to any particle in a sub-step. In each
 // sub-step:
 //  1. injection: nozzle k adds floor(carry + rate·overlap/m_d) droplets (overlap = the part of the
 //     sub-step inside [start, stop]) and keeps the fractional remainder as its carry, so no droplet
@@ -89,8 +90,8 @@ struct SprayParams {
   std::vector<Nozzle> nozzles;
   std::uint64_t seed = 0;
   config::DiameterRule diameter_rule = config::DiameterRule::constant_density;
-  /// Sub-step travel limit in smallest particle radii (1 per DESIGN.md; tests raise it to check
-  /// the swept capture).
+  /// Sub-step travel limit in smallest particle radii (1 per docs/model.md §7; tests raise it to
+  /// check the swept capture).
   double substep_radii = 1.0;
 
   /// From the manifest: nozzles with their droplet mass and slip velocity in the gas
