@@ -102,6 +102,10 @@ void EventEngine::record_events(std::vector<EventRecord>* log) {
   impl_->nlist.set_log(log);
 }
 
+bool EventEngine::used_neighbour_lists() const {
+  return impl_->used_nlist;
+}
+
 const GridGeometry& EventEngine::grid() const {
   return impl_->used_nlist ? impl_->nlist.grid() : impl_->cells.grid();
 }

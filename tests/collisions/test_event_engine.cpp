@@ -256,6 +256,39 @@ TEST(EventEngine, QueuesAgreeBitForBit) {
   }
 }
 
+TEST(EventEngine, AutomaticSearchSwitchingPoliciesChangesNoBit) {
+  // The automatic choice depends on the previous step's free path (a resumed run has none), so
+  // it must change no bit: a rough inelastic bed falling onto the floor under gravity, steps of
+  // 2 ms (mean speed × dt above the skin: the first step runs the cell crossings, the dense bed's
+  // short free path then picks the neighbour lists), against each policy forced, state equal at
+  // every step.
+  const geometry::Vessel v = box(10 * kD, 10 * kD, 20 * kD, false);
+  const particles::ParticleStore p0 = lattice_gas(v, 500, kD, 1.15 * kD, 0.5, 43);
+  EngineParams ep = rough_params();
+  ep.tc_s = 1e-5;
+  std::vector<EventEngine> engines;
+  std::vector<particles::ParticleStore> p(3, p0);
+  for (Search s : {Search::automatic, Search::cell_crossings, Search::neighbour_lists}) {
+    ep.search = s;
+    engines.emplace_back(v, ep);
+  }
+  int used[2] = {0, 0};
+  for (int k = 0; k < 12; ++k) {
+    for (std::size_t e = 0; e < 3; ++e) {
+      for (auto& u : p[e].velocity) u.z() -= 9.81 * 2e-3;
+      engines[e].advance(p[e], k * 2e-3, 2e-3);
+    }
+    ++used[engines[0].used_neighbour_lists() ? 1 : 0];
+    for (std::size_t e = 1; e < 3; ++e) {
+      ASSERT_EQ(p[e].position, p[0].position) << "step " << k << ", engine " << e;
+      ASSERT_EQ(p[e].velocity, p[0].velocity) << "step " << k << ", engine " << e;
+      ASSERT_EQ(p[e].angular_velocity, p[0].angular_velocity) << "step " << k;
+    }
+  }
+  EXPECT_GT(used[0], 0);  // the automatic engine ran both policies
+  EXPECT_GT(used[1], 0);
+}
+
 class KeptStructures : public ::testing::TestWithParam<Search> {};
 
 TEST_P(KeptStructures, ResumeAtStepBoundaryIsBitForBit) {

@@ -145,6 +145,8 @@ class EventEngine {
 
   /// Grid of the last advance() (for diagnostics and benchmarks).
   const GridGeometry& grid() const;
+  /// Whether the last advance() ran the neighbour lists (else the cell crossings).
+  bool used_neighbour_lists() const;
 
  private:
   struct Impl;
