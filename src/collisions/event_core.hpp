@@ -164,12 +164,13 @@ void EventCore<Search>::consider_walls(std::uint32_t i, double now, Best& b) con
   }
 }
 
-/// The three queues of event_queue.hpp, one of which runs the step (EngineParams::queue).
+/// The four queues of event_queue.hpp, one of which runs the step (EngineParams::queue).
 struct Queues {
   QueueKind kind = QueueKind::tournament_tree;
   TournamentTree tree;
   IndexedHeap heap;
   LazyHeap lazy;
+  CalendarQueue calendar;
 };
 
 /// The scheduling loop: pop the earliest sphere, execute its event, re-key the spheres it
@@ -205,6 +206,9 @@ StepStats advance_with(State& s, Queues& q, particles::ParticleStore& p, double 
       break;
     case QueueKind::lazy_heap:
       run_events(s, q.lazy);
+      break;
+    case QueueKind::calendar:
+      run_events(s, q.calendar);
       break;
   }
   return s.finish(p);

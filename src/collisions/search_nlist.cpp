@@ -215,6 +215,14 @@ void NeighbourLists::predict_exit(std::uint32_t i, double now) {
     b += d[k] * f.v[k];
     c += d[k] * d[k];
   }
+  // No exit before the step's end when even the straight line's farthest reach stays inside:
+  // (|d| + |v| Δτ)² ≤ 2 (|d|² + |v|² Δτ²) < (skin/2)², a factor-2 margin far above round-off,
+  // decided without the square root (a resting bed's spheres almost never leave in a step).
+  const double left = tend_ - now;
+  if (2.0 * (c + half2_ + a * left * left) < half2_) {
+    exit_[i] = kNever;
+    return;
+  }
   double t = kNever;
   if (a > 0.0) {
     // Root of a s² + 2 b s + c = 0 with s ≥ 0 (c ≤ 0 inside): s = (−b + sqrt(b² − a c)) / a,

@@ -241,7 +241,8 @@ TEST(EventEngine, QueuesAgreeBitForBit) {
   const geometry::Vessel v = box(12 * kD, 12 * kD, 12 * kD, true);
   const particles::ParticleStore p0 = lattice_gas(v, 600, kD, 1.5 * kD, 1.0, 21);
   std::vector<particles::ParticleStore> out;
-  for (QueueKind q : {QueueKind::tournament_tree, QueueKind::indexed_heap, QueueKind::lazy_heap}) {
+  for (QueueKind q : {QueueKind::tournament_tree, QueueKind::indexed_heap, QueueKind::lazy_heap,
+                      QueueKind::calendar}) {
     EngineParams ep = rough_params();
     ep.queue = q;
     EventEngine engine(v, ep);

@@ -1,4 +1,4 @@
-// The three event queues against a linear scan: after every re-key the top is the lexicographic
+// The four event queues against a linear scan: after every re-key the top is the lexicographic
 // minimum of (time, index) over all entries (ties to the lower index), for sizes that fill the
 // 4-ary tournament tree's leaves exactly, leave most of them empty, or are a single entry.
 #include <gtest/gtest.h>
@@ -50,4 +50,44 @@ TEST(EventQueue, IndexedHeapTopIsTheMinimumWithTiesToTheLowerIndex) {
 
 TEST(EventQueue, LazyHeapTopIsTheMinimumWithTiesToTheLowerIndex) {
   for (std::uint32_t n : {1u, 3u, 5u, 17u, 1000u}) check_against_scan<LazyHeap>(n, n + 11);
+}
+
+TEST(EventQueue, CalendarTopIsTheMinimumWithTiesToTheLowerIndex) {
+  // reset() leaves the horizon at [0, 1): the keys up to 7.875 pass through the overflow bucket
+  // and its re-spreading again and again.
+  for (std::uint32_t n : {1u, 2u, 3u, 5u, 17u, 1000u}) check_against_scan<CalendarQueue>(n, n + 13);
+}
+
+TEST(EventQueue, CalendarBuiltFromKeysAgreesWithTheTreeThroughAFlowStep) {
+  // As the engine uses it: build() from every sphere's key in [0, 1), then pop the top and re-key
+  // it later (or never) until nothing is left before the end, against the tournament tree.
+  for (std::uint32_t n : {1u, 7u, 500u}) {
+    std::vector<double> key(n);
+    std::vector<std::uint32_t> rank(n);
+    for (std::uint32_t k = 0; k < n; ++k) {
+      CounterRng r(5, RngStream::test, k);
+      key[k] = r.uniform() < 0.05 ? std::numeric_limits<double>::infinity()
+                                  : static_cast<int>(r.uniform() * 256) / 256.0;
+      rank[k] = n - 1 - k;  // ties go to the lower rank, not the lower index
+    }
+    CalendarQueue c;
+    TournamentTree t;
+    c.build(n, rank.data(), [&](std::uint32_t k) { return key[k]; });
+    t.build(n, rank.data(), [&](std::uint32_t k) { return key[k]; });
+    for (std::uint64_t step = 0;; ++step) {
+      ASSERT_EQ(c.top_time(), t.top_time()) << "n " << n << " step " << step;
+      if (!(t.top_time() < 1.0)) break;
+      ASSERT_EQ(c.top(), t.top()) << "n " << n << " step " << step;
+      const std::uint32_t i = t.top();
+      CounterRng r(6, RngStream::test, step);
+      const double u = r.uniform();
+      // Later by up to 0.1 (ties frequent), beyond the horizon, or never.
+      const double next = u < 0.1    ? std::numeric_limits<double>::infinity()
+                          : u < 0.15 ? t.top_time() + 2.0
+                                     : t.top_time() + static_cast<int>(u * 26) / 256.0;
+      c.set(i, next);
+      t.set(i, next);
+      ASSERT_LT(step, 100u * n + 100u);
+    }
+  }
 }

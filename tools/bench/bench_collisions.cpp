@@ -137,6 +137,14 @@ void BM_QueueIndexedHeap(benchmark::State& st) {
 void BM_QueueLazyHeap(benchmark::State& st) {
   elastic_gas(st, collisions::QueueKind::lazy_heap);
 }
+void BM_QueueCalendar(benchmark::State& st) {
+  elastic_gas(st, collisions::QueueKind::calendar);
+}
+BENCHMARK(BM_QueueCalendar)
+    ->Args({100000, 300, 20})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 BENCHMARK(BM_QueueTournament)
     ->Args({100000, 300, 20})
     ->Unit(benchmark::kMillisecond)

@@ -42,7 +42,7 @@ struct EngineParams {
   config::ContactParams wall{};                 ///< wall collisions
   double tc_s = 0.0;                            ///< TC model duration (0: off)
   int max_events_per_particle_per_step = 1000;  ///< collisions (pair + wall) per sphere per step
-  QueueKind queue = QueueKind::tournament_tree;
+  QueueKind queue = QueueKind::calendar;
   double cell_size_m = 0.0;    ///< 0: auto_cell_size of the diameters at each step
   bool check_overlaps = true;  ///< count overlaps at the end of every advance()
   Search search = Search::automatic;

@@ -5,7 +5,7 @@
 // values or insertion order. Invalidation is cheap: a stale event is detected by the partner's
 // event counter when it reaches the top, and the particle is re-predicted then.
 //
-// Three interchangeable queues with the same interface (reset / build / set / top / top_time;
+// Four interchangeable queues with the same interface (reset / build / set / top / top_time;
 // build(n, rank, key) is reset(n, rank) followed by set(k, key(k)) for every k):
 //  - TournamentTree: complete binary tree of (time, rank) winners; set() walks leaf to root and
 //    stops as soon as a node is unchanged; build() fills the leaves and then every node bottom-up
@@ -15,10 +15,16 @@
 //  - IndexedHeap: binary min-heap with a position index (decrease/increase key in place).
 //  - LazyHeap: std::push_heap of (time, index, stamp); a re-keyed particle leaves its old entry
 //    behind, dropped when it surfaces (the textbook "binary heap with lazy deletion").
+//  - CalendarQueue: time buckets in front of a small indexed heap (Paul 2007), see below.
 // Measured by bench_collisions (BM_Queue*, elastic gas of 1e5 spheres at packing fraction 0.3,
 // one core, GCC 12 -O3): tournament tree 167 k, indexed heap 172 k (level, within noise), lazy
-// heap 153 k collisions/s; the queue is a small share of the cost (predictions dominate). The
-// tournament tree is the default (no allocation in the loop, simplest invariant).
+// heap 153 k collisions/s; the queue is a small share of the cost (predictions dominate).
+// Since the other costs fell (issue 10) the queue took 13-25 % of a dense bed's time, most of it
+// cache misses on the tree's lower levels: the calendar, which touches one bucket slot and a
+// heap of a few entries per re-key, is the default (EngineParams::queue). Measured against the
+// tree alternating in one session: BM_SettlingBed 1013 / 1043 / 933 k against 944 / 944 / 840 k
+// collisions/s (+8 %), BM_PeerCase/29/300 214 / 217 / 236 k against 185 / 200 / 228 k (+7 %),
+// BM_PeerCase/29/500 403 / 412 k against 391 / 392 k (+4 %). Every queue gives the same bits.
 // Times in s.
 #pragma once
 
@@ -30,7 +36,7 @@
 
 namespace spoutdem::collisions {
 
-enum class QueueKind { tournament_tree, indexed_heap, lazy_heap };
+enum class QueueKind { tournament_tree, indexed_heap, lazy_heap, calendar };
 
 namespace detail {
 struct Key {
@@ -211,6 +217,188 @@ class LazyHeap {
   std::vector<Entry> heap_;
   std::vector<std::uint32_t> stamp_, rank_;
   std::vector<double> time_;
+};
+
+/// A calendar of time buckets in front of a small indexed heap (after Paul's event calendar,
+/// J. Comput. Phys. 221 (2007) 615, as Smallenburg's EDMD uses it): the bucket of a key is
+/// floor((t − lo) / w) over a horizon [lo, hi) of B buckets (B ≈ n / 2, the horizon the finite
+/// keys span at build(); keys beyond it wait in an overflow bucket, re-spread when the calendar
+/// reaches it). Only the keys of the current bucket and earlier sit in the heap, ordered by
+/// (time, rank); a later bucket is an unsorted list, entered and left in O(1). Because the
+/// bucket index is a non-decreasing function of t, every key in a later bucket is strictly later
+/// than every key in the heap: the heap's top is the global minimum, ties to the lower rank,
+/// exactly as the other queues. A re-key touches one list slot and a heap of a few entries
+/// instead of a leaf-to-root path through a tree of n leaves.
+class CalendarQueue {
+ public:
+  void reset(std::size_t n, const std::uint32_t* rank = nullptr) {
+    rank_.resize(n);
+    where_.assign(n, kNone);
+    slot_.assign(n, 0);
+    for (std::size_t k = 0; k < n; ++k) rank_[k] = detail::rank_of(rank, k);
+    heap_.clear();
+    nb_ = std::max<std::size_t>(1, n / 2);
+    if (bucket_.size() < nb_ + 1) bucket_.resize(nb_ + 1);
+    for (auto& b : bucket_) b.clear();
+    lo_ = 0.0;
+    inv_w_ = static_cast<double>(nb_);  // horizon [0, 1) until build() or a re-spread
+    cur_ = 0;
+  }
+  template <class KeyOf>
+  void build(std::size_t n, const std::uint32_t* rank, KeyOf&& key) {
+    reset(n, rank);
+    keys_.resize(n);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double t = key(static_cast<std::uint32_t>(k));
+      keys_[k] = t;
+      if (t < std::numeric_limits<double>::infinity()) {
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+      }
+    }
+    if (lo <= hi) horizon(lo, hi);
+    for (std::size_t k = 0; k < n; ++k) insert(static_cast<std::uint32_t>(k), keys_[k]);
+  }
+  void set(std::uint32_t i, double t) {
+    remove(i);
+    insert(i, t);
+  }
+  std::uint32_t top() {
+    settle();
+    return heap_.empty() ? 0 : heap_.front().i;
+  }
+  double top_time() {
+    settle();
+    return heap_.empty() ? std::numeric_limits<double>::infinity() : heap_.front().t;
+  }
+
+ private:
+  static constexpr std::uint32_t kNone = 0xffffffffu;  // no key (never)
+  static constexpr std::uint32_t kHeap = 0xfffffffeu;
+
+  void horizon(double lo, double hi) {
+    lo_ = lo;
+    const double span = hi - lo;
+    inv_w_ =
+        span > 0.0 ? static_cast<double>(nb_) / (span * (1.0 + 1e-9)) : static_cast<double>(nb_);
+    cur_ = 0;
+  }
+  std::size_t index(double t) const {
+    const double x = (t - lo_) * inv_w_;
+    if (!(x >= 0.0)) return 0;
+    if (x >= static_cast<double>(nb_)) return nb_;  // overflow
+    return static_cast<std::size_t>(x);
+  }
+  void insert(std::uint32_t i, double t) {
+    if (!(t < std::numeric_limits<double>::infinity())) {
+      where_[i] = kNone;
+      return;
+    }
+    const std::size_t b = index(t);
+    if (b <= cur_) {
+      where_[i] = kHeap;
+      slot_[i] = static_cast<std::uint32_t>(heap_.size());
+      heap_.push_back({t, i, rank_[i]});
+      up(heap_.size() - 1);
+      return;
+    }
+    where_[i] = static_cast<std::uint32_t>(b);
+    slot_[i] = static_cast<std::uint32_t>(bucket_[b].size());
+    bucket_[b].push_back({t, i, rank_[i]});
+  }
+  void remove(std::uint32_t i) {
+    const std::uint32_t w = where_[i];
+    if (w == kNone) return;
+    const std::size_t s = slot_[i];
+    if (w == kHeap) {
+      const detail::Key last = heap_.back();
+      heap_.pop_back();
+      if (s < heap_.size()) {
+        const detail::Key old = heap_[s];
+        place(s, last);
+        if (detail::before(last, old)) {
+          up(s);
+        } else {
+          down(s);
+        }
+      }
+    } else {
+      std::vector<detail::Key>& b = bucket_[w];
+      const detail::Key last = b.back();
+      b.pop_back();
+      if (s < b.size()) {
+        b[s] = last;
+        slot_[last.i] = static_cast<std::uint32_t>(s);
+      }
+    }
+    where_[i] = kNone;
+  }
+  /// Moves buckets into the empty heap until it holds the earliest keys (or none are left).
+  void settle() {
+    while (heap_.empty()) {
+      if (cur_ < nb_) {
+        ++cur_;
+      } else {
+        // Past the horizon: spread the overflow over a new one.
+        std::vector<detail::Key>& over = bucket_[nb_];
+        if (over.empty()) return;
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (const detail::Key& k : over) {
+          lo = std::min(lo, k.t);
+          hi = std::max(hi, k.t);
+        }
+        spill_.swap(over);
+        horizon(lo, hi);
+        for (const detail::Key& k : spill_) insert(k.i, k.t);
+        spill_.clear();
+        continue;
+      }
+      if (cur_ >= nb_) continue;
+      std::vector<detail::Key>& b = bucket_[cur_];
+      for (const detail::Key& k : b) {
+        where_[k.i] = kHeap;
+        slot_[k.i] = static_cast<std::uint32_t>(heap_.size());
+        heap_.push_back(k);
+        up(heap_.size() - 1);
+      }
+      b.clear();
+    }
+  }
+  void place(std::size_t p, const detail::Key& k) {
+    heap_[p] = k;
+    slot_[k.i] = static_cast<std::uint32_t>(p);
+  }
+  void up(std::size_t p) {
+    const detail::Key k = heap_[p];
+    while (p > 0) {
+      const std::size_t q = (p - 1) / 2;
+      if (!detail::before(k, heap_[q])) break;
+      place(p, heap_[q]);
+      p = q;
+    }
+    place(p, k);
+  }
+  void down(std::size_t p) {
+    const detail::Key k = heap_[p];
+    const std::size_t n = heap_.size();
+    for (;;) {
+      std::size_t c = 2 * p + 1;
+      if (c >= n) break;
+      if (c + 1 < n && detail::before(heap_[c + 1], heap_[c])) ++c;
+      if (!detail::before(heap_[c], k)) break;
+      place(p, heap_[c]);
+      p = c;
+    }
+    place(p, k);
+  }
+
+  std::vector<std::uint32_t> rank_, where_, slot_;
+  std::vector<detail::Key> heap_, spill_;
+  std::vector<std::vector<detail::Key>> bucket_;  // nb_ buckets and the overflow
+  std::vector<double> keys_;
+  std::size_t nb_ = 1, cur_ = 0;
+  double lo_ = 0.0, inv_w_ = 1.0;
 };
 
 }  // namespace spoutdem::collisions
