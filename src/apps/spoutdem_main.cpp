@@ -42,22 +42,41 @@ std::vector<config::Override> parse_overrides(const std::vector<std::string>& se
   return out;
 }
 
-int cmd_validate(const std::vector<std::string>& files) {
+void print_issue(const std::string& file, const char* kind, const config::ManifestIssue& issue) {
+  std::printf("%s: %s%s: %s%s%s\n", file.c_str(), kind,
+              issue.pointer.empty() ? "(document)" : issue.pointer.c_str(), issue.value.c_str(),
+              issue.value.empty() ? "" : ": ", issue.rule.c_str());
+}
+
+/// Every file with the same overrides, through the checks `run` makes before it writes anything.
+int cmd_validate(const std::vector<std::string>& files, const std::vector<std::string>& sets) {
+  const auto overrides = parse_overrides(sets);  // malformed --set: InputError, exit 2
   int rc = kExitOk;
   for (const auto& f : files) {
     try {
-      const auto m = config::load_manifest(f);
+      const auto m = config::load_manifest(f, overrides);
+      worker::check_job(m);
+      for (const auto& w : m.warnings) print_issue(f, "warning: ", w);
       std::printf("%s: valid (job %s, manifest sha256 %s)\n", f.c_str(), m.config.id.c_str(),
                   m.sha256.substr(0, 12).c_str());
     } catch (const config::ManifestError& e) {
-      for (const auto& issue : e.issues())
-        std::printf("%s: %s: %s%s%s\n", f.c_str(),
-                    issue.pointer.empty() ? "(document)" : issue.pointer.c_str(),
-                    issue.value.c_str(), issue.value.empty() ? "" : ": ", issue.rule.c_str());
+      for (const auto& issue : e.issues()) print_issue(f, "", issue);
+      rc = kExitBadInput;
+    } catch (const InputError& e) {
+      std::printf("%s: %s\n", f.c_str(), e.what());
       rc = kExitBadInput;
     }
   }
   return rc;
+}
+
+/// A JSON file the service wrote (status.json), read with the manifests' nesting bound so that a
+/// damaged file is "unreadable" instead of a stack overflow.
+nlohmann::json parse_service_json(const std::string& text) {
+  return nlohmann::json::parse(text, [](int depth, nlohmann::json::parse_event_t, nlohmann::json&) {
+    if (depth >= config::kMaxNestingDepth) throw std::runtime_error("nested too deep");
+    return true;
+  });
 }
 
 std::string fmt_seconds(double s) {
@@ -86,7 +105,7 @@ int cmd_status(const fs::path& root, bool as_json) {
       const fs::path status = worker::run_dir(root, row.job_id) / "status.json";
       if (fs::exists(status)) {
         try {
-          const auto st = nlohmann::json::parse(worker::read_text_file(status));
+          const auto st = parse_service_json(worker::read_text_file(status));
           for (const char* k : {"time_s", "step", "total_steps", "progress", "wall_s",
                                 "steps_per_s", "eta_s", "last_checkpoint"})
             if (st.contains(k)) j[k] = st[k];
@@ -146,6 +165,10 @@ int main(int argc, char** argv) {
   auto* validate =
       app.add_subcommand("validate", "check manifests; print each error with its JSON pointer");
   validate->add_option("FILE", files, "manifest files")->required();
+  validate
+      ->add_option("--set", sets,
+                   "check with one manifest value overridden (as run): POINTER=VALUE")
+      ->take_all();
 
   std::string file;
   auto* run =
@@ -188,7 +211,7 @@ int main(int argc, char** argv) {
 
   try {
     worker::install_stop_handlers();
-    if (*validate) return cmd_validate(files);
+    if (*validate) return cmd_validate(files, sets);
     if (*run) {
       const auto m = config::load_manifest(file, parse_overrides(sets));
       return exit_code(worker::run_job(m, {.root = root, .worker_name = {}}));

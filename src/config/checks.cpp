@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "scene.hpp"
 
@@ -14,6 +15,13 @@ namespace {
 
 /// Gas grids above this many cells are refused: the solver's fields would need tens of GB.
 constexpr double kMaxGasCells = 5e7;
+/// The gas model is low-Mach (constant density, or an ideal gas whose density follows the
+/// pressure of a projection step): inflow velocities above this Mach number are refused.
+constexpr double kMaxMach = 0.3;
+constexpr double kGammaAir = 1.4;             ///< ratio of specific heats of air
+constexpr double kGasConstant = 8.314462618;  ///< J/(mol K)
+/// More flow steps than this (end_time_s / flow_dt_s) would never finish and overflow the count.
+constexpr double kMaxFlowSteps = 1e12;
 constexpr std::array<const char*, 3> kAxis = {"x", "y", "z"};
 constexpr std::array<const char*, 3> kExtentName = {"width", "depth", "height"};
 
@@ -83,13 +91,48 @@ void check_vessel(const JobConfig& job, Issues& issues) {
   }
 }
 
+std::string three_digits(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
 void check_gas(const JobConfig& job, Issues& issues) {
   if (!job.gas) return;
-  const GridConfig& g = job.gas->grid;
+  const GasConfig& gas = *job.gas;
+  const GridConfig& g = gas.grid;
   const double cells = double(g.nx) * double(g.ny) * double(g.nz);
   if (cells > kMaxGasCells) {
     issues.add("/gas/grid", format_number(cells) + " cells",
                "nx * ny * nz must not exceed " + format_number(kMaxGasCells));
+  }
+  // Speed of sound of the (isothermal ideal) gas at the manifest's temperature and molar mass.
+  const double sound =
+      std::sqrt(kGammaAir * kGasConstant * gas.temperature_K / gas.molar_mass_kg_mol);
+  const std::pair<const char*, double> inflows[] = {
+      {"/gas/spout_velocity_m_s", gas.spout_velocity_m_s},
+      {"/gas/background_velocity_m_s", gas.background_velocity_m_s}};
+  for (const auto& [pointer, u] : inflows) {
+    const double mach = u / sound;
+    if (mach > kMaxMach) {
+      issues.add(pointer, format_number(u),
+                 "Mach " + three_digits(mach) + " exceeds " + format_number(kMaxMach) +
+                     ", the limit of the low-Mach gas model (it is not made for compressible "
+                     "flow): at most " +
+                     three_digits(kMaxMach * sound) + " m/s against the speed of sound " +
+                     three_digits(sound) + " m/s = sqrt(1.4 R T / M) at /gas/temperature_K " +
+                     format_number(gas.temperature_K) + " K and /gas/molar_mass_kg_mol " +
+                     format_number(gas.molar_mass_kg_mol));
+    }
+  }
+  if (gas.spout_velocity_m_s > 0.0 && !job.vessel.spout) {
+    issues.warn("/gas/spout_velocity_m_s", format_number(gas.spout_velocity_m_s),
+                "the vessel has no spout slot (/vessel/spout), so no gas enters at this velocity");
+  }
+  if (gas.start_time_s >= job.run.end_time_s) {
+    issues.warn("/gas/start_time_s", format_number(gas.start_time_s),
+                "the inflow starts at or after /run/end_time_s (" +
+                    format_number(job.run.end_time_s) + " s): no gas flows in this run");
   }
 }
 
@@ -183,9 +226,31 @@ void check_spray(const JobConfig& job, Issues& issues) {
         break;
       }
     }
-    if (!(n.stop_time_s > n.start_time_s)) {
-      issues.add(ptr + "/stop_time_s", format_number(n.stop_time_s),
-                 "must be later than start_time_s (" + format_number(n.start_time_s) + " s)");
+    // stop_time_s after start_time_s is checked where it is read (scene.cpp): only a stop time
+    // the user set can be wrong.
+    if (n.start_time_s >= job.run.end_time_s) {
+      issues.warn(ptr + "/start_time_s", format_number(n.start_time_s),
+                  "the nozzle starts at or after /run/end_time_s (" +
+                      format_number(job.run.end_time_s) +
+                      " s): it is inactive and sprays nothing in this run");
+    }
+  }
+}
+
+/// Outputs are taken at the end of a flow step: with fixed steps a positive interval shorter than
+/// one step would repeat the same state (PSD rows) or loop once per missed interval every step.
+void check_output(const JobConfig& job, Issues& issues) {
+  if (job.numerics.adaptive_dt) return;  // steps may be shorter than flow_dt_s then
+  const double dt = job.numerics.flow_dt_s;
+  const std::pair<const char*, double> intervals[] = {
+      {"/output/checkpoint_interval_s", job.output.checkpoint_interval_s},
+      {"/output/snapshot_interval_s", job.output.snapshot_interval_s},
+      {"/output/psd_sample_interval_s", job.output.psd_sample_interval_s}};
+  for (const auto& [pointer, interval] : intervals) {
+    if (interval > 0.0 && interval < dt * (1.0 - 1e-9)) {
+      issues.add(pointer, format_number(interval),
+                 "must be 0 (none) or at least one flow step, /numerics/flow_dt_s = " +
+                     format_number(dt) + " s: outputs are taken at the end of a step");
     }
   }
 }
@@ -197,9 +262,17 @@ void check_scene(const JobConfig& job, Issues& issues) {
   check_gas(job, issues);
   check_particles(job, issues);
   check_spray(job, issues);
+  check_output(job, issues);
   if (job.numerics.flow_dt_s > job.run.end_time_s) {
     issues.add("/numerics/flow_dt_s", format_number(job.numerics.flow_dt_s),
                "must not exceed /run/end_time_s (" + format_number(job.run.end_time_s) + " s)");
+  }
+  const double steps = job.run.end_time_s / job.numerics.flow_dt_s;
+  if (steps > kMaxFlowSteps) {
+    issues.add("/run/end_time_s", format_number(job.run.end_time_s),
+               "needs " + three_digits(steps) +
+                   " flow steps of /numerics/flow_dt_s = " + format_number(job.numerics.flow_dt_s) +
+                   " s, more than the limit " + format_number(kMaxFlowSteps));
   }
 }
 

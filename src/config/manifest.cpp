@@ -2,6 +2,7 @@
 // (scene.cpp) -> semantic checks (checks.cpp) -> canonical resolved JSON and its SHA-256.
 #include "spoutdem/config/manifest.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -83,20 +84,112 @@ bool index_token(const std::string& token, std::size_t size, std::size_t& index)
   return index < size;
 }
 
+/// Thrown by PathTracker when arrays and objects nest deeper than its limit: the parse stops
+/// there, before any recursive reader (copy, dump) sees the document.
+struct TooDeep {
+  std::string pointer;
+};
+
+/// Parser callback that tracks the JSON pointer of the value being read. It reports duplicate
+/// object keys (nlohmann, like most parsers, would silently keep the last value), names the
+/// value at which a number overflow (1e999) aborted the parse, and stops the parse (TooDeep) at
+/// the first array or object nested deeper than max_depth. prefix is prepended to every pointer
+/// (the --set pointer when a --set value is parsed).
+class PathTracker {
+ public:
+  PathTracker(Issues& issues, int max_depth, std::string prefix = {})
+      : issues_(issues), max_depth_(max_depth), prefix_(std::move(prefix)) {}
+
+  bool operator()(int depth, Json::parse_event_t event, Json& parsed) {
+    switch (event) {
+      case Json::parse_event_t::object_start:
+      case Json::parse_event_t::array_start:
+        // depth counts the containers already open around this one.
+        if (depth + 1 > max_depth_) throw TooDeep{pointer()};
+        element_starts();
+        stack_.push_back(Frame{.is_object = event == Json::parse_event_t::object_start,
+                               .keys = {},
+                               .key = {},
+                               .index = -1});
+        break;
+      case Json::parse_event_t::key: {
+        Frame& f = stack_.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second) {
+          issues_.add(pointer(), "", "duplicate key (a JSON reader keeps only one of the values)");
+        }
+        break;
+      }
+      case Json::parse_event_t::object_end:
+      case Json::parse_event_t::array_end:
+        stack_.pop_back();
+        break;
+      case Json::parse_event_t::value:
+        element_starts();
+        break;
+    }
+    return true;
+  }
+
+  /// The pointer of the value being read: after its key, before its value event (so in an
+  /// array, the element after the last one counted).
+  std::string pointer() const {
+    std::string p = prefix_;
+    for (std::size_t i = 0; i < stack_.size(); ++i) {
+      const Frame& f = stack_[i];
+      const long index = f.index + (i + 1 == stack_.size() ? 1 : 0);
+      p += "/" + (f.is_object ? escape_token(f.key) : std::to_string(index));
+    }
+    return p;
+  }
+
+ private:
+  struct Frame {
+    bool is_object = true;
+    std::set<std::string> keys;
+    std::string key;
+    long index = -1;  ///< arrays: the last element that has started
+  };
+  void element_starts() {
+    if (!stack_.empty() && !stack_.back().is_object) ++stack_.back().index;
+  }
+
+  Issues& issues_;
+  int max_depth_;
+  std::string prefix_;
+  std::vector<Frame> stack_;
+};
+
+/// The rule of a TooDeep refusal; it names the limit.
+std::string too_deep_rule() {
+  return "arrays and objects nest more than " + std::to_string(kMaxNestingDepth) +
+         " levels deep here (the limit is " + std::to_string(kMaxNestingDepth) +
+         "; a manifest needs 5)";
+}
+
 void apply_override(Json& doc, const Override& o, Issues& issues) {
   std::vector<std::string> tokens;
   if (!split_pointer(o.pointer, tokens)) {
     issues.add(o.pointer, "", "--set: not a JSON pointer (it must start with '/')");
     return;
   }
-  // VALUE is JSON if it parses, otherwise the text as a JSON string.
+  // VALUE is JSON if it parses, otherwise the text as a JSON string. The value lands at the
+  // pointer's depth, so the nesting it may bring is what the pointer leaves of the limit.
   Json value;
+  Issues value_issues;  // duplicate keys inside VALUE; kept only if VALUE is JSON
+  const int room = std::max(0, kMaxNestingDepth - static_cast<int>(tokens.size()));
+  PathTracker tracker(value_issues, room, o.pointer);
   try {
-    value = Json::parse(o.value);
+    value = Json::parse(o.value, std::ref(tracker));
+    for (auto& issue : value_issues.take())
+      issues.add(std::move(issue.pointer), std::move(issue.value), std::move(issue.rule));
   } catch (const Json::parse_error&) {
     value = Json(o.value);
   } catch (const Json::out_of_range&) {  // 1e999: nlohmann refuses numbers beyond double
     issues.add(o.pointer, abbreviate(Json(o.value)), "must be a finite number");
+    return;
+  } catch (const TooDeep& e) {
+    issues.add(e.pointer, "", "--set: " + too_deep_rule());
     return;
   }
   try {
@@ -136,69 +229,6 @@ void apply_override(Json& doc, const Override& o, Issues& issues) {
   }
 }
 
-/// Parser callback that tracks the JSON pointer of the value being read. It reports duplicate
-/// object keys (nlohmann, like most parsers, would silently keep the last value) and names the
-/// value at which a number overflow (1e999) aborted the parse.
-class PathTracker {
- public:
-  explicit PathTracker(Issues& issues) : issues_(issues) {}
-
-  bool operator()(int /*depth*/, Json::parse_event_t event, Json& parsed) {
-    switch (event) {
-      case Json::parse_event_t::object_start:
-      case Json::parse_event_t::array_start:
-        element_starts();
-        stack_.push_back(Frame{.is_object = event == Json::parse_event_t::object_start,
-                               .keys = {},
-                               .key = {},
-                               .index = -1});
-        break;
-      case Json::parse_event_t::key: {
-        Frame& f = stack_.back();
-        f.key = parsed.get<std::string>();
-        if (!f.keys.insert(f.key).second) {
-          issues_.add(pointer(), "", "duplicate key (a JSON reader keeps only one of the values)");
-        }
-        break;
-      }
-      case Json::parse_event_t::object_end:
-      case Json::parse_event_t::array_end:
-        stack_.pop_back();
-        break;
-      case Json::parse_event_t::value:
-        element_starts();
-        break;
-    }
-    return true;
-  }
-
-  /// The pointer of the value being read: after its key, before its value event (so in an
-  /// array, the element after the last one counted).
-  std::string pointer() const {
-    std::string p;
-    for (std::size_t i = 0; i < stack_.size(); ++i) {
-      const Frame& f = stack_[i];
-      const long index = f.index + (i + 1 == stack_.size() ? 1 : 0);
-      p += "/" + (f.is_object ? escape_token(f.key) : std::to_string(index));
-    }
-    return p;
-  }
-
- private:
-  struct Frame {
-    bool is_object = true;
-    std::set<std::string> keys;
-    std::string key;
-    long index = -1;  ///< arrays: the last element that has started
-  };
-  void element_starts() {
-    if (!stack_.empty() && !stack_.back().is_object) ++stack_.back().index;
-  }
-
-  Issues& issues_;
-  std::vector<Frame> stack_;
-};
-
 [[noreturn]] void refuse(std::string_view source, Issues& issues) {
   throw ManifestError(std::string(source), issues.take());
 }
@@ -230,9 +260,13 @@ ParsedManifest parse_manifest(std::string_view text, std::string_view source,
                               const std::vector<Override>& overrides) {
   Issues issues;
   Json raw;
-  PathTracker tracker(issues);
+  PathTracker tracker(issues, kMaxNestingDepth);
   try {
     raw = Json::parse(text.begin(), text.end(), std::ref(tracker));
+  } catch (const TooDeep& e) {
+    Issues deep;  // the rest of the document is unread: this is its only issue
+    deep.add(e.pointer, "", too_deep_rule() + "; the rest of the document is not read");
+    refuse(source, deep);
   } catch (const Json::parse_error& e) {
     std::string what = e.what();
     if (const auto pos = what.find("] "); pos != std::string::npos) what = what.substr(pos + 2);
@@ -264,6 +298,7 @@ ParsedManifest parse_manifest(std::string_view text, std::string_view source,
   if (!issues.empty()) refuse(source, issues);
 
   ParsedManifest out;
+  out.warnings = issues.take_warnings();
   out.config = std::move(job);
   out.resolved_json = detail::dump(resolved);
   out.sha256 = sha256_hex(out.resolved_json);

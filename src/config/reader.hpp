@@ -43,12 +43,18 @@ class Issues {
   void add(std::string pointer, std::string value, std::string rule) {
     list_.push_back({std::move(pointer), std::move(value), std::move(rule)});
   }
+  /// A warning: the manifest stays valid (ParsedManifest::warnings).
+  void warn(std::string pointer, std::string value, std::string rule) {
+    warnings_.push_back({std::move(pointer), std::move(value), std::move(rule)});
+  }
   bool empty() const { return list_.empty(); }
   std::size_t size() const { return list_.size(); }
   std::vector<ManifestIssue> take() { return std::move(list_); }
+  std::vector<ManifestIssue> take_warnings() { return std::move(warnings_); }
 
  private:
   std::vector<ManifestIssue> list_;
+  std::vector<ManifestIssue> warnings_;
 };
 
 /// An interval of allowed numbers; every number must also be finite.

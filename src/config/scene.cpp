@@ -233,7 +233,22 @@ NozzleConfig read_nozzle(ObjectReader r, double end_time_s) {
   c.droplet_density_kg_m3 =
       r.number("droplet_density_kg_m3", Range::positive(), d.droplet_density_kg_m3);
   c.start_time_s = r.number("start_time_s", Range::non_negative(), d.start_time_s);
-  c.stop_time_s = r.number("stop_time_s", Range::non_negative(), end_time_s);
+  if (r.has("stop_time_s")) {
+    // Set by the user: it must follow the start (a window of no length is a mistake).
+    const std::size_t before = r.issues().size();
+    c.stop_time_s = r.number("stop_time_s", Range::non_negative());
+    if (r.issues().size() == before && !(c.stop_time_s > c.start_time_s)) {
+      r.issues().add(r.child("stop_time_s"), format_number(c.stop_time_s),
+                     "must be later than start_time_s (" + format_number(c.start_time_s) + " s)");
+    }
+  } else if (c.start_time_s < end_time_s) {
+    c.stop_time_s = r.number("stop_time_s", Range::non_negative(), end_time_s);
+  } else {
+    // The nozzle starts at or after the run's end (a run shortened with --set /run/end_time_s):
+    // it is inactive in this run (check_scene warns). Its stop time is left out of the resolved
+    // manifest, so that reading the resolved manifest again gives the same scene.
+    c.stop_time_s = c.start_time_s;
+  }
   r.finish();
   return c;
 }

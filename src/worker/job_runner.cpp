@@ -380,7 +380,18 @@ void prepare_run_folder(const config::ParsedManifest& m, const fs::path& dir) {
   write_file_atomic(manifest, m.resolved_json + "\n");
 }
 
+/// The manifest's warnings (valid, probably unintended), one log line each.
+void log_warnings(const config::ParsedManifest& m) {
+  for (const auto& w : m.warnings)
+    log().warn("{}: {}: {}{}{}", m.config.id, w.pointer, w.value, w.value.empty() ? "" : ": ",
+               w.rule);
+}
+
 }  // namespace
+
+void check_job(const config::ParsedManifest& m) {
+  sim::check_supported(m.config);
+}
 
 fs::path run_dir(const fs::path& root, const std::string& job_id) {
   return root / "runs" / job_id;
@@ -389,7 +400,8 @@ fs::path run_dir(const fs::path& root, const std::string& job_id) {
 Outcome run_job(const config::ParsedManifest& m, const RunOptions& options) {
   RunOptions opt = options;
   if (opt.worker_name.empty()) opt.worker_name = default_worker_name();
-  sim::check_supported(m.config);
+  log_warnings(m);
+  check_job(m);
   const fs::path dir = run_dir(opt.root, m.config.id);
   fs::create_directories(dir);
   JobLock lock(dir);
@@ -449,6 +461,7 @@ int worker_loop(const RunOptions& options, bool until_idle) {
       Outcome o = Outcome::failed;
       try {
         const auto m = config::parse_manifest(fresh->manifest_json, "jobs table: " + row.job_id);
+        log_warnings(m);
         prepare_run_folder(m, dir);
         o = run_with_lock(m, opt, std::move(lock));
       } catch (const InputError& e) {

@@ -118,3 +118,123 @@ TEST(Cli, SprayInAPeriodicVesselIsRefusedNamingTheAxis) {
   EXPECT_NE(r.output.find("/vessel/periodic/x"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(root.path() / "runs" / "sprayed"));
 }
+
+TEST(Cli, DeeplyNestedJsonExitsTwoEverywhereAndWritesNothing) {
+  // 100000 nested arrays (and objects) crashed validate with a stack overflow (exit 139).
+  TempDir tmp("spoutdem-cli-deep");
+  const fs::path arrays = tmp.path() / "arrays.json";
+  const fs::path objects = tmp.path() / "objects.json";
+  write_file(arrays, std::string(100000, '[') + std::string(100000, ']'));
+  std::string text;
+  for (int i = 0; i < 100000; ++i) text += "{\"a\":";
+  write_file(objects, text + "0" + std::string(100000, '}'));
+  TempDir root("spoutdem-cli-deep-root");
+  for (const fs::path& f : {arrays, objects}) {
+    SCOPED_TRACE(f.filename().string());
+    for (const std::string cmd : {"validate", "run", "submit"}) {
+      SCOPED_TRACE(cmd);
+      std::vector<std::string> args = {cmd, f.string()};
+      if (cmd != "validate") args.insert(args.end(), {"--root", root.path().string()});
+      const auto r = cli(args);
+      EXPECT_EQ(r.exit_code, 2) << r.output.substr(0, 2000);
+      EXPECT_NE(r.output.find("the limit is 64"), std::string::npos) << r.output.substr(0, 2000);
+    }
+  }
+  // A --set value (50000 levels: one argument of a process may hold 128 KiB) and a run folder's
+  // manifest.json (what resume reads) are bounded alike.
+  const std::string demo = (source_dir() / "jobs" / "demo.json").string();
+  const auto s = cli({"run", demo, "--root", root.path().string(), "--set",
+                      "/description=" + std::string(50000, '[') + std::string(50000, ']')});
+  EXPECT_EQ(s.exit_code, 2) << s.output.substr(0, 2000);
+  EXPECT_NE(s.output.find("/description/0/0"), std::string::npos) << s.output.substr(0, 2000);
+  EXPECT_TRUE(fs::is_empty(root.path())) << "something was written for a refused manifest";
+  TempDir runs("spoutdem-cli-deep-resume");
+  const fs::path dir = runs.path() / "runs" / "demo";
+  fs::create_directories(dir);
+  fs::copy_file(arrays, dir / "manifest.json");
+  const auto r = cli({"resume", dir.string()});
+  EXPECT_EQ(r.exit_code, 2) << r.output.substr(0, 2000);
+  EXPECT_NE(r.output.find("the limit is 64"), std::string::npos) << r.output.substr(0, 2000);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1)
+      << "resume wrote into a run folder whose manifest it refused";
+}
+
+TEST(Cli, ValidateTakesSetAsRunDoes) {
+  const std::string demo = (source_dir() / "jobs" / "demo.json").string();
+  auto v = cli({"validate", demo, "--set", "/numerics/flow_dt_s=-1"});
+  EXPECT_EQ(v.exit_code, 2) << v.output;
+  EXPECT_NE(v.output.find("/numerics/flow_dt_s"), std::string::npos) << v.output;
+  v = cli({"validate", demo, "--set", "/gas/spout_velocity_m_s=1000"});
+  EXPECT_EQ(v.exit_code, 2) << v.output;
+  EXPECT_NE(v.output.find("/gas/spout_velocity_m_s: 1000: Mach 2.91 exceeds 0.3"),
+            std::string::npos)
+      << v.output;
+  v = cli({"validate", demo, "--set", "no-equals-sign"});
+  EXPECT_EQ(v.exit_code, 2) << v.output;
+  v = cli({"validate", demo, "--set", "/numerics/flow_dt_s=2.5e-5", "--set", "/run/seed=7"});
+  EXPECT_EQ(v.exit_code, 0) << v.output;
+  EXPECT_NE(v.output.find("valid (job demo"), std::string::npos) << v.output;
+  // The override changes the manifest's identity, as it does for run.
+  const auto plain = cli({"validate", demo});
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  EXPECT_NE(plain.output, v.output);
+  // validate makes the set-up checks run makes: an unstable step refused by run is refused here.
+  const std::string hover = (source_dir() / "tests/data/coupled/hover.json").string();
+  v = cli({"validate", hover, "--set", "/numerics/stability_checks=\"refuse\"", "--set",
+           "/numerics/flow_dt_s=0.01"});
+  EXPECT_EQ(v.exit_code, 2) << v.output;
+  EXPECT_NE(v.output.find("/numerics/flow_dt_s"), std::string::npos) << v.output;
+  EXPECT_NE(v.output.find("gas step limit"), std::string::npos) << v.output;
+}
+
+TEST(Cli, AShortenedRunValidatesAndRunsWithItsLateNozzleInactive) {
+  // The nozzle of sprayed.json moved to 0.05 s and the run shortened to 0.02 s: neither stop
+  // time was set, so the run is valid; validate and run warn, and nothing is sprayed.
+  TempDir root("spoutdem-cli-shortened");
+  const std::string job = (source_dir() / "tests/data/service/sprayed.json").string();
+  const std::vector<std::string> sets = {"--set", "/spray/nozzles/0/start_time_s=0.05", "--set",
+                                         "/run/end_time_s=0.02"};
+  std::vector<std::string> args = {"validate", job};
+  args.insert(args.end(), sets.begin(), sets.end());
+  const auto v = cli(args);
+  EXPECT_EQ(v.exit_code, 0) << v.output;
+  EXPECT_NE(v.output.find("warning: /spray/nozzles/0/start_time_s: 0.05: the nozzle starts at or "
+                          "after /run/end_time_s (0.02 s): it is inactive"),
+            std::string::npos)
+      << v.output;
+  args = {"run", job, "--root", root.path().string()};
+  args.insert(args.end(), sets.begin(), sets.end());
+  const auto r = cli(args);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("/spray/nozzles/0/start_time_s"), std::string::npos) << r.output;
+  auto q = cli({"query", "--root", root.path().string(), "--csv",
+                "SELECT COUNT(*) AS n, SUM(droplets_injected) AS injected FROM liquid_balance"});
+  EXPECT_EQ(q.exit_code, 0) << q.output;
+  EXPECT_NE(q.output.find("n,injected\n3,0"), std::string::npos) << q.output;  // 0, 0.01, 0.02 s
+  q = cli({"query", "--root", root.path().string(), "--csv",
+           "SELECT COUNT(*) AS n FROM growth_events"});
+  EXPECT_NE(q.output.find("n\n0"), std::string::npos) << q.output;
+  // The run folder's resolved manifest reads back to the same job: resume finds it done.
+  const auto again = cli({"resume", (root.path() / "runs" / "sprayed").string()});
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+}
+
+TEST(Cli, NewBadInputsOfTheCorpusNameThePointerAndTheLimit) {
+  const struct {
+    const char* file;
+    const char* text;
+  } cases[] = {
+      {"spout-mach-above-limit.json", "exceeds 0.3"},
+      {"background-mach-above-limit.json", "exceeds 0.3"},
+      {"deeply-nested.json", "the limit is 64"},
+      {"psd-interval-below-step.json", "at least one flow step"},
+      {"end-time-too-many-steps.json", "more than the limit 1e+12"},
+      {"nozzle-stops-at-start.json", "must be later than start_time_s"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.file);
+    const auto v = cli({"validate", (broken_dir() / c.file).string()});
+    EXPECT_EQ(v.exit_code, 2) << v.output;
+    EXPECT_NE(v.output.find(c.text), std::string::npos) << v.output;
+  }
+}

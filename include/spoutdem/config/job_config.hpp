@@ -149,7 +149,8 @@ struct NozzleConfig {
   double droplet_diameter_m = 0.0;
   double droplet_density_kg_m3 = 1000.0;
   double start_time_s = 0.0;
-  double stop_time_s = 0.0;  ///< defaults to run.end_time_s
+  double stop_time_s = 0.0;  ///< defaults to run.end_time_s (to start_time_s if that is later:
+                             ///< the nozzle is inactive in the run)
 };
 
 enum class DiameterRule { constant_density, additive_volume };

@@ -32,6 +32,10 @@ class ManifestError : public InputError {
   std::vector<ManifestIssue> issues_;
 };
 
+/// Arrays and objects may nest at most this deep (a manifest needs 5 levels); deeper documents and
+/// --set values are refused before they are read, so that no reader recurses without bound.
+inline constexpr int kMaxNestingDepth = 64;
+
 /// `--set POINTER=VALUE`; VALUE is JSON (a bare word that is not JSON is taken as a string).
 struct Override {
   std::string pointer;
@@ -44,6 +48,9 @@ struct ParsedManifest {
   JobConfig config;
   std::string resolved_json;  ///< canonical resolved manifest (sorted keys, defaults filled)
   std::string sha256;         ///< SHA-256 of resolved_json: the manifest identity in checkpoints
+  /// Valid but probably unintended (e.g. a nozzle that starts after the run ends): validate
+  /// prints them, a run logs them.
+  std::vector<ManifestIssue> warnings;
 };
 
 /// Parses manifest text. source names it in messages (usually the file path).

@@ -22,6 +22,11 @@ struct RunOptions {
 /// The run folder of a job under a root.
 std::filesystem::path run_dir(const std::filesystem::path& root, const std::string& job_id);
 
+/// The set-up checks run_job makes before it writes anything (capabilities, and the stability
+/// limits under /numerics/stability_checks "refuse"): InputError if the job would be refused.
+/// `spoutdem validate` calls it, so that what validates also starts.
+void check_job(const config::ParsedManifest& manifest);
+
 /// Runs or resumes the job. InputError (exit 2) for a run folder holding another manifest's
 /// checkpoint; RuntimeError if another process is running the same job.
 Outcome run_job(const config::ParsedManifest& manifest, const RunOptions& options);
