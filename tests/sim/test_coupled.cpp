@@ -169,3 +169,64 @@ TEST(Coupled, AdaptiveStepFollowsTheGasLimitAndContinuesBitForBit) {
                         whole.state().particles.velocity.data(), sizeof(Vec3)),
             0);
 }
+
+namespace {
+
+/// A bed of 900 beads (2.5 mm, restitution
+/// 0.97, friction 0.1: the manifest's contact defaults) dropped from a loose lattice onto the
+/// floor and left to settle for 0.15 s in flow steps of 1e-4 s, with the manifest's TC default
+/// or with tc_s given: its cap hits and overlaps.
+struct Settled {
+  std::uint64_t cap_hits = 0;
+  std::uint64_t overlaps = 0;
+};
+Settled settle_bed(const double* tc_s) {
+  config::JobConfig job;
+  job.id = "bed";
+  job.run.end_time_s = 0.15;
+  job.vessel.width_m = 0.025;
+  job.vessel.depth_m = 0.025;
+  job.vessel.height_m = 0.2;
+  if (tc_s != nullptr) job.collisions.tc_s = *tc_s;
+  job.collisions.max_events_per_particle_per_step = 100;  // bounds the collapsing run's cost
+  job.numerics.flow_dt_s = 1e-4;
+  const double d = 2.5e-3;
+  job.particles.count = 900;
+  job.particles.size = config::ListPsd{{d}};
+  sim::SimState s;
+  s.particles.resize(900);
+  for (std::size_t i = 0; i < 900; ++i) {
+    const double a = 1.1 * d;
+    const std::size_t x = i % 9, y = (i / 9) % 9, z = i / 81;
+    s.particles.id[i] = i;
+    s.particles.position[i] = Vec3((x + 0.6) * a, (y + 0.6) * a, (z + 0.6) * a);
+    s.particles.velocity[i] = Vec3(0.01 * std::sin(1.0 * i), 0.01 * std::cos(1.3 * i), 0.0);
+    s.particles.diameter[i] = d;
+    s.particles.mass[i] = 2500 * M_PI / 6 * d * d * d;
+    s.particles.last_collision_time[i] = -INFINITY;
+  }
+  sim::Simulation sim(job, s);
+  Settled out;
+  while (!sim.finished()) {
+    sim.step();
+    out.overlaps += sim.last_step_stats().overlaps;
+  }
+  out.cap_hits = sim.state().event_cap_hits;
+  return out;
+}
+
+}  // namespace
+
+TEST(Defaults, ASettlingBedWithTheDefaultTcModelNeverReachesTheEventCap) {
+  // Issue 13: a bed at rest with restitution 0.97 and the TC model off collapses inelastically
+  // (spheres at the event cap step after step); the manifest's default tc_s (1e-5 s) is what
+  // keeps a new user's bed from it. The same bed with tc_s = 0 shows the collapse, so the test
+  // can tell the two apart.
+  EXPECT_EQ(config::JobConfig{}.collisions.tc_s, 1e-5);
+  const Settled with_default = settle_bed(nullptr);
+  EXPECT_EQ(with_default.cap_hits, 0u);
+  EXPECT_EQ(with_default.overlaps, 0u);
+  const double off = 0.0;
+  const Settled without = settle_bed(&off);
+  EXPECT_GT(without.cap_hits, 0u);
+}

@@ -135,7 +135,7 @@ struct CollisionsConfig {
   bool particle_particle = true;  ///< pair collisions (the hard-sphere event loop)
   ContactParams particle;
   ContactParams wall;
-  double tc_s = 0.0;  ///< TC model (Luding & McNamara): elastic within tc of the last
+  double tc_s = 1e-5;  ///< TC model (Luding & McNamara): elastic within tc of the last
   int max_events_per_particle_per_step = 1000;
   NeighbourSearch neighbour_search = NeighbourSearch::automatic;
   double skin_fraction = 0.25;  ///< neighbourhood diameter / largest particle diameter
