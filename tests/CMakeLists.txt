@@ -56,3 +56,10 @@ add_test(NAME repo.no_outside_docs
          COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/repo/no_outside_docs.cmake)
 set_tests_properties(repo.no_outside_docs PROPERTIES LABELS "unit")
+# Every tracked C++ file is formatted as .clang-format says (clang-format --dry-run -Werror).
+find_program(SPOUTDEM_CLANG_FORMAT NAMES clang-format clang-format-14)
+add_test(NAME repo.format
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+                 -DCLANG_FORMAT=${SPOUTDEM_CLANG_FORMAT}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/repo/format.cmake)
+set_tests_properties(repo.format PROPERTIES LABELS "unit")
