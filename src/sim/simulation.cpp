@@ -275,8 +275,30 @@ void Simulation::step() {
                        (timings_.spray_s - before.spray_s);
   timings_.other_s += std::max(0.0, seconds_since(t_start) - parts);
 
+  check_finite(t1);
   state_.step += 1;
   state_.time_s = t1;
+}
+
+void Simulation::check_finite(double t1) const {
+  // A non-finite particle state must not reach a checkpoint: stop with what and where (the
+  // newest checkpoint stays the newest valid state, and the run fails instead of writing
+  // garbage). One pass over the particles, a fraction of a percent of a step.
+  const auto& p = state_.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const char* what = !p.position[i].allFinite()           ? "position"
+                       : !p.velocity[i].allFinite()         ? "velocity"
+                       : !p.angular_velocity[i].allFinite() ? "angular velocity"
+                       : !std::isfinite(p.diameter[i])      ? "diameter"
+                                                            : nullptr;
+    if (what == nullptr) continue;
+    throw RuntimeError(fmt::format(
+        "particle {} has a non-finite {} after step {} (t = {:.9g} s, at ({:g}, {:g}, {:g}) m); "
+        "the run stops before writing it: lower /numerics/flow_dt_s (now {:g} s) or check the "
+        "gas and contact parameters",
+        p.id[i], what, state_.step + 1, t1, p.position[i].x(), p.position[i].y(), p.position[i].z(),
+        last_dt_));
+  }
 }
 
 void Simulation::spray_step(double t0, double dt) {

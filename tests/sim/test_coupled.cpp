@@ -230,3 +230,37 @@ TEST(Defaults, ASettlingBedWithTheDefaultTcModelNeverReachesTheEventCap) {
   const Settled without = settle_bed(&off);
   EXPECT_GT(without.cap_hits, 0u);
 }
+
+TEST(Guards, ANonFiniteParticleStateStopsTheStepNamingTheParticle) {
+  // Issue 13 item 3: a NaN must stop the run with what and where instead of reaching a
+  // checkpoint. One particle with a NaN spin (nothing in a wall-free flight reads it) in free
+  // fall: the step throws, naming the particle and the field, and the state is not advanced.
+  config::JobConfig job;
+  job.id = "nan";
+  job.run.end_time_s = 0.01;
+  job.vessel.width_m = job.vessel.depth_m = job.vessel.height_m = 0.1;
+  job.collisions.particle_particle = false;
+  job.numerics.flow_dt_s = 1e-3;
+  const double d = 2.5e-3;
+  job.particles.count = 2;
+  job.particles.size = config::ListPsd{{d}};
+  sim::SimState s;
+  s.particles.resize(2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    s.particles.id[i] = 6 + i;
+    s.particles.position[i] = Vec3(0.03 + 0.04 * i, 0.05, 0.05);
+    s.particles.diameter[i] = d;
+    s.particles.mass[i] = 2500 * M_PI / 6 * d * d * d;
+    s.particles.last_collision_time[i] = -INFINITY;
+  }
+  s.particles.angular_velocity[1] = Vec3(0.0, std::nan(""), 0.0);
+  sim::Simulation sim(job, s);
+  try {
+    sim.step();
+    FAIL() << "a NaN passed the step";
+  } catch (const RuntimeError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("particle 7 has a non-finite angular velocity"), std::string::npos) << what;
+  }
+  EXPECT_EQ(sim.state().step, 0u);
+}

@@ -106,6 +106,9 @@ class Simulation {
   collisions::GrowthResult set_diameter(std::size_t i, double diameter_m, double mass_kg);
 
  private:
+  /// Throws RuntimeError naming the first particle whose state is not finite after the step.
+  void check_finite(double t1) const;
+
   const config::JobConfig& job_;
   geometry::Vessel vessel_;
   SimState state_;
