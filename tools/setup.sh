@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian package spoutdem needs (only those missing) and builds build/ (Release).
-# Usage: tools/setup.sh            (as root, or with sudo available)
+# Usage: tools/setup.sh [TARGET...]   (as root, or with sudo available)
+#   no TARGET: everything (the program, the tests, the benchmarks); with TARGETs only those
+#   (tools/demo.sh builds just `spoutdem`, so a new user does not wait for the test suite).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,5 +30,10 @@ fi
 JOBS=$(nproc 2>/dev/null || echo 2)
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSPOUTDEM_WERROR=ON \
   -DSPOUTDEM_BUILD_TESTS=ON -DSPOUTDEM_BUILD_BENCHMARKS=ON >/dev/null
-cmake --build build -j"$JOBS"
-echo "setup: built build/bin/spoutdem"
+if [ $# -gt 0 ]; then
+  cmake --build build -j"$JOBS" --target "$@"
+  echo "setup: built $*"
+else
+  cmake --build build -j"$JOBS"
+  echo "setup: built build/bin/spoutdem, the tests and the benchmarks"
+fi
