@@ -391,9 +391,14 @@ TEST(Exchange, StiffParticleLandsOnItsSlipVelocityWithoutOscillation) {
 }
 
 TEST(Exchange, SettlingSphereReachesTheTerminalVelocity) {
-  // 1.5 mm glass in still air, Koch–Hill, Δt = 1e-3 s: after 3 s (≈ 5 response times at the
-  // terminal state, τ ≈ u_t/g ≈ 0.6 s) within 1 % of the closed-form 6.03 m/s; the β of each
-  // step is evaluated at the previous slip, which converges to the terminal slip.
+  // 1.5 mm glass in still air, Koch–Hill, Δt = 1e-3 s, 10 s (16 response times at the terminal
+  // state, τ ≈ u_t/g ≈ 0.615 s), against the closed-form 6.03 m/s. The β of each step is evaluated
+  // at the previous slip, and the exact relaxation's fixed point v = −g τ(v) is the force balance
+  // itself, so at the end there is no time-discretisation error; a departure δv decays with
+  // τ F/(F + ½F3 Re) ≈ 0.51 τ (F ≈ 28 at Re ≈ 600), e^(−10/0.31) ~ 1e-14. What is left is the
+  // ε_p = 1e-12 of the field: F0 = 1 + 3 sqrt(ε_p/2) = 1 + 2.1e-6 raises F by 7.5e-8, so u_t falls
+  // by 0.51 × 7.5e-8 = 3.8e-8 (measured −3.817e-8). Bound 1e-6 (26x that; the old 1 % let a drag
+  // law off by 2 % pass).
   const grid::StaggeredGrid g = make_grid({false, false, false});
   const coupling::Mapper m(g, config::MappingKernel::trilinear);
   const coupling::Exchange ex(g, m, {});
@@ -409,7 +414,7 @@ TEST(Exchange, SettlingSphereReachesTheTerminalVelocity) {
   }
   const double ut =
       closures::terminal_velocity_koch_hill_closed_form(0.0015, 2505.0, 1.2, 1.8e-5, 9.81);
-  EXPECT_NEAR(-p.velocity[0].z() / ut, 1.0, 0.01);
+  EXPECT_NEAR(-p.velocity[0].z() / ut, 1.0, 1e-6);
 }
 
 TEST(Exchange, PressureGradientOfALinearField) {

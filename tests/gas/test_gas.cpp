@@ -132,8 +132,13 @@ TEST(GasVerification, SquareDuctAgainstSeriesSolution) {
 // the slip of the expected solution, v_p = 0, no gravity, inflow U = 1 m/s superficial. In the
 // steady, uniform state u = U/eps_f (continuity), convection and stress vanish and the momentum
 // equation 0 = -eps_f dp/dz - beta (u - 0) gives -dp/dz = beta u / eps_f = beta U / eps_f^2
-// (docs/verification.md §4). The discrete balance has the same form, so the match is to the
-// pressure-solver tolerance; 1 % is the acceptance bound.
+// (docs/verification.md §4). The discrete balance has the same form and the profile is linear,
+// which the MAC scheme holds exactly, so the only error is what a pressure solve leaves; each
+// step's solve starts from the last step's pressure and removes its defect (measured: 3.2 after
+// the first step, 4e-12 after the second, 6e-15 from the fourth on), so after 200 steps only
+// round-off is left: p ~ 1e5 Pa to 1e-16 is 1e-11 Pa, 1e-14 of the 1400 Pa between the cells read.
+// Bound 1e-12 (100x that; the acceptance bound was 1 %, which a drag or eps_f term off by
+// a fraction of a percent passes). The same for the velocity (continuity: U/eps_f) and the outlet.
 TEST(GasVerification, FrozenPorousBedPressureDrop) {
   const double eps = 0.4, rho = 1.2, mu = 1.8e-5, d = 2.5e-3, U = 1.0;
   const int nz = 40;
@@ -153,11 +158,12 @@ TEST(GasVerification, FrozenPorousBedPressureDrop) {
       -(solver.pressure()(0, 0, nz - 5) - solver.pressure()(0, 0, 5)) / (z1 - z0);
   std::printf("porous bed: beta = %.1f kg/(m^3 s), -dp/dz = %.2f Pa/m, beta U/eps^2 = %.2f Pa/m\n",
               beta, measured, expected);
-  EXPECT_NEAR(measured / expected, 1.0, 0.01);
-  EXPECT_NEAR(solver.velocity(2)(1, 1, nz / 2), U / eps, 1e-6 * U / eps);
-  // The outlet pressure closes the profile: p at the top face is p_out.
+  const double kSteady = 1e-12;  // round-off (measured 6e-15, 2e-16, 0), see above
+  EXPECT_NEAR(measured / expected, 1.0, kSteady);
+  EXPECT_NEAR(solver.velocity(2)(1, 1, nz / 2), U / eps, kSteady * U / eps);
+  // The outlet pressure closes the profile: p at the top face is p_out (to kSteady of the drop).
   const double p_top = solver.pressure()(0, 0, nz - 1) - 0.5 * grid.h(2) * measured;
-  EXPECT_NEAR(p_top, 1e5, 1e-6 * expected * 0.2);
+  EXPECT_NEAR(p_top, 1e5, kSteady * expected * 0.2);
 }
 
 // A bubble of solids (eps_f down to 0.6) rising through a 2-D column with a spout jet and
@@ -267,11 +273,17 @@ TEST(GasVerification, IdealGasPorousBedAgainstConstantDensity) {
       "porous bed: dp constant %.2f Pa, ideal gas %.2f Pa (ratio - 1 = %.3e, dp/p = %.3e); "
       "local -dp/dz vs beta U/eps^2 %.1e, mass-flux spread %.1e\n",
       dp_c, dp_i, dp_i / dp_c - 1, dp_c / p_out, e_i, f_i);
-  EXPECT_LT(e_c, 1e-6);
+  // Constant density: FrozenPorousBedPressureDrop's exact balance, cell by cell, so round-off of
+  // p ~ 1e5 Pa against the 46 Pa drop over one cell, 2e-13 (measured 2.0e-13); bound 50x that.
+  EXPECT_LT(e_c, 1e-11);
   // The ideal gas accelerates up the column (w rises by dp/p = 1.8 %), so the convective term
   // rho eps w dw/dz ~ 0.3 Pa/m joins the balance: measured 8.7e-5 of the local gradient.
   EXPECT_LT(e_i, 3e-4);
-  EXPECT_LT(f_i, 1e-6);  // steady: the mass flux is the same at every height
+  // Steady: the mass flux is the same at every height. The start-up transient decays by ~20x
+  // every 20 steps (spread 1e-3 at step 40, 1.3e-12 at step 180, 6e-14 at step 200) down to
+  // round-off, 5.6e-15, from step 220 on; the bound, 1e-12, is 180x that and fails if the
+  // transient decays 40 % slower or the balance misses a term.
+  EXPECT_LT(f_i, 1e-12);
   EXPECT_LT(std::abs(dp_i / dp_c - 1), dp_c / p_out);
   EXPECT_NE(dp_i, dp_c);
 }
@@ -280,7 +292,13 @@ TEST(GasVerification, IdealGasPorousBedAgainstConstantDensity) {
 // the 14 mm slot at u_sp = 40 m/s, the distributor at 2 m/s, adaptive step at CFL 0.5 under
 // 1e-4 s. Over 0.05 s (the jet head passes z = 0.5 m) the jet must stay bounded (max CFL under the
 // limit set by the step), the mass balance must close, and the centreline velocity must fall with
-// height (a free jet).
+// height (a free jet). At z = 0.05 m (3.6 slot widths, inside a plane jet's potential core of
+// ~5-6 widths) the core carries the slot's speed: the centre cells lie wholly in the slot, so their
+// inflow is u_sp itself (the partly covered cells beside them take the area-weighted 15.8 m/s),
+// and the shear layers have not yet eaten into the core; measured 39.997 m/s (-7e-5), -7e-5 to
+// -1.3e-4 when the pressure tolerance goes from 1e-10 to 1e-6 or the preconditioner to incomplete
+// Cholesky; the slow waves along the core are within 2e-3 below z = 0.075 m. Bound 0.5 % (the old
+// band, 20-45 m/s, let a jet at half its speed pass); by z = 0.2 m the core has lost 5 %.
 TEST(GasVerification, FlatBedJetStable) {
   config::VesselConfig vc{
       .width_m = 0.154,
@@ -314,8 +332,7 @@ TEST(GasVerification, FlatBedJetStable) {
               centre(0.05), centre(0.1), centre(0.2), centre(0.4), centre(0.8));
   EXPECT_LT(max_cfl, 0.6);  // the step follows the CFL of the start of each step
   EXPECT_LT(worst_balance, 1e-8);
-  EXPECT_GT(centre(0.05), 20.0);
-  EXPECT_LT(centre(0.05), 45.0);
+  EXPECT_NEAR(centre(0.05) / 40.0, 1.0, 5e-3);
   EXPECT_GT(centre(0.05), centre(0.4));
   for (double v : solver.velocity(2).data()) ASSERT_TRUE(std::isfinite(v));
 }

@@ -386,7 +386,11 @@ INSTANTIATE_TEST_SUITE_P(GasMomentum, MomentumInflowOutflow,
 // dt A rho U (U/eps) of z-momentum and the outlet takes the same out; the pressure drop over the
 // column times its area (the sides' pressure) is the force on gas and solids together, the gas
 // keeps eps_f of it and pressure_solids = -(1 - eps_f) of it goes to the solids; what the gas
-// keeps balances the drag; nothing changes. Tolerance 1e-6: the state is steady to about that.
+// keeps balances the drag; nothing changes. The state is steady to round-off after 200 steps (each
+// step's pressure solve removes the last one's defect: FrozenPorousBedPressureDrop, the same
+// column at β = 1487, is at 6e-15 from the fourth step on) and the budget's sums run over the
+// column's 160 cells, so the terms match to round-off (measured 0, 0, 3.3e-15 and 0 of the drag,
+// 2.2e-15 of the drop for the solids' share); tolerance 1e-12 (300x).
 TEST(GasMomentum, SteadyPorousColumnBalance) {
   const double eps = 0.4, rho = 1.2, U = 1.0, beta = 1500.0, dt = 1e-4;
   const int nz = 40;
@@ -405,12 +409,13 @@ TEST(GasMomentum, SteadyPorousColumnBalance) {
   const GasMomentumBudget& b = *st.momentum;
   expect_closed(b, 0);
   const double inflow = dt * 0.01 * 0.01 * rho * U * (U / eps);
-  EXPECT_NEAR(b.sides[4].convection[2], inflow, 1e-6 * inflow);
-  EXPECT_NEAR(b.sides[5].convection[2], -inflow, 1e-6 * inflow);
+  const double kSteady = 1e-12;  // round-off, see above
+  EXPECT_NEAR(b.sides[4].convection[2], inflow, kSteady * inflow);
+  EXPECT_NEAR(b.sides[5].convection[2], -inflow, kSteady * inflow);
   const double drop = b.pressure_boundary()[2];
-  EXPECT_NEAR(b.pressure_solids[2], -(1.0 - eps) * drop, 1e-9 * drop);
-  EXPECT_NEAR(drop + b.pressure_solids[2], -b.drag[2], 1e-6 * std::abs(b.drag[2]));
-  EXPECT_NEAR(b.change[2], 0.0, 1e-6 * std::abs(b.drag[2]));
+  EXPECT_NEAR(b.pressure_solids[2], -(1.0 - eps) * drop, kSteady * drop);
+  EXPECT_NEAR(drop + b.pressure_solids[2], -b.drag[2], kSteady * std::abs(b.drag[2]));
+  EXPECT_NEAR(b.change[2], 0.0, kSteady * std::abs(b.drag[2]));
   std::printf("porous column: inflow %.4e N s, drag %.4e, pressure sides %.4e, solids %.4e\n",
               b.sides[4].convection[2], b.drag[2], drop, b.pressure_solids[2]);
 }
