@@ -175,7 +175,8 @@ void rotate(const fs::path& dir, const fs::path& newest, int keep) {
 fs::path write_checkpoint(const fs::path& dir, const sim::SimState& state,
                           const std::string& manifest_sha256,
                           const std::string& resolved_manifest_json, int keep) {
-  if (keep < 1) throw InputError("keep_checkpoints", std::to_string(keep), "must be at least 1");
+  if (keep < 1)
+    throw InputError("/output/keep_checkpoints", std::to_string(keep), "must be at least 1");
   h5::silence_errors();
   const fs::path final_path = dir / checkpoint_file_name(state.step);
   const std::string failed = "writing checkpoint " + final_path.string() + " failed: ";

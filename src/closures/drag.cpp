@@ -122,7 +122,8 @@ double particle_drag_coefficient(config::DragModel model, const DragState& s) {
 double terminal_velocity(config::DragModel model, double d_p, double rho_p, double rho_f,
                          double mu_f, double g) {
   if (!(d_p > 0.0) || !(rho_p > rho_f) || !(mu_f > 0.0) || !(g > 0.0))
-    throw InputError("terminal_velocity", "", "needs d > 0, rho_p > rho_f, mu > 0, g > 0");
+    throw InputError("/particles", "",
+                     "a terminal velocity needs d > 0, rho_p > rho_f, mu > 0 and g > 0");
   const double weight = (rho_p - rho_f) * std::numbers::pi / 6.0 * d_p * d_p * d_p * g;
   auto excess = [&](double u) {
     const DragState s{.eps_f = 1.0, .d_p = d_p, .slip = u, .rho_f = rho_f, .mu_f = mu_f};

@@ -14,7 +14,9 @@ GridGeometry GridGeometry::make(const geometry::Vessel& vessel, double target,
   for (int k = 0; k < 3; ++k) {
     g.length[k] = vessel.size[k];
     g.periodic[k] = vessel.periodic[k];
-    if (!(g.length[k] > 0.0)) throw InputError("vessel", "", "box lengths must be positive");
+    if (!(g.length[k] > 0.0))
+      throw InputError("/vessel", std::to_string(g.length[k]) + " m",
+                       "width_m, depth_m and height_m must be positive");
   }
   for (;;) {
     for (int k = 0; k < 3; ++k) {

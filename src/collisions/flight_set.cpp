@@ -37,7 +37,7 @@ FlightSet::FlightSet(const geometry::Vessel& vessel, const EngineParams& params)
     : vessel_(vessel), params_(params) {
   for (int k = 0; k < 3; ++k) img_.length[k] = vessel.periodic[k] ? vessel.size[k] : 0.0;
   if (params.max_events_per_particle_per_step < 1)
-    throw InputError("collisions.max_events_per_particle_per_step",
+    throw InputError("/collisions/max_events_per_particle_per_step",
                      std::to_string(params.max_events_per_particle_per_step), "must be >= 1");
 }
 

@@ -235,9 +235,9 @@ void check_growth(const particles::ParticleStore& p, std::size_t i, double diame
                   double mass_kg) {
   SPOUTDEM_ASSERT(i < p.size(), "set_diameter: index out of range");
   if (!(diameter_m > 0.0) || !(mass_kg > 0.0))
-    throw InputError("growth",
-                     std::to_string(diameter_m) + " m, " + std::to_string(mass_kg) + " kg",
-                     "diameter and mass must be positive");
+    throw RuntimeError("growth of particle " + std::to_string(p.id[i]) + " to " +
+                       std::to_string(diameter_m) + " m, " + std::to_string(mass_kg) +
+                       " kg: diameter and mass must be positive");
 }
 
 GrowthResult grow_sphere(particles::ParticleStore& p, std::size_t i, double diameter_m,
