@@ -603,7 +603,9 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   if (!st.pressure.converged)
     throw RuntimeError("gas: pressure solve did not converge in " +
                        std::to_string(st.pressure.iterations) + " iterations (residual " +
-                       std::to_string(st.pressure.relative_residual) + ")");
+                       std::to_string(st.pressure.relative_residual) +
+                       "); raise /gas/pressure_max_iterations or /gas/pressure_tolerance, or "
+                       "lower /numerics/flow_dt_s");
   for_planes(nt, 0, n[2], cells, [&](int k) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i)

@@ -103,11 +103,7 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
     throw RuntimeError("the gas solution diverged at t = " + std::to_string(state.time_s + dt) +
                        " s (non-finite velocity or pressure); lower /numerics/flow_dt_s (now " +
                        std::to_string(dt) + " s) or check /gas/grid");
-  if (!last_.pressure.converged)
-    log().warn(
-        "pressure solve did not converge at t = {:.6g} s: {} iterations, residual {:.2e} "
-        "(/gas/pressure_max_iterations, /gas/pressure_tolerance)",
-        state.time_s + dt, last_.pressure.iterations, last_.pressure.relative_residual);
+  // (A pressure solve that does not converge has thrown already: GasSolver::step.)
 
   const auto t_apply = Clock::now();
   impulses_.drag_N_s = exchange_.apply(p, stencils_, plan_, solver_.velocities());
