@@ -210,17 +210,45 @@ void Simulation::step() {
   }
   const double dt = t1 - t0;
   last_dt_ = dt;
-  auto& p = state_.particles;
-
-  // 1. gas and 2. the particles' kick (drag, pressure gradient, gravity), then free flight.
   const auto t_start = Clock::now();
   const StepTimings before = timings_;
+
+  // The coupled step (docs/coupled-step.md), one call per stage in the order they run:
+  // 1. with gas: map ε_f from the particles at the start of the step, prepare the exchange,
+  //    solve the gas, kick the particles (drag, pressure gradient, gravity); without gas: the
+  //    gravity kick alone;
+  kick(dt);
+  // 2. the event-driven flight of the particles over [t0, t1] (collisions, walls);
+  fly(t0, dt);
+  report_collisions(t1);
+  // 3. the spray: droplets injected, moved and captured, particles grown, overlaps resolved;
+  if (spray_) {
+    const auto t_spray = Clock::now();
+    spray_step(t0, dt);
+    timings_.spray_s += seconds_since(t_spray);
+  }
+  // 4. the guard: no non-finite particle state goes on (nor reaches a checkpoint).
+  check_finite(t1);
+
+  const double parts = (timings_.gas_s - before.gas_s) + (timings_.mapping_s - before.mapping_s) +
+                       (timings_.collisions_s - before.collisions_s) +
+                       (timings_.spray_s - before.spray_s);
+  timings_.other_s += std::max(0.0, seconds_since(t_start) - parts);
+  state_.step += 1;
+  state_.time_s = t1;
+}
+
+void Simulation::kick(double dt) {
   if (gas_) {
     gas_->kick(state_, dt, timings_);
-  } else {
-    const Vec3 dv = dt * job_.gravity_m_s2;
-    for (auto& v : p.velocity) v += dv;
+    return;
   }
+  const Vec3 dv = dt * job_.gravity_m_s2;
+  for (auto& v : state_.particles.velocity) v += dv;
+}
+
+void Simulation::fly(double t0, double dt) {
+  auto& p = state_.particles;
   const auto t_flight = Clock::now();
   if (engine_) {
     last_stats_ = engine_->advance(p, t0, dt);
@@ -236,48 +264,36 @@ void Simulation::step() {
     last_stats_.wall_impulse_N_s = c.wall_impulse_N_s;
   }
   timings_.collisions_s += seconds_since(t_flight);
+}
+
+void Simulation::report_collisions(double t1) {
   const collisions::StepStats& c = last_stats_;
+  const auto& p = state_.particles;
   state_.wall_collisions += c.wall_events;
   state_.pair_collisions += c.pair_events;
   state_.overlaps_detected += c.overlaps;
   if (c.overlaps > 0)
     log().warn("step {} (t = {:.6g} s): {} overlapping pairs or wall contacts after the step",
                state_.step + 1, t1, c.overlaps);
-  if (c.cap_hits > 0) {
-    ++state_.event_cap_hits;
-    // Say what caused it, for the first few steps where it happens (then once per 1000).
-    if (cap_reports_logged_ < 10 || state_.event_cap_hits % 1000 == 0) {
-      std::string what;
-      for (const auto& h : c.cap_reports) {
-        if (!what.empty()) what += "; ";
-        what += fmt::format("particle {} at t = {:.9g} s ({}", h.id, h.time_s, kind_name(h.kind));
-        what += h.partner >= 0
-                    ? fmt::format(" with particle {})", p.id[static_cast<std::size_t>(h.partner)])
-                    : fmt::format(" with wall {})", -1 - h.partner);
-      }
-      log().warn(
-          "step {}: {} particle(s) reached the cap of {} collisions per step and were frozen for "
-          "the rest of it (most: {} events); {} (raise /collisions/tc_s or "
-          "/collisions/max_events_per_particle_per_step)",
-          state_.step + 1, c.cap_hits, job_.collisions.max_events_per_particle_per_step,
-          c.max_particle_events, what.empty() ? "wall flight" : what);
-      ++cap_reports_logged_;
-    }
+  if (c.cap_hits == 0) return;
+  ++state_.event_cap_hits;
+  // Say what caused it, for the first few steps where it happens (then once per 1000).
+  if (cap_reports_logged_ >= 10 && state_.event_cap_hits % 1000 != 0) return;
+  std::string what;
+  for (const auto& h : c.cap_reports) {
+    if (!what.empty()) what += "; ";
+    what += fmt::format("particle {} at t = {:.9g} s ({}", h.id, h.time_s, kind_name(h.kind));
+    what += h.partner >= 0
+                ? fmt::format(" with particle {})", p.id[static_cast<std::size_t>(h.partner)])
+                : fmt::format(" with wall {})", -1 - h.partner);
   }
-  // 3. spray. 4. coupling: the mapping for the next step is done at its start.
-  if (spray_) {
-    const auto t_spray = Clock::now();
-    spray_step(t0, dt);
-    timings_.spray_s += seconds_since(t_spray);
-  }
-  const double parts = (timings_.gas_s - before.gas_s) + (timings_.mapping_s - before.mapping_s) +
-                       (timings_.collisions_s - before.collisions_s) +
-                       (timings_.spray_s - before.spray_s);
-  timings_.other_s += std::max(0.0, seconds_since(t_start) - parts);
-
-  check_finite(t1);
-  state_.step += 1;
-  state_.time_s = t1;
+  log().warn(
+      "step {}: {} particle(s) reached the cap of {} collisions per step and were frozen for "
+      "the rest of it (most: {} events); {} (raise /collisions/tc_s or "
+      "/collisions/max_events_per_particle_per_step)",
+      state_.step + 1, c.cap_hits, job_.collisions.max_events_per_particle_per_step,
+      c.max_particle_events, what.empty() ? "wall flight" : what);
+  ++cap_reports_logged_;
 }
 
 void Simulation::check_finite(double t1) const {

@@ -106,7 +106,14 @@ class Simulation {
   collisions::GrowthResult set_diameter(std::size_t i, double diameter_m, double mass_kg);
 
  private:
-  /// Throws RuntimeError naming the first particle whose state is not finite after the step.
+  // The stages of step() (docs/coupled-step.md).
+  /// Stage 1: the gas step and the particles' kick (or gravity alone without gas).
+  void kick(double dt);
+  /// Stage 2: the particles' event-driven flight over [t0, t0 + dt] into last_stats_.
+  void fly(double t0, double dt);
+  /// The flight's counters into the state, and the log lines of overlaps and cap hits.
+  void report_collisions(double t1);
+  /// Stage 4: throws RuntimeError naming the first particle whose state is not finite.
   void check_finite(double t1) const;
 
   const config::JobConfig& job_;
