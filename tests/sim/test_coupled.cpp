@@ -172,6 +172,30 @@ TEST(Coupled, AdaptiveStepFollowsTheGasLimitAndContinuesBitForBit) {
 
 namespace {
 
+/// A job of `count` glass beads of diameter d in a closed box (no gas), and its store with the
+/// beads' diameters and masses set and everything else at rest (positions to be placed).
+struct Beads {
+  config::JobConfig job;
+  sim::SimState state;
+};
+Beads glass_beads(const char* id, std::size_t count, double d, const Vec3& box) {
+  Beads b;
+  b.job.id = id;
+  b.job.vessel.width_m = box.x();
+  b.job.vessel.depth_m = box.y();
+  b.job.vessel.height_m = box.z();
+  b.job.particles.count = count;
+  b.job.particles.size = config::ListPsd{{d}};
+  b.state.particles.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    b.state.particles.id[i] = i;
+    b.state.particles.diameter[i] = d;
+    b.state.particles.mass[i] = 2500 * M_PI / 6 * d * d * d;
+    b.state.particles.last_collision_time[i] = -INFINITY;
+  }
+  return b;
+}
+
 /// A bed of 900 beads (2.5 mm, restitution
 /// 0.97, friction 0.1: the manifest's contact defaults) dropped from a loose lattice onto the
 /// floor and left to settle for 0.15 s in flow steps of 1e-4 s, with the manifest's TC default
@@ -181,29 +205,19 @@ struct Settled {
   std::uint64_t overlaps = 0;
 };
 Settled settle_bed(const double* tc_s) {
-  config::JobConfig job;
-  job.id = "bed";
+  const double d = 2.5e-3;
+  Beads b = glass_beads("bed", 900, d, Vec3(0.025, 0.025, 0.2));
+  config::JobConfig& job = b.job;
   job.run.end_time_s = 0.15;
-  job.vessel.width_m = 0.025;
-  job.vessel.depth_m = 0.025;
-  job.vessel.height_m = 0.2;
   if (tc_s != nullptr) job.collisions.tc_s = *tc_s;
   job.collisions.max_events_per_particle_per_step = 100;  // bounds the collapsing run's cost
   job.numerics.flow_dt_s = 1e-4;
-  const double d = 2.5e-3;
-  job.particles.count = 900;
-  job.particles.size = config::ListPsd{{d}};
-  sim::SimState s;
-  s.particles.resize(900);
+  sim::SimState& s = b.state;
   for (std::size_t i = 0; i < 900; ++i) {
     const double a = 1.1 * d;
     const std::size_t x = i % 9, y = (i / 9) % 9, z = i / 81;
-    s.particles.id[i] = i;
     s.particles.position[i] = Vec3((x + 0.6) * a, (y + 0.6) * a, (z + 0.6) * a);
     s.particles.velocity[i] = Vec3(0.01 * std::sin(1.0 * i), 0.01 * std::cos(1.3 * i), 0.0);
-    s.particles.diameter[i] = d;
-    s.particles.mass[i] = 2500 * M_PI / 6 * d * d * d;
-    s.particles.last_collision_time[i] = -INFINITY;
   }
   sim::Simulation sim(job, s);
   Settled out;
@@ -235,23 +249,15 @@ TEST(Guards, ANonFiniteParticleStateStopsTheStepNamingTheParticle) {
   // Issue 13 item 3: a NaN must stop the run with what and where instead of reaching a
   // checkpoint. One particle with a NaN spin (nothing in a wall-free flight reads it) in free
   // fall: the step throws, naming the particle and the field, and the state is not advanced.
-  config::JobConfig job;
-  job.id = "nan";
+  Beads b = glass_beads("nan", 2, 2.5e-3, Vec3(0.1, 0.1, 0.1));
+  config::JobConfig& job = b.job;
   job.run.end_time_s = 0.01;
-  job.vessel.width_m = job.vessel.depth_m = job.vessel.height_m = 0.1;
   job.collisions.particle_particle = false;
   job.numerics.flow_dt_s = 1e-3;
-  const double d = 2.5e-3;
-  job.particles.count = 2;
-  job.particles.size = config::ListPsd{{d}};
-  sim::SimState s;
-  s.particles.resize(2);
+  sim::SimState& s = b.state;
   for (std::size_t i = 0; i < 2; ++i) {
     s.particles.id[i] = 6 + i;
     s.particles.position[i] = Vec3(0.03 + 0.04 * i, 0.05, 0.05);
-    s.particles.diameter[i] = d;
-    s.particles.mass[i] = 2500 * M_PI / 6 * d * d * d;
-    s.particles.last_collision_time[i] = -INFINITY;
   }
   s.particles.angular_velocity[1] = Vec3(0.0, std::nan(""), 0.0);
   sim::Simulation sim(job, s);

@@ -50,6 +50,37 @@ inline bool before(const Key& a, const Key& b) {
 inline std::uint32_t rank_of(const std::uint32_t* rank, std::size_t k) {
   return rank != nullptr ? rank[k] : static_cast<std::uint32_t>(k);
 }
+
+// A binary min-heap of keys with a position index (pos[key.i] = its slot), shared by
+// IndexedHeap and CalendarQueue.
+inline void heap_place(std::vector<Key>& heap, std::vector<std::uint32_t>& pos, std::size_t p,
+                       const Key& k) {
+  heap[p] = k;
+  pos[k.i] = static_cast<std::uint32_t>(p);
+}
+inline void heap_up(std::vector<Key>& heap, std::vector<std::uint32_t>& pos, std::size_t p) {
+  const Key k = heap[p];
+  while (p > 0) {
+    const std::size_t q = (p - 1) / 2;
+    if (!before(k, heap[q])) break;
+    heap_place(heap, pos, p, heap[q]);
+    p = q;
+  }
+  heap_place(heap, pos, p, k);
+}
+inline void heap_down(std::vector<Key>& heap, std::vector<std::uint32_t>& pos, std::size_t p) {
+  const Key k = heap[p];
+  const std::size_t n = heap.size();
+  for (;;) {
+    std::size_t c = 2 * p + 1;
+    if (c >= n) break;
+    if (c + 1 < n && before(heap[c + 1], heap[c])) ++c;
+    if (!before(heap[c], k)) break;
+    heap_place(heap, pos, p, heap[c]);
+    p = c;
+  }
+  heap_place(heap, pos, p, k);
+}
 }  // namespace detail
 
 class TournamentTree {
@@ -131,33 +162,8 @@ class IndexedHeap {
   double top_time() const { return heap_[0].t; }
 
  private:
-  void place(std::size_t p, const detail::Key& k) {
-    heap_[p] = k;
-    pos_[k.i] = static_cast<std::uint32_t>(p);
-  }
-  void up(std::size_t p) {
-    const detail::Key k = heap_[p];
-    while (p > 0) {
-      const std::size_t q = (p - 1) / 2;
-      if (!detail::before(k, heap_[q])) break;
-      place(p, heap_[q]);
-      p = q;
-    }
-    place(p, k);
-  }
-  void down(std::size_t p) {
-    const detail::Key k = heap_[p];
-    const std::size_t n = heap_.size();
-    for (;;) {
-      std::size_t c = 2 * p + 1;
-      if (c >= n) break;
-      if (c + 1 < n && detail::before(heap_[c + 1], heap_[c])) ++c;
-      if (!detail::before(heap_[c], k)) break;
-      place(p, heap_[c]);
-      p = c;
-    }
-    place(p, k);
-  }
+  void up(std::size_t p) { detail::heap_up(heap_, pos_, p); }
+  void down(std::size_t p) { detail::heap_down(heap_, pos_, p); }
   std::vector<detail::Key> heap_;
   std::vector<std::uint32_t> pos_;
 };
@@ -365,33 +371,9 @@ class CalendarQueue {
       b.clear();
     }
   }
-  void place(std::size_t p, const detail::Key& k) {
-    heap_[p] = k;
-    slot_[k.i] = static_cast<std::uint32_t>(p);
-  }
-  void up(std::size_t p) {
-    const detail::Key k = heap_[p];
-    while (p > 0) {
-      const std::size_t q = (p - 1) / 2;
-      if (!detail::before(k, heap_[q])) break;
-      place(p, heap_[q]);
-      p = q;
-    }
-    place(p, k);
-  }
-  void down(std::size_t p) {
-    const detail::Key k = heap_[p];
-    const std::size_t n = heap_.size();
-    for (;;) {
-      std::size_t c = 2 * p + 1;
-      if (c >= n) break;
-      if (c + 1 < n && detail::before(heap_[c + 1], heap_[c])) ++c;
-      if (!detail::before(heap_[c], k)) break;
-      place(p, heap_[c]);
-      p = c;
-    }
-    place(p, k);
-  }
+  void place(std::size_t p, const detail::Key& k) { detail::heap_place(heap_, slot_, p, k); }
+  void up(std::size_t p) { detail::heap_up(heap_, slot_, p); }
+  void down(std::size_t p) { detail::heap_down(heap_, slot_, p); }
 
   std::vector<std::uint32_t> rank_, where_, slot_;
   std::vector<detail::Key> heap_, spill_;
