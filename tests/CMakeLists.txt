@@ -1,17 +1,22 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# spoutdem_test(<name> SOURCES ... DEPS ...): one GoogleTest executable registered with CTest.
+# spoutdem_test(<name> SOURCES ... DEPS ... [LABELS ...] [RESOURCE_LOCK name]): one GoogleTest
+# executable registered with CTest (tests sharing a RESOURCE_LOCK never run at the same time).
 # testutil knows the CLI binary and the source dir (spoutdem_binary(), source_dir()) so that
 # end-to-end tests can drive the real executable on the repository's manifests.
 function(spoutdem_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "RESOURCE_LOCK" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPS} spoutdem_testutil GTest::gtest_main spoutdem_warnings)
   if(TARGET spoutdem)
     add_dependencies(${name} spoutdem)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+  set(props LABELS "${T_LABELS}")
+  if(T_RESOURCE_LOCK)
+    list(APPEND props RESOURCE_LOCK ${T_RESOURCE_LOCK})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
 endfunction()
 
 add_library(spoutdem_testutil STATIC testutil/testutil.cpp)

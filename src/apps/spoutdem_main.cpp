@@ -1,5 +1,5 @@
-// spoutdem: the command line of docs/service.md (validate, run, resume, submit, worker, status,
-// query).
+// spoutdem: the command line of docs/service.md (validate, run, resume, submit, worker, slurm,
+// status, query).
 // Exit status: 0 done, 2 bad input, 3 stopped by a signal after a checkpoint, 1 other failure.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -13,6 +13,7 @@
 #include "spoutdem/worker/job_runner.hpp"
 #include "spoutdem/worker/run_folder.hpp"
 #include "spoutdem/worker/signals.hpp"
+#include "spoutdem/worker/slurm.hpp"
 
 namespace fs = std::filesystem;
 using namespace spoutdem;
@@ -140,6 +141,36 @@ int cmd_status(const fs::path& root, bool as_json) {
   return kExitOk;
 }
 
+/// Queues the manifests under the root and submits them as one Slurm array (docs/service.md#slurm).
+int cmd_slurm(worker::SlurmOptions o, const std::vector<std::string>& files,
+              const std::vector<std::string>& sets, bool dry_run) {
+  auto overrides = parse_overrides(sets);
+  if (o.cpus_per_task > 0)  // the threads are part of the manifest: same bits as a local run
+    overrides.push_back({"/numerics/threads", std::to_string(o.cpus_per_task)});
+  std::vector<config::ParsedManifest> ms;
+  for (const auto& f : files) ms.push_back(config::load_manifest(f, overrides));
+  o.root = fs::absolute(o.root).lexically_normal();
+  if (o.executable.empty()) o.executable = fs::read_symlink("/proc/self/exe");
+  if (o.output.find('/') == std::string::npos) o.output = (fs::current_path() / o.output).string();
+  const auto a = worker::submit_slurm_array(o, ms, dry_run);
+  for (const auto& s : a.skipped) std::printf("%s, not submitted\n", s.c_str());
+  if (a.job_ids.empty()) {
+    std::printf("nothing to submit\n");
+    return kExitOk;
+  }
+  if (dry_run) {
+    std::string cmd;
+    for (const auto& w : a.sbatch_argv) cmd += (cmd.empty() ? "" : " ") + w;
+    std::printf("# %s <<'SCRIPT'\n%sSCRIPT\n", cmd.c_str(), a.script.c_str());
+    return kExitOk;
+  }
+  std::printf("submitted array job %s (%zu tasks) for %s\n", a.array_id.c_str(), a.job_ids.size(),
+              o.root.string().c_str());
+  for (std::size_t i = 0; i < a.job_ids.size(); ++i)
+    std::printf("  %s_%zu  %s\n", a.array_id.c_str(), i, a.job_ids[i].c_str());
+  return kExitOk;
+}
+
 int cmd_query(const fs::path& root, const std::string& sql, bool csv, bool json) {
   const auto result = catalog::query_readonly(catalog::Catalog::default_path(root), sql);
   std::cout << (csv    ? catalog::format_csv(result)
@@ -160,7 +191,11 @@ int main(int argc, char** argv) {
   std::string root = ".";
   std::string run_dir;
   std::string sql;
-  bool until_idle = false, as_json = false, as_csv = false;
+  bool until_idle = false, as_json = false, as_csv = false, dry_run = false;
+  std::string job_id, worker_name;
+  double lock_wait_s = 60.0;
+  worker::SlurmOptions slurm_opt;
+  std::string slurm_root;
 
   auto* validate =
       app.add_subcommand("validate", "check manifests; print each error with its JSON pointer");
@@ -188,6 +223,47 @@ int main(int argc, char** argv) {
   auto* work = app.add_subcommand("worker", "claim and run queued or interrupted jobs");
   work->add_option("--root", root, "service root");
   work->add_flag("--until-idle", until_idle, "exit when no job is left to claim");
+  work->add_option("--job", job_id,
+                   "run only this job of the catalogue (exit 0 done, 1 failed, 3 stopped, 4 "
+                   "locked by another process)");
+  work->add_option("--lock-wait", lock_wait_s,
+                   "with --job: seconds to wait for a lock held by another process (default 60)")
+      ->check(CLI::NonNegativeNumber);
+  work->add_option("--name", worker_name, "the worker's name in the jobs table (default pid@host)");
+
+  auto* slurm = app.add_subcommand(
+      "slurm",
+      "queue manifests under ROOT and submit them as one Slurm job array (one task a job)");
+  slurm->add_option("ROOT", slurm_root, "service root, on a file system the nodes share")
+      ->required();
+  slurm->add_option("MANIFEST", files, "manifests")->required();
+  slurm->add_option("--set", sets, "override one value of every manifest: POINTER=VALUE")
+      ->take_all();
+  slurm
+      ->add_option("--cpus-per-task", slurm_opt.cpus_per_task,
+                   "cores of each task; sets /numerics/threads (default: the manifests' threads)")
+      ->check(CLI::Range(1, 256));
+  slurm->add_option("--partition", slurm_opt.partition, "sbatch --partition");
+  slurm->add_option("--time", slurm_opt.time_limit, "sbatch --time (a task's time limit)");
+  slurm->add_option("--node", slurm_opt.node,
+                    "the one host the tasks run on (sbatch --nodelist); needed on a cluster of "
+                    "several nodes");
+  slurm->add_option("--job-name", slurm_opt.job_name, "sbatch --job-name (default spoutdem)");
+  slurm->add_option("--output", slurm_opt.output,
+                    "the tasks' Slurm log, sbatch --output (default ./slurm-%A_%a.out)");
+  slurm->add_option("--signal-lead", slurm_opt.signal_lead_s,
+                    "SIGTERM this many seconds before the time limit (default 120)");
+  slurm->add_option("--max-requeues", slurm_opt.max_requeues,
+                    "requeues of a task whose worker was killed (default 5)");
+  slurm
+      ->add_option("--lock-wait", slurm_opt.lock_wait_s,
+                   "seconds a requeued task waits for its job's lock (default 60)")
+      ->check(CLI::NonNegativeNumber);
+  slurm->add_option("--executable", slurm_opt.executable,
+                    "the spoutdem the tasks run (default: this one)");
+  slurm->add_option("--sbatch-arg", slurm_opt.sbatch_args, "one more sbatch argument (repeatable)");
+  slurm->add_flag("--dry-run", dry_run,
+                  "print the sbatch command and the batch script; queue and submit nothing");
 
   auto* status =
       app.add_subcommand("status", "every job: state, simulated time, wall time, progress");
@@ -227,7 +303,15 @@ int main(int argc, char** argv) {
       }
       return kExitOk;
     }
-    if (*work) return worker::worker_loop({.root = root, .worker_name = {}}, until_idle);
+    if (*work) {
+      const worker::RunOptions wo{.root = root, .worker_name = worker_name};
+      if (!job_id.empty()) return worker::run_catalog_job(wo, job_id, lock_wait_s);
+      return worker::worker_loop(wo, until_idle);
+    }
+    if (*slurm) {
+      slurm_opt.root = slurm_root;
+      return cmd_slurm(slurm_opt, files, sets, dry_run);
+    }
     if (*status) return cmd_status(root, as_json);
     if (*query) return cmd_query(root, sql, as_csv, as_json);
   } catch (const config::ManifestError& e) {

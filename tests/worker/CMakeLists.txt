@@ -3,3 +3,7 @@ spoutdem_test(test_service SOURCES test_service.cpp
 spoutdem_test(test_gas_output SOURCES test_gas_output.cpp
   DEPS spoutdem::checkpoint spoutdem::catalog nlohmann_json::nlohmann_json HDF5::HDF5
   LABELS service)
+# A real single-node Slurm started by each test: never two at once.
+spoutdem_test(test_slurm SOURCES test_slurm.cpp
+  DEPS spoutdem::checkpoint spoutdem::catalog nlohmann_json::nlohmann_json LABELS slurm
+  RESOURCE_LOCK slurm)

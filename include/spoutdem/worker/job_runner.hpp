@@ -41,4 +41,12 @@ bool submit_job(const config::ParsedManifest& manifest, const std::filesystem::p
 /// signal arrives. Returns 0 when idle, 3 on a signal.
 int worker_loop(const RunOptions& options, bool until_idle);
 
+/// Runs the one catalogue job `job_id` (queued, interrupted or orphaned) as worker_loop would claim
+/// it; a lock held by another process is waited for up to lock_wait_s (a requeued Slurm task may
+/// start while its predecessor is still being killed). Returns the exit status of
+/// `spoutdem worker --job`: 0 done (now or before), 1 failed (now or before), 3 stopped by a
+/// signal after a checkpoint, 4 still locked by another process after the wait. InputError if
+/// the catalogue has no such job.
+int run_catalog_job(const RunOptions& options, const std::string& job_id, double lock_wait_s);
+
 }  // namespace spoutdem::worker
