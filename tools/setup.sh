@@ -3,6 +3,7 @@
 # Usage: tools/setup.sh [TARGET...]   (as root, or with sudo available)
 #   no TARGET: everything (the program, the tests, the benchmarks); with TARGETs only those
 #   (tools/demo.sh builds just `spoutdem`, so a new user does not wait for the test suite).
+#   SPOUTDEM_EXTRA_PACKAGES: more Debian packages to install the same way (tools/test.sh: Slurm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,6 +14,8 @@ PACKAGES=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-jsonschema python3-h5py python3-numpy python3-matplotlib
 )
+# shellcheck disable=SC2206  # a space-separated list on purpose
+PACKAGES+=(${SPOUTDEM_EXTRA_PACKAGES:-})
 
 missing=()
 for p in "${PACKAGES[@]}"; do

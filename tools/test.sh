@@ -4,7 +4,9 @@
 #                      unit and verification tests there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tools/setup.sh
+# The Slurm tests (label slurm) start a single-node Slurm from Debian's packages
+# (tools/slurm-single-node.sh): slurmctld, slurmd, slurm-client, munge.
+SPOUTDEM_EXTRA_PACKAGES="slurmctld slurmd slurm-client munge" tools/setup.sh
 JOBS=$(nproc 2>/dev/null || echo 2)
 ctest --test-dir build --output-on-failure -j"$JOBS" --timeout 600
 if [ "${1:-}" = "--sanitize" ]; then

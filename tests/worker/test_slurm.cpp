@@ -55,7 +55,11 @@ case "$FAKE_MODE" in
     while :; do sleep 0.05; done ;;
 esac
 )");
-    make_executable(bin() / "scontrol", "#!/bin/bash\necho \"$@\" >> \"$FAKE_DIR/scontrol\"\n");
+    // scontrol: `show job` answers $FAKE_STATE (default RUNNING), `requeue` is recorded.
+    make_executable(bin() / "scontrol", R"(#!/bin/bash
+if [ "$1" = show ]; then echo "   JobState=${FAKE_STATE:-RUNNING} Reason=None"; exit 0; fi
+echo "$@" >> "$FAKE_DIR/scontrol"
+)");
     const auto r =
         cli({"slurm", (dir_.path() / "root").string(), service_manifest("worker-1.json").string(),
              service_manifest("worker-2.json").string(), "--dry-run", "--executable",
@@ -74,10 +78,12 @@ esac
   fs::path script() const { return dir_.path() / "task.sh"; }
 
   /// The environment and bash running the script as task 1 of array 77 after `restarts`.
-  std::vector<std::string> task(const std::string& mode, int restarts) const {
+  std::vector<std::string> task(const std::string& mode, int restarts,
+                                const std::string& state = "RUNNING") const {
     return {"/usr/bin/env",
             "FAKE_DIR=" + dir_.path().string(),
             "FAKE_MODE=" + mode,
+            "FAKE_STATE=" + state,
             "PATH=" + bin().string() + ":/usr/bin:/bin",
             "SLURM_ARRAY_JOB_ID=77",
             "SLURM_ARRAY_TASK_ID=1",
@@ -119,6 +125,20 @@ TEST_F(SlurmScript, AStoppedWorkerRequeuesTheTask) {
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_EQ(recorded("scontrol"), "requeue 77_1\n");
   EXPECT_NE(r.output.find("stopped after a checkpoint; requeueing"), std::string::npos) << r.output;
+}
+
+TEST_F(SlurmScript, AStopWhileSlurmEndsTheTaskIsNotUndone) {
+  // scancel (without --batch --signal) and pre-emption end the job: it is COMPLETING, not
+  // RUNNING, when the worker has checkpointed. A cancelled task stays cancelled; a pre-empted one
+  // is requeued by Slurm itself.
+  const auto stopped = run_process(task("exit3", 0, "COMPLETING"));
+  EXPECT_EQ(stopped.exit_code, 3) << stopped.output;
+  const auto killed = run_process(task("kill", 0, "CANCELLED"));
+  EXPECT_EQ(killed.exit_code, 3) << killed.output;
+  EXPECT_EQ(recorded("scontrol"), "");
+  EXPECT_NE(stopped.output.find("not requeued: Slurm is ending the task (COMPLETING)"),
+            std::string::npos)
+      << stopped.output;
 }
 
 TEST_F(SlurmScript, AKilledWorkerRequeuesTheTaskUpToTheLimit) {
@@ -391,6 +411,22 @@ TEST_F(Slurm, ATaskStoppedBySigtermIsRequeuedAndEndsAsTheUninterruptedRun) {
   EXPECT_EQ(count(run_log, "resuming from"), 1u) << run_log;
   report_requeue(log);
   expect_same_as_local("sprayed");
+}
+
+TEST_F(Slurm, APlainScancelEndsTheTaskAndLeavesTheJobResumable) {
+  const std::string array = submit({"sprayed.json"}, {"/run/end_time_s=0.3"});
+  ASSERT_FALSE(array.empty());
+  wait_until_time("sprayed", 0.04);
+  const auto c = slurm_cmd({"scancel", array + "_0"});
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  wait_until_gone(array);
+  const std::string log = task_log(array, 0);
+  EXPECT_EQ(count(log, ", start "), 1u) << log;  // not requeued
+  EXPECT_NE(log.find("not requeued: Slurm is ending the task"), std::string::npos) << log;
+  const auto state = cli({"query", "--root", root().string(), "--csv",
+                          "SELECT state FROM jobs WHERE job_id = 'sprayed'"});
+  EXPECT_NE(state.output.find("interrupted"), std::string::npos) << state.output;
+  EXPECT_FALSE(newest_checkpoint(root() / "runs" / "sprayed").empty());
 }
 
 TEST_F(Slurm, ATaskWhoseWorkerIsKilledIsRequeuedAndEndsAsTheUninterruptedRun) {
