@@ -266,7 +266,9 @@ SlurmArray submit_slurm_array(const SlurmOptions& o,
   a.sbatch_argv = slurm_sbatch_argv(o, a.job_ids.size(), std::max(cpus, 1));
   if (dry_run) return a;
   const auto r = run_program(a.sbatch_argv, a.script);
-  if (r.status != 0) throw RuntimeError(describe_failure(a.sbatch_argv, r));
+  if (r.status != 0)
+    throw RuntimeError(describe_failure(a.sbatch_argv, r) +
+                       " (the jobs stay queued in the catalogue: submit again, or run a worker)");
   a.array_id = trim(r.out.substr(0, r.out.find(';')));  // --parsable: "id[;cluster]"
   if (a.array_id.empty() || a.array_id.find_first_not_of("0123456789") != std::string::npos)
     throw RuntimeError("sbatch printed no job id: " + trim(r.out));

@@ -175,6 +175,63 @@ TEST_F(SlurmScript, TheBatchShellPassesSigtermToTheWorkerAndRequeues) {
   EXPECT_EQ(recorded("scontrol"), "requeue 77_1\n");
 }
 
+TEST_F(SlurmScript, SubmissionNamesTheHostOnSeveralNodesAndSbatchFailures) {
+  // Fake sinfo (two nodes) and sbatch (records its arguments and the script, answers
+  // "4242;ci" as --parsable does, or fails as sbatch does with FAKE_SBATCH_FAIL=1).
+  make_executable(bin() / "sinfo", "#!/bin/bash\nprintf 'n1\\nn2\\n'\n");
+  make_executable(bin() / "sbatch", R"(#!/bin/bash
+echo "$@" > "$FAKE_DIR/sbatch-args"
+cat > "$FAKE_DIR/sbatch-script"
+if [ "${FAKE_SBATCH_FAIL:-0}" = 1 ]; then
+  echo "sbatch: error: Batch job submission failed: Invalid partition name specified" >&2; exit 1
+fi
+echo "4242;ci"
+)");
+  const fs::path root = dir_.path() / "root";
+  auto slurm = [&](std::vector<std::string> extra, bool fail) {
+    std::vector<std::string> argv = {"/usr/bin/env",
+                                     "FAKE_DIR=" + dir_.path().string(),
+                                     "FAKE_SBATCH_FAIL=" + std::string(fail ? "1" : "0"),
+                                     "PATH=" + bin().string() + ":/usr/bin:/bin",
+                                     spoutdem_binary().string(),
+                                     "slurm",
+                                     root.string(),
+                                     service_manifest("worker-1.json").string(),
+                                     service_manifest("worker-2.json").string()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return run_process(argv);
+  };
+  const auto no_host = slurm({}, false);
+  EXPECT_EQ(no_host.exit_code, 2) << no_host.output;
+  EXPECT_NE(no_host.output.find("--node"), std::string::npos) << no_host.output;
+  EXPECT_NE(no_host.output.find("WAL"), std::string::npos) << no_host.output;
+  EXPECT_FALSE(fs::exists(root)) << "a refused sweep wrote into the root";
+
+  const auto failed =
+      slurm({"--node", "n1", "--cpus-per-task", "2", "--partition", "nosuch"}, true);
+  EXPECT_EQ(failed.exit_code, 1) << failed.output;
+  EXPECT_NE(failed.output.find("Invalid partition name specified"), std::string::npos)
+      << failed.output;
+  EXPECT_NE(failed.output.find("the jobs stay queued"), std::string::npos) << failed.output;
+
+  const auto ok = slurm({"--node", "n1", "--cpus-per-task", "2", "--time", "1:00:00"}, false);
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("submitted array job 4242 (2 tasks)"), std::string::npos) << ok.output;
+  EXPECT_NE(ok.output.find("4242_1  w2"), std::string::npos) << ok.output;
+  const std::string args = recorded("sbatch-args");
+  for (const char* a : {"--nodelist=n1", "--cpus-per-task=2", "--time=1:00:00", "--array=0-1"})
+    EXPECT_NE(args.find(a), std::string::npos) << a << " missing from: " << args;
+  EXPECT_NE(recorded("sbatch-script").find("JOBS=(w1 w2)"), std::string::npos);
+  // Both queued, with the task's cores as the manifest's threads (the bits of a 2-thread run).
+  const auto q =
+      cli({"query", "--root", root.string(), "--csv",
+           "SELECT job_id, state, json_extract(manifest_json, '$.numerics.threads') AS threads "
+           "FROM jobs ORDER BY job_id"});
+  EXPECT_EQ(q.output,
+            "job_id,state,json_extract(manifest_json, '$.numerics.threads')\n"
+            "w1,queued,2\nw2,queued,2\n");
+}
+
 // ---------------------------------------------------------------------------------------------
 // A real single-node Slurm.
 
