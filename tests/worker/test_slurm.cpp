@@ -227,9 +227,7 @@ echo "4242;ci"
       cli({"query", "--root", root.string(), "--csv",
            "SELECT job_id, state, json_extract(manifest_json, '$.numerics.threads') AS threads "
            "FROM jobs ORDER BY job_id"});
-  EXPECT_EQ(q.output,
-            "job_id,state,json_extract(manifest_json, '$.numerics.threads')\n"
-            "w1,queued,2\nw2,queued,2\n");
+  EXPECT_EQ(q.output, "job_id,state,threads\nw1,queued,2\nw2,queued,2\n");
 }
 
 // ---------------------------------------------------------------------------------------------
