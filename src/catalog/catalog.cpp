@@ -15,6 +15,7 @@
 
 #include "schema.hpp"
 #include "spoutdem/core/error.hpp"
+#include "spoutdem/core/fault.hpp"
 #include "spoutdem/core/logging.hpp"
 #include "sqlite_handle.hpp"
 
@@ -613,6 +614,7 @@ void Catalog::append(const std::string& job_id, const std::vector<GrowthEventRow
         s->reset();
       }
     }
+    fault_point("catalog_commit");  // crash tests: every row inserted, not yet committed
   });
 }
 

@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "spoutdem/core/error.hpp"
+#include "spoutdem/core/fault.hpp"
 
 namespace spoutdem::checkpoint {
 
@@ -71,6 +72,7 @@ void write_file_atomically(const fs::path& final_path, const fs::path& tmp, cons
     Fd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
     if (fd.get() < 0) fail("create " + tmp.string(), errno);
     write_all(fd.get(), data, size, tmp);
+    if (durable) fault_point("checkpoint_write");  // crash tests: written, not yet renamed
     if (durable && ::fsync(fd.get()) != 0) fail("fsync " + tmp.string(), errno);
     if (fd.close() != 0) fail("close " + tmp.string(), errno);
     if (std::rename(tmp.c_str(), final_path.c_str()) != 0)

@@ -7,3 +7,5 @@ spoutdem_test(test_gas_output SOURCES test_gas_output.cpp
 spoutdem_test(test_slurm SOURCES test_slurm.cpp
   DEPS spoutdem::checkpoint spoutdem::catalog nlohmann_json::nlohmann_json LABELS slurm
   RESOURCE_LOCK slurm)
+spoutdem_test(test_crash_recovery SOURCES test_crash_recovery.cpp
+  DEPS spoutdem::checkpoint spoutdem::catalog nlohmann_json::nlohmann_json LABELS service)

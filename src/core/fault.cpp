@@ -1,0 +1,42 @@
+#include "spoutdem/core/fault.hpp"
+
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <string_view>
+
+namespace spoutdem {
+namespace {
+
+struct FaultSpec {
+  std::string point;  ///< empty: no fault asked for
+  long hit = 0;       ///< kill on this hit (from 1)
+  long seen = 0;
+};
+
+FaultSpec& spec() {
+  static FaultSpec s = [] {
+    FaultSpec f;
+    const char* env = std::getenv("SPOUTDEM_FAULT");
+    if (env == nullptr) return f;
+    const std::string_view v(env);
+    const auto colon = v.rfind(':');
+    if (colon == std::string_view::npos) return f;
+    f.point = std::string(v.substr(0, colon));
+    f.hit = std::strtol(std::string(v.substr(colon + 1)).c_str(), nullptr, 10);
+    if (f.hit < 1) f.point.clear();
+    return f;
+  }();
+  return s;
+}
+
+}  // namespace
+
+void fault_point(const char* point) {
+  FaultSpec& f = spec();
+  if (f.point.empty() || f.point != point) return;
+  if (++f.seen == f.hit) std::raise(SIGKILL);
+}
+
+}  // namespace spoutdem
