@@ -64,6 +64,32 @@ void check_stability(const config::JobConfig& job) {
   }
 }
 
+/// Inelastic collapse (McNamara & Young): inelastic spheres that come to rest under gravity on a
+/// wall collide ever more often, without bound in finite time, unless the TC model makes contacts
+/// within tc_s of the last one elastic. With tc_s = 0 such a bed spends its run at the event cap
+/// (issue 13: a dense bed of restitution 0.7 ran at 3 steps/s, 1069 spheres frozen at the cap in
+/// one step), so the scene is refused up front. Elastic scenes, and scenes with no wall across
+/// gravity (periodic along it, or no gravity: granular gases), cannot come to rest and pass.
+void check_collapse(const config::JobConfig& job) {
+  if (job.collisions.tc_s > 0.0 || job.particles.count == 0) return;
+  const Vec3& g = job.gravity_m_s2;
+  bool floor = false;
+  for (int a = 0; a < 3; ++a)
+    if (g[a] != 0.0 && !job.vessel.periodic[static_cast<std::size_t>(a)]) floor = true;
+  if (!floor) return;
+  const double e_pair = job.collisions.particle_particle && job.particles.count > 1
+                            ? job.collisions.particle.restitution
+                            : 1.0;
+  const double e = std::min(e_pair, job.collisions.wall.restitution);
+  if (e >= 1.0) return;
+  throw InputError("/collisions/tc_s", "0",
+                   fmt::format("with inelastic collisions (restitution {:g}) under gravity the "
+                               "particles come to rest on a wall and collapse inelastically: "
+                               "collisions per step grow without bound and the event cap freezes "
+                               "them; set tc_s > 0 (the TC model, default 1e-5 s) or restitution 1",
+                               e));
+}
+
 }  // namespace
 
 void check_supported(const config::JobConfig& job) {
@@ -75,6 +101,7 @@ void check_supported(const config::JobConfig& job) {
     throw InputError("/numerics/adaptive_dt", "true",
                      "the adaptive flow step follows the gas CFL limit and needs a gas phase");
   check_stability(job);
+  check_collapse(job);
   if (job.spray) {
     for (int k = 0; k < 3; ++k)
       if (job.vessel.periodic[static_cast<std::size_t>(k)])
