@@ -23,6 +23,12 @@ std::string checkpoint_file_name(std::uint64_t step) {
   return buf;
 }
 
+std::string failed_checkpoint_file_name(std::uint64_t step) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "failed_%012" PRIu64 ".h5", step);
+  return buf;
+}
+
 namespace {
 /// The step of a checkpoint file name, or nullopt for any other name (temporaries start with '.').
 std::optional<std::uint64_t> step_of(const std::string& name) {

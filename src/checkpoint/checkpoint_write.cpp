@@ -130,7 +130,8 @@ h5::Image build_file(const fs::path& tmp, const sim::SimState& state,
 }
 
 bool is_temporary(const std::string& name) {
-  return name.starts_with(".ckpt_") && name.find(".h5.tmp-") != std::string::npos;
+  return (name.starts_with(".ckpt_") || name.starts_with(".failed_")) &&
+         name.find(".h5.tmp-") != std::string::npos;
 }
 
 /// Removes temporaries that a crashed writer left behind (they would only fill the disk).
@@ -170,15 +171,12 @@ void rotate(const fs::path& dir, const fs::path& newest, int keep) {
   for (std::size_t i = 0; i + allowed_older < older.size(); ++i) remove_checkpoint(older[i], "old");
 }
 
-}  // namespace
-
-fs::path write_checkpoint(const fs::path& dir, const sim::SimState& state,
-                          const std::string& manifest_sha256,
-                          const std::string& resolved_manifest_json, int keep) {
-  if (keep < 1)
-    throw InputError("/output/keep_checkpoints", std::to_string(keep), "must be at least 1");
+/// Writes the state to dir/name through a temporary (see write_checkpoint), no rotation.
+fs::path write_durably(const fs::path& dir, const std::string& name, const sim::SimState& state,
+                       const std::string& manifest_sha256,
+                       const std::string& resolved_manifest_json) {
   h5::silence_errors();
-  const fs::path final_path = dir / checkpoint_file_name(state.step);
+  const fs::path final_path = dir / name;
   const std::string failed = "writing checkpoint " + final_path.string() + " failed: ";
 
   std::error_code ec, dir_ec;
@@ -188,8 +186,7 @@ fs::path write_checkpoint(const fs::path& dir, const sim::SimState& state,
                        (ec ? ": " + ec.message() : ": not a folder"));
   remove_stale_temporaries(dir);
 
-  const fs::path tmp =
-      dir / ("." + final_path.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  const fs::path tmp = dir / ("." + name + ".tmp-" + std::to_string(::getpid()));
   try {
     const h5::Image image = build_file(tmp, state, manifest_sha256, resolved_manifest_json);
     write_file_atomically(final_path, tmp, image.data.get(), image.size, true);
@@ -197,8 +194,27 @@ fs::path write_checkpoint(const fs::path& dir, const sim::SimState& state,
     fs::remove(tmp, ec);
     throw RuntimeError(failed + e.what());
   }
+  return final_path;
+}
+
+}  // namespace
+
+fs::path write_checkpoint(const fs::path& dir, const sim::SimState& state,
+                          const std::string& manifest_sha256,
+                          const std::string& resolved_manifest_json, int keep) {
+  if (keep < 1)
+    throw InputError("/output/keep_checkpoints", std::to_string(keep), "must be at least 1");
+  const fs::path final_path = write_durably(dir, checkpoint_file_name(state.step), state,
+                                            manifest_sha256, resolved_manifest_json);
   rotate(dir, final_path, keep);
   return final_path;
+}
+
+fs::path write_failed_checkpoint(const fs::path& dir, const sim::SimState& state,
+                                 const std::string& manifest_sha256,
+                                 const std::string& resolved_manifest_json) {
+  return write_durably(dir, failed_checkpoint_file_name(state.step), state, manifest_sha256,
+                       resolved_manifest_json);
 }
 
 }  // namespace spoutdem::checkpoint

@@ -45,7 +45,8 @@ class EventCore : public FlightSet {
 
   /// Executes the earliest event of sphere i, due at τ = t; returns the spheres re-keyed.
   Rekeyed execute(std::uint32_t i, double t);
-  /// Pairs and sphere–wall contacts overlapping beyond 1e-9 σ at the spheres' own times.
+  /// Pairs and sphere–wall contacts overlapping beyond 1e-9 σ at the spheres' own times; the
+  /// deepest in stats_.deepest_overlap.
   std::uint64_t count_overlaps();
   /// Synchronises every sphere at the end of the step and writes the state back into p.
   StepStats finish(particles::ParticleStore& p);

@@ -190,7 +190,7 @@ void FlightSet::freeze(std::uint32_t i, double t, EventKind kind, std::uint32_t 
   }
 }
 
-bool FlightSet::pair_overlaps(std::uint32_t i, std::uint32_t k) const {
+bool FlightSet::pair_overlaps(std::uint32_t i, std::uint32_t k) {
   const Flight& a = flight_[i];
   const Flight& c = flight_[k];
   double r[3], dv[3];
@@ -198,18 +198,40 @@ bool FlightSet::pair_overlaps(std::uint32_t i, std::uint32_t k) const {
   relative_state(a, c, img_, t, t, r, dv);
   const double s = a.r + c.r;
   const double keep = (1.0 - kOverlapDepth) * (1.0 - kOverlapDepth);
-  return r[0] * r[0] + r[1] * r[1] + r[2] * r[2] < keep * s * s;
+  const double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+  if (!(r2 < keep * s * s)) return false;
+  // Rare (an overlap must never happen): its depth for the report.
+  const std::uint32_t lo = orig_[i] < orig_[k] ? i : k;
+  note_overlap(lo, lo == i ? k : i, s - std::sqrt(r2), 2.0 * std::min(a.r, c.r));
+  return true;
 }
 
-int FlightSet::wall_overlaps(std::uint32_t i) const {
+int FlightSet::wall_overlaps(std::uint32_t i) {
   const Flight& a = flight_[i];
   int count = 0;
   for (int k = 0; k < 3; ++k) {
     if (g_.periodic[k]) continue;
     const double x = position_at(a, k, a.t);
-    if (x - a.r < -kOverlapDepth * a.r || x + a.r - g_.length[k] > kOverlapDepth * a.r) ++count;
+    const double low = a.r - x, high = x + a.r - g_.length[k];  // depth into each wall
+    const double tol = kOverlapDepth * a.r;
+    if (low > tol) note_overlap(i, kWallBase + static_cast<std::uint32_t>(2 * k), low, 2.0 * a.r);
+    if (high > tol)
+      note_overlap(i, kWallBase + static_cast<std::uint32_t>(2 * k + 1), high, 2.0 * a.r);
+    if (low > tol || high > tol) ++count;
   }
   return count;
+}
+
+void FlightSet::note_overlap(std::uint32_t i, std::uint32_t partner, double depth,
+                             double diameter) {
+  const double relative = depth / diameter;
+  OverlapReport& d = stats_.deepest_overlap;
+  if (!(relative > d.relative)) return;
+  d.depth_m = depth;
+  d.relative = relative;
+  d.index = orig_[i];
+  d.partner = partner < kWallBase ? static_cast<std::int64_t>(orig_[partner])
+                                  : -1 - static_cast<std::int64_t>(partner - kWallBase);
 }
 
 void FlightSet::synchronise() {
@@ -234,6 +256,11 @@ StepStats FlightSet::write_back(particles::ParticleStore& p) {
     if (touched_[i]) p.last_collision_time[s] = t0_ + tlast_[i];
   }
   for (CapHit& h : stats_.cap_reports) h.id = p.id[h.index];
+  OverlapReport& d = stats_.deepest_overlap;
+  if (d.relative > 0.0) {
+    d.id = p.id[d.index];
+    if (d.partner >= 0) d.partner_id = p.id[static_cast<std::size_t>(d.partner)];
+  }
   return stats_;
 }
 

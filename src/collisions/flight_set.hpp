@@ -84,9 +84,14 @@ class FlightSet {
   void wall_impulse(std::uint32_t i, std::uint32_t code, double t);
   void after_collision(std::uint32_t i, double t, EventKind kind, std::uint32_t partner);
   void freeze(std::uint32_t i, double t, EventKind kind, std::uint32_t partner);
-  /// The 1e-9-relative overlap test of a pair and of a sphere with the walls, at their times.
-  bool pair_overlaps(std::uint32_t i, std::uint32_t k) const;
-  int wall_overlaps(std::uint32_t i) const;
+  /// Keeps an overlap of sphere i (internal index) with `partner` (internal index, or
+  /// kWallBase + wall code) of depth `depth` (m) in stats_.deepest_overlap if it is the deepest
+  /// relative to `diameter` so far.
+  void note_overlap(std::uint32_t i, std::uint32_t partner, double depth, double diameter);
+  /// The 1e-9-relative overlap test of a pair and of a sphere with the walls, at their times;
+  /// each overlap found is offered to stats_.deepest_overlap (store indices; ids in write_back).
+  bool pair_overlaps(std::uint32_t i, std::uint32_t k);
+  int wall_overlaps(std::uint32_t i);
 
   geometry::Vessel vessel_;
   EngineParams params_;

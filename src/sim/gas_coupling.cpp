@@ -7,6 +7,8 @@
 #include <string>
 #include <utility>
 
+#include <spdlog/fmt/fmt.h>
+
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/core/logging.hpp"
 
@@ -20,6 +22,19 @@ double seconds_since(Clock::time_point t) {
 
 coupling::GasProperties properties(const config::GasConfig& g) {
   return {.density_kg_m3 = g.density_kg_m3, .viscosity_Pa_s = g.viscosity_Pa_s, .drag = g.drag};
+}
+
+/// Whether every interior value of f is finite (branch-free over each row).
+bool all_finite_interior(const grid::Field& f) {
+  const auto& n = f.interior();
+  unsigned bad = 0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j) {
+      const double* row = f.data().data() + f.index(0, j, k);
+      for (int i = 0; i < n[0]; ++i)
+        bad |= static_cast<unsigned>(!(std::abs(row[i]) <= std::numeric_limits<double>::max()));
+    }
+  return bad == 0;
 }
 
 void restore(const std::vector<double>& from, std::vector<double>& to, const char* what) {
@@ -64,6 +79,36 @@ GasVelocity::GasVelocity(const coupling::Mapper& mapper, const grid::FaceFields&
       bound_[d] = std::max(bound_[d], std::abs(x));
 }
 
+std::string GasCoupling::diverged(const SimState& state, double dt,
+                                  const std::string& where) const {
+  return fmt::format(
+      "the gas solution diverged in step {} (t = {:.9g} s): {}; the step is not taken: lower "
+      "/numerics/flow_dt_s (now {:g} s) or check /gas/grid",
+      state.step + 1, state.time_s + dt, where, dt);
+}
+
+std::string GasCoupling::first_non_finite() const {
+  const grid::StaggeredGrid& g = solver_.grid();
+  // Interior points only (ghosts follow from them); pressure first, then each face family.
+  auto scan = [&](const grid::Field& f, int family, const char* what) -> std::string {
+    const auto& n = f.interior();
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const double v = f(i, j, k);
+          if (std::isfinite(v)) continue;
+          const Vec3 x = family < 0 ? g.cell_centre(i, j, k) : g.face_centre(family, i, j, k);
+          return fmt::format("{} = {} at {} ({}, {}, {}), ({:g}, {:g}, {:g}) m", what, v,
+                             family < 0 ? "cell" : "face", i, j, k, x.x(), x.y(), x.z());
+        }
+    return {};
+  };
+  std::string where = scan(solver_.pressure(), -1, "pressure");
+  for (int d = 0; d < 3 && where.empty(); ++d)
+    where = scan(solver_.velocity(d), d, d == 0 ? "u_x" : d == 1 ? "u_y" : "u_z");
+  return where;
+}
+
 void GasCoupling::map_void_fraction(const SimState& state, grid::Field& eps_f) {
   mapper_.solid_fraction(state.particles, eps_p_);
   clipped_ = coupling::void_fraction(eps_p_, job_.gas->min_void_fraction, eps_f);
@@ -95,14 +140,21 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   timings.mapping_s += seconds_since(t_map);
 
   const auto t_gas = Clock::now();
-  last_ = solver_.step(dt, gas::GasStepInput{eps_prev_, eps_new_, beta_, vp_});
+  try {
+    last_ = solver_.step(dt, gas::GasStepInput{eps_prev_, eps_new_, beta_, vp_});
+  } catch (const RuntimeError& e) {
+    // A non-finite velocity or pressure makes the pressure solve fail (a NaN residual): say
+    // where it is. A solve that fails on finite values stays the solver's error.
+    const std::string where = first_non_finite();
+    if (where.empty()) throw;
+    throw GuardError(diverged(state, dt, where + " (" + e.what() + ")"));
+  }
+  // A diverged gas step must not reach a checkpoint: every interior value checked (the CFL
+  // number's maximum passes a NaN by), one pass over the gas arrays.
+  bool finite = all_finite_interior(solver_.pressure());
+  for (int d = 0; d < 3; ++d) finite = finite && all_finite_interior(solver_.velocity(d));
+  if (!finite) throw GuardError(diverged(state, dt, first_non_finite()));
   timings.gas_s += seconds_since(t_gas);
-  // A diverged gas step must not reach a checkpoint: stop with the cause (the last checkpoint
-  // stays the newest valid one).
-  if (!std::isfinite(last_.max_cfl) || !std::isfinite(last_.pressure.relative_residual))
-    throw RuntimeError("the gas solution diverged at t = " + std::to_string(state.time_s + dt) +
-                       " s (non-finite velocity or pressure); lower /numerics/flow_dt_s (now " +
-                       std::to_string(dt) + " s) or check /gas/grid");
   // (A pressure solve that does not converge has thrown already: GasSolver::step.)
 
   const auto t_apply = Clock::now();

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include "spoutdem/config/job_config.hpp"
 #include "spoutdem/coupling/exchange.hpp"
@@ -64,6 +65,11 @@ class GasCoupling {
 
  private:
   void save(SimState& state) const;
+  /// The first non-finite interior value of the gas solution (pressure, then u_x, u_y, u_z):
+  /// what, the cell or face and its position; "" if every value is finite.
+  std::string first_non_finite() const;
+  /// The GuardError message of a diverged gas step, with `where` from first_non_finite.
+  std::string diverged(const SimState& state, double dt, const std::string& where) const;
   void map_void_fraction(const SimState& state, grid::Field& eps_f);
 
   const config::JobConfig& job_;

@@ -157,6 +157,14 @@ const char* kind_name(collisions::EventKind k) {
   return "event";
 }
 
+/// A wall by its overlap-report code −1 − (2 axis + side): "the wall z = 0" / "the wall x = L".
+std::string wall_name(std::int64_t partner, const geometry::Vessel& vessel) {
+  const auto code = static_cast<int>(-1 - partner);
+  const int axis = code >> 1;
+  const double at = (code & 1) ? vessel.size[axis] : 0.0;
+  return fmt::format("the wall {} = {:g} m", "xyz"[axis], at);
+}
+
 }  // namespace
 
 Simulation::~Simulation() = default;
@@ -225,6 +233,7 @@ double Simulation::time_of_step(std::uint64_t k) const {
 
 void Simulation::step() {
   SPOUTDEM_ASSERT(!finished(), "step() after the end");
+  SPOUTDEM_ASSERT(!failed_, "step() after a failed step");
   const double t0 = state_.time_s;
   double t1 = time_of_step(state_.step + 1);
   if (adaptive_) {
@@ -235,6 +244,37 @@ void Simulation::step() {
     t1 = t0 + limit;
     if (!(t1 < job_.run.end_time_s - 1e-6 * limit)) t1 = job_.run.end_time_s;
   }
+  // The last good state, should the step fail: a copy into buffers kept from step to step (no
+  // allocation once the sizes settle); ~1.3 % of a step of jobs/spout-bed-spray.json
+  // (docs/service.md, "Guards at run time").
+  const auto t_copy = Clock::now();
+  step_start_ = state_;
+  timings_.other_s += seconds_since(t_copy);
+  try {
+    advance(t0, t1);
+  } catch (...) {
+    std::swap(state_, step_start_);
+    failed_ = true;
+    throw;
+  }
+  state_.step += 1;
+  state_.time_s = t1;
+}
+
+void Simulation::inject_fault(Fault kind, std::uint64_t at_step) {
+  if (kind == Fault::overlap && !engine_)
+    throw RuntimeError(
+        "an injected overlap needs pair collisions (/collisions/particle_particle): the overlap "
+        "guard reads the event engine's overlap count");
+  if (kind == Fault::overlap && state_.particles.size() < 2)
+    throw RuntimeError("an injected overlap needs two particles");
+  if (kind == Fault::non_finite && state_.particles.empty())
+    throw RuntimeError("an injected non-finite state needs a particle");
+  fault_ = kind;
+  fault_step_ = at_step;
+}
+
+void Simulation::advance(double t0, double t1) {
   const double dt = t1 - t0;
   last_dt_ = dt;
   const auto t_start = Clock::now();
@@ -245,14 +285,28 @@ void Simulation::step() {
   //    solve the gas, kick the particles (drag, pressure gradient, gravity); without gas: the
   //    gravity kick alone;
   kick(dt);
+  if (fault_due(Fault::overlap)) {
+    auto& p = state_.particles;
+    const double sigma = 0.5 * (p.diameter[0] + p.diameter[1]);
+    const double inward = p.position[0].x() < 0.5 * vessel_.size.x() ? 1.0 : -1.0;
+    p.position[1] = p.position[0] + Vec3(0.01 * inward * sigma, 0.0, 0.0);
+    log().warn("step {}: debugging fault: particle {} moved onto particle {}", state_.step + 1,
+               p.id[1], p.id[0]);
+  }
   // 2. the event-driven flight of the particles over [t0, t1] (collisions, walls);
   fly(t0, dt);
   report_collisions(t1);
+  check_overlaps(t1);
   // 3. the spray: droplets injected, moved and captured, particles grown, overlaps resolved;
   if (spray_) {
     const auto t_spray = Clock::now();
     spray_step(t0, dt);
     timings_.spray_s += seconds_since(t_spray);
+  }
+  if (fault_due(Fault::non_finite)) {
+    state_.particles.velocity[0].x() = std::numeric_limits<double>::quiet_NaN();
+    log().warn("step {}: debugging fault: the velocity of particle {} set to NaN", state_.step + 1,
+               state_.particles.id[0]);
   }
   // 4. the guard: no non-finite particle state goes on (nor reaches a checkpoint).
   check_finite(t1);
@@ -261,8 +315,6 @@ void Simulation::step() {
                        (timings_.collisions_s - before.collisions_s) +
                        (timings_.spray_s - before.spray_s);
   timings_.other_s += std::max(0.0, seconds_since(t_start) - parts);
-  state_.step += 1;
-  state_.time_s = t1;
 }
 
 void Simulation::kick(double dt) {
@@ -299,9 +351,16 @@ void Simulation::report_collisions(double t1) {
   state_.wall_collisions += c.wall_events;
   state_.pair_collisions += c.pair_events;
   state_.overlaps_detected += c.overlaps;
-  if (c.overlaps > 0)
-    log().warn("step {} (t = {:.6g} s): {} overlapping pairs or wall contacts after the step",
-               state_.step + 1, t1, c.overlaps);
+  if (c.overlaps > 0) {
+    const collisions::OverlapReport& d = c.deepest_overlap;
+    log().warn(
+        "step {} (t = {:.6g} s): {} overlapping pairs or wall contacts after the step (deepest: "
+        "{}, {:.3g} of the smaller diameter)",
+        state_.step + 1, t1, c.overlaps,
+        d.partner >= 0 ? fmt::format("particles {} and {}", d.id, d.partner_id)
+                       : fmt::format("particle {} into {}", d.id, wall_name(d.partner, vessel_)),
+        d.relative);
+  }
   if (c.cap_hits == 0) return;
   ++state_.event_cap_hits;
   // Say what caused it, for the first few steps where it happens (then once per 1000).
@@ -323,10 +382,42 @@ void Simulation::report_collisions(double t1) {
   ++cap_reports_logged_;
 }
 
+void Simulation::check_overlaps(double t1) const {
+  // Hard spheres touch to round-off; an overlap deeper than kOverlapStopFraction is a broken state
+  // (a missed collision, a corrupted position), and the run stops before it spreads.
+  const collisions::StepStats& c = last_stats_;
+  const collisions::OverlapReport& d = c.deepest_overlap;
+  if (c.overlaps == 0 || !(d.relative > kOverlapStopFraction)) return;
+  const auto& p = state_.particles;
+  const Vec3& x = p.position[d.index];
+  std::string what;
+  if (d.partner >= 0) {
+    const auto k = static_cast<std::size_t>(d.partner);
+    const Vec3& y = p.position[k];
+    what = fmt::format(
+        "particles {} and {} overlap by {:.3g} of the smaller diameter (depth {:.3g} m, diameters "
+        "{:.4g} and {:.4g} m) after step {} (t = {:.9g} s, at ({:g}, {:g}, {:g}) m and ({:g}, "
+        "{:g}, {:g}) m)",
+        d.id, d.partner_id, d.relative, d.depth_m, p.diameter[d.index], p.diameter[k],
+        state_.step + 1, t1, x.x(), x.y(), x.z(), y.x(), y.y(), y.z());
+  } else {
+    what = fmt::format(
+        "particle {} reaches {:.3g} of its diameter into {} (depth {:.3g} m, diameter {:.4g} m) "
+        "after step {} (t = {:.9g} s, at ({:g}, {:g}, {:g}) m)",
+        d.id, d.relative, wall_name(d.partner, vessel_), d.depth_m, p.diameter[d.index],
+        state_.step + 1, t1, x.x(), x.y(), x.z());
+  }
+  throw GuardError(fmt::format(
+      "{}; hard spheres never overlap beyond round-off and the guard stops at {:g} of the smaller "
+      "diameter ({} overlaps beyond 1e-9 in this step): the state is broken (a missed collision "
+      "or a corrupted position); the step is not taken",
+      what, kOverlapStopFraction, c.overlaps));
+}
+
 void Simulation::check_finite(double t1) const {
   // A non-finite particle state must not reach a checkpoint: stop with what and where (the
-  // newest checkpoint stays the newest valid state, and the run fails instead of writing
-  // garbage). One pass over the particles, a fraction of a percent of a step.
+  // step is undone, and the worker writes the state at its start as the last good one). One
+  // pass over the particles, a fraction of a percent of a step.
   const auto& p = state_.particles;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const char* what = !p.position[i].allFinite()           ? "position"
@@ -335,10 +426,10 @@ void Simulation::check_finite(double t1) const {
                        : !std::isfinite(p.diameter[i])      ? "diameter"
                                                             : nullptr;
     if (what == nullptr) continue;
-    throw RuntimeError(fmt::format(
+    throw GuardError(fmt::format(
         "particle {} has a non-finite {} after step {} (t = {:.9g} s, at ({:g}, {:g}, {:g}) m); "
-        "the run stops before writing it: lower /numerics/flow_dt_s (now {:g} s) or check the "
-        "gas and contact parameters",
+        "the step is not taken: lower /numerics/flow_dt_s (now {:g} s) or check the gas and "
+        "contact parameters",
         p.id[i], what, state_.step + 1, t1, p.position[i].x(), p.position[i].y(), p.position[i].z(),
         last_dt_));
   }

@@ -2,8 +2,10 @@
 
 #include <unistd.h>
 
+#include <spdlog/fmt/fmt.h>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -69,6 +71,27 @@ std::optional<double> bed_pressure_drop(const sim::Simulation& sim) {
   return diagnostics::bed_pressure_drop_Pa(g->pressure(), g->params().outlet_pressure_Pa);
 }
 
+/// The debugging fault of SPOUTDEM_DEBUG_INJECT_FAULT ("nan@STEP" or "overlap@STEP": in flow
+/// step STEP, counted from the run's start; sim::Fault), or none if the variable is unset. Any
+/// other value is an InputError: a typo must not run a job normally (nor fault it unnoticed).
+std::pair<sim::Fault, std::uint64_t> debug_fault_from_environment() {
+  constexpr const char* kVar = "SPOUTDEM_DEBUG_INJECT_FAULT";
+  const char* v = std::getenv(kVar);
+  if (v == nullptr) return {sim::Fault::none, 0};
+  const std::string text = v;
+  const std::size_t at = text.find('@');
+  const std::string kind = text.substr(0, at);
+  const std::string digits = at == std::string::npos ? "" : text.substr(at + 1);
+  const bool number = !digits.empty() && digits.size() <= 18 &&
+                      digits.find_first_not_of("0123456789") == std::string::npos;
+  const std::uint64_t step = number ? std::stoull(digits) : 0;
+  if ((kind != "nan" && kind != "overlap") || step == 0)
+    throw InputError(kVar, text,
+                     "expected nan@STEP or overlap@STEP with STEP >= 1 (a debugging fault "
+                     "injected in that flow step; unset the variable to run normally)");
+  return {kind == "nan" ? sim::Fault::non_finite : sim::Fault::overlap, step};
+}
+
 /// Everything one run of one job needs; execute() is the loop between the flow steps
 /// (docs/coupled-step.md, "Between steps").
 class Run {
@@ -78,7 +101,8 @@ class Run {
         job_(m.config),
         opt_(opt),
         dir_(std::move(dir)),
-        catalog_(catalog::Catalog::default_path(opt.root)) {}
+        catalog_(catalog::Catalog::default_path(opt.root)),
+        fault_(debug_fault_from_environment()) {}
 
   Outcome execute();
 
@@ -86,8 +110,9 @@ class Run {
   void start_or_resume();
   void record_due_outputs();
   void commit_and_checkpoint();
+  [[noreturn]] void stop_after_failed_step(const std::string& what);
   void report_progress(bool force);
-  void write_status(const std::string& state);
+  void write_status(const std::string& state, const std::string& error = {});
 
   const config::ParsedManifest& m_;
   const config::JobConfig& job_;
@@ -104,6 +129,7 @@ class Run {
   Clock::time_point last_progress_ = Clock::now();
   std::uint64_t steps_at_start_ = 0;
   std::string last_checkpoint_;
+  std::pair<sim::Fault, std::uint64_t> fault_;  ///< SPOUTDEM_DEBUG_INJECT_FAULT
 };
 
 void Run::start_or_resume() {
@@ -131,6 +157,12 @@ void Run::start_or_resume() {
     record_due_outputs();  // the t = 0 samples and snapshot
   }
   steps_at_start_ = sim_->state().step;
+  if (const auto [fault, step] = fault_; fault != sim::Fault::none) {
+    sim_->inject_fault(fault, step);
+    log().warn(
+        "{}: SPOUTDEM_DEBUG_INJECT_FAULT: a debugging fault ({}) will be injected in step {}",
+        job_.id, fault == sim::Fault::non_finite ? "a NaN velocity" : "an overlap", step);
+  }
 }
 
 // Simulated-time cadences: output k is due at the end of the first step with t >= k * interval
@@ -195,7 +227,40 @@ void Run::commit_and_checkpoint() {
   catalog_.set_job_progress(job_.id, sim_->state().time_s, sim_->state().step);
 }
 
-void Run::write_status(const std::string& state) {
+void Run::stop_after_failed_step(const std::string& what) {
+  // The step was undone (sim::Simulation::step): the state is the last good one, at the start of
+  // the failed step. Its catalogue rows first, then the file that counts them (the exactly-once
+  // order of commit_and_checkpoint), under a name no resume reads: a resume starts from the
+  // newest ckpt_ file and, the run being deterministic, meets the same failure again.
+  const sim::SimState& s = sim_->state();
+  std::string where;
+  try {
+    catalog_.append(job_.id, pending_events_, pending_samples_, pending_liquid_);
+    pending_events_.clear();
+    pending_samples_.clear();
+    pending_liquid_.clear();
+    try {
+      const fs::path path =
+          checkpoint::write_failed_checkpoint(dir_ / "checkpoints", s, m_.sha256, m_.resolved_json);
+      where = fmt::format("the last good state (step {}, t = {:.9g} s) is in checkpoints/{}",
+                          s.step, s.time_s, path.filename().string());
+    } catch (const std::exception& e) {
+      where =
+          fmt::format("the last good state (step {}) could not be written: {}", s.step, e.what());
+    }
+  } catch (const std::exception& e) {
+    where = fmt::format(
+        "the last good state (step {}) was not written: committing its catalogue rows failed: {}",
+        s.step, e.what());
+  }
+  const std::string message = fmt::format(
+      "{}; {}; a resume starts from {}", what, where,
+      last_checkpoint_.empty() ? std::string("the beginning (no checkpoint)") : last_checkpoint_);
+  write_status("failed", message);
+  throw RuntimeError(message);  // run_locked logs it and marks the job failed
+}
+
+void Run::write_status(const std::string& state, const std::string& error) {
   const auto& s = sim_->state();
   const double wall = seconds_since(wall0_);
   const double steps = static_cast<double>(s.step - steps_at_start_);
@@ -221,6 +286,7 @@ void Run::write_status(const std::string& state) {
         {"overlaps_detected", s.overlaps_detected},
         {"event_cap_hits", s.event_cap_hits}}},
   };
+  if (!error.empty()) j["error"] = error;
   const sim::StepTimings& t = sim_->timings();
   j["timing_s"] = {{"gas", t.gas_s},
                    {"spray", t.spray_s},
@@ -304,7 +370,11 @@ Outcome Run::execute() {
                  sim_->state().time_s, last_checkpoint_);
       return Outcome::stopped;
     }
-    sim_->step();
+    try {
+      sim_->step();
+    } catch (const RuntimeError& e) {
+      stop_after_failed_step(e.what());
+    }
     for (const growth::GrowthEvent& e : sim_->last_growth_events())
       pending_events_.push_back({e.event_id, e.time_s, e.particle_id, e.droplet_mass_kg,
                                  e.diameter_before_m, e.diameter_after_m, e.position_m.x(),

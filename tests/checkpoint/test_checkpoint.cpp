@@ -205,6 +205,29 @@ TEST(Checkpoint, ListIgnoresOtherFilesAndWriteRemovesStaleTemporaries) {
   EXPECT_TRUE(list_checkpoints(tmp.path() / "absent").empty());
 }
 
+TEST(Checkpoint, AFailedStepsLastGoodStateIsReadableAndNoResumeOrRotationSeesIt) {
+  // The last good state of a run a guard stopped (docs/service.md, "Guards at run time"): a
+  // checkpoint in every respect under failed_<step>.h5, which list_checkpoints (so the resume,
+  // its fallback and the rotation) ignores, even when it is the newest step.
+  TempDir tmp("ckpt");
+  write_checkpoint(tmp.path(), state_at(10, 10), kSha, kManifest, 1);
+  const sim::SimState last_good = random_state(50, 7);
+  const fs::path f = write_failed_checkpoint(tmp.path(), last_good, kSha, kManifest);
+  EXPECT_EQ(f, tmp.path() / failed_checkpoint_file_name(last_good.step));
+  EXPECT_TRUE(f.filename().string().starts_with("failed_"));
+  CheckpointInfo info;
+  EXPECT_TRUE(bitwise_equal(read_checkpoint(f, kSha, &info), last_good));
+  EXPECT_EQ(info.step, last_good.step);
+  EXPECT_EQ(list_checkpoints(tmp.path()),
+            std::vector<fs::path>{tmp.path() / "ckpt_000000000010.h5"});
+  EXPECT_EQ(load_newest_valid(tmp.path(), kSha)->info.step, 10u);
+  write_checkpoint(tmp.path(), state_at(11, 10), kSha, kManifest, 1);  // rotates 10 out
+  EXPECT_TRUE(fs::exists(f));
+  EXPECT_EQ(list_checkpoints(tmp.path()),
+            std::vector<fs::path>{tmp.path() / "ckpt_000000000011.h5"});
+  EXPECT_EQ(failed_checkpoint_file_name(99), "failed_000000000099.h5");
+}
+
 TEST(Checkpoint, RewritingAStepReplacesItAndLaterOnesAreDropped) {
   TempDir tmp("ckpt");
   write_checkpoint(tmp.path(), state_at(10), kSha, kManifest, 5);

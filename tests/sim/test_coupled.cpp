@@ -10,7 +10,9 @@
 
 #include "spoutdem/closures/drag.hpp"
 #include "spoutdem/config/manifest.hpp"
+#include "spoutdem/grid/field.hpp"
 #include "spoutdem/sim/simulation.hpp"
+#include "testutil/same_state.hpp"
 #include "testutil/testutil.hpp"
 
 using namespace spoutdem;
@@ -248,7 +250,8 @@ TEST(Defaults, ASettlingBedWithTheDefaultTcModelNeverReachesTheEventCap) {
 TEST(Guards, ANonFiniteParticleStateStopsTheStepNamingTheParticle) {
   // Issue 13 item 3: a NaN must stop the run with what and where instead of reaching a
   // checkpoint. One particle with a NaN spin (nothing in a wall-free flight reads it) in free
-  // fall: the step throws, naming the particle and the field, and the state is not advanced.
+  // fall: the step throws a GuardError, naming the particle and the field, and the state is the
+  // one at the start of the step, bit for bit (what the worker writes as the last good state).
   Beads b = glass_beads("nan", 2, 2.5e-3, Vec3(0.1, 0.1, 0.1));
   config::JobConfig& job = b.job;
   job.run.end_time_s = 0.01;
@@ -264,9 +267,102 @@ TEST(Guards, ANonFiniteParticleStateStopsTheStepNamingTheParticle) {
   try {
     sim.step();
     FAIL() << "a NaN passed the step";
-  } catch (const RuntimeError& e) {
+  } catch (const sim::GuardError& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("particle 7 has a non-finite angular velocity"), std::string::npos) << what;
+    EXPECT_NE(what.find("particle 7 has a non-finite angular velocity after step 1"),
+              std::string::npos)
+        << what;
   }
+  EXPECT_TRUE(sim.failed());
   EXPECT_EQ(sim.state().step, 0u);
+  testutil::expect_same_state(sim.state(), s);
+}
+
+TEST(Guards, ANonFiniteGasStateStopsTheStepNamingTheCell) {
+  // An infinite pressure in cell (1, 1, 6) of the hover scene's 3 x 3 x 12 grid at the start of
+  // step 2: the pressure solve fails on it (a NaN residual), and the step throws a GuardError
+  // naming the value, the cell and its centre instead of the solver's bare non-convergence; the
+  // state is the one at the start of the step.
+  const auto m = hover_manifest();
+  sim::Simulation first(m.config, sim::initial_state(m.config));
+  first.step();
+  sim::SimState s = first.state();
+  const grid::Field cells(std::array<int, 3>{3, 3, 12});  // the layout of SimState::gas_p
+  ASSERT_EQ(s.gas_p.size(), cells.data().size());
+  s.gas_p[cells.index(1, 1, 6)] = std::numeric_limits<double>::infinity();
+  sim::Simulation sim(m.config, s);
+  try {
+    sim.step();
+    FAIL() << "an infinite pressure passed the step";
+  } catch (const sim::GuardError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("the gas solution diverged in step 2 (t = "), std::string::npos) << what;
+    EXPECT_NE(what.find("): pressure = inf at cell (1, 1, 6), ("), std::string::npos) << what;
+    EXPECT_NE(what.find("pressure solve did not converge"), std::string::npos) << what;
+  }
+  testutil::expect_same_state(sim.state(), s);
+}
+
+namespace {
+
+/// Three beads at rest in a closed box without gravity, pair collisions on: beads 6 and 7 side by
+/// side `pair_depth` diameters closer than contact, bead 8 `wall_depth` diameters into the floor.
+/// At rest nothing approaches, so the overlaps stay as placed through the flight.
+struct Overlapping {
+  Beads b = glass_beads("overlap", 3, 2.5e-3, Vec3(0.05, 0.05, 0.05));
+  Overlapping(double pair_depth, double wall_depth) {
+    const double d = 2.5e-3;
+    b.job.gravity_m_s2 = Vec3::Zero();
+    b.job.run.end_time_s = 0.01;
+    b.job.numerics.flow_dt_s = 1e-3;
+    auto& p = b.state.particles;
+    for (std::size_t i = 0; i < 3; ++i) p.id[i] = 6 + i;
+    p.position[0] = Vec3(0.02, 0.025, 0.025);
+    p.position[1] = Vec3(0.02 + d * (1.0 - pair_depth), 0.025, 0.025);
+    p.position[2] = Vec3(0.04, 0.025, 0.5 * d - wall_depth * d);
+  }
+};
+
+/// The GuardError of the first step of `o`, or "" if the step passes.
+std::string first_step_error(const Overlapping& o, sim::SimState* after = nullptr) {
+  sim::Simulation sim(o.b.job, o.b.state);
+  try {
+    sim.step();
+  } catch (const sim::GuardError& e) {
+    EXPECT_TRUE(sim.failed());
+    testutil::expect_same_state(sim.state(), o.b.state);  // the state at the step's start
+    return e.what();
+  }
+  if (after != nullptr) *after = sim.state();
+  return "";
+}
+
+}  // namespace
+
+TEST(Guards, AnOverlapBeyondTheToleranceStopsTheStepNamingThePairOrTheWall) {
+  // Hard spheres touch to round-off: an overlap left after the flight deeper than
+  // kOverlapStopFraction (1e-6) of the smaller diameter stops the step, naming the pair (or the
+  // sphere and the wall), with the depth, the positions, the step and the time; the state stays
+  // the one at the start of the step. One between the overlap count's 1e-9 and the guard's 1e-6
+  // is counted and the run goes on.
+  ASSERT_EQ(sim::kOverlapStopFraction, 1e-6);
+  const std::string pair = first_step_error(Overlapping(1e-3, 0.0));
+  EXPECT_NE(
+      pair.find("particles 6 and 7 overlap by 0.001 of the smaller diameter (depth 2.5e-06 m"),
+      std::string::npos)
+      << pair;
+  EXPECT_NE(pair.find("after step 1 (t = 0.001 s, at (0.02, 0.025, 0.025) m and (0.0224975, 0.025, "
+                      "0.025) m)"),
+            std::string::npos)
+      << pair;
+  const std::string wall = first_step_error(Overlapping(0.0, 1e-3));
+  EXPECT_NE(wall.find("particle 8 reaches 0.001 of its diameter into the wall z = 0 m (depth "
+                      "2.5e-06 m"),
+            std::string::npos)
+      << wall;
+  // Below the guard, above the count: counted, the step taken.
+  sim::SimState after;
+  EXPECT_EQ(first_step_error(Overlapping(1e-7, 0.0), &after), "");
+  EXPECT_EQ(after.step, 1u);
+  EXPECT_EQ(after.overlaps_detected, 1u);
 }

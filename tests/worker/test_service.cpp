@@ -3,7 +3,8 @@
 // every catalogue row); SIGTERM gives exit 3 and a resumable run; a truncated newest checkpoint
 // falls back to the previous one with the same final result; two workers run four jobs exactly
 // once each, also when one dies; unwritable and full output locations fail clearly with earlier
-// checkpoints intact.
+// checkpoints intact; a NaN or an overlap injected mid-run stops the run with the last good state
+// written bit for bit under checkpoints/failed_<step>.h5 and the rows up to it committed.
 #include <signal.h>
 #include <sys/mount.h>
 #include <unistd.h>
@@ -315,4 +316,128 @@ TEST(Service, SprayedBedOnTwoThreadsKilledAndResumedIsBitForBit) {
   // partition their work by the thread count only, and the engine's kept neighbour structures
   // are rebuilt anew by the resumed process: the same bits as the uninterrupted 2-thread run.
   expect_resume_bit_for_bit("sprayed", {"/numerics/threads=2"});
+}
+
+namespace {
+
+// The guard tests' scene: the sprayed bed (gas, pair collisions, droplets, growth events and
+// every kind of catalogue row) with a flow step of 2^-13 s, so that k dt is exact and a run cut
+// at step 99 by /run/end_time_s (99 / 8192 s) takes the very steps of the full run.
+const std::string kGuardStep = "/numerics/flow_dt_s=0.0001220703125";
+
+/// The uninterrupted run's state at step 99, the last good state of a fault in step 100, and its
+/// root (for the catalogue rows up to it).
+struct GuardReference {
+  TempDir dir{"spoutdem-guard-ref"};
+  sim::SimState at_99;
+  GuardReference() {
+    const auto r =
+        cli({"run", service_manifest("sprayed.json").string(), "--root", dir.path().string(),
+             "--set", kGuardStep, "--set", "/run/end_time_s=0.0120849609375"});
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    at_99 = checkpoint::read_checkpoint(newest_checkpoint(dir.path() / "runs" / "sprayed"), "");
+    EXPECT_EQ(at_99.step, 99u);
+  }
+};
+GuardReference& guard_reference() {
+  static GuardReference ref;
+  return ref;
+}
+
+/// `spoutdem run` of the guard scene in `root` with SPOUTDEM_DEBUG_INJECT_FAULT=`fault`.
+ProcessResult run_with_fault(const fs::path& root, const std::string& fault) {
+  return run_process({"/usr/bin/env", "SPOUTDEM_DEBUG_INJECT_FAULT=" + fault,
+                      spoutdem_binary().string(), "run", service_manifest("sprayed.json").string(),
+                      "--root", root.string(), "--set", kGuardStep});
+}
+
+/// What every step that fails a guard must leave: exit status 1; the state at the start of the
+/// failed step 100 (step 99 of the uninterrupted run, bit for bit) in checkpoints/failed_…99.h5,
+/// which no resume reads (the newest checkpoint stays the periodic one of step 82); the job
+/// failed with a message (also in log.txt and status.json) that names the step, the time and the
+/// file; the catalogue rows of every step up to 99 committed, equal to the uninterrupted run's.
+/// Returns the message.
+std::string expect_stopped_with_last_good_state(const fs::path& root, const ProcessResult& r) {
+  const GuardReference& ref = guard_reference();
+  const fs::path run = root / "runs" / "sprayed";
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  const fs::path failed = run / "checkpoints" / "failed_000000000099.h5";
+  EXPECT_TRUE(fs::exists(failed)) << r.output;
+  if (fs::exists(failed)) expect_same_state(ref.at_99, checkpoint::read_checkpoint(failed, ""));
+  EXPECT_EQ(newest_checkpoint(run).filename(), "ckpt_000000000082.h5");
+  const auto job = catalog::Catalog(catalog::Catalog::default_path(root)).job("sprayed");
+  if (!job) {
+    ADD_FAILURE() << "no job row";
+    return "";
+  }
+  EXPECT_EQ(job->state, catalog::JobState::failed);
+  const std::string& m = job->message;
+  for (const std::string part : {"after step 100 (t = 0.0122070312 s", "the step is not taken",
+                                 "the last good state (step 99, t = 0.0120849609 s) is in "
+                                 "checkpoints/failed_000000000099.h5",
+                                 "a resume starts from ckpt_000000000082.h5"})
+    EXPECT_NE(m.find(part), std::string::npos) << part << " not in: " << m;
+  EXPECT_NE(read_file(run / "log.txt").find("error sprayed: " + m), std::string::npos);
+  const auto status = nlohmann::json::parse(read_file(run / "status.json"));
+  EXPECT_EQ(status["state"], "failed");
+  EXPECT_EQ(status["error"], m);
+  EXPECT_EQ(status["step"], 99);
+  EXPECT_GT(ref.at_99.next_growth_event_id, 0u);  // growth events up to the fault, each once
+  for (const auto& [table, key] :
+       {std::pair<std::string, std::string>{"psd_samples", "sample_index"},
+        {"growth_events", "event_id"},
+        {"liquid_balance", "sample_index, nozzle"}})
+    expect_same_rows(rows(ref.dir.path(), table, "sprayed", key), rows(root, table, "sprayed", key),
+                     table);
+  return m;
+}
+
+}  // namespace
+
+TEST(Guards, AnInjectedNonFiniteStateStopsTheRunWithTheLastGoodStateCheckpointed) {
+  // Issue 13 item 3: a NaN velocity injected mid-run (SPOUTDEM_DEBUG_INJECT_FAULT=nan@100, after
+  // the spray stage of step 100) stops the run with the last good state written and named. A
+  // resume starts from the newest periodic checkpoint, not from the failed_ file, and meets the
+  // same failure again (armed again here), writing the same last good state.
+  TempDir root("spoutdem-guard-nan");
+  const std::string m =
+      expect_stopped_with_last_good_state(root.path(), run_with_fault(root.path(), "nan@100"));
+  const std::uint64_t id = guard_reference().at_99.particles.id[0];
+  EXPECT_NE(m.find("particle " + std::to_string(id) + " has a non-finite velocity after step 100"),
+            std::string::npos)
+      << m;
+  const auto again = run_with_fault(root.path(), "nan@100");
+  EXPECT_NE(again.output.find("resuming from ckpt_000000000082.h5"), std::string::npos)
+      << again.output;
+  expect_stopped_with_last_good_state(root.path(), again);
+}
+
+TEST(Guards, AnInjectedOverlapStopsTheRunNamingThePair) {
+  // SPOUTDEM_DEBUG_INJECT_FAULT=overlap@100 moves the particle at store index 1 onto the one at
+  // index 0 before the flight of step 100: the overlap guard stops the run naming the pair, the
+  // depth and both positions, with the last good state written as for a NaN.
+  TempDir root("spoutdem-guard-overlap");
+  const std::string m =
+      expect_stopped_with_last_good_state(root.path(), run_with_fault(root.path(), "overlap@100"));
+  const auto& ids = guard_reference().at_99.particles.id;
+  EXPECT_NE(m.find("particles " + std::to_string(ids[0]) + " and " + std::to_string(ids[1]) +
+                   " overlap by "),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("of the smaller diameter (depth "), std::string::npos) << m;
+}
+
+TEST(Guards, AMalformedDebugFaultIsRefused) {
+  // The debugging variable cannot fault a run by a near miss, nor be ignored: anything but
+  // nan@STEP or overlap@STEP (STEP >= 1) is bad input (exit 2) naming the variable.
+  TempDir root("spoutdem-guard-typo");
+  for (const std::string bad : {"nan", "nan@0", "NaN@5", "overlap@x", "overlap@5 "}) {
+    const auto r = run_with_fault(root.path(), bad);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("SPOUTDEM_DEBUG_INJECT_FAULT: " + bad + ": expected nan@STEP"),
+              std::string::npos)
+        << r.output;
+  }
+  EXPECT_FALSE(
+      fs::exists(root.path() / "runs" / "sprayed" / "checkpoints" / "ckpt_000000000001.h5"));
 }

@@ -58,8 +58,21 @@ std::filesystem::path write_checkpoint(const std::filesystem::path& dir, const s
                                        const std::string& manifest_sha256,
                                        const std::string& resolved_manifest_json, int keep);
 
+/// The file name of the last good state of a run that failed in step `step` + 1 (a guard:
+/// docs/service.md, "Guards at run time"): "failed_<step, 12 digits>.h5".
+std::string failed_checkpoint_file_name(std::uint64_t step);
+
+/// Writes the complete state like write_checkpoint (same layout, same durability) but to
+/// dir/"failed_<step as 12 digits>.h5", which list_checkpoints (and so a resume and the rotation)
+/// ignores: the state at the start of a step that failed a guard, for inspection
+/// (read_checkpoint reads it). Replaces a file of that name; deletes no checkpoint.
+std::filesystem::path write_failed_checkpoint(const std::filesystem::path& dir,
+                                              const sim::SimState& state,
+                                              const std::string& manifest_sha256,
+                                              const std::string& resolved_manifest_json);
+
 /// Checkpoint files in dir, oldest first (by step, which is name order). Ignores temporaries and
-/// other files; an absent dir has none.
+/// other files (failed_*.h5 included); an absent dir has none.
 std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& dir);
 
 /// Reads and fully verifies one file: HDF5 opens, format_version known, complete = 1, the state

@@ -62,11 +62,24 @@ struct CapHit {
   double time_s = 0.0;
 };
 
+/// The deepest of the overlaps a step's overlap count found (StepStats::overlaps), at the end of
+/// the step. Relative to the smaller diameter of the pair (a sphere's own against a wall), so
+/// that a small sphere pressed into a large one is judged by the size it can be crushed by.
+struct OverlapReport {
+  double depth_m = 0.0;   ///< σ − |r_ab| for a pair; how far the sphere reaches into the wall
+  double relative = 0.0;  ///< depth_m / the smaller diameter (0: no overlap)
+  std::size_t index = 0;  ///< store index of the sphere (the pair's lower store index)
+  std::uint64_t id = 0;   ///< its particle id
+  std::int64_t partner = -1;  ///< store index of the other sphere; for a wall −1 − (2 axis + side)
+  std::uint64_t partner_id = 0;  ///< the other sphere's particle id (pairs only)
+};
+
 struct StepStats {
   std::uint64_t pair_events = 0;
   std::uint64_t wall_events = 0;
   std::uint64_t cell_events = 0;          ///< cell crossings, or neighbourhood rebuilds
   std::uint64_t overlaps = 0;             ///< pairs + walls overlapping beyond 1e-9 σ at the end
+  OverlapReport deepest_overlap;          ///< the deepest of them (relative 0 if none)
   std::uint64_t cap_hits = 0;             ///< spheres frozen by the event cap
   std::uint64_t stale_events = 0;         ///< popped events invalidated by a partner's collision
   std::uint64_t elastic_events = 0;       ///< collisions made elastic by the TC model

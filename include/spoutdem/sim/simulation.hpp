@@ -15,6 +15,7 @@
 
 #include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/config/job_config.hpp"
+#include "spoutdem/core/error.hpp"
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/sim/sim_state.hpp"
@@ -44,6 +45,34 @@ struct CouplingImpulses {
   Vec3 pressure_N_s = Vec3::Zero();
 };
 
+/// A step that failed a run-time guard (docs/service.md, "Guards at run time"): the gas solution
+/// or a particle's state not finite, or two spheres (or a sphere and a wall) overlapping deeper
+/// than kOverlapStopFraction. what() says what, where (particle ids and positions), the step and
+/// the time.
+class GuardError : public RuntimeError {
+ public:
+  using RuntimeError::RuntimeError;
+};
+
+/// The overlap guard: a step ends in a GuardError when an overlap left after the flight is deeper
+/// than this fraction of the smaller diameter of the pair (of the sphere's own against a wall).
+/// Event-driven hard spheres touch to round-off (~1e-13 of the contact distance; growth places
+/// them 1e-11 apart); overlaps beyond 1e-9 are counted (SimState::overlaps_detected) and logged,
+/// and 1000 times that is a broken state whatever the scene, not a tolerance to tune (a manifest
+/// key would also change every manifest's SHA-256, so no earlier run could resume).
+inline constexpr double kOverlapStopFraction = 1e-6;
+
+/// Debugging faults a step can be made to inject, to test the guards end to end (the worker arms
+/// one from the environment variable SPOUTDEM_DEBUG_INJECT_FAULT; docs/service.md).
+enum class Fault : std::uint8_t {
+  none,
+  /// The velocity of the particle at store index 0 set to NaN after the spray stage.
+  non_finite,
+  /// The particle at store index 1 moved onto the one at store index 0 (1 % of their contact
+  /// distance apart, towards the vessel's middle in x) before the flight.
+  overlap,
+};
+
 /// Scene set-up errors that config cannot see (a capability a manifest asks for and this build
 /// does not have) are InputErrors naming the pointer.
 void check_supported(const config::JobConfig& job);
@@ -58,8 +87,16 @@ class Simulation {
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
 
-  /// Advances one flow step (the last one is shortened to land on run.end_time_s exactly).
+  /// Advances one flow step (the last one is shortened to land on run.end_time_s exactly). A step
+  /// that throws (a GuardError, a pressure solve that does not converge...) leaves state() as it
+  /// was at the start of the step, the last good state, bit for bit (the state is copied at the
+  /// start of every step); the simulation is then spent: step() must not be called again.
   void step();
+  /// Whether a step has thrown (state() is the state at its start).
+  bool failed() const { return failed_; }
+  /// Debugging: injects `kind` in the step that ends at step count `at_step` (Fault). An overlap
+  /// needs pair collisions (the overlap count is the event engine's); RuntimeError otherwise.
+  void inject_fault(Fault kind, std::uint64_t at_step);
   bool finished() const;
 
   const SimState& state() const { return state_; }
@@ -113,12 +150,22 @@ class Simulation {
   void fly(double t0, double dt);
   /// The flight's counters into the state, and the log lines of overlaps and cap hits.
   void report_collisions(double t1);
-  /// Stage 4: throws RuntimeError naming the first particle whose state is not finite.
+  /// The stages of one step, on state_ (step() keeps the copy of the state at its start).
+  void advance(double t0, double t1);
+  /// Throws GuardError if the flight left an overlap deeper than kOverlapStopFraction.
+  void check_overlaps(double t1) const;
+  /// Stage 4: throws GuardError naming the first particle whose state is not finite.
   void check_finite(double t1) const;
+  /// The debugging fault of this step, if it is due at this point of it.
+  bool fault_due(Fault kind) const { return fault_ == kind && state_.step + 1 == fault_step_; }
 
   const config::JobConfig& job_;
   geometry::Vessel vessel_;
   SimState state_;
+  SimState step_start_;  ///< the state at the start of the step under way (capacity kept)
+  bool failed_ = false;
+  Fault fault_ = Fault::none;
+  std::uint64_t fault_step_ = 0;
   std::uint64_t total_steps_ = 0;
   bool adaptive_ =
       false;  ///< flow step min(flow_dt_s, gas CFL/viscous limit), a function of the state
