@@ -53,9 +53,9 @@ std::vector<std::string> run_args(const fs::path& root) {
           root.string()};
 }
 
-/// `spoutdem run` with SPOUTDEM_FAULT=`fault`.
+/// `spoutdem run` with SPOUTDEM_DEBUG_CRASH_AT=`fault`.
 ProcessResult run_with_fault(const fs::path& root, const std::string& fault) {
-  std::vector<std::string> argv = {"/usr/bin/env", "SPOUTDEM_FAULT=" + fault};
+  std::vector<std::string> argv = {"/usr/bin/env", "SPOUTDEM_DEBUG_CRASH_AT=" + fault};
   const auto args = run_args(root);
   argv.insert(argv.end(), args.begin(), args.end());
   return run_process(argv);
