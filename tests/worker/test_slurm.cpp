@@ -468,6 +468,31 @@ TEST_F(Slurm, ATaskStoppedBySigtermIsRequeuedAndEndsAsTheUninterruptedRun) {
   expect_same_as_local("sprayed");
 }
 
+TEST_F(Slurm, ATaskOnANodeThatFailsIsRequeuedBySlurmAndEndsAsTheUninterruptedRun) {
+  const std::vector<std::string> sets = {"/run/end_time_s=0.3"};
+  const std::string array = submit({"sprayed.json"}, sets);
+  ASSERT_FALSE(array.empty());
+  wait_until_time("sprayed", 0.04);
+  // The node marked down, as slurmctld does when a node stops answering: Slurm kills the job
+  // and, the task being --requeue, queues it again; the node returns to service
+  // (ReturnToService=2) and the task resumes there.
+  const auto down = slurm_cmd({"scontrol", "update", "NodeName=localhost", "State=DOWN",
+                               "Reason=spoutdem-node-failure-test"});
+  ASSERT_EQ(down.exit_code, 0) << down.output;
+  run_locally("sprayed.json", sets);
+  (void)slurm_cmd({"scontrol", "update", "NodeName=localhost", "State=RESUME"});
+  wait_until_gone(array);
+  const std::string log = task_log(array, 0);
+  EXPECT_NE(log.find("NODE FAILURE"), std::string::npos) << log;
+  EXPECT_NE(log.find("not requeued: Slurm is ending the task"), std::string::npos)
+      << log;  // Slurm requeues it, the script does not do it twice
+  EXPECT_EQ(count(log, ", start "), 2u) << log;
+  EXPECT_NE(log.find("job sprayed done"), std::string::npos) << log;
+  const std::string run_log = read_file(root() / "runs" / "sprayed" / "log.txt");
+  EXPECT_EQ(count(run_log, "resuming from"), 1u) << run_log;
+  expect_same_as_local("sprayed");
+}
+
 TEST_F(Slurm, APlainScancelEndsTheTaskAndLeavesTheJobResumable) {
   const std::string array = submit({"sprayed.json"}, {"/run/end_time_s=0.3"});
   ASSERT_FALSE(array.empty());
