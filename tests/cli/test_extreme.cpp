@@ -156,6 +156,19 @@ TEST(ExtremeScene, AHundredMetrePerSecondSpoutRunsOnTheAdaptiveStep) {
   EXPECT_GT(o.final_state.step, 1000u);
 }
 
+TEST(ExtremeScene, AHundredTimesTheDropletRateRunsWithEveryDropletAccountedFor) {
+  // 0.1 kg/s of 235 um droplets (1.5e7 per second, 100 x the default 1 g/s) from the spout mouth.
+  TempDir root("spoutdem-extreme-droplets");
+  const Outcome o = run_clean("droplets-100x", root.path());
+  std::uint64_t injected = 0, merged = 0;
+  for (std::size_t k = 0; k < o.final_state.nozzles.injected.size(); ++k) {
+    injected += o.final_state.nozzles.injected[k];
+    merged += o.final_state.nozzles.merged[k];
+  }
+  EXPECT_GT(injected, 250000u);  // 0.02 s at 1.47e7 per second
+  EXPECT_GT(merged, 0u);
+}
+
 TEST(ExtremeScene, ADenseInelasticBedWithTheTcModelOffIsRefusedNamingTheLimit) {
   TempDir root("spoutdem-extreme-notc");
   const auto r =
