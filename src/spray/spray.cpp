@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
+#include <string>
 
 #include "spoutdem/collisions/cell_list.hpp"
 #include "spoutdem/core/error.hpp"
@@ -57,6 +59,14 @@ bool Spray::injecting(double t0, double t1) const {
 }
 
 namespace {
+
+/// Re-tests of airborne droplets against a grown particle allowed in one sub-step. A merger makes
+/// every droplet near its particle be tested again (each capture sees the particle as it is at
+/// that moment), so a cloud of M droplets swept up by one particle costs M^2 / 2 tests. The
+/// heaviest scene of the suite (100 x the default droplet rate from the spout mouth) needs about
+/// 1e6 per sub-step; a droplet cloud hovering at a nozzle in the bed reached 1e10 and exhausted
+/// the memory. Past this budget (about a second of work) the step stops with the cause named.
+constexpr std::uint64_t kRetestBudget = 100'000'000;
 
 /// A unit vector uniform over the cone of half angle `half` around unit axis `a`.
 Vec3 cone_direction(const Vec3& a, double half, CounterRng& rng) {
@@ -235,6 +245,7 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
     };
     std::make_heap(heap_.begin(), heap_.end(), later);
     bool droplets_binned = false;
+    std::uint64_t retests = 0;
     while (!heap_.empty()) {
       std::pop_heap(heap_.begin(), heap_.end(), later);
       const Capture c = heap_.back();
@@ -276,6 +287,7 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
       collisions::for_each_neighbour_cell(g, cx, cy, cz, [&](std::uint32_t cell) {
         for (const std::uint32_t k : droplet_bins_.cell(cell)) {
           if (!keep_[k]) continue;
+          ++retests;
           Path& q = path_[k];
           const double rd =
               0.5 * params_.nozzles[static_cast<std::size_t>(d.nozzle[k])].droplet_diameter_m;
@@ -296,6 +308,27 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
           std::push_heap(heap_.begin(), heap_.end(), later);
         }
       });
+      if (retests > kRetestBudget) {
+        std::size_t airborne = 0;
+        for (std::size_t k = 0; k < nd; ++k) airborne += keep_[k];
+        throw RuntimeError(
+            "spray: captures by particle " + std::to_string(p.id[hit]) + " (diameter " +
+            std::to_string(1e3 * p.diameter[hit]) + " mm at z = " + std::to_string(1e3 * xh[2]) +
+            " mm) re-tested more than " + std::to_string(kRetestBudget) +
+            " droplet paths in one sub-step among " + std::to_string(airborne) +
+            " airborne droplets: droplets gather faster than the particles take them up (a "
+            "cloud where the gas holds them against their slip); lower "
+            "/spray/nozzles/*/mass_rate_kg_s or place the nozzle where the gas carries the "
+            "droplets away (the spout mouth)");
+      }
+      // Superseded entries (a droplet tested again, or captured) pile up in a dense cloud:
+      // drop them once they outnumber the live ones, so memory stays bounded by the droplets.
+      if (heap_.size() > 4 * nd + 65536) {
+        std::erase_if(heap_, [&](const Capture& x) {
+          return !keep_[x.index] || path_[x.index].version != x.version;
+        });
+        std::make_heap(heap_.begin(), heap_.end(), later);
+      }
     }
 
     // 4. Losses and moves of the droplets not captured.

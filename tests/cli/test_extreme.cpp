@@ -169,6 +169,23 @@ TEST(ExtremeScene, AHundredTimesTheDropletRateRunsWithEveryDropletAccountedFor) 
   EXPECT_GT(merged, 0u);
 }
 
+TEST(ExtremeScene, ADropletCloudSweptUpByOneParticleStopsTheRunNamingTheCause) {
+  // Each capture re-tests the droplets near its particle; a cloud of ~1.8e5 droplets swept up by
+  // one particle would take ~1e10 tests (it exhausted the memory before the budget existed).
+  TempDir root("spoutdem-extreme-cloud");
+  const auto r =
+      run_process({spoutdem_binary().string(), "run", scene_file("droplet-cloud").string(),
+                   "--root", root.path().string()});
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("re-tested more than"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/spray/nozzles/*/mass_rate_kg_s"), std::string::npos) << r.output;
+  bool failed_file = false;
+  for (const auto& e :
+       fs::directory_iterator(root.path() / "runs" / "droplet-cloud" / "checkpoints"))
+    failed_file = failed_file || e.path().filename().string().rfind("failed_", 0) == 0;
+  EXPECT_TRUE(failed_file) << "no checkpoint of the last good state";
+}
+
 TEST(ExtremeScene, ADenseInelasticBedWithTheTcModelOffIsRefusedNamingTheLimit) {
   TempDir root("spoutdem-extreme-notc");
   const auto r =
