@@ -63,10 +63,11 @@ namespace {
 /// Re-tests of airborne droplets against a grown particle allowed in one sub-step. A merger makes
 /// every droplet near its particle be tested again (each capture sees the particle as it is at
 /// that moment), so a cloud of M droplets swept up by one particle costs M^2 / 2 tests. The
-/// heaviest scene of the suite (100 x the default droplet rate from the spout mouth) needs about
-/// 1e6 per sub-step; a droplet cloud hovering at a nozzle in the bed reached 1e10 and exhausted
-/// the memory. Past this budget (about a second of work) the step stops with the cause named.
-constexpr std::uint64_t kRetestBudget = 100'000'000;
+/// growth scene of the suite (300 beads under 20 g/s, tests/data/extreme/growth-1p5x.json) passes
+/// 1e8 in its busiest sub-step; a droplet cloud hovering at a nozzle in the bed reached ~1e10 and
+/// exhausted the memory. Past this budget (several seconds of work for one sub-step) the step
+/// stops with the cause named.
+constexpr std::uint64_t kRetestBudget = 1'000'000'000;
 
 /// A unit vector uniform over the cone of half angle `half` around unit axis `a`.
 Vec3 cone_direction(const Vec3& a, double half, CounterRng& rng) {
