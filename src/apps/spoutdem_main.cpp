@@ -179,141 +179,195 @@ int cmd_query(const fs::path& root, const std::string& sql, bool csv, bool json)
   return kExitOk;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"spoutdem: CFD-DEM spray granulation in a spout-fluidized bed (batch service)"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", "spoutdem 0.1.0");
-
+/// Every option and argument of every command, as CLI11 fills them.
+struct Args {
   std::vector<std::string> files;
   std::vector<std::string> sets;
   std::string root = ".";
   std::string run_dir;
   std::string sql;
+  std::string file;
   bool until_idle = false, as_json = false, as_csv = false, dry_run = false;
   std::string job_id, worker_name;
   double lock_wait_s = 60.0;
   worker::SlurmOptions slurm_opt;
   std::string slurm_root;
+};
 
+/// The subcommands; after parsing, the one given is true.
+struct Commands {
+  CLI::App* validate = nullptr;
+  CLI::App* run = nullptr;
+  CLI::App* resume = nullptr;
+  CLI::App* submit = nullptr;
+  CLI::App* work = nullptr;
+  CLI::App* slurm = nullptr;
+  CLI::App* status = nullptr;
+  CLI::App* query = nullptr;
+};
+
+CLI::App* add_validate(CLI::App& app, Args& a) {
   auto* validate =
       app.add_subcommand("validate", "check manifests; print each error with its JSON pointer");
-  validate->add_option("FILE", files, "manifest files")->required();
+  validate->add_option("FILE", a.files, "manifest files")->required();
   validate
-      ->add_option("--set", sets,
+      ->add_option("--set", a.sets,
                    "check with one manifest value overridden (as run): POINTER=VALUE")
       ->take_all();
+  return validate;
+}
 
-  std::string file;
+CLI::App* add_run(CLI::App& app, Args& a) {
   auto* run =
       app.add_subcommand("run", "run one job to its end in DIR/runs/<id>/ (resumes if it can)");
-  run->add_option("FILE", file, "manifest")->required();
-  run->add_option("--root", root, "service root (default: current folder)");
-  run->add_option("--set", sets, "override one manifest value: POINTER=VALUE")->take_all();
+  run->add_option("FILE", a.file, "manifest")->required();
+  run->add_option("--root", a.root, "service root (default: current folder)");
+  run->add_option("--set", a.sets, "override one manifest value: POINTER=VALUE")->take_all();
+  return run;
+}
 
+CLI::App* add_resume(CLI::App& app, Args& a) {
   auto* resume =
       app.add_subcommand("resume", "resume a run folder from its newest valid checkpoint");
-  resume->add_option("RUN_DIR", run_dir, "run folder")->required();
+  resume->add_option("RUN_DIR", a.run_dir, "run folder")->required();
+  return resume;
+}
 
+CLI::App* add_submit(CLI::App& app, Args& a) {
   auto* submit = app.add_subcommand("submit", "queue jobs under a root");
-  submit->add_option("FILE", files, "manifests")->required();
-  submit->add_option("--root", root, "service root");
+  submit->add_option("FILE", a.files, "manifests")->required();
+  submit->add_option("--root", a.root, "service root");
+  return submit;
+}
 
+CLI::App* add_worker(CLI::App& app, Args& a) {
   auto* work = app.add_subcommand("worker", "claim and run queued or interrupted jobs");
-  work->add_option("--root", root, "service root");
-  work->add_flag("--until-idle", until_idle, "exit when no job is left to claim");
-  work->add_option("--job", job_id,
+  work->add_option("--root", a.root, "service root");
+  work->add_flag("--until-idle", a.until_idle, "exit when no job is left to claim");
+  work->add_option("--job", a.job_id,
                    "run only this job of the catalogue (exit 0 done, 1 failed, 3 stopped, 4 "
                    "locked by another process)");
-  work->add_option("--lock-wait", lock_wait_s,
+  work->add_option("--lock-wait", a.lock_wait_s,
                    "with --job: seconds to wait for a lock held by another process (default 60)")
       ->check(CLI::NonNegativeNumber);
-  work->add_option("--name", worker_name, "the worker's name in the jobs table (default pid@host)");
+  work->add_option("--name", a.worker_name,
+                   "the worker's name in the jobs table (default pid@host)");
+  return work;
+}
 
+CLI::App* add_slurm(CLI::App& app, Args& a) {
+  worker::SlurmOptions& o = a.slurm_opt;
   auto* slurm = app.add_subcommand(
       "slurm",
       "queue manifests under ROOT and submit them as one Slurm job array (one task a job)");
-  slurm->add_option("ROOT", slurm_root, "service root, on a file system the nodes share")
+  slurm->add_option("ROOT", a.slurm_root, "service root, on a file system the nodes share")
       ->required();
-  slurm->add_option("MANIFEST", files, "manifests")->required();
-  slurm->add_option("--set", sets, "override one value of every manifest: POINTER=VALUE")
+  slurm->add_option("MANIFEST", a.files, "manifests")->required();
+  slurm->add_option("--set", a.sets, "override one value of every manifest: POINTER=VALUE")
       ->take_all();
   slurm
-      ->add_option("--cpus-per-task", slurm_opt.cpus_per_task,
+      ->add_option("--cpus-per-task", o.cpus_per_task,
                    "cores of each task; sets /numerics/threads (default: the manifests' threads)")
       ->check(CLI::Range(1, 256));
-  slurm->add_option("--partition", slurm_opt.partition, "sbatch --partition");
-  slurm->add_option("--time", slurm_opt.time_limit, "sbatch --time (a task's time limit)");
-  slurm->add_option("--node", slurm_opt.node,
+  slurm->add_option("--partition", o.partition, "sbatch --partition");
+  slurm->add_option("--time", o.time_limit, "sbatch --time (a task's time limit)");
+  slurm->add_option("--node", o.node,
                     "the one host the tasks run on (sbatch --nodelist); needed on a cluster of "
                     "several nodes");
-  slurm->add_option("--job-name", slurm_opt.job_name, "sbatch --job-name (default spoutdem)");
-  slurm->add_option("--output", slurm_opt.output,
+  slurm->add_option("--job-name", o.job_name, "sbatch --job-name (default spoutdem)");
+  slurm->add_option("--output", o.output,
                     "the tasks' Slurm log, sbatch --output (default ./slurm-%A_%a.out)");
-  slurm->add_option("--signal-lead", slurm_opt.signal_lead_s,
+  slurm->add_option("--signal-lead", o.signal_lead_s,
                     "SIGTERM this many seconds before the time limit (default 120)");
-  slurm->add_option("--max-requeues", slurm_opt.max_requeues,
+  slurm->add_option("--max-requeues", o.max_requeues,
                     "requeues of a task whose worker was killed (default 5)");
   slurm
-      ->add_option("--lock-wait", slurm_opt.lock_wait_s,
+      ->add_option("--lock-wait", o.lock_wait_s,
                    "seconds a requeued task waits for its job's lock (default 60)")
       ->check(CLI::NonNegativeNumber);
-  slurm->add_option("--executable", slurm_opt.executable,
-                    "the spoutdem the tasks run (default: this one)");
-  slurm->add_option("--sbatch-arg", slurm_opt.sbatch_args, "one more sbatch argument (repeatable)");
-  slurm->add_flag("--dry-run", dry_run,
+  slurm->add_option("--executable", o.executable, "the spoutdem the tasks run (default: this one)");
+  slurm->add_option("--sbatch-arg", o.sbatch_args, "one more sbatch argument (repeatable)");
+  slurm->add_flag("--dry-run", a.dry_run,
                   "print the sbatch command and the batch script; queue and submit nothing");
+  return slurm;
+}
 
+CLI::App* add_status(CLI::App& app, Args& a) {
   auto* status =
       app.add_subcommand("status", "every job: state, simulated time, wall time, progress");
-  status->add_option("--root", root, "service root");
-  status->add_flag("--json", as_json, "JSON output");
+  status->add_option("--root", a.root, "service root");
+  status->add_flag("--json", a.as_json, "JSON output");
+  return status;
+}
 
+CLI::App* add_query(CLI::App& app, Args& a) {
   auto* query =
       app.add_subcommand("query", "read-only SQL over the catalogue of every run under the root");
-  query->add_option("SQL", sql, "one SQL statement")->required();
-  query->add_option("--root", root, "service root");
-  auto* csv_flag = query->add_flag("--csv", as_csv, "CSV output");
-  auto* json_flag = query->add_flag("--json", as_json, "JSON output");
+  query->add_option("SQL", a.sql, "one SQL statement")->required();
+  query->add_option("--root", a.root, "service root");
+  auto* csv_flag = query->add_flag("--csv", a.as_csv, "CSV output");
+  auto* json_flag = query->add_flag("--json", a.as_json, "JSON output");
   csv_flag->excludes(json_flag);
+  return query;
+}
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? kExitOk : kExitBadInput;
+/// Every subcommand with its options, in the order of the help text.
+Commands add_commands(CLI::App& app, Args& a) {
+  Commands c;
+  c.validate = add_validate(app, a);
+  c.run = add_run(app, a);
+  c.resume = add_resume(app, a);
+  c.submit = add_submit(app, a);
+  c.work = add_worker(app, a);
+  c.slurm = add_slurm(app, a);
+  c.status = add_status(app, a);
+  c.query = add_query(app, a);
+  return c;
+}
+
+int cmd_run(const Args& a) {
+  const auto m = config::load_manifest(a.file, parse_overrides(a.sets));
+  return exit_code(worker::run_job(m, {.root = a.root, .worker_name = {}}));
+}
+
+int cmd_submit(const Args& a) {
+  // Validate every manifest before queueing any.
+  std::vector<config::ParsedManifest> ms;
+  for (const auto& f : a.files) ms.push_back(config::load_manifest(f));
+  for (const auto& m : ms) {
+    const bool fresh = worker::submit_job(m, a.root);
+    std::printf("%s: %s\n", m.config.id.c_str(), fresh ? "queued" : "already submitted");
   }
+  return kExitOk;
+}
 
+int cmd_worker(const Args& a) {
+  const worker::RunOptions wo{.root = a.root, .worker_name = a.worker_name};
+  if (!a.job_id.empty()) return worker::run_catalog_job(wo, a.job_id, a.lock_wait_s);
+  return worker::worker_loop(wo, a.until_idle);
+}
+
+/// Runs the subcommand given.
+int dispatch(const Commands& c, Args& a) {
+  if (*c.validate) return cmd_validate(a.files, a.sets);
+  if (*c.run) return cmd_run(a);
+  if (*c.resume) return exit_code(worker::resume_run(a.run_dir, {}));
+  if (*c.submit) return cmd_submit(a);
+  if (*c.work) return cmd_worker(a);
+  if (*c.slurm) {
+    a.slurm_opt.root = a.slurm_root;
+    return cmd_slurm(a.slurm_opt, a.files, a.sets, a.dry_run);
+  }
+  if (*c.status) return cmd_status(a.root, a.as_json);
+  if (*c.query) return cmd_query(a.root, a.sql, a.as_csv, a.as_json);
+  return kExitFailure;
+}
+
+/// body(), its errors logged and mapped to the exit status (bad input 2, anything else 1).
+template <class F>
+int with_exit_status(F&& body) {
   try {
-    worker::install_stop_handlers();
-    if (*validate) return cmd_validate(files, sets);
-    if (*run) {
-      const auto m = config::load_manifest(file, parse_overrides(sets));
-      return exit_code(worker::run_job(m, {.root = root, .worker_name = {}}));
-    }
-    if (*resume) return exit_code(worker::resume_run(run_dir, {}));
-    if (*submit) {
-      // Validate every manifest before queueing any.
-      std::vector<config::ParsedManifest> ms;
-      for (const auto& f : files) ms.push_back(config::load_manifest(f));
-      for (const auto& m : ms) {
-        const bool fresh = worker::submit_job(m, root);
-        std::printf("%s: %s\n", m.config.id.c_str(), fresh ? "queued" : "already submitted");
-      }
-      return kExitOk;
-    }
-    if (*work) {
-      const worker::RunOptions wo{.root = root, .worker_name = worker_name};
-      if (!job_id.empty()) return worker::run_catalog_job(wo, job_id, lock_wait_s);
-      return worker::worker_loop(wo, until_idle);
-    }
-    if (*slurm) {
-      slurm_opt.root = slurm_root;
-      return cmd_slurm(slurm_opt, files, sets, dry_run);
-    }
-    if (*status) return cmd_status(root, as_json);
-    if (*query) return cmd_query(root, sql, as_csv, as_json);
+    return body();
   } catch (const config::ManifestError& e) {
     for (const auto& issue : e.issues())
       log().error("{}: {}: {}{}{}", e.source(),
@@ -327,5 +381,24 @@ int main(int argc, char** argv) {
     log().error("{}", e.what());
     return kExitFailure;
   }
-  return kExitFailure;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spoutdem: CFD-DEM spray granulation in a spout-fluidized bed (batch service)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "spoutdem 0.1.0");
+  Args args;
+  const Commands commands = add_commands(app, args);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? kExitOk : kExitBadInput;
+  }
+  return with_exit_status([&] {
+    worker::install_stop_handlers();
+    return dispatch(commands, args);
+  });
 }

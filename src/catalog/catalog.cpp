@@ -85,9 +85,8 @@ JobRow read_job(const Stmt& s) {
 /// Adds the job and row to a failed insert's message; a constraint failure means the exactly-once
 /// protocol was broken (a row appended twice).
 [[noreturn]] void insert_failed(const detail::SqliteError& e, const std::string& job_id,
-                                std::string_view table, std::uint64_t id) {
-  std::string msg = std::string(e.what()) + " (job " + job_id + ", " + std::string(table) + " " +
-                    std::to_string(id) + ")";
+                                const std::string& row) {
+  std::string msg = std::string(e.what()) + " (job " + job_id + ", " + row + ")";
   if ((e.code() & 0xff) == SQLITE_CONSTRAINT) {
     msg +=
         ": a duplicate row breaks the exactly-once protocol, or a value is NaN; the whole "
@@ -105,6 +104,78 @@ int parse_schema_version(const std::string& text) {
     v = v * 10 + (c - '0');
   }
   return v;
+}
+
+template <class>
+inline constexpr bool kNoColumnType = false;
+
+/// The INSERT of a run row: job_id as ?1, then its columns in table order.
+template <class Row>
+const std::string& insert_sql() {
+  static const std::string sql = [] {
+    std::string columns = "job_id", values = "?1";
+    int index = 1;
+    const Row row{};
+    row.for_each_column([&](const ColumnInfo& c, const auto&) {
+      columns += ", ";
+      columns += c.name;
+      values += ", ?" + std::to_string(++index);
+    });
+    return "INSERT INTO " + std::string(detail::RunTable<Row>::name) + "(" + columns + ") VALUES(" +
+           values + ")";
+  }();
+  return sql;
+}
+
+/// The SELECT of a job's run rows, every column in table order, ordered by the table's key.
+template <class Row>
+const std::string& select_sql() {
+  static const std::string sql = [] {
+    std::string columns;
+    const Row row{};
+    row.for_each_column([&](const ColumnInfo& c, const auto&) {
+      if (!columns.empty()) columns += ", ";
+      columns += c.name;
+    });
+    return "SELECT " + columns + " FROM " + detail::RunTable<Row>::name +
+           " WHERE job_id = ?1 ORDER BY " + detail::RunTable<Row>::key;
+  }();
+  return sql;
+}
+
+/// Binds one column's value (rows.hpp: ids through bind_id, an empty optional as NULL).
+template <class T>
+void bind_column(Stmt& s, int index, const ColumnInfo& c, const T& v) {
+  if constexpr (std::is_same_v<T, std::uint64_t>) {
+    s.bind_id(index, v, c.what);
+  } else if constexpr (std::is_same_v<T, std::int64_t> || std::is_same_v<T, double>) {
+    s.bind(index, v);
+  } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+    if (v) {
+      s.bind(index, *v);
+    } else {
+      s.bind_null(index);
+    }
+  } else {
+    static_assert(kNoColumnType<T>, "catalog: no bind for this column type");
+  }
+}
+
+/// Reads one column's value (the inverse of bind_column).
+template <class T>
+void read_column(const Stmt& s, int col, T& v) {
+  if constexpr (std::is_same_v<T, std::uint64_t>) {
+    v = s.column_id(col);
+  } else if constexpr (std::is_same_v<T, std::int64_t>) {
+    v = s.column_int64(col);
+  } else if constexpr (std::is_same_v<T, double>) {
+    v = s.column_double(col);
+  } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+    v = s.column_type(col) == SQLITE_NULL ? std::nullopt
+                                          : std::optional<double>(s.column_double(col));
+  } else {
+    static_assert(kNoColumnType<T>, "catalog: no read for this column type");
+  }
 }
 
 }  // namespace
@@ -197,6 +268,48 @@ struct Catalog::Impl {
     }
   }
 
+  /// Inserts run rows of one job with the cached INSERT (inside a write transaction).
+  template <class Row>
+  void insert_rows(const std::string& job_id, const std::vector<Row>& rows) {
+    if (rows.empty()) return;
+    StmtUse s(prepared(insert_sql<Row>()));
+    for (const Row& r : rows) {
+      // A NaN in a nullable (std::optional) column: SQLite would store it as NULL without a word.
+      r.for_each_column([&](const ColumnInfo& c, const auto& v) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::optional<double>>) {
+          if (v && std::isnan(*v))
+            throw RuntimeError("catalogue " + db.file().string() + ": job " + job_id + ", " +
+                               detail::RunTable<Row>::row_name(r) + ": " + std::string(c.name) +
+                               " is NaN; the whole batch was rolled back");
+        }
+      });
+      s->bind(1, job_id);
+      int index = 1;
+      r.for_each_column(
+          [&](const ColumnInfo& c, const auto& v) { bind_column(*s, ++index, c, v); });
+      try {
+        s->run();
+      } catch (const detail::SqliteError& err) {
+        insert_failed(err, job_id, detail::RunTable<Row>::row_name(r));
+      }
+      s->reset();
+    }
+  }
+
+  /// A job's run rows, ordered by the table's key (a read).
+  template <class Row>
+  std::vector<Row> select_rows(const std::string& job_id) {
+    std::vector<Row> out;
+    StmtUse s(prepared(select_sql<Row>()));
+    s->bind(1, job_id);
+    while (s->step()) {
+      Row& r = out.emplace_back();
+      int col = 0;
+      r.for_each_column([&](const ColumnInfo&, auto& v) { read_column(*s, col++, v); });
+    }
+    return out;
+  }
+
   bool has_stat1_table() {
     Stmt has(db, "SELECT 1 FROM sqlite_schema WHERE type = 'table' AND name = 'sqlite_stat1'");
     return has.step();
@@ -276,7 +389,7 @@ struct Catalog::Impl {
     db.exec("PRAGMA synchronous=FULL");
     db.exec("PRAGMA foreign_keys=ON");
     write("create schema", [&] {
-      db.exec(detail::kSchemaSql);
+      db.exec(detail::schema_sql().c_str());
       Stmt ins(db, "INSERT OR IGNORE INTO schema_info(key, value) VALUES('schema_version', ?1)");
       const std::string ours = std::to_string(detail::kSchemaVersion);
       ins.bind(1, ours);
@@ -292,7 +405,7 @@ struct Catalog::Impl {
       }
       add_missing_columns();
       if (found < detail::kSchemaVersion) {
-        // kSchemaSql above created the tables this version adds, add_missing_columns() the
+        // schema_sql() above created the tables this version adds, add_missing_columns() the
         // columns; from now on an older build, which would not keep them in the exactly-once
         // protocol (or would not fill them), refuses the file.
         Stmt up(db, "UPDATE schema_info SET value = ?1 WHERE key = 'schema_version'");
@@ -471,21 +584,7 @@ void Catalog::begin_fresh_run(const std::string& job_id,
       s->bind(1, job_id);
       s->run();
     }
-    StmtUse s(impl_->prepared(
-        "INSERT INTO particles(job_id, particle_id, initial_diameter_m, initial_mass_kg) "
-        "VALUES(?1, ?2, ?3, ?4)"));
-    for (const ParticleRow& p : particles) {
-      s->bind(1, job_id);
-      s->bind_id(2, p.particle_id, "particle id");
-      s->bind(3, p.initial_diameter_m);
-      s->bind(4, p.initial_mass_kg);
-      try {
-        s->run();
-      } catch (const detail::SqliteError& e) {
-        insert_failed(e, job_id, "particle", p.particle_id);
-      }
-      s->reset();
-    }
+    impl_->insert_rows(job_id, particles);
   });
 }
 
@@ -520,100 +619,9 @@ void Catalog::append(const std::string& job_id, const std::vector<GrowthEventRow
   if (events.empty() && samples.empty() && liquid.empty()) return;
   impl_->write("append to job " + job_id, [&] {
     impl_->require_job(job_id);
-    if (!events.empty()) {
-      StmtUse s(impl_->prepared(
-          "INSERT INTO growth_events(job_id, event_id, time_s, particle_id, droplet_mass_kg, "
-          "diameter_before_m, diameter_after_m, x_m, y_m, z_m, vx_m_s, vy_m_s, vz_m_s, nozzle, "
-          "droplet_id) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)"));
-      for (const GrowthEventRow& e : events) {
-        s->bind(1, job_id);
-        s->bind_id(2, e.event_id, "event id");
-        s->bind(3, e.time_s);
-        s->bind_id(4, e.particle_id, "particle id");
-        s->bind(5, e.droplet_mass_kg);
-        s->bind(6, e.diameter_before_m);
-        s->bind(7, e.diameter_after_m);
-        s->bind(8, e.x_m);
-        s->bind(9, e.y_m);
-        s->bind(10, e.z_m);
-        s->bind(11, e.vx_m_s);
-        s->bind(12, e.vy_m_s);
-        s->bind(13, e.vz_m_s);
-        s->bind(14, e.nozzle);
-        s->bind_id(15, e.droplet_id, "droplet id");
-        try {
-          s->run();
-        } catch (const detail::SqliteError& err) {
-          insert_failed(err, job_id, "growth event", e.event_id);
-        }
-        s->reset();
-      }
-    }
-    if (!samples.empty()) {
-      StmtUse s(impl_->prepared(
-          "INSERT INTO psd_samples(job_id, sample_index, time_s, particle_count, mean_diameter_m, "
-          "sd_diameter_m, d10_m, d50_m, d90_m, total_mass_kg, bed_pressure_drop_Pa) "
-          "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)"));
-      for (const PsdSampleRow& p : samples) {
-        // The column is nullable (no gas), so SQLite would store a NaN as NULL without a word.
-        if (p.bed_pressure_drop_Pa && std::isnan(*p.bed_pressure_drop_Pa))
-          throw RuntimeError("catalogue " + file().string() + ": job " + job_id + ", PSD sample " +
-                             std::to_string(p.sample_index) +
-                             ": bed_pressure_drop_Pa is NaN; the whole batch was rolled back");
-        s->bind(1, job_id);
-        s->bind_id(2, p.sample_index, "PSD sample index");
-        s->bind(3, p.time_s);
-        s->bind_id(4, p.particle_count, "particle count");
-        s->bind(5, p.mean_diameter_m);
-        s->bind(6, p.sd_diameter_m);
-        s->bind(7, p.d10_m);
-        s->bind(8, p.d50_m);
-        s->bind(9, p.d90_m);
-        s->bind(10, p.total_mass_kg);
-        if (p.bed_pressure_drop_Pa) {
-          s->bind(11, *p.bed_pressure_drop_Pa);
-        } else {
-          s->bind_null(11);
-        }
-        try {
-          s->run();
-        } catch (const detail::SqliteError& err) {
-          insert_failed(err, job_id, "PSD sample", p.sample_index);
-        }
-        s->reset();
-      }
-    }
-    if (!liquid.empty()) {
-      StmtUse s(impl_->prepared(
-          "INSERT INTO liquid_balance(job_id, sample_index, time_s, nozzle, droplets_injected, "
-          "droplets_merged, droplets_airborne, droplets_lost_outlet, droplets_lost_wall, "
-          "injected_kg, merged_kg, airborne_kg, lost_outlet_kg, lost_wall_kg) "
-          "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)"));
-      for (const LiquidBalanceRow& l : liquid) {
-        s->bind(1, job_id);
-        s->bind_id(2, l.sample_index, "liquid balance sample index");
-        s->bind(3, l.time_s);
-        s->bind(4, l.nozzle);
-        s->bind_id(5, l.droplets_injected, "droplets injected");
-        s->bind_id(6, l.droplets_merged, "droplets merged");
-        s->bind_id(7, l.droplets_airborne, "droplets airborne");
-        s->bind_id(8, l.droplets_lost_outlet, "droplets lost at the outlet");
-        s->bind_id(9, l.droplets_lost_wall, "droplets lost at the walls");
-        s->bind(10, l.injected_kg);
-        s->bind(11, l.merged_kg);
-        s->bind(12, l.airborne_kg);
-        s->bind(13, l.lost_outlet_kg);
-        s->bind(14, l.lost_wall_kg);
-        try {
-          s->run();
-        } catch (const detail::SqliteError& err) {
-          insert_failed(err, job_id,
-                        "liquid balance of nozzle " + std::to_string(l.nozzle) + " at sample",
-                        l.sample_index);
-        }
-        s->reset();
-      }
-    }
+    impl_->insert_rows(job_id, events);
+    impl_->insert_rows(job_id, samples);
+    impl_->insert_rows(job_id, liquid);
     fault_point("catalog_commit");  // crash tests: every row inserted, not yet committed
   });
 }
@@ -627,101 +635,21 @@ std::uint64_t Catalog::count_growth_events(const std::string& job_id) {
 }
 
 std::vector<ParticleRow> Catalog::particles(const std::string& job_id) {
-  return impl_->read("read particles", [&] {
-    std::vector<ParticleRow> out;
-    StmtUse s(
-        impl_->prepared("SELECT particle_id, initial_diameter_m, initial_mass_kg FROM particles "
-                        "WHERE job_id = ?1 ORDER BY particle_id"));
-    s->bind(1, job_id);
-    while (s->step()) {
-      out.push_back({.particle_id = s->column_id(0),
-                     .initial_diameter_m = s->column_double(1),
-                     .initial_mass_kg = s->column_double(2)});
-    }
-    return out;
-  });
+  return impl_->read("read particles", [&] { return impl_->select_rows<ParticleRow>(job_id); });
 }
 
 std::vector<GrowthEventRow> Catalog::growth_events(const std::string& job_id) {
-  return impl_->read("read growth events", [&] {
-    std::vector<GrowthEventRow> out;
-    StmtUse s(impl_->prepared(
-        "SELECT event_id, time_s, particle_id, droplet_mass_kg, diameter_before_m, "
-        "diameter_after_m, x_m, y_m, z_m, vx_m_s, vy_m_s, vz_m_s, nozzle, droplet_id "
-        "FROM growth_events WHERE job_id = ?1 ORDER BY event_id"));
-    s->bind(1, job_id);
-    while (s->step()) {
-      out.push_back({.event_id = s->column_id(0),
-                     .time_s = s->column_double(1),
-                     .particle_id = s->column_id(2),
-                     .droplet_mass_kg = s->column_double(3),
-                     .diameter_before_m = s->column_double(4),
-                     .diameter_after_m = s->column_double(5),
-                     .x_m = s->column_double(6),
-                     .y_m = s->column_double(7),
-                     .z_m = s->column_double(8),
-                     .vx_m_s = s->column_double(9),
-                     .vy_m_s = s->column_double(10),
-                     .vz_m_s = s->column_double(11),
-                     .nozzle = s->column_int64(12),
-                     .droplet_id = s->column_id(13)});
-    }
-    return out;
-  });
+  return impl_->read("read growth events",
+                     [&] { return impl_->select_rows<GrowthEventRow>(job_id); });
 }
 
 std::vector<PsdSampleRow> Catalog::psd_samples(const std::string& job_id) {
-  return impl_->read("read PSD samples", [&] {
-    std::vector<PsdSampleRow> out;
-    StmtUse s(impl_->prepared(
-        "SELECT sample_index, time_s, particle_count, mean_diameter_m, sd_diameter_m, d10_m, "
-        "d50_m, d90_m, total_mass_kg, bed_pressure_drop_Pa FROM psd_samples WHERE job_id = ?1 "
-        "ORDER BY sample_index"));
-    s->bind(1, job_id);
-    while (s->step()) {
-      out.push_back({.sample_index = s->column_id(0),
-                     .time_s = s->column_double(1),
-                     .particle_count = s->column_id(2),
-                     .mean_diameter_m = s->column_double(3),
-                     .sd_diameter_m = s->column_double(4),
-                     .d10_m = s->column_double(5),
-                     .d50_m = s->column_double(6),
-                     .d90_m = s->column_double(7),
-                     .total_mass_kg = s->column_double(8),
-                     .bed_pressure_drop_Pa = s->column_type(9) == SQLITE_NULL
-                                                 ? std::nullopt
-                                                 : std::optional<double>(s->column_double(9))});
-    }
-    return out;
-  });
+  return impl_->read("read PSD samples", [&] { return impl_->select_rows<PsdSampleRow>(job_id); });
 }
 
 std::vector<LiquidBalanceRow> Catalog::liquid_balance(const std::string& job_id) {
-  return impl_->read("read liquid balance", [&] {
-    std::vector<LiquidBalanceRow> out;
-    StmtUse s(impl_->prepared(
-        "SELECT sample_index, time_s, nozzle, droplets_injected, droplets_merged, "
-        "droplets_airborne, droplets_lost_outlet, droplets_lost_wall, injected_kg, merged_kg, "
-        "airborne_kg, lost_outlet_kg, lost_wall_kg FROM liquid_balance WHERE job_id = ?1 "
-        "ORDER BY sample_index, nozzle"));
-    s->bind(1, job_id);
-    while (s->step()) {
-      out.push_back({.sample_index = s->column_id(0),
-                     .time_s = s->column_double(1),
-                     .nozzle = s->column_int64(2),
-                     .droplets_injected = s->column_id(3),
-                     .droplets_merged = s->column_id(4),
-                     .droplets_airborne = s->column_id(5),
-                     .droplets_lost_outlet = s->column_id(6),
-                     .droplets_lost_wall = s->column_id(7),
-                     .injected_kg = s->column_double(8),
-                     .merged_kg = s->column_double(9),
-                     .airborne_kg = s->column_double(10),
-                     .lost_outlet_kg = s->column_double(11),
-                     .lost_wall_kg = s->column_double(12)});
-    }
-    return out;
-  });
+  return impl_->read("read liquid balance",
+                     [&] { return impl_->select_rows<LiquidBalanceRow>(job_id); });
 }
 
 }  // namespace spoutdem::catalog

@@ -2,10 +2,19 @@
 // docs/service.md, "Catalogue") are fixed: later versions add columns or tables, never rename.
 #pragma once
 
+#include <algorithm>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <type_traits>
+
+#include "spoutdem/catalog/rows.hpp"
+
 namespace spoutdem::catalog::detail {
 
 /// Written to schema_info('schema_version'); a file with a larger number is refused. A file of an
-/// older version is upgraded at open, in the schema transaction: kSchemaSql creates the tables it
+/// older version is upgraded at open, in the schema transaction: schema_sql() creates the tables it
 /// lacks, an index whose columns changed is built again (kGrowthEventIndexes), and the version row
 /// is raised to this one, so that an older build, which would not keep the new tables in the
 /// exactly-once protocol, refuses the file from then on.
@@ -17,12 +26,8 @@ namespace spoutdem::catalog::detail {
 ///      mouth, per particle over time).
 inline constexpr int kSchemaVersion = 4;
 
-/// Idempotent DDL (IF NOT EXISTS), run inside one IMMEDIATE transaction at every open.
-/// The run tables are WITHOUT ROWID (small rows, always looked up by (job_id, id)); every REAL of
-/// them is NOT NULL, which also refuses NaN (SQLite stores a NaN as NULL), except the columns that
-/// are NULL by design (psd_samples.bed_pressure_drop_Pa without gas; the catalogue refuses a NaN
-/// for them itself).
-inline constexpr const char* kSchemaSql = R"sql(
+/// The tables without a record of rows.hpp: the schema's version and the job queue.
+inline constexpr const char* kQueueSql = R"sql(
 CREATE TABLE IF NOT EXISTS schema_info(
   key   TEXT PRIMARY KEY NOT NULL,
   value TEXT NOT NULL
@@ -45,73 +50,125 @@ CREATE TABLE IF NOT EXISTS jobs(
   message         TEXT
 );
 CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state, submitted_at, job_id);
-
-CREATE TABLE IF NOT EXISTS particles(
-  job_id             TEXT NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
-  particle_id        INTEGER NOT NULL,
-  initial_diameter_m REAL NOT NULL,
-  initial_mass_kg    REAL NOT NULL,
-  PRIMARY KEY(job_id, particle_id)
-) WITHOUT ROWID;
-
-CREATE TABLE IF NOT EXISTS growth_events(
-  job_id            TEXT NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
-  event_id          INTEGER NOT NULL,
-  time_s            REAL NOT NULL,
-  particle_id       INTEGER NOT NULL,
-  droplet_mass_kg   REAL NOT NULL,
-  diameter_before_m REAL NOT NULL,
-  diameter_after_m  REAL NOT NULL,
-  x_m               REAL NOT NULL,
-  y_m               REAL NOT NULL,
-  z_m               REAL NOT NULL,
-  vx_m_s            REAL NOT NULL,
-  vy_m_s            REAL NOT NULL,
-  vz_m_s            REAL NOT NULL,
-  nozzle            INTEGER NOT NULL,
-  droplet_id        INTEGER NOT NULL,
-  PRIMARY KEY(job_id, event_id)
-) WITHOUT ROWID;
-
-CREATE TABLE IF NOT EXISTS psd_samples(
-  job_id          TEXT NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
-  sample_index    INTEGER NOT NULL,
-  time_s          REAL NOT NULL,
-  particle_count  INTEGER NOT NULL,
-  mean_diameter_m REAL NOT NULL,
-  sd_diameter_m   REAL NOT NULL,
-  d10_m           REAL NOT NULL,
-  d50_m           REAL NOT NULL,
-  d90_m           REAL NOT NULL,
-  total_mass_kg   REAL NOT NULL,
-  -- Mean gas pressure of the bottom layer of cells (centres at z = h_z/2) minus the outlet
-  -- pressure prescribed at the top face (z = L_z), at time_s, in Pa; it includes the gas column's
-  -- own weight rho_g g (L_z - h_z/2), not the drop across the lower half of the bottom layer
-  -- (diagnostics/bed_pressure.hpp). NULL without gas (and in rows written under schema 1 or 2).
-  bed_pressure_drop_Pa REAL,
-  PRIMARY KEY(job_id, sample_index)
-) WITHOUT ROWID;
-
--- Written at the psd_samples cadence (the same sample_index), one row per nozzle; counts since the
--- start of the run. injected = merged + airborne + lost_outlet + lost_wall (counts and kg).
-CREATE TABLE IF NOT EXISTS liquid_balance(
-  job_id               TEXT NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
-  sample_index         INTEGER NOT NULL,
-  time_s               REAL NOT NULL,
-  nozzle               INTEGER NOT NULL,
-  droplets_injected    INTEGER NOT NULL,
-  droplets_merged      INTEGER NOT NULL,
-  droplets_airborne    INTEGER NOT NULL,
-  droplets_lost_outlet INTEGER NOT NULL,
-  droplets_lost_wall   INTEGER NOT NULL,
-  injected_kg          REAL NOT NULL,
-  merged_kg            REAL NOT NULL,
-  airborne_kg          REAL NOT NULL,
-  lost_outlet_kg       REAL NOT NULL,
-  lost_wall_kg         REAL NOT NULL,
-  PRIMARY KEY(job_id, sample_index, nozzle)
-) WITHOUT ROWID;
 )sql";
+
+/// RunTable<Row>: the table of a run row of rows.hpp. Its columns are job_id (the job's, deleted
+/// with it) and then the row's, in the row's order; the primary key is job_id and `key`, which
+/// also orders the rows read back. row_name(r) names one row in messages.
+template <class Row>
+struct RunTable;
+
+template <>
+struct RunTable<ParticleRow> {
+  static constexpr const char* name = "particles";
+  static constexpr const char* key = "particle_id";
+  static constexpr const char* comment = "";
+  static std::string row_name(const ParticleRow& r) {
+    return "particle " + std::to_string(r.particle_id);
+  }
+};
+
+template <>
+struct RunTable<GrowthEventRow> {
+  static constexpr const char* name = "growth_events";
+  static constexpr const char* key = "event_id";
+  static constexpr const char* comment = "";
+  static std::string row_name(const GrowthEventRow& r) {
+    return "growth event " + std::to_string(r.event_id);
+  }
+};
+
+template <>
+struct RunTable<PsdSampleRow> {
+  static constexpr const char* name = "psd_samples";
+  static constexpr const char* key = "sample_index";
+  static constexpr const char* comment =
+      "-- bed_pressure_drop_Pa: the mean gas pressure of the bottom layer of cells (centres at\n"
+      "-- z = h_z/2) minus the outlet pressure prescribed at the top face (z = L_z), at time_s,\n"
+      "-- in Pa; it includes the gas column's own weight rho_g g (L_z - h_z/2), not the drop\n"
+      "-- across the lower half of the bottom layer (diagnostics/bed_pressure.hpp). NULL without\n"
+      "-- gas (and in rows written under schema 1 or 2).\n";
+  static std::string row_name(const PsdSampleRow& r) {
+    return "PSD sample " + std::to_string(r.sample_index);
+  }
+};
+
+template <>
+struct RunTable<LiquidBalanceRow> {
+  static constexpr const char* name = "liquid_balance";
+  static constexpr const char* key = "sample_index, nozzle";
+  static constexpr const char* comment =
+      "-- Written at the psd_samples cadence (the same sample_index), one row per nozzle; counts\n"
+      "-- since the start of the run. injected = merged + airborne + lost_outlet + lost_wall\n"
+      "-- (counts and kg).\n";
+  static std::string row_name(const LiquidBalanceRow& r) {
+    return "liquid balance of nozzle " + std::to_string(r.nozzle) + " at sample " +
+           std::to_string(r.sample_index);
+  }
+};
+
+template <class>
+inline constexpr bool kNoSqlType = false;
+
+/// The SQL type and constraint of a column of C++ type T (rows.hpp).
+template <class T>
+constexpr const char* sql_definition() {
+  if constexpr (std::is_same_v<T, std::uint64_t> || std::is_same_v<T, std::int64_t>)
+    return "INTEGER NOT NULL";
+  else if constexpr (std::is_same_v<T, double>)
+    return "REAL NOT NULL";
+  else if constexpr (std::is_same_v<T, std::optional<double>>)
+    return "REAL";
+  else
+    static_assert(kNoSqlType<T>, "catalog: no SQL type for this column type");
+}
+
+/// The CREATE TABLE of a run table, from its row's columns: one line per column, the names padded
+/// to one column (WITHOUT ROWID: small rows, always looked up by (job_id, key)).
+template <class Row>
+std::string create_run_table_sql() {
+  using Table = RunTable<Row>;
+  const Row row{};
+  std::size_t width = std::string_view("job_id").size();
+  row.for_each_column(
+      [&](const ColumnInfo& c, const auto&) { width = std::max(width, c.name.size()); });
+  std::string out = Table::comment;
+  out += "CREATE TABLE IF NOT EXISTS ";
+  out += Table::name;
+  out += "(\n";
+  const auto column = [&](std::string_view name, std::string_view definition) {
+    out += "  ";
+    out += name;
+    out.append(width + 1 - name.size(), ' ');
+    out += definition;
+    out += ",\n";
+  };
+  column("job_id", "TEXT NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE");
+  row.for_each_column([&](const ColumnInfo& c, const auto& v) {
+    column(c.name, sql_definition<std::decay_t<decltype(v)>>());
+  });
+  out += "  PRIMARY KEY(job_id, ";
+  out += Table::key;
+  out += ")\n) WITHOUT ROWID;\n";
+  return out;
+}
+
+/// Idempotent DDL (IF NOT EXISTS), run inside one IMMEDIATE transaction at every open: the queue
+/// and the four run tables. Every REAL of the run tables is NOT NULL, which also refuses NaN
+/// (SQLite stores a NaN as NULL), except the std::optional columns, NULL by design
+/// (psd_samples.bed_pressure_drop_Pa without gas; the catalogue refuses a NaN for them itself).
+inline std::string schema_sql() {
+  std::string out = kQueueSql;
+  out += '\n';
+  out += create_run_table_sql<ParticleRow>();
+  out += '\n';
+  out += create_run_table_sql<GrowthEventRow>();
+  out += '\n';
+  out += create_run_table_sql<PsdSampleRow>();
+  out += '\n';
+  out += create_run_table_sql<LiquidBalanceRow>();
+  return out;
+}
 
 /// The views for the common questions of a granulation study, dropped and created again at every
 /// writer's open inside the schema transaction (a view holds no data: its definition is that of
@@ -207,7 +264,7 @@ FROM growth_events
 GROUP BY job_id, particle_id, window;
 )sql";
 
-/// Columns that later versions added to a table of an earlier one (kSchemaSql has them for a new
+/// Columns that later versions added to a table of an earlier one (schema_sql() has them for a new
 /// file; CREATE TABLE IF NOT EXISTS leaves an old table as it is). At every open, inside the schema
 /// transaction, a table that lacks one gets it with ALTER TABLE ... ADD COLUMN `definition`; the
 /// rows it had read NULL there. Only nullable columns can be added this way.
@@ -220,8 +277,8 @@ inline constexpr AddedColumn kAddedColumns[] = {
     {"psd_samples", "bed_pressure_drop_Pa", "REAL"},  // version 3
 };
 
-/// The secondary indexes of growth_events, created after kSchemaSql. At every open an index of that
-/// name with other columns (a file of an older build) is dropped and built again from `sql`:
+/// The secondary indexes of growth_events, created after schema_sql(). At every open an index of
+/// that name with other columns (a file of an older build) is dropped and built again from `sql`:
 /// CREATE INDEX IF NOT EXISTS alone would keep the old definition for ever.
 ///   by_particle: one particle's events (~400 in a 1e7-event run), and those in a time window
 ///     without a lookup per event of the particle (time_s in the key; schema version 1 had

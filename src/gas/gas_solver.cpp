@@ -375,47 +375,63 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   const auto t0 = std::chrono::steady_clock::now();
   SPOUTDEM_ASSERT(dt > 0.0, "flow step must be positive");
   GasStepStats st;
-  const auto& n = grid_.cells();
-  const double rho0 = params_.density_kg_m3, mu = params_.viscosity_Pa_s;
-  const bool tvd = params_.convection == config::ConvectionScheme::tvd;
-  const bool conservative = params_.conservative_convection;
   const double t_new = time_s_ + dt;
-  const int nt = threads_;
-  const std::size_t cells = points(n);
-
-  // eps_f at both levels, with ghosts.
-  const auto copy_interior = [&](const grid::Field& src, grid::Field& dst) {
-    for_planes(nt, 0, n[2], cells, [&](int k) {
-      for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) dst(i, j, k) = src(i, j, k);
-    });
-    fill_cell_ghosts(dst);
-  };
-  copy_interior(in.eps_old, eps_o_);
-  copy_interior(in.eps_new, eps_n_);
-  fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);  // p may have been set from outside
+  load_void_fractions(in);
   // Density at the start of the step and the mass fractions eps rho at both eps levels.
-  for_planes(nt, 0, n[2], cells, [&](int k) {
+  current_density(rho_);
+  start_masses();
+  mass_fluxes();
+  velocity_divergence();
+  for (int d = 0; d < 3; ++d) predict_momentum(d, dt, in);
+  set_boundary_faces(t_new, eps_n_);
+  // Pressure correction: L p' = -R*, L = -div(eps coef grad), coef = eps/a.
+  st.rms_predictor_imbalance_s = assemble_pressure_rhs(dt);
+  assemble_pressure_matrix(dt);
+  st.pressure = solve_pressure_correction();
+  for (int d = 0; d < 3; ++d) correct_velocity(d);
+  // The budget reads p^n and p' apart, as the update applied them.
+  if (params_.momentum_budget) st.momentum = momentum_budget(dt, in);
+  apply_pressure_correction();
+  step_diagnostics(dt, st);
+  time_s_ = t_new;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return st;
+}
+
+void GasSolver::copy_cell_interior(const grid::Field& src, grid::Field& dst) const {
+  const auto& n = grid_.cells();
+  for_planes(threads_, 0, n[2], points(n), [&](int k) {
     for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) rho_(i, j, k) = ideal_ ? psi_ * p_(i, j, k) : rho0;
+      for (int i = 0; i < n[0]; ++i) dst(i, j, k) = src(i, j, k);
   });
-  fill_cell_ghosts(rho_);
+  fill_cell_ghosts(dst);
+}
+
+void GasSolver::load_void_fractions(const GasStepInput& in) {
+  copy_cell_interior(in.eps_old, eps_o_);
+  copy_cell_interior(in.eps_new, eps_n_);
+  fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);  // p may have been set from outside
+}
+
+void GasSolver::start_masses() {
   const std::size_t all = rho_.data().size();  // cells with ghosts
-  for_ranges(nt, all, all, [&](Range r) {
+  for_ranges(threads_, all, all, [&](Range r) {
     for (std::size_t c = r.begin; c < r.end; ++c) {
       erho_o_[c] = eps_o_[c] * rho_[c];
       erho_n_[c] = eps_n_[c] * rho_[c];
     }
   });
+}
 
-  // Old velocities with ghosts; mass fluxes rho eps^n u^n on every face with both cells known.
+void GasSolver::mass_fluxes() {
+  const auto& n = grid_.cells();
   for (int d = 0; d < 3; ++d) fill_velocity_ghosts(d, u_[d]);
   for (int d = 0; d < 3; ++d) {
     grid::Field& m = mflux_[d];
     const auto& ext = m.interior();
     const int g = grid::Field::ghosts;
     // The stencils read these fluxes one point into the ghosts at most.
-    for_planes(nt, 1 - g, ext[2] + g - 1, points(ext), [&](int k) {
+    for_planes(threads_, 1 - g, ext[2] + g - 1, points(ext), [&](int k) {
       std::array<int, 3> p{};
       p[2] = k;
       for (p[1] = 1 - g; p[1] < ext[1] + g - 1; ++p[1])
@@ -429,8 +445,11 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
         }
     });
   }
-  // Cell divergence of u^n (for the -(2/3) mu div u part of the stress), cells -1..n.
-  for_planes(nt, -1, n[2] + 1, cells, [&](int k) {
+}
+
+void GasSolver::velocity_divergence() {
+  const auto& n = grid_.cells();
+  for_planes(threads_, -1, n[2] + 1, points(n), [&](int k) {
     for (int j = -1; j <= n[1]; ++j)
       for (int i = -1; i <= n[0]; ++i) {
         double dv = 0.0;
@@ -441,134 +460,139 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
         div_(i, j, k) = dv;
       }
   });
+}
 
-  // Momentum predictor u* on the unknown faces of each family.
-  for (int d = 0; d < 3; ++d) {
-    ustar_[d] = u_[d];
-    const grid::Field& u = u_[d];
-    grid::Field& us = ustar_[d];
-    grid::Field& cf = coef_[d];
-    const grid::Field& beta = in.beta[d];
-    const grid::Field& vp = in.particle_velocity[d];
-    const std::ptrdiff_t sd = u.stride(d);
-    const std::ptrdiff_t cd = eps_n_.stride(d);
-    const double hd = grid_.h(d);
-    const double gd = params_.gravity_m_s2[d];
-    const auto& ext = u.interior();
-    // Unknown faces: [lo, hi] along d, everything along the other axes.
-    std::array<int, 3> rlo = {0, 0, 0}, rhi = {ext[0] - 1, ext[1] - 1, ext[2] - 1};
-    rlo[d] = unknown_range_[d][0];
-    rhi[d] = unknown_range_[d][1];
-    // The transverse axes that carry gradients, with their strides in each field.
-    struct Transverse {
-      const grid::Field* ut;
-      const grid::Field* mt;
-      std::ptrdiff_t su, tt, td, ct;
-      double ht;
-    };
-    std::array<Transverse, 2> tr{};
-    int ntr = 0;
-    for (int t = 0; t < 3; ++t) {
-      if (t == d || collapsed_[t]) continue;
-      tr[static_cast<std::size_t>(ntr++)] = {&u_[t],          &mflux_[t],      u.stride(t),
-                                             u_[t].stride(t), u_[t].stride(d), eps_n_.stride(t),
-                                             grid_.h(t)};
-    }
-    const double* uu = u.data().data();
-    const double* md = mflux_[d].data().data();
-    const double* eo = eps_o_.data().data();
-    const double* dv = div_.data().data();
-    const double* pp = p_.data().data();
-    // Every unknown face is updated from u^n alone: the rows (j, k) split across threads.
-    const int nj = rhi[1] - rlo[1] + 1;
-    const int rows = std::max(rhi[2] - rlo[2] + 1, 0) * std::max(nj, 0);
-    const auto row_work = static_cast<std::size_t>(std::max(rhi[0] - rlo[0] + 1, 0));
-    for_ranges(
-        nt, static_cast<std::size_t>(rows), static_cast<std::size_t>(rows) * row_work,
-        [&](Range rr) {
-          for (auto row = static_cast<int>(rr.begin); row < static_cast<int>(rr.end); ++row) {
-            const int k = rlo[2] + row / nj, j = rlo[1] + row % nj;
-            const std::size_t f0 = u.index(rlo[0], j, k);
-            const std::size_t c0 = eps_n_.index(rlo[0], j, k);
-            std::array<std::size_t, 2> b0{};
-            for (int q = 0; q < ntr; ++q)
-              b0[static_cast<std::size_t>(q)] =
-                  tr[static_cast<std::size_t>(q)].ut->index(rlo[0], j, k);
-            for (int i = 0; i <= rhi[0] - rlo[0]; ++i) {
-              const std::ptrdiff_t f = static_cast<std::ptrdiff_t>(f0) + i;
-              const std::ptrdiff_t cr = static_cast<std::ptrdiff_t>(c0) + i, cl = cr - cd;
-              const double up = uu[f];
-              // Along d: CV faces at the cell centres cl (west) and cr (east).
-              const double fe = 0.5 * (md[f] + md[f + sd]);
-              const double fw = 0.5 * (md[f - sd] + md[f]);
-              const double pe = face_value(fe, uu[f - sd], up, uu[f + sd], uu[f + 2 * sd], tvd);
-              const double pw = face_value(fw, uu[f - 2 * sd], uu[f - sd], up, uu[f + sd], tvd);
-              double conv = (fe * (pe - up) - fw * (pw - up)) / hd;
-              double div_f = (fe - fw) / hd;  // the control volume's mass-flux divergence
-              const double sig_e = mu * (2.0 * (uu[f + sd] - up) / hd - (2.0 / 3.0) * dv[cr]);
-              const double sig_w = mu * (2.0 * (up - uu[f - sd]) / hd - (2.0 / 3.0) * dv[cl]);
-              double visc = (eo[cr] * sig_e - eo[cl] * sig_w) / hd;
-              for (int q = 0; q < ntr; ++q) {
-                const Transverse& T = tr[static_cast<std::size_t>(q)];
-                const double* ut = T.ut->data().data();
-                const double* mt = T.mt->data().data();
-                const std::ptrdiff_t so = T.su, tt = T.tt, td = T.td, ct = T.ct;
-                // t-face at p[t], cell p[d] along d.
-                const std::ptrdiff_t b =
-                    static_cast<std::ptrdiff_t>(b0[static_cast<std::size_t>(q)]) + i;
-                const double fn = 0.5 * (mt[b + tt] + mt[b + tt - td]);
-                const double fs = 0.5 * (mt[b] + mt[b - td]);
-                const double pn = face_value(fn, uu[f - so], up, uu[f + so], uu[f + 2 * so], tvd);
-                const double ps = face_value(fs, uu[f - 2 * so], uu[f - so], up, uu[f + so], tvd);
-                conv += (fn * (pn - up) - fs * (ps - up)) / T.ht;
-                div_f += (fn - fs) / T.ht;
-                const double en = 0.25 * (eo[cr] + eo[cl] + eo[cr + ct] + eo[cl + ct]);
-                const double es = 0.25 * (eo[cr] + eo[cl] + eo[cr - ct] + eo[cl - ct]);
-                const double sig_n =
-                    mu * ((uu[f + so] - up) / T.ht + (ut[b + tt] - ut[b + tt - td]) / hd);
-                const double sig_s = mu * ((up - uu[f - so]) / T.ht + (ut[b] - ut[b - td]) / hd);
-                visc += (en * sig_n - es * sig_s) / T.ht;
-              }
-              const std::size_t fu = static_cast<std::size_t>(f),
-                                cru = static_cast<std::size_t>(cr);
-              const double e = face_eps(d, eps_n_, cru), er = face_eps(d, erho_n_, cru);
-              const double a = er / dt + beta[fu];
-              const double grad_p = (pp[cr] - pp[cl]) / hd;
-              // The mass that carries u^n into the step: the face mass of the end of the step
-              // (advective form), or the start's less what the fluxes take out (conservative form).
-              const double m0 = conservative ? face_eps(d, erho_o_, cru) - dt * div_f : er;
-              us[fu] = (m0 * up / dt - conv + visc - e * grad_p + er * gd + beta[fu] * vp[fu]) / a;
-              cf[fu] = e / a;
+void GasSolver::predict_momentum(int d, double dt, const GasStepInput& in) {
+  const double mu = params_.viscosity_Pa_s;
+  const bool tvd = params_.convection == config::ConvectionScheme::tvd;
+  const bool conservative = params_.conservative_convection;
+  ustar_[d] = u_[d];
+  const grid::Field& u = u_[d];
+  grid::Field& us = ustar_[d];
+  grid::Field& cf = coef_[d];
+  const grid::Field& beta = in.beta[d];
+  const grid::Field& vp = in.particle_velocity[d];
+  const std::ptrdiff_t sd = u.stride(d);
+  const std::ptrdiff_t cd = eps_n_.stride(d);
+  const double hd = grid_.h(d);
+  const double gd = params_.gravity_m_s2[d];
+  const auto& ext = u.interior();
+  // Unknown faces: [lo, hi] along d, everything along the other axes.
+  std::array<int, 3> rlo = {0, 0, 0}, rhi = {ext[0] - 1, ext[1] - 1, ext[2] - 1};
+  rlo[d] = unknown_range_[d][0];
+  rhi[d] = unknown_range_[d][1];
+  // The transverse axes that carry gradients, with their strides in each field.
+  struct Transverse {
+    const grid::Field* ut;
+    const grid::Field* mt;
+    std::ptrdiff_t su, tt, td, ct;
+    double ht;
+  };
+  std::array<Transverse, 2> tr{};
+  int ntr = 0;
+  for (int t = 0; t < 3; ++t) {
+    if (t == d || collapsed_[t]) continue;
+    tr[static_cast<std::size_t>(ntr++)] = {&u_[t],          &mflux_[t],      u.stride(t),
+                                           u_[t].stride(t), u_[t].stride(d), eps_n_.stride(t),
+                                           grid_.h(t)};
+  }
+  const double* uu = u.data().data();
+  const double* md = mflux_[d].data().data();
+  const double* eo = eps_o_.data().data();
+  const double* dv = div_.data().data();
+  const double* pp = p_.data().data();
+  // Every unknown face is updated from u^n alone: the rows (j, k) split across threads.
+  const int nj = rhi[1] - rlo[1] + 1;
+  const int rows = std::max(rhi[2] - rlo[2] + 1, 0) * std::max(nj, 0);
+  const auto row_work = static_cast<std::size_t>(std::max(rhi[0] - rlo[0] + 1, 0));
+  for_ranges(
+      threads_, static_cast<std::size_t>(rows), static_cast<std::size_t>(rows) * row_work,
+      [&](Range rr) {
+        for (auto row = static_cast<int>(rr.begin); row < static_cast<int>(rr.end); ++row) {
+          const int k = rlo[2] + row / nj, j = rlo[1] + row % nj;
+          const std::size_t f0 = u.index(rlo[0], j, k);
+          const std::size_t c0 = eps_n_.index(rlo[0], j, k);
+          std::array<std::size_t, 2> b0{};
+          for (int q = 0; q < ntr; ++q)
+            b0[static_cast<std::size_t>(q)] =
+                tr[static_cast<std::size_t>(q)].ut->index(rlo[0], j, k);
+          for (int i = 0; i <= rhi[0] - rlo[0]; ++i) {
+            const std::ptrdiff_t f = static_cast<std::ptrdiff_t>(f0) + i;
+            const std::ptrdiff_t cr = static_cast<std::ptrdiff_t>(c0) + i, cl = cr - cd;
+            const double up = uu[f];
+            // Along d: CV faces at the cell centres cl (west) and cr (east).
+            const double fe = 0.5 * (md[f] + md[f + sd]);
+            const double fw = 0.5 * (md[f - sd] + md[f]);
+            const double pe = face_value(fe, uu[f - sd], up, uu[f + sd], uu[f + 2 * sd], tvd);
+            const double pw = face_value(fw, uu[f - 2 * sd], uu[f - sd], up, uu[f + sd], tvd);
+            double conv = (fe * (pe - up) - fw * (pw - up)) / hd;
+            double div_f = (fe - fw) / hd;  // the control volume's mass-flux divergence
+            const double sig_e = mu * (2.0 * (uu[f + sd] - up) / hd - (2.0 / 3.0) * dv[cr]);
+            const double sig_w = mu * (2.0 * (up - uu[f - sd]) / hd - (2.0 / 3.0) * dv[cl]);
+            double visc = (eo[cr] * sig_e - eo[cl] * sig_w) / hd;
+            for (int q = 0; q < ntr; ++q) {
+              const Transverse& T = tr[static_cast<std::size_t>(q)];
+              const double* ut = T.ut->data().data();
+              const double* mt = T.mt->data().data();
+              const std::ptrdiff_t so = T.su, tt = T.tt, td = T.td, ct = T.ct;
+              // t-face at p[t], cell p[d] along d.
+              const std::ptrdiff_t b =
+                  static_cast<std::ptrdiff_t>(b0[static_cast<std::size_t>(q)]) + i;
+              const double fn = 0.5 * (mt[b + tt] + mt[b + tt - td]);
+              const double fs = 0.5 * (mt[b] + mt[b - td]);
+              const double pn = face_value(fn, uu[f - so], up, uu[f + so], uu[f + 2 * so], tvd);
+              const double ps = face_value(fs, uu[f - 2 * so], uu[f - so], up, uu[f + so], tvd);
+              conv += (fn * (pn - up) - fs * (ps - up)) / T.ht;
+              div_f += (fn - fs) / T.ht;
+              const double en = 0.25 * (eo[cr] + eo[cl] + eo[cr + ct] + eo[cl + ct]);
+              const double es = 0.25 * (eo[cr] + eo[cl] + eo[cr - ct] + eo[cl - ct]);
+              const double sig_n =
+                  mu * ((uu[f + so] - up) / T.ht + (ut[b + tt] - ut[b + tt - td]) / hd);
+              const double sig_s = mu * ((up - uu[f - so]) / T.ht + (ut[b] - ut[b - td]) / hd);
+              visc += (en * sig_n - es * sig_s) / T.ht;
             }
+            const std::size_t fu = static_cast<std::size_t>(f), cru = static_cast<std::size_t>(cr);
+            const double e = face_eps(d, eps_n_, cru), er = face_eps(d, erho_n_, cru);
+            const double a = er / dt + beta[fu];
+            const double grad_p = (pp[cr] - pp[cl]) / hd;
+            // The mass that carries u^n into the step: the face mass of the end of the step
+            // (advective form), or the start's less what the fluxes take out (conservative form).
+            const double m0 = conservative ? face_eps(d, erho_o_, cru) - dt * div_f : er;
+            us[fu] = (m0 * up / dt - conv + visc - e * grad_p + er * gd + beta[fu] * vp[fu]) / a;
+            cf[fu] = e / a;
           }
-        });
-    sync_periodic_faces(d, us);
-  }
-  set_boundary_faces(t_new, eps_n_);
+        }
+      });
+  sync_periodic_faces(d, us);
+}
 
-  // Pressure correction: L p' = -R*, L = -div(eps coef grad), coef = eps/a.
+double GasSolver::assemble_pressure_rhs(double dt) {
+  const auto& n = grid_.cells();
   continuity_residual(dt, ustar_, rho_, residual_);
-  {
-    // Sums over planes in chunks of planes, the chunks' partials added in chunk order.
-    const double s2 = detail::sum_ranges(nt, static_cast<std::size_t>(n[2]), cells, [&](Range r) {
-      double s = 0.0;
-      for (auto k = static_cast<int>(r.begin); k < static_cast<int>(r.end); ++k)
-        for (int j = 0; j < n[1]; ++j)
-          for (int i = 0; i < n[0]; ++i) {
-            const double v = residual_(i, j, k);
-            rhs_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] = -v;
-            s += v * v;
-          }
-      return s;
-    });
-    st.rms_predictor_imbalance_s = std::sqrt(s2 / grid_.cell_count()) / rho0;
-  }
+  // Sums over planes in chunks of planes, the chunks' partials added in chunk order.
+  const double s2 =
+      detail::sum_ranges(threads_, static_cast<std::size_t>(n[2]), points(n), [&](Range r) {
+        double s = 0.0;
+        for (auto k = static_cast<int>(r.begin); k < static_cast<int>(r.end); ++k)
+          for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+              const double v = residual_(i, j, k);
+              rhs_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] = -v;
+              s += v * v;
+            }
+        return s;
+      });
+  return std::sqrt(s2 / grid_.cell_count()) / params_.density_kg_m3;
+}
+
+void GasSolver::assemble_pressure_matrix(double dt) {
+  const auto& n = grid_.cells();
   // Link coefficients: eps_face * coef / h^2 (eps_face recomputed from the cell pair).
   {
     std::array<double, 3> h2{};
     for (int d = 0; d < 3; ++d) h2[static_cast<std::size_t>(d)] = grid_.h(d) * grid_.h(d);
     const std::size_t nl = link_faces_.size();
-    for_ranges(nt, nl, nl, [&](Range r) {
+    for_ranges(threads_, nl, nl, [&](Range r) {
       for (std::size_t l = r.begin; l < r.end; ++l) {
         const LinkFace& lf = link_faces_[l];
         const double er = face_eps(lf.d, erho_n_, lf.cell_right);
@@ -576,6 +600,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
       }
     });
   }
+  // The diagonal: the outlet's prescribed value on the top layer, the compressibility.
   std::fill(diag_.begin(), diag_.end(), 0.0);
   if (outlet_) {
     const double hz = grid_.h(2);
@@ -589,60 +614,71 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   }
   if (ideal_) {
     // d(eps rho)/dt gains eps psi p'/dt: the compressibility on the diagonal.
-    for_planes(nt, 0, n[2], cells, [&](int k) {
+    for_planes(threads_, 0, n[2], points(n), [&](int k) {
       for (int j = 0; j < n[1]; ++j)
         for (int i = 0; i < n[0]; ++i)
           diag_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] += eps_n_(i, j, k) * psi_ / dt;
     });
   }
+}
+
+PressureSolveStats GasSolver::solve_pressure_correction() {
+  const auto& n = grid_.cells();
   // Warm start from the old pressure: p' = 0. (The previous step's correction as the guess saves
   // ~4 % of the iterations but is state outside u, p and t, which would break a bit-for-bit
   // resume from a checkpoint of those.)
   std::fill(x_.begin(), x_.end(), 0.0);
-  st.pressure = pressure_solver_->solve(link_coeff_, diag_, rhs_, x_);
-  if (!st.pressure.converged)
+  const PressureSolveStats stats = pressure_solver_->solve(link_coeff_, diag_, rhs_, x_);
+  if (!stats.converged)
     throw RuntimeError("gas: pressure solve did not converge in " +
-                       std::to_string(st.pressure.iterations) + " iterations (residual " +
-                       std::to_string(st.pressure.relative_residual) +
+                       std::to_string(stats.iterations) + " iterations (residual " +
+                       std::to_string(stats.relative_residual) +
                        "); raise /gas/pressure_max_iterations or /gas/pressure_tolerance, or "
                        "lower /numerics/flow_dt_s");
-  for_planes(nt, 0, n[2], cells, [&](int k) {
+  for_planes(threads_, 0, n[2], points(n), [&](int k) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i)
         dp_(i, j, k) = x_[static_cast<std::size_t>(grid_.cell_id(i, j, k))];
   });
   fill_pressure_ghosts(dp_, 0.0);
+  return stats;
+}
 
-  // Velocity correction on the unknown faces.
-  for (int d = 0; d < 3; ++d) {
-    std::swap(u_[d], ustar_[d]);  // u = u* (ustar_ is rebuilt from u_ next step)
-    grid::Field& u = u_[d];
-    const std::ptrdiff_t cd = eps_n_.stride(d);
-    const auto& ext = u.interior();
-    const auto [lo, hi] = unknown_range_[d];
-    for_planes(nt, 0, ext[2], points(ext), [&](int k) {
-      std::array<int, 3> p{};
-      p[2] = k;
-      for (p[1] = 0; p[1] < ext[1]; ++p[1])
-        for (p[0] = 0; p[0] < ext[0]; ++p[0]) {
-          if (p[d] < lo || p[d] > hi) continue;
-          const std::size_t f = u.index(p);
-          const std::size_t cr = dp_.index(p), cl = cr - static_cast<std::size_t>(cd);
-          u[f] -= coef_[d][f] * (dp_[cr] - dp_[cl]) / grid_.h(d);
-        }
-    });
-    sync_periodic_faces(d, u);
-  }
-  // The budget reads p^n and p' apart, as the update applied them.
-  if (params_.momentum_budget) st.momentum = momentum_budget(dt, in);
-  for_planes(nt, 0, n[2], cells, [&](int k) {
+void GasSolver::correct_velocity(int d) {
+  std::swap(u_[d], ustar_[d]);  // u = u* (ustar_ is rebuilt from u_ next step)
+  grid::Field& u = u_[d];
+  const std::ptrdiff_t cd = eps_n_.stride(d);
+  const auto& ext = u.interior();
+  const auto [lo, hi] = unknown_range_[d];
+  for_planes(threads_, 0, ext[2], points(ext), [&](int k) {
+    std::array<int, 3> p{};
+    p[2] = k;
+    for (p[1] = 0; p[1] < ext[1]; ++p[1])
+      for (p[0] = 0; p[0] < ext[0]; ++p[0]) {
+        if (p[d] < lo || p[d] > hi) continue;
+        const std::size_t f = u.index(p);
+        const std::size_t cr = dp_.index(p), cl = cr - static_cast<std::size_t>(cd);
+        u[f] -= coef_[d][f] * (dp_[cr] - dp_[cl]) / grid_.h(d);
+      }
+  });
+  sync_periodic_faces(d, u);
+}
+
+void GasSolver::apply_pressure_correction() {
+  const auto& n = grid_.cells();
+  for_planes(threads_, 0, n[2], points(n), [&](int k) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) p_(i, j, k) += dp_(i, j, k);
   });
+}
 
-  // Diagnostics (the density at the end of the step is rho + psi p').
-  grid::Field& rho_new = div_;  // scratch
-  for_ranges(nt, all, all, [&](Range r) {
+void GasSolver::step_diagnostics(double dt, GasStepStats& st) {
+  const auto& n = grid_.cells();
+  const double rho0 = params_.density_kg_m3;
+  // The density at the end of the step is rho + psi p'.
+  grid::Field& rho_new = div_;                 // scratch
+  const std::size_t all = rho_.data().size();  // cells with ghosts
+  for_ranges(threads_, all, all, [&](Range r) {
     for (std::size_t c = r.begin; c < r.end; ++c)
       rho_new[c] = ideal_ ? rho_[c] + psi_ * dp_[c] : rho0;
   });
@@ -653,7 +689,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     double max_r = 0.0, s2 = 0.0, mass_rate = 0.0;
   };
   const Sums sums = reduce_ranges<Sums>(
-      nt, static_cast<std::size_t>(n[2]), cells,
+      threads_, static_cast<std::size_t>(n[2]), points(n),
       [&](Range rg) {
         Sums a;
         for (auto k = static_cast<int>(rg.begin); k < static_cast<int>(rg.end); ++k)
@@ -687,9 +723,6 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
     const double umax = max_abs_interior(u_[d], threads_);
     st.max_cfl = std::max(st.max_cfl, umax * dt / grid_.h(d));
   }
-  time_s_ = t_new;
-  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return st;
 }
 
 }  // namespace spoutdem::gas

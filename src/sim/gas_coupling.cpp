@@ -67,7 +67,6 @@ GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
     restore(state.gas_u_z, solver_.velocity(2).data(), "u_z_m_s");
     restore(state.gas_p, solver_.pressure().data(), "p_Pa");
     restore(state.gas_eps_f_prev, eps_prev_.data(), "eps_f_prev");
-    restore(state.gas_p_correction, solver_.pressure_correction(), "p_correction_Pa");
   }
   save(state);
 }
@@ -120,7 +119,6 @@ void GasCoupling::save(SimState& state) const {
   state.gas_u_z = solver_.velocity(2).data();
   state.gas_p = solver_.pressure().data();
   state.gas_eps_f_prev = eps_prev_.data();
-  state.gas_p_correction = solver_.pressure_correction();
 }
 
 void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {

@@ -97,262 +97,304 @@ double contact_lambda(const Vec3& r0, const Vec3& dr, double sigma) {
   return lambda <= 1.0 ? lambda : std::numeric_limits<double>::infinity();
 }
 
+/// The heap order of the pending captures: the earliest on top (ties: the lower droplet id).
+constexpr auto kLater = [](const auto& x, const auto& y) {
+  return x.t > y.t || (x.t == y.t && x.droplet_id > y.droplet_id);
+};
+
 }  // namespace
 
 SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const VelocityField& gas,
                               double t0, double dt, std::vector<growth::GrowthEvent>* events) {
   SprayStepStats st;
   const double t1 = t0 + dt;
-  DropletStore& d = s.droplets;
-  NozzleBook& book = s.book;
-  SPOUTDEM_ASSERT(book.size() == params_.nozzles.size(), "nozzle book of another size");
-  if (d.empty() && !injecting(t0, t1)) return st;  // nothing airborne, nothing to inject
+  SPOUTDEM_ASSERT(s.book.size() == params_.nozzles.size(), "nozzle book of another size");
+  if (s.droplets.empty() && !injecting(t0, t1)) return st;  // nothing airborne, nothing to inject
 
-  // Bounds of the step: droplet speed (a convex combination of nodal gas velocities plus the
-  // largest slip), particle speed and size.
-  double rd_max = 0.0;
+  const StepBounds bounds = step_bounds(p, gas, dt);
+  st.substeps = bounds.substeps;
+  const collisions::GridGeometry g = bin_particles(p, bounds, dt);
+  for (std::uint64_t j = 0; j < bounds.substeps; ++j) {
+    const double tau0 = t0 + static_cast<double>(j) * bounds.h;
+    const double tau1 = j + 1 == bounds.substeps ? t1 : tau0 + bounds.h;
+    const std::size_t n_old = s.droplets.size();
+    inject(s, gas, tau0, tau1, st);
+    find_contacts(s.droplets, p, gas, g, t1, tau0, tau1, n_old, st);
+    const bool captured = capture_in_time_order(s, p, g, t1, events, st);
+    const bool lost = lose_or_move(s, st);
+    if (captured || lost) s.droplets.compact(keep_);  // the captured and the lost leave the store
+  }
+  return st;
+}
+
+Spray::StepBounds Spray::step_bounds(const particles::ParticleStore& p, const VelocityField& gas,
+                                     double dt) const {
+  // Droplet speed (a convex combination of nodal gas velocities plus the largest slip), particle
+  // speed and size.
+  StepBounds b;
   Vec3 slip_abs = Vec3::Zero();
   for (const Nozzle& n : params_.nozzles) {
     slip_abs = slip_abs.cwiseMax(n.slip_m_s.cwiseAbs());
-    rd_max = std::max(rd_max, 0.5 * n.droplet_diameter_m);
+    b.rd_max = std::max(b.rd_max, 0.5 * n.droplet_diameter_m);
   }
-  const double vd_max = (gas.bound() + slip_abs).norm();
-  double vp_max = 0.0, rp_min = std::numeric_limits<double>::infinity(), rp_max = 0.0;
+  b.vd_max = (gas.bound() + slip_abs).norm();
+  double rp_min = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < p.size(); ++i) {
-    vp_max = std::max(vp_max, p.velocity[i].norm());
+    b.vp_max = std::max(b.vp_max, p.velocity[i].norm());
     rp_min = std::min(rp_min, 0.5 * p.diameter[i]);
-    rp_max = std::max(rp_max, 0.5 * p.diameter[i]);
+    b.rp_max = std::max(b.rp_max, 0.5 * p.diameter[i]);
   }
   const bool have_particles = !p.empty();
   const double travel = have_particles ? params_.substep_radii * rp_min : 0.0;
-  std::uint64_t nsub = 1;
-  if (have_particles && (vd_max + vp_max) * dt > travel)
-    nsub = static_cast<std::uint64_t>(std::ceil((vd_max + vp_max) * dt / travel));
-  const double h = dt / static_cast<double>(nsub);
-  st.substeps = nsub;
+  if (have_particles && (b.vd_max + b.vp_max) * dt > travel)
+    b.substeps = static_cast<std::uint64_t>(std::ceil((b.vd_max + b.vp_max) * dt / travel));
+  b.h = dt / static_cast<double>(b.substeps);
+  return b;
+}
 
+collisions::GridGeometry Spray::bin_particles(const particles::ParticleStore& p,
+                                              const StepBounds& b, double dt) {
   // Particle bins at t1 (CSR, particles in index order within a cell). The particles' paths in
   // this step are their straight lines with the velocities at its start (a merger's momentum
   // changes the velocity the next step starts with, not the path the others see in this one).
   // The cells allow 2 % growth of the largest radius within the step (a merger adds ~1e-4).
   collisions::GridGeometry g;
-  if (have_particles) {
-    const double reach = 1.02 * rp_max + rd_max + vp_max * dt + (vd_max + vp_max) * h;
+  if (!p.empty()) {
+    const double reach = 1.02 * b.rp_max + b.rd_max + b.vp_max * dt + (b.vd_max + b.vp_max) * b.h;
     g = collisions::GridGeometry::make(vessel_, reach * (1.0 + 1e-9), 4 * p.size() + 65536);
     bins_.build(g, p.size(), [&](std::size_t i) -> const Vec3& { return p.position[i]; });
     path_v_ = p.velocity;
   }
-  const auto x_at = [&](std::size_t pi, double t) -> Vec3 {
-    return p.position[pi] + (t - t1) * path_v_[pi];
-  };
+  return g;
+}
 
-  const Vec3 L = vessel_.size;
-  for (std::uint64_t j = 0; j < nsub; ++j) {
-    const double tau0 = t0 + static_cast<double>(j) * h;
-    const double tau1 = j + 1 == nsub ? t1 : tau0 + h;
-    const std::size_t n_old = d.size();
+Vec3 Spray::path_position(const particles::ParticleStore& p, std::size_t pi, double t,
+                          double t1) const {
+  return p.position[pi] + (t - t1) * path_v_[pi];
+}
 
-    // 1. Injection.
-    for (std::size_t k = 0; k < params_.nozzles.size(); ++k) {
-      const Nozzle& n = params_.nozzles[k];
-      const double a = std::max(tau0, n.start_time_s), b = std::min(tau1, n.stop_time_s);
-      if (!(b > a) || !(n.mass_rate_kg_s > 0.0)) continue;
-      const double due = book.carry[k] + n.mass_rate_kg_s * (b - a) / n.droplet_mass_kg;
-      const double whole = std::floor(due);
-      book.carry[k] = due - whole;
-      const auto count = static_cast<std::uint64_t>(whole);
-      const Vec3 v_here = gas.at(n.position_m, n.droplet_diameter_m) + n.slip_m_s;
-      const double speed = v_here.norm();
-      for (std::uint64_t c = 0; c < count; ++c) {
-        const std::uint64_t id = s.next_droplet_id++;
-        CounterRng rng(params_.seed, RngStream::spray, id);
-        const double birth = a + rng.uniform() * (b - a);
-        const Vec3 dir = cone_direction(n.direction, n.cone_half_angle_rad, rng);
-        d.push_back(id, static_cast<std::int32_t>(k), n.position_m, speed * dir, birth);
-        ++book.injected[k];
-        ++st.injected;
-      }
+void Spray::inject(const SprayState& s, const VelocityField& gas, double tau0, double tau1,
+                   SprayStepStats& st) {
+  DropletStore& d = s.droplets;
+  NozzleBook& book = s.book;
+  for (std::size_t k = 0; k < params_.nozzles.size(); ++k) {
+    const Nozzle& n = params_.nozzles[k];
+    const double a = std::max(tau0, n.start_time_s), b = std::min(tau1, n.stop_time_s);
+    if (!(b > a) || !(n.mass_rate_kg_s > 0.0)) continue;
+    const double due = book.carry[k] + n.mass_rate_kg_s * (b - a) / n.droplet_mass_kg;
+    const double whole = std::floor(due);
+    book.carry[k] = due - whole;
+    const auto count = static_cast<std::uint64_t>(whole);
+    const Vec3 v_here = gas.at(n.position_m, n.droplet_diameter_m) + n.slip_m_s;
+    const double speed = v_here.norm();
+    for (std::uint64_t c = 0; c < count; ++c) {
+      const std::uint64_t id = s.next_droplet_id++;
+      CounterRng rng(params_.seed, RngStream::spray, id);
+      const double birth = a + rng.uniform() * (b - a);
+      const Vec3 dir = cone_direction(n.direction, n.cone_half_angle_rad, rng);
+      d.push_back(id, static_cast<std::int32_t>(k), n.position_m, speed * dir, birth);
+      ++book.injected[k];
+      ++st.injected;
     }
+  }
+}
 
-    // 2. Motion: each droplet's segment, its earliest wall or outlet contact, and its earliest
-    // contact with a particle as the particles are at the sub-step's start.
-    const std::size_t nd = d.size();
-    path_.resize(nd);
-    heap_.clear();
-    for (std::size_t i = 0; i < nd; ++i) {
-      const Nozzle& n = params_.nozzles[static_cast<std::size_t>(d.nozzle[i])];
-      const double rd = 0.5 * n.droplet_diameter_m;
-      const Vec3 a = d.position[i];
-      Path& q = path_[i];
-      q.ts = tau0;
-      if (i < n_old) {
-        d.velocity[i] = gas.at(a, n.droplet_diameter_m) + n.slip_m_s;
-      } else {
-        q.ts = d.birth_time[i];  // a new droplet leaves the nozzle at its birth time
-      }
-      q.span = tau1 - q.ts;
-      q.version = 0;
-      const Vec3 seg = q.span * d.velocity[i];
-      ++st.droplet_moves;
+void Spray::find_contacts(DropletStore& d, const particles::ParticleStore& p,
+                          const VelocityField& gas, const collisions::GridGeometry& g, double t1,
+                          double tau0, double tau1, std::size_t n_old, SprayStepStats& st) {
+  const Vec3 L = vessel_.size;
+  const bool have_particles = !p.empty();
+  const std::size_t nd = d.size();
+  path_.resize(nd);
+  heap_.clear();
+  for (std::size_t i = 0; i < nd; ++i) {
+    const Nozzle& n = params_.nozzles[static_cast<std::size_t>(d.nozzle[i])];
+    const double rd = 0.5 * n.droplet_diameter_m;
+    const Vec3 a = d.position[i];
+    Path& q = path_[i];
+    q.ts = tau0;
+    if (i < n_old) {
+      d.velocity[i] = gas.at(a, n.droplet_diameter_m) + n.slip_m_s;
+    } else {
+      q.ts = d.birth_time[i];  // a new droplet leaves the nozzle at its birth time
+    }
+    q.span = tau1 - q.ts;
+    q.version = 0;
+    const Vec3 seg = q.span * d.velocity[i];
+    ++st.droplet_moves;
 
-      // Earliest wall or outlet contact along the segment (moving outwards only).
-      q.lw = std::numeric_limits<double>::infinity();
-      q.outlet = false;
-      for (int k = 0; k < 3; ++k) {
-        if (seg[k] < 0.0 && a[k] + seg[k] < rd) {
-          const double l = std::max(0.0, (a[k] - rd) / -seg[k]);
-          if (l < q.lw) {
-            q.lw = l;
-            q.outlet = false;
-          }
-        } else if (seg[k] > 0.0 && a[k] + seg[k] > L[k] - rd) {
-          const double l = std::max(0.0, (L[k] - rd - a[k]) / seg[k]);
-          if (l < q.lw) {
-            q.lw = l;
-            q.outlet = k == 2;
-          }
+    // Earliest wall or outlet contact along the segment (moving outwards only).
+    q.lw = std::numeric_limits<double>::infinity();
+    q.outlet = false;
+    for (int k = 0; k < 3; ++k) {
+      if (seg[k] < 0.0 && a[k] + seg[k] < rd) {
+        const double l = std::max(0.0, (a[k] - rd) / -seg[k]);
+        if (l < q.lw) {
+          q.lw = l;
+          q.outlet = false;
+        }
+      } else if (seg[k] > 0.0 && a[k] + seg[k] > L[k] - rd) {
+        const double l = std::max(0.0, (L[k] - rd - a[k]) / seg[k]);
+        if (l < q.lw) {
+          q.lw = l;
+          q.outlet = k == 2;
         }
       }
-
-      // Earliest particle contact.
-      q.lc = std::numeric_limits<double>::infinity();
-      q.hit = 0;
-      if (have_particles) {
-        const int cx = g.coord(a[0], 0), cy = g.coord(a[1], 1), cz = g.coord(a[2], 2);
-        collisions::for_each_neighbour_cell(g, cx, cy, cz, [&](std::uint32_t c) {
-          for (const std::uint32_t pi : bins_.cell(c)) {
-            const Vec3 r0 = a - x_at(pi, q.ts);
-            const Vec3 dr = seg - q.span * path_v_[pi];
-            const double l = contact_lambda(r0, dr, 0.5 * p.diameter[pi] + rd);
-            if (l < q.lc) {  // the earliest contact; ties keep the first in scan order
-              q.lc = l;
-              q.hit = pi;
-            }
-          }
-        });
-      }
-      if (q.lc <= q.lw && q.lc <= 1.0) heap_.push_back({q.ts + q.lc * q.span, d.id[i], i, 0});
     }
 
-    // 3. Captures in the order of their times (ties: the lower droplet id). A merger grows its
-    // particle from that moment on: every droplet still airborne near it is tested again
-    // against the grown sphere for the rest of its segment, and captured earlier if it now
-    // touches it first. So each capture sees its particle as it is at the capture's time, and a
-    // particle's events, read in time order, have growing diameters.
-    keep_.assign(nd, 1);
-    bool removed = false;
-    const auto later = [](const Capture& x, const Capture& y) {
-      return x.t > y.t || (x.t == y.t && x.droplet_id > y.droplet_id);
-    };
-    std::make_heap(heap_.begin(), heap_.end(), later);
-    bool droplets_binned = false;
-    std::uint64_t retests = 0;
-    while (!heap_.empty()) {
-      std::pop_heap(heap_.begin(), heap_.end(), later);
-      const Capture c = heap_.back();
-      heap_.pop_back();
-      if (!keep_[c.index] || path_[c.index].version != c.version) continue;  // superseded
-      const std::size_t i = c.index;
-      const Nozzle& n = params_.nozzles[static_cast<std::size_t>(d.nozzle[i])];
-      const std::size_t hit = path_[i].hit;
-      growth::GrowthEvent e;
-      e.time_s = c.t;
-      e.particle_id = p.id[hit];
-      e.particle_index = hit;
-      e.droplet_mass_kg = n.droplet_mass_kg;
-      e.position_m = x_at(hit, c.t);
-      e.velocity_m_s = p.velocity[hit];
-      e.nozzle = d.nozzle[i];
-      e.droplet_id = d.id[i];
-      const growth::Merger m =
-          growth::merge(p, hit,
-                        growth::Droplet{n.droplet_mass_kg, n.droplet_diameter_m,
-                                        n.droplet_density_kg_m3, d.velocity[i]},
-                        params_.diameter_rule);
-      e.diameter_before_m = m.diameter_before_m;
-      e.diameter_after_m = m.diameter_after_m;
-      if (events != nullptr) events->push_back(e);
-      ++book.merged[static_cast<std::size_t>(d.nozzle[i])];
-      ++st.captured;
-      keep_[i] = 0;
-      removed = true;
-
-      // The droplets that can touch `hit` start in the 27 cells around its cell (the same
-      // bound as the particle search, read the other way round).
-      if (!droplets_binned) {
-        droplet_bins_.build(g, nd, [&](std::size_t k) -> const Vec3& { return d.position[k]; });
-        droplets_binned = true;
-      }
-      const Vec3 xh = p.position[hit];
-      const int cx = g.coord(xh[0], 0), cy = g.coord(xh[1], 1), cz = g.coord(xh[2], 2);
-      collisions::for_each_neighbour_cell(g, cx, cy, cz, [&](std::uint32_t cell) {
-        for (const std::uint32_t k : droplet_bins_.cell(cell)) {
-          if (!keep_[k]) continue;
-          ++retests;
-          Path& q = path_[k];
-          const double rd =
-              0.5 * params_.nozzles[static_cast<std::size_t>(d.nozzle[k])].droplet_diameter_m;
-          // From the later of the merger and the droplet's start, on the rest of its segment.
-          const double from = c.t > q.ts ? std::min(1.0, (c.t - q.ts) / q.span) : 0.0;
-          const Vec3 seg = q.span * d.velocity[k];
-          const Vec3 dr = seg - q.span * path_v_[hit];
-          const Vec3 r0 = d.position[k] - x_at(hit, q.ts) + from * dr;
-          const double rest = contact_lambda(r0, (1.0 - from) * dr, 0.5 * p.diameter[hit] + rd);
-          if (!(rest <= 1.0)) continue;
-          const double l = from + rest * (1.0 - from);
-          if (!(l < q.lc) || !(l <= q.lw)) continue;
-          q.lc = l;
-          q.hit = static_cast<std::uint32_t>(hit);
-          ++q.version;
-          const double t = std::max(c.t, q.ts + l * q.span);  // never before this merger
-          heap_.push_back({t, d.id[k], k, q.version});
-          std::push_heap(heap_.begin(), heap_.end(), later);
+    // Earliest particle contact.
+    q.lc = std::numeric_limits<double>::infinity();
+    q.hit = 0;
+    if (have_particles) {
+      const int cx = g.coord(a[0], 0), cy = g.coord(a[1], 1), cz = g.coord(a[2], 2);
+      collisions::for_each_neighbour_cell(g, cx, cy, cz, [&](std::uint32_t c) {
+        for (const std::uint32_t pi : bins_.cell(c)) {
+          const Vec3 r0 = a - path_position(p, pi, q.ts, t1);
+          const Vec3 dr = seg - q.span * path_v_[pi];
+          const double l = contact_lambda(r0, dr, 0.5 * p.diameter[pi] + rd);
+          if (l < q.lc) {  // the earliest contact; ties keep the first in scan order
+            q.lc = l;
+            q.hit = pi;
+          }
         }
       });
-      if (retests > kRetestBudget) {
-        std::size_t airborne = 0;
-        for (std::size_t k = 0; k < nd; ++k) airborne += keep_[k];
-        throw RuntimeError(
-            "spray: captures by particle " + std::to_string(p.id[hit]) + " (diameter " +
-            std::to_string(1e3 * p.diameter[hit]) + " mm at z = " + std::to_string(1e3 * xh[2]) +
-            " mm) re-tested more than " + std::to_string(kRetestBudget) +
-            " droplet paths in one sub-step among " + std::to_string(airborne) +
-            " airborne droplets: droplets gather faster than the particles take them up (a "
-            "cloud where the gas holds them against their slip); lower "
-            "/spray/nozzles/*/mass_rate_kg_s or place the nozzle where the gas carries the "
-            "droplets away (the spout mouth)");
-      }
-      // Superseded entries (a droplet tested again, or captured) pile up in a dense cloud:
-      // drop them once they outnumber the live ones, so memory stays bounded by the droplets.
-      if (heap_.size() > 4 * nd + 65536) {
-        std::erase_if(heap_, [&](const Capture& x) {
-          return !keep_[x.index] || path_[x.index].version != x.version;
-        });
-        std::make_heap(heap_.begin(), heap_.end(), later);
-      }
     }
-
-    // 4. Losses and moves of the droplets not captured.
-    for (std::size_t i = 0; i < nd; ++i) {
-      if (!keep_[i]) continue;
-      const Path& q = path_[i];
-      if (q.lw <= 1.0) {
-        if (q.outlet) {
-          ++book.lost_outlet[static_cast<std::size_t>(d.nozzle[i])];
-          ++st.lost_outlet;
-        } else {
-          ++book.lost_wall[static_cast<std::size_t>(d.nozzle[i])];
-          ++st.lost_wall;
-        }
-        keep_[i] = 0;
-        removed = true;
-      } else {
-        d.position[i] += q.span * d.velocity[i];
-      }
-    }
-    if (removed) d.compact(keep_);
+    if (q.lc <= q.lw && q.lc <= 1.0) heap_.push_back({q.ts + q.lc * q.span, d.id[i], i, 0});
   }
-  return st;
+}
+
+bool Spray::capture_in_time_order(const SprayState& s, particles::ParticleStore& p,
+                                  const collisions::GridGeometry& g, double t1,
+                                  std::vector<growth::GrowthEvent>* events, SprayStepStats& st) {
+  const DropletStore& d = s.droplets;
+  const std::size_t nd = d.size();
+  keep_.assign(nd, 1);
+  bool removed = false;
+  std::make_heap(heap_.begin(), heap_.end(), kLater);
+  bool droplets_binned = false;
+  std::uint64_t retests = 0;
+  while (!heap_.empty()) {
+    std::pop_heap(heap_.begin(), heap_.end(), kLater);
+    const Capture c = heap_.back();
+    heap_.pop_back();
+    if (!keep_[c.index] || path_[c.index].version != c.version) continue;  // superseded
+    const std::size_t hit = path_[c.index].hit;
+    merge_droplet(s, p, c, t1, events, st);
+    keep_[c.index] = 0;
+    removed = true;
+
+    // The droplets that can touch `hit` start in the 27 cells around its cell (the same bound as
+    // the particle search, read the other way round).
+    if (!droplets_binned) {
+      droplet_bins_.build(g, nd, [&](std::size_t k) -> const Vec3& { return d.position[k]; });
+      droplets_binned = true;
+    }
+    retests += retest_near(d, p, g, hit, c.t, t1);
+    if (retests > kRetestBudget) {
+      std::size_t airborne = 0;
+      for (std::size_t k = 0; k < nd; ++k) airborne += keep_[k];
+      throw RuntimeError(
+          "spray: captures by particle " + std::to_string(p.id[hit]) + " (diameter " +
+          std::to_string(1e3 * p.diameter[hit]) +
+          " mm at z = " + std::to_string(1e3 * p.position[hit][2]) + " mm) re-tested more than " +
+          std::to_string(kRetestBudget) + " droplet paths in one sub-step among " +
+          std::to_string(airborne) +
+          " airborne droplets: droplets gather faster than the particles take them up (a cloud "
+          "where the gas holds them against their slip); lower /spray/nozzles/*/mass_rate_kg_s "
+          "or place the nozzle where the gas carries the droplets away (the spout mouth)");
+    }
+    // Superseded entries (a droplet tested again, or captured) pile up in a dense cloud: drop
+    // them once they outnumber the live ones, so memory stays bounded by the droplets.
+    if (heap_.size() > 4 * nd + 65536) {
+      std::erase_if(heap_, [&](const Capture& x) {
+        return !keep_[x.index] || path_[x.index].version != x.version;
+      });
+      std::make_heap(heap_.begin(), heap_.end(), kLater);
+    }
+  }
+  return removed;
+}
+
+void Spray::merge_droplet(const SprayState& s, particles::ParticleStore& p, const Capture& c,
+                          double t1, std::vector<growth::GrowthEvent>* events, SprayStepStats& st) {
+  const DropletStore& d = s.droplets;
+  const std::size_t i = c.index;
+  const Nozzle& n = params_.nozzles[static_cast<std::size_t>(d.nozzle[i])];
+  const std::size_t hit = path_[i].hit;
+  growth::GrowthEvent e;
+  e.time_s = c.t;
+  e.particle_id = p.id[hit];
+  e.particle_index = hit;
+  e.droplet_mass_kg = n.droplet_mass_kg;
+  e.position_m = path_position(p, hit, c.t, t1);
+  e.velocity_m_s = p.velocity[hit];
+  e.nozzle = d.nozzle[i];
+  e.droplet_id = d.id[i];
+  const growth::Merger m = growth::merge(p, hit,
+                                         growth::Droplet{n.droplet_mass_kg, n.droplet_diameter_m,
+                                                         n.droplet_density_kg_m3, d.velocity[i]},
+                                         params_.diameter_rule);
+  e.diameter_before_m = m.diameter_before_m;
+  e.diameter_after_m = m.diameter_after_m;
+  if (events != nullptr) events->push_back(e);
+  ++s.book.merged[static_cast<std::size_t>(d.nozzle[i])];
+  ++st.captured;
+}
+
+std::uint64_t Spray::retest_near(const DropletStore& d, const particles::ParticleStore& p,
+                                 const collisions::GridGeometry& g, std::size_t hit, double t_merge,
+                                 double t1) {
+  std::uint64_t tested = 0;
+  const Vec3 xh = p.position[hit];
+  const int cx = g.coord(xh[0], 0), cy = g.coord(xh[1], 1), cz = g.coord(xh[2], 2);
+  collisions::for_each_neighbour_cell(g, cx, cy, cz, [&](std::uint32_t cell) {
+    for (const std::uint32_t k : droplet_bins_.cell(cell)) {
+      if (!keep_[k]) continue;
+      ++tested;
+      Path& q = path_[k];
+      const double rd =
+          0.5 * params_.nozzles[static_cast<std::size_t>(d.nozzle[k])].droplet_diameter_m;
+      // From the later of the merger and the droplet's start, on the rest of its segment.
+      const double from = t_merge > q.ts ? std::min(1.0, (t_merge - q.ts) / q.span) : 0.0;
+      const Vec3 seg = q.span * d.velocity[k];
+      const Vec3 dr = seg - q.span * path_v_[hit];
+      const Vec3 r0 = d.position[k] - path_position(p, hit, q.ts, t1) + from * dr;
+      const double rest = contact_lambda(r0, (1.0 - from) * dr, 0.5 * p.diameter[hit] + rd);
+      if (!(rest <= 1.0)) continue;
+      const double l = from + rest * (1.0 - from);
+      if (!(l < q.lc) || !(l <= q.lw)) continue;
+      q.lc = l;
+      q.hit = static_cast<std::uint32_t>(hit);
+      ++q.version;
+      const double t = std::max(t_merge, q.ts + l * q.span);  // never before this merger
+      heap_.push_back({t, d.id[k], k, q.version});
+      std::push_heap(heap_.begin(), heap_.end(), kLater);
+    }
+  });
+  return tested;
+}
+
+bool Spray::lose_or_move(const SprayState& s, SprayStepStats& st) {
+  DropletStore& d = s.droplets;
+  bool removed = false;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (!keep_[i]) continue;
+    const Path& q = path_[i];
+    if (q.lw <= 1.0) {
+      if (q.outlet) {
+        ++s.book.lost_outlet[static_cast<std::size_t>(d.nozzle[i])];
+        ++st.lost_outlet;
+      } else {
+        ++s.book.lost_wall[static_cast<std::size_t>(d.nozzle[i])];
+        ++st.lost_wall;
+      }
+      keep_[i] = 0;
+      removed = true;
+    } else {
+      d.position[i] += q.span * d.velocity[i];
+    }
+  }
+  return removed;
 }
 
 }  // namespace spoutdem::spray

@@ -92,6 +92,24 @@ std::pair<sim::Fault, std::uint64_t> debug_fault_from_environment() {
   return {kind == "nan" ? sim::Fault::non_finite : sim::Fault::overlap, step};
 }
 
+/// The catalogue row of a merger's growth event (particle_index is not catalogued).
+catalog::GrowthEventRow growth_event_row(const growth::GrowthEvent& e) {
+  return {.event_id = e.event_id,
+          .time_s = e.time_s,
+          .particle_id = e.particle_id,
+          .droplet_mass_kg = e.droplet_mass_kg,
+          .diameter_before_m = e.diameter_before_m,
+          .diameter_after_m = e.diameter_after_m,
+          .x_m = e.position_m.x(),
+          .y_m = e.position_m.y(),
+          .z_m = e.position_m.z(),
+          .vx_m_s = e.velocity_m_s.x(),
+          .vy_m_s = e.velocity_m_s.y(),
+          .vz_m_s = e.velocity_m_s.z(),
+          .nozzle = e.nozzle,
+          .droplet_id = e.droplet_id};
+}
+
 /// Everything one run of one job needs; execute() is the loop between the flow steps
 /// (docs/coupled-step.md, "Between steps").
 class Run {
@@ -150,7 +168,9 @@ void Run::start_or_resume() {
     sim::SimState s = sim::initial_state(job_);
     std::vector<catalog::ParticleRow> rows(s.particles.size());
     for (std::size_t i = 0; i < rows.size(); ++i)
-      rows[i] = {s.particles.id[i], s.particles.diameter[i], s.particles.mass[i]};
+      rows[i] = {.particle_id = s.particles.id[i],
+                 .initial_diameter_m = s.particles.diameter[i],
+                 .initial_mass_kg = s.particles.mass[i]};
     catalog_.begin_fresh_run(job_.id, rows);
     log().info("{}: fresh start with {} particles", job_.id, s.particles.size());
     sim_ = std::make_unique<sim::Simulation>(job_, std::move(s));
@@ -175,19 +195,35 @@ void Run::record_due_outputs() {
     while (static_cast<double>(s.next_psd_sample_index) * out.psd_sample_interval_s <=
            s.time_s + slack) {
       const auto st = diagnostics::psd_stats(s.particles);
-      pending_samples_.push_back({s.next_psd_sample_index, s.time_s, st.count, st.mean_m, st.sd_m,
-                                  st.d10_m, st.d50_m, st.d90_m, st.total_mass_kg,
-                                  bed_pressure_drop(*sim_)});
+      pending_samples_.push_back({.sample_index = s.next_psd_sample_index,
+                                  .time_s = s.time_s,
+                                  .particle_count = st.count,
+                                  .mean_diameter_m = st.mean_m,
+                                  .sd_diameter_m = st.sd_m,
+                                  .d10_m = st.d10_m,
+                                  .d50_m = st.d50_m,
+                                  .d90_m = st.d90_m,
+                                  .total_mass_kg = st.total_mass_kg,
+                                  .bed_pressure_drop_Pa = bed_pressure_drop(*sim_)});
       if (const spray::SprayParams* sp = sim_->spray_params()) {
         const auto airborne = spray::airborne_per_nozzle(s.droplets, sp->nozzles.size());
         for (std::size_t k = 0; k < sp->nozzles.size(); ++k) {
           const double m = sp->nozzles[k].droplet_mass_kg;
           const auto& b = s.nozzles;
           auto kg = [m](std::uint64_t n) { return static_cast<double>(n) * m; };
-          pending_liquid_.push_back(
-              {s.next_psd_sample_index, s.time_s, static_cast<std::int64_t>(k), b.injected[k],
-               b.merged[k], airborne[k], b.lost_outlet[k], b.lost_wall[k], kg(b.injected[k]),
-               kg(b.merged[k]), kg(airborne[k]), kg(b.lost_outlet[k]), kg(b.lost_wall[k])});
+          pending_liquid_.push_back({.sample_index = s.next_psd_sample_index,
+                                     .time_s = s.time_s,
+                                     .nozzle = static_cast<std::int64_t>(k),
+                                     .droplets_injected = b.injected[k],
+                                     .droplets_merged = b.merged[k],
+                                     .droplets_airborne = airborne[k],
+                                     .droplets_lost_outlet = b.lost_outlet[k],
+                                     .droplets_lost_wall = b.lost_wall[k],
+                                     .injected_kg = kg(b.injected[k]),
+                                     .merged_kg = kg(b.merged[k]),
+                                     .airborne_kg = kg(airborne[k]),
+                                     .lost_outlet_kg = kg(b.lost_outlet[k]),
+                                     .lost_wall_kg = kg(b.lost_wall[k])});
         }
       }
       ++s.next_psd_sample_index;
@@ -376,10 +412,7 @@ Outcome Run::execute() {
       stop_after_failed_step(e.what());
     }
     for (const growth::GrowthEvent& e : sim_->last_growth_events())
-      pending_events_.push_back({e.event_id, e.time_s, e.particle_id, e.droplet_mass_kg,
-                                 e.diameter_before_m, e.diameter_after_m, e.position_m.x(),
-                                 e.position_m.y(), e.position_m.z(), e.velocity_m_s.x(),
-                                 e.velocity_m_s.y(), e.velocity_m_s.z(), e.nozzle, e.droplet_id});
+      pending_events_.push_back(growth_event_row(e));
     record_due_outputs();
     auto& s = sim_->bookkeeping();
     bool checkpoint_due = false;

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "spoutdem/catalog/query.hpp"
+#include "spoutdem/catalog/rows.hpp"
 
 namespace spoutdem::catalog {
 
@@ -43,50 +44,8 @@ std::string_view to_string(JobState state);
 /// Parses the catalogue's spelling; anything else is InputError.
 JobState job_state_from_string(std::string_view text);
 
-/// One particle as inserted at the start of a run.
-struct ParticleRow {
-  std::uint64_t particle_id;
-  double initial_diameter_m;
-  double initial_mass_kg;
-};
-
-/// One droplet capture: the particle grew from diameter_before_m to diameter_after_m at time_s;
-/// position (x_m, y_m, z_m) and velocity (vx_m_s, ...) of the particle at the event.
-struct GrowthEventRow {
-  std::uint64_t event_id;
-  double time_s;
-  std::uint64_t particle_id;
-  double droplet_mass_kg;
-  double diameter_before_m;
-  double diameter_after_m;
-  double x_m, y_m, z_m;
-  double vx_m_s, vy_m_s, vz_m_s;
-  std::int64_t nozzle;
-  std::uint64_t droplet_id;
-};
-
-/// One particle-size-distribution sample of the bed at time_s, with the bed pressure drop of the
-/// same instant: the mean gas pressure of the bottom layer of cells minus the outlet pressure (Pa;
-/// diagnostics/bed_pressure.hpp), none in a scene without gas (NULL in the table). A NaN there is
-/// refused with RuntimeError.
-struct PsdSampleRow {
-  std::uint64_t sample_index;
-  double time_s;
-  std::uint64_t particle_count;
-  double mean_diameter_m, sd_diameter_m, d10_m, d50_m, d90_m, total_mass_kg;
-  std::optional<double> bed_pressure_drop_Pa = std::nullopt;
-};
-
-/// The spray's liquid balance of one nozzle at psd sample sample_index (counts since the start of
-/// the run; kg = count × droplet mass): injected = merged + airborne + lost_outlet + lost_wall.
-struct LiquidBalanceRow {
-  std::uint64_t sample_index;
-  double time_s;
-  std::int64_t nozzle;
-  std::uint64_t droplets_injected, droplets_merged, droplets_airborne, droplets_lost_outlet,
-      droplets_lost_wall;
-  double injected_kg, merged_kg, airborne_kg, lost_outlet_kg, lost_wall_kg;
-};
+// The run rows (ParticleRow, GrowthEventRow, PsdSampleRow, LiquidBalanceRow): rows.hpp, where
+// each table's columns are declared once.
 
 /// One row of `jobs`. Timestamps are UTC, ISO 8601 with milliseconds ("2024-05-01T12:00:00.123Z");
 /// started_at and finished_at are empty while unset, as are worker and message.

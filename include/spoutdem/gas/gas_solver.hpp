@@ -204,7 +204,7 @@ class GasSolver {
   /// density_kg_m3 for the constant model. For the drag, which is evaluated before the step.
   void current_density(grid::Field& rho) const;
   /// The last step's pressure correction p' (Pa, one value per cell, compact order). Not state:
-  /// each solve starts from p' = 0 (the old pressure), so restoring it is harmless but unneeded.
+  /// each solve starts from p' = 0 (the old pressure), so a checkpoint does not store it.
   std::vector<double>& pressure_correction() { return x_; }
   const std::vector<double>& pressure_correction() const { return x_; }
   /// Per-cell continuity residual d(eps rho)/dt + div(eps rho u) of the last step (kg/(m^3 s)).
@@ -222,8 +222,51 @@ class GasSolver {
   void continuity_residual(double dt, const grid::FaceFields& u, const grid::Field& rho_new,
                            grid::Field& out) const;
   void build_links();
+  void copy_cell_interior(const grid::Field& src, grid::Field& dst) const;
+
+  // The stages of step(), in its order.
+  /// eps_f of both levels (eps_o_, eps_n_) with ghosts; the ghosts of p^n.
+  void load_void_fractions(const GasStepInput& in);
+  /// The mass fractions eps rho^n at both eps levels (erho_o_, erho_n_), ghosts included.
+  void start_masses();
+  /// The ghosts of u^n, then the mass fluxes (eps rho)^n u^n on every face with both cells known.
+  void mass_fluxes();
+  /// The cell divergence of u^n (for the -(2/3) mu div u part of the stress), cells -1..n.
+  void velocity_divergence();
+  /// The momentum predictor u* (ustar_) and the correction's coefficient eps/a (coef_) on the
+  /// unknown faces of family d.
+  void predict_momentum(int d, double dt, const GasStepInput& in);
+  /// The continuity residual of u* (residual_) and the right-hand side -R* of the pressure
+  /// equation (rhs_); returns its rms per reference density (1/s).
+  double assemble_pressure_rhs(double dt);
+  /// The pressure equation's link coefficients and diagonal.
+  void assemble_pressure_matrix(double dt);
+  /// Solves for p' from p' = 0 (RuntimeError if the solve does not converge) into x_ and, with
+  /// ghosts, dp_.
+  PressureSolveStats solve_pressure_correction();
+  /// u = u* - coef grad p' on the unknown faces of family d (u_ takes ustar_'s field: ustar_
+  /// keeps u^n).
+  void correct_velocity(int d);
+  /// p = p^n + p'.
+  void apply_pressure_correction();
+  /// The step's mass balance and largest CFL number.
+  void step_diagnostics(double dt, GasStepStats& st);
   /// The budget of the step just taken: u_ holds u^{n+1}, ustar_ u^n, p_ still p^n, dp_ p'.
   GasMomentumBudget momentum_budget(double dt, const GasStepInput& in);
+
+  // The stages of momentum_budget() (momentum_budget.cpp).
+  struct BudgetFamily;
+  /// M^{n+1} = eps_f^{n+1} rho^{n+1} at the cells, with ghosts.
+  const double* budget_end_masses();
+  /// What the budget of face family d reads besides the cell fields.
+  BudgetFamily budget_family(int d, const GasStepInput& in) const;
+  /// The volume terms of family d (change, gravity, drag, pressure_solids, continuity_defect) in
+  /// one pass over its unknown faces; returns their part of the round-off scale.
+  double budget_volume_terms(const BudgetFamily& f, double dt, const double* m1,
+                             GasMomentumBudget& b) const;
+  /// The terms of family d on the sides of the box, their part of the scale added to `scale`.
+  void budget_side_terms(const BudgetFamily& f, double dt, GasMomentumBudget& b,
+                         double& scale) const;
 
   grid::StaggeredGrid grid_;
   GasParams params_;

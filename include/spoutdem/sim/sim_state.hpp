@@ -29,16 +29,15 @@ namespace spoutdem::sim {
 // X(member): every grid array of the run state, flattened with the ghost layers of the grid
 // fields (grid::Field::data()); empty in a scene without gas. The checkpoint writes each as
 // /gas/<h5_name>. u_* are the face velocities, p the cell pressure, eps_f_prev the void fraction
-// the last gas step ended with (its d(eps_f)/dt needs it), p_correction the pressure solver's warm
-// start.
+// the last gas step ended with (its d(eps_f)/dt needs it). (The pressure correction p' is not
+// state: every solve starts from p' = 0.)
 // X(member, h5_name): h5_name is the dataset under /gas (SI unit suffix).
-#define SPOUTDEM_STATE_ARRAYS(X)  \
-  X(gas_u_x, "u_x_m_s")           \
-  X(gas_u_y, "u_y_m_s")           \
-  X(gas_u_z, "u_z_m_s")           \
-  X(gas_p, "p_Pa")                \
-  X(gas_eps_f_prev, "eps_f_prev") \
-  X(gas_p_correction, "p_correction_Pa")
+#define SPOUTDEM_STATE_ARRAYS(X) \
+  X(gas_u_x, "u_x_m_s")          \
+  X(gas_u_y, "u_y_m_s")          \
+  X(gas_u_z, "u_z_m_s")          \
+  X(gas_p, "p_Pa")               \
+  X(gas_eps_f_prev, "eps_f_prev")
 
 struct SimState {
 #define SPOUTDEM_DECLARE_SCALAR(member, type) type member{};

@@ -149,6 +149,51 @@ class Spray {
     std::size_t index;
     std::uint32_t version;
   };
+  /// The bounds of one step: the largest droplet radius and speed, the largest particle speed and
+  /// radius, and the sub-steps they ask for (each h long).
+  struct StepBounds {
+    double rd_max = 0.0, vd_max = 0.0, vp_max = 0.0, rp_max = 0.0;
+    std::uint64_t substeps = 1;
+    double h = 0.0;
+  };
+
+  // The stages of advance(), in its order: the bounds, the particle bins, then per sub-step 1-4
+  // below (the top of this file describes them as injection, motion, capture and merger).
+  StepBounds step_bounds(const particles::ParticleStore& p, const VelocityField& gas,
+                         double dt) const;
+  /// Bins the particles (at t1) into bins_ and keeps their velocities as their paths' (path_v_);
+  /// returns the cells' geometry (a default one without particles).
+  collisions::GridGeometry bin_particles(const particles::ParticleStore& p, const StepBounds& b,
+                                         double dt);
+  /// 1. The droplets the nozzles inject in [tau0, tau1].
+  void inject(const SprayState& s, const VelocityField& gas, double tau0, double tau1,
+              SprayStepStats& st);
+  /// 2. Every droplet's velocity and segment in the sub-step, its earliest wall or outlet contact
+  /// and its earliest particle contact (path_); the particle contacts queued as captures (heap_).
+  /// n_old: the droplets airborne before this sub-step's injection.
+  void find_contacts(DropletStore& d, const particles::ParticleStore& p, const VelocityField& gas,
+                     const collisions::GridGeometry& g, double t1, double tau0, double tau1,
+                     std::size_t n_old, SprayStepStats& st);
+  /// 3. The queued captures in time order, each merged and followed by the re-tests it causes;
+  /// marks the captured droplets in keep_ (assigned here) and returns whether there were any.
+  bool capture_in_time_order(const SprayState& s, particles::ParticleStore& p,
+                             const collisions::GridGeometry& g, double t1,
+                             std::vector<growth::GrowthEvent>* events, SprayStepStats& st);
+  /// One capture: its growth event, the merger, the counters.
+  void merge_droplet(const SprayState& s, particles::ParticleStore& p, const Capture& c, double t1,
+                     std::vector<growth::GrowthEvent>* events, SprayStepStats& st);
+  /// After a merger into particle `hit` at t_merge: every airborne droplet near it tested again
+  /// against the grown sphere for the rest of its segment; an earlier contact is queued. Returns
+  /// how many droplets it tested (capture_in_time_order bounds their sum per sub-step).
+  std::uint64_t retest_near(const DropletStore& d, const particles::ParticleStore& p,
+                            const collisions::GridGeometry& g, std::size_t hit, double t_merge,
+                            double t1);
+  /// 4. The droplets not captured: lost at a wall or the outlet (marked in keep_; returns whether
+  /// any was), or moved to the end of their segment.
+  bool lose_or_move(const SprayState& s, SprayStepStats& st);
+  /// Particle pi at time t on its path in the step that ends at t1.
+  Vec3 path_position(const particles::ParticleStore& p, std::size_t pi, double t, double t1) const;
+
   // Scratch reused between steps.
   collisions::CellBins bins_;          // the particles at the step's end, for the capture search
   collisions::CellBins droplet_bins_;  // the droplets at a sub-step's start, for re-tests
