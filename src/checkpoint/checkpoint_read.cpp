@@ -200,17 +200,21 @@ sim::SimState read_checkpoint(const fs::path& file, const std::string& expected_
       Handle g = h5::group(H5Gopen2(root, "sim", H5P_DEFAULT), "opening /sim");
       state.for_each_scalar([&](const char* name, auto& v) { r.scalar(g.get(), name, v); });
     }
+    // `droplets`, `spray` and `gas` are written only where the scene has them (checkpoints of
+    // earlier builds hold them empty): an absent one is empty. The particles are always there.
     state.for_each_store([&](const char* group, auto& store) {
       const std::string path = std::string("/") + group;
-      if (H5Lexists(root, group, H5P_DEFAULT) <= 0) throw Bad{"group " + path + " missing"};
+      if (H5Lexists(root, group, H5P_DEFAULT) <= 0) {
+        if (path != "/particles") return;
+        throw Bad{"group " + path + " missing"};
+      }
       Handle g = h5::group(H5Gopen2(root, group, H5P_DEFAULT), "opening " + path);
       std::optional<hsize_t> n;
       store.for_each_field([&](const particles::FieldInfo& fi, auto& v) {
         r.field(g.get(), group, fi.h5_name, v, store, n);
       });
     });
-    {
-      if (H5Lexists(root, "gas", H5P_DEFAULT) <= 0) throw Bad{"group /gas missing"};
+    if (H5Lexists(root, "gas", H5P_DEFAULT) > 0) {
       Handle g = h5::group(H5Gopen2(root, "gas", H5P_DEFAULT), "opening /gas");
       state.for_each_array(
           [&](const char* name, std::vector<double>& v) { r.array(g.get(), name, v); });

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <string_view>
 #include <system_error>
 
 #include "layout.hpp"
@@ -113,14 +114,23 @@ h5::Image build_file(const fs::path& tmp, const sim::SimState& state,
       state.for_each_scalar(
           [&](const char* name, const auto& v) { write_scalar(g.get(), name, v); });
     }
+    // A scene leaves out what it does not have: `droplets` and `spray` only with nozzles, `gas`
+    // only once the gas has a state. The reader takes an absent group as empty.
+    const bool spray = !state.nozzles.empty();
     state.for_each_store([&](const char* group, const auto& store) {
       SPOUTDEM_ASSERT(store.consistent(), "fields of one store differ in length");
+      if (!spray && std::string_view(group) != "particles") {
+        SPOUTDEM_ASSERT(store.size() == 0, "droplets without nozzles");
+        return;
+      }
       Handle g = create_group(root, group);
       store.for_each_field([&](const particles::FieldInfo& info, const auto& v) {
         write_field(g.get(), info.h5_name, v);
       });
     });
-    {
+    bool gas = false;
+    state.for_each_array([&](const char*, const std::vector<double>& v) { gas |= !v.empty(); });
+    if (gas) {
       Handle g = create_group(root, "gas");
       state.for_each_array(
           [&](const char* name, const std::vector<double>& v) { write_field(g.get(), name, v); });

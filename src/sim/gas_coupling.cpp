@@ -60,6 +60,10 @@ GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
   solver_.set_threads(job.numerics.threads);
   solver_.set_time(state.time_s);
   if (state.gas_p.empty()) {
+    // Every step leaves the gas in the state, so only a run that has not stepped yet has none.
+    if (state.step > 0)
+      throw RuntimeError("the state at step " + std::to_string(state.step) +
+                         " has no gas (its checkpoint lacks /gas), but the scene has a gas phase");
     map_void_fraction(state, eps_prev_);
   } else {
     restore(state.gas_u_x, solver_.velocity(0).data(), "u_x_m_s");

@@ -168,6 +168,34 @@ TEST(Checkpoint, FileHoldsEveryScalarFieldAndContractName) {
   EXPECT_EQ(text, kManifest);
 }
 
+TEST(Checkpoint, AScenesAbsentPartsAreLeftOutOfTheFile) {
+  // Issue 15: a scene without gas or spray (jobs/bouncing-ball.json) used to carry empty gas,
+  // droplets and spray groups. Now the file holds only what the scene has, and reads back equal.
+  TempDir tmp("ckpt");
+  sim::SimState bare = random_state(50, 9);
+  bare.for_each_array([](const char*, std::vector<double>& v) { v.clear(); });
+  const fs::path p = write_checkpoint(tmp.path(), bare, kSha, kManifest, 3);
+  {
+    h5::silence_errors();
+    h5::Handle f = h5::file(H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), p.string());
+    EXPECT_EQ(group_members(f.get(), "/"), (std::set<std::string>{"manifest", "particles", "sim"}));
+  }
+  EXPECT_TRUE(bitwise_equal(bare, read_checkpoint(p, kSha)));
+
+  // With nozzles the droplets and the nozzle book are written, even with no droplet airborne.
+  sim::SimState sprayed = random_state(50, 10);
+  sprayed.nozzles.resize(2);
+  const fs::path q = write_checkpoint(tmp.path(), sprayed, kSha, kManifest, 3);
+  {
+    h5::Handle f = h5::file(H5Fopen(q.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), q.string());
+    EXPECT_EQ(group_members(f.get(), "/"),
+              (std::set<std::string>{"droplets", "gas", "manifest", "particles", "sim", "spray"}));
+  }
+  const sim::SimState r = read_checkpoint(q, kSha);
+  EXPECT_TRUE(bitwise_equal(sprayed, r));
+  EXPECT_EQ(r.nozzles.size(), 2u);
+}
+
 TEST(Checkpoint, SameStateGivesSameBytes) {
   TempDir a("ckpt"), b("ckpt");
   const sim::SimState s = state_at(12);
