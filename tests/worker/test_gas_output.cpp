@@ -210,3 +210,22 @@ TEST(GasOutput, CatalogueBedPressureDropIsTheBottomLayerOfThePressureFieldOfTheS
   EXPECT_EQ(status["state"], "done");
   EXPECT_EQ(status["gas"]["bed_pressure_drop_Pa"].get<double>(), by_time.rbegin()->second);
 }
+
+TEST(GasOutput, AGasSceneWhoseCheckpointLacksTheGasIsNotResumedWithoutIt) {
+  // Checkpoints leave out a group the scene does not have, and an absent group reads as empty;
+  // a gas scene's checkpoint without /gas (past step 0) must not resume with the gas started
+  // afresh as if nothing had happened.
+  TempDir root("spoutdem-no-gas-group");
+  const std::vector<std::string> args = {"run",    service_manifest("fluidized.json").string(),
+                                         "--root", root.path().string(),
+                                         "--set",  "/run/end_time_s=0.02"};
+  ASSERT_EQ(cli(args).exit_code, 0);
+  const fs::path newest = newest_checkpoint(root.path() / "runs" / "fluidized");
+  {
+    h5::Handle f = h5::file(H5Fopen(newest.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), newest.string());
+    ASSERT_GE(H5Ldelete(f.get(), "gas", H5P_DEFAULT), 0);
+  }
+  const auto r = cli(args);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("has no gas (its checkpoint lacks /gas)"), std::string::npos) << r.output;
+}
