@@ -188,14 +188,15 @@ void Run::start_or_resume() {
 // Simulated-time cadences: output k is due at the end of the first step with t >= k * interval
 // (less a sliver of the step so that t = k * interval computed with round-off still counts).
 void Run::record_due_outputs() {
-  auto& s = sim_->bookkeeping();
+  const sim::SimState& s = sim_->state();
+  const sim::OutputCursor cur = sim_->output_cursor();
   const double slack = 1e-6 * job_.numerics.flow_dt_s;
   const auto& out = job_.output;
   if (out.psd_sample_interval_s > 0.0) {
-    while (static_cast<double>(s.next_psd_sample_index) * out.psd_sample_interval_s <=
+    while (static_cast<double>(cur.next_psd_sample_index) * out.psd_sample_interval_s <=
            s.time_s + slack) {
       const auto st = diagnostics::psd_stats(s.particles);
-      pending_samples_.push_back({.sample_index = s.next_psd_sample_index,
+      pending_samples_.push_back({.sample_index = cur.next_psd_sample_index,
                                   .time_s = s.time_s,
                                   .particle_count = st.count,
                                   .mean_diameter_m = st.mean_m,
@@ -211,7 +212,7 @@ void Run::record_due_outputs() {
           const double m = sp->nozzles[k].droplet_mass_kg;
           const auto& b = s.nozzles;
           auto kg = [m](std::uint64_t n) { return static_cast<double>(n) * m; };
-          pending_liquid_.push_back({.sample_index = s.next_psd_sample_index,
+          pending_liquid_.push_back({.sample_index = cur.next_psd_sample_index,
                                      .time_s = s.time_s,
                                      .nozzle = static_cast<std::int64_t>(k),
                                      .droplets_injected = b.injected[k],
@@ -226,14 +227,14 @@ void Run::record_due_outputs() {
                                      .lost_wall_kg = kg(b.lost_wall[k])});
         }
       }
-      ++s.next_psd_sample_index;
+      ++cur.next_psd_sample_index;
     }
   }
   if (out.snapshot_interval_s > 0.0) {
     bool due = false;
-    while (static_cast<double>(s.next_snapshot_index) * out.snapshot_interval_s <=
+    while (static_cast<double>(cur.next_snapshot_index) * out.snapshot_interval_s <=
            s.time_s + slack) {
-      ++s.next_snapshot_index;
+      ++cur.next_snapshot_index;
       due = true;
     }
     if (due) {
@@ -241,7 +242,7 @@ void Run::record_due_outputs() {
       if (const gas::GasSolver* g = sim_->gas_solver())
         gas = output::sample_gas(g->grid(), g->velocities(), g->pressure(),
                                  *sim_->gas_void_fraction(), g->params().outlet_pressure_Pa);
-      output::write_snapshot(dir_, s.next_snapshot_index - 1, s.time_s, s.particles,
+      output::write_snapshot(dir_, cur.next_snapshot_index - 1, s.time_s, s.particles,
                              job_.spray ? &s.droplets : nullptr, gas ? &*gas : nullptr);
     }
   }
@@ -414,13 +415,13 @@ Outcome Run::execute() {
     for (const growth::GrowthEvent& e : sim_->last_growth_events())
       pending_events_.push_back(growth_event_row(e));
     record_due_outputs();
-    auto& s = sim_->bookkeeping();
+    const sim::OutputCursor cur = sim_->output_cursor();
     bool checkpoint_due = false;
     if (out.checkpoint_interval_s > 0.0) {
       const double slack = 1e-6 * job_.numerics.flow_dt_s;
-      while (static_cast<double>(s.next_checkpoint_index) * out.checkpoint_interval_s <=
-             s.time_s + slack) {
-        ++s.next_checkpoint_index;
+      while (static_cast<double>(cur.next_checkpoint_index) * out.checkpoint_interval_s <=
+             sim_->state().time_s + slack) {
+        ++cur.next_checkpoint_index;
         checkpoint_due = true;
       }
     }

@@ -80,6 +80,14 @@ void check_supported(const config::JobConfig& job);
 /// The state of a fresh run: particles inserted, every counter at zero.
 SimState initial_state(const config::JobConfig& job);
 
+/// The counters of the output cadences (checkpoints, snapshots, PSD samples) in the state, which
+/// the worker advances as it writes them; they are state, so a resume continues the numbering.
+struct OutputCursor {
+  std::uint64_t& next_checkpoint_index;
+  std::uint64_t& next_snapshot_index;
+  std::uint64_t& next_psd_sample_index;
+};
+
 class Simulation {
  public:
   Simulation(const config::JobConfig& job, SimState state);
@@ -100,9 +108,11 @@ class Simulation {
   bool finished() const;
 
   const SimState& state() const { return state_; }
-  /// The state for the output cadence counters the worker advances (next_*_index); the physics
-  /// fields are the simulation's to change.
-  SimState& bookkeeping() { return state_; }
+  /// The output cadence counters, the only part of the state the worker advances; everything else
+  /// is the simulation's to change.
+  OutputCursor output_cursor() {
+    return {state_.next_checkpoint_index, state_.next_snapshot_index, state_.next_psd_sample_index};
+  }
   const config::JobConfig& job() const { return job_; }
   /// Flow steps of the whole run: exact with a fixed step, an estimate from the last step with
   /// the adaptive one (/numerics/adaptive_dt).
