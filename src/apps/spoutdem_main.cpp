@@ -142,11 +142,12 @@ int cmd_status(const fs::path& root, bool as_json) {
 }
 
 /// Queues the manifests under the root and submits them as one Slurm array (docs/service.md#slurm).
+/// --cpus-per-task C sets /numerics/threads = C in every manifest (the threads are part of the
+/// manifest: the bits of a local run with C threads); sbatch gets the largest threads.
 int cmd_slurm(worker::SlurmOptions o, const std::vector<std::string>& files,
-              const std::vector<std::string>& sets, bool dry_run) {
+              const std::vector<std::string>& sets, int cpus_per_task, bool dry_run) {
   auto overrides = parse_overrides(sets);
-  if (o.cpus_per_task > 0)  // the threads are part of the manifest: same bits as a local run
-    overrides.push_back({"/numerics/threads", std::to_string(o.cpus_per_task)});
+  if (cpus_per_task > 0) overrides.push_back({"/numerics/threads", std::to_string(cpus_per_task)});
   std::vector<config::ParsedManifest> ms;
   for (const auto& f : files) ms.push_back(config::load_manifest(f, overrides));
   o.root = fs::absolute(o.root).lexically_normal();
@@ -192,6 +193,7 @@ struct Args {
   double lock_wait_s = 60.0;
   worker::SlurmOptions slurm_opt;
   std::string slurm_root;
+  int cpus_per_task = 0;  ///< slurm --cpus-per-task (0: the manifests' threads)
 };
 
 /// The subcommands; after parsing, the one given is true.
@@ -266,7 +268,7 @@ CLI::App* add_slurm(CLI::App& app, Args& a) {
   slurm->add_option("--set", a.sets, "override one value of every manifest: POINTER=VALUE")
       ->take_all();
   slurm
-      ->add_option("--cpus-per-task", o.cpus_per_task,
+      ->add_option("--cpus-per-task", a.cpus_per_task,
                    "cores of each task; sets /numerics/threads (default: the manifests' threads)")
       ->check(CLI::Range(1, 256));
   slurm->add_option("--partition", o.partition, "sbatch --partition");
@@ -356,7 +358,7 @@ int dispatch(const Commands& c, Args& a) {
   if (*c.work) return cmd_worker(a);
   if (*c.slurm) {
     a.slurm_opt.root = a.slurm_root;
-    return cmd_slurm(a.slurm_opt, a.files, a.sets, a.dry_run);
+    return cmd_slurm(a.slurm_opt, a.files, a.sets, a.cpus_per_task, a.dry_run);
   }
   if (*c.status) return cmd_status(a.root, a.as_json);
   if (*c.query) return cmd_query(a.root, a.sql, a.as_csv, a.as_json);

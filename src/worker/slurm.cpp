@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -122,14 +123,14 @@ std::string describe_failure(const std::vector<std::string>& argv, const Program
 
 /// The nodes Slurm would place the array on (the partition's, or the default partition's).
 std::set<std::string> cluster_nodes(const SlurmOptions& o) {
-  std::vector<std::string> argv = {o.sinfo, "-h", "-N", "-o", "%N"};
+  std::vector<std::string> argv = {"sinfo", "-h", "-N", "-o", "%N"};
   if (!o.partition.empty()) argv.insert(argv.end(), {"-p", o.partition});
   const auto r = run_program(argv, {});
   if (r.status != 0) throw RuntimeError(describe_failure(argv, r));
   std::set<std::string> nodes;
   std::istringstream in(r.out);
   for (std::string line; std::getline(in, line);)
-    if (!trim(line).empty()) nodes.insert(trim(line));
+    if (std::string node = trim(line); !node.empty()) nodes.insert(std::move(node));
   return nodes;
 }
 
@@ -201,7 +202,7 @@ std::string slurm_batch_script(const SlurmOptions& o, const std::vector<std::str
 
 std::vector<std::string> slurm_sbatch_argv(const SlurmOptions& o, std::size_t tasks,
                                            int cpus_per_task) {
-  std::vector<std::string> a = {o.sbatch,
+  std::vector<std::string> a = {"sbatch",
                                 "--parsable",
                                 "--array=0-" + std::to_string(tasks - 1),
                                 "--job-name=" + o.job_name,
@@ -239,7 +240,7 @@ SlurmArray submit_slurm_array(const SlurmOptions& o,
               "SQLite file in WAL mode, which only processes on one host may write at a time)");
   }
   SlurmArray a;
-  int cpus = o.cpus_per_task;
+  int cpus = 1;  // each task's cores: the most threads a manifest of the array asks for
   {
     // A dry run writes nothing, not even an empty catalogue.
     const fs::path db = catalog::Catalog::default_path(o.root);
@@ -258,12 +259,12 @@ SlurmArray submit_slurm_array(const SlurmOptions& o,
       }
       if (!dry_run) submit_job(m, o.root);
       a.job_ids.push_back(m.config.id);
-      cpus = std::max(cpus, o.cpus_per_task > 0 ? o.cpus_per_task : m.config.numerics.threads);
+      cpus = std::max(cpus, m.config.numerics.threads);
     }
   }
   if (a.job_ids.empty()) return a;
   a.script = slurm_batch_script(o, a.job_ids);
-  a.sbatch_argv = slurm_sbatch_argv(o, a.job_ids.size(), std::max(cpus, 1));
+  a.sbatch_argv = slurm_sbatch_argv(o, a.job_ids.size(), cpus);
   if (dry_run) return a;
   const auto r = run_program(a.sbatch_argv, a.script);
   if (r.status != 0)

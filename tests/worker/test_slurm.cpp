@@ -245,7 +245,12 @@ ProcessResult slurm_cmd(std::vector<std::string> args) {
 
 bool alive(pid_t pid) {
   if (::kill(pid, 0) != 0) return false;
-  const std::string stat = read_file("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat;
+  try {
+    stat = read_file("/proc/" + std::to_string(pid) + "/stat");
+  } catch (const std::exception&) {
+    return false;  // it ended between the two looks
+  }
   const auto close = stat.rfind(')');
   return close == std::string::npos || stat.substr(close + 2, 1) != "Z";
 }

@@ -18,7 +18,6 @@ namespace spoutdem::worker {
 struct SlurmOptions {
   std::filesystem::path root;        ///< the service root (on a file system every node sees)
   std::filesystem::path executable;  ///< the spoutdem the tasks run (as compute nodes see it)
-  int cpus_per_task = 0;             ///< 0: the largest numerics.threads of the manifests
   std::string partition, time_limit, node;  ///< sbatch --partition, --time, --nodelist (if set)
   std::string job_name = "spoutdem";
   std::string output = "slurm-%A_%a.out";  ///< sbatch --output (appended to on requeue)
@@ -26,8 +25,6 @@ struct SlurmOptions {
   int max_requeues = 5;                  ///< requeues after a killed worker (SIGKILL, OOM)
   double lock_wait_s = 60.0;             ///< a requeued task waits this long for its job's lock
   std::vector<std::string> sbatch_args;  ///< passed to sbatch as they are
-  std::string sbatch = "sbatch";         ///< the programs (tests point them elsewhere)
-  std::string sinfo = "sinfo";
 };
 
 /// One job array as submitted.
@@ -43,7 +40,7 @@ struct SlurmArray {
 std::string slurm_batch_script(const SlurmOptions& options,
                                const std::vector<std::string>& job_ids);
 
-/// The sbatch command line (program first) for an array of `tasks` tasks.
+/// The sbatch command line (program first) for an array of `tasks` tasks of `cpus_per_task` cores.
 std::vector<std::string> slurm_sbatch_argv(const SlurmOptions& options, std::size_t tasks,
                                            int cpus_per_task);
 
@@ -51,7 +48,8 @@ std::vector<std::string> slurm_sbatch_argv(const SlurmOptions& options, std::siz
 /// before any is queued) and, unless dry_run, submits the array with sbatch. Jobs the catalogue
 /// already has as done or failed are left out. InputError for a bad manifest, for a cluster of
 /// several nodes without options.node (the catalogue is SQLite in WAL mode: one host writes it),
-/// RuntimeError if sbatch or sinfo fails (naming its message).
+/// RuntimeError if sbatch or sinfo (from PATH) fails, naming its message. Each task gets as many
+/// cores as the most numerics.threads of a manifest in the array.
 SlurmArray submit_slurm_array(const SlurmOptions& options,
                               const std::vector<config::ParsedManifest>& manifests, bool dry_run);
 
