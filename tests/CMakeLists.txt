@@ -44,10 +44,11 @@ endif()
 
 # The tools' tests, each on small runs of the real executable against an independent computation:
 # yue2020_profiles (against the snapshots of a small jobs/yue2020.json run) and growth_analysis
-# (issue 12: against SQL written in the test, its peak/constant rule on synthetic streams); they
-# need python3-h5py, python3-numpy and python3-matplotlib.
+# (issue 12: against SQL written in the test, its peak/constant rule on synthetic streams) and
+# work_precision (issue 13: its reduced sweep, its answers against closed forms, its observables
+# against the runs' files); they need python3-h5py, python3-numpy and python3-matplotlib.
 if(DEBIAN_PYTHON3)
-  foreach(tool yue2020_profiles growth_analysis)
+  foreach(tool yue2020_profiles growth_analysis work_precision)
     add_test(NAME tools.${tool}
              COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_${tool}.py
                      $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})

@@ -260,6 +260,7 @@ SprayConfig read_spray(ObjectReader r, double end_time_s) {
                              {{"constant_density", DiameterRule::constant_density},
                               {"additive_volume", DiameterRule::additive_volume}},
                              d.diameter_rule);
+  c.substep_radii = r.number("substep_radii", Range::closed(0.01, 100.0), d.substep_radii);
   auto nozzles = r.array("nozzles", 1);
   for (std::size_t i = 0; i < nozzles.size(); ++i) {
     c.nozzles.push_back(read_nozzle(nozzles.object(i), end_time_s));

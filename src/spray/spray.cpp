@@ -18,6 +18,7 @@ SprayParams SprayParams::from_config(const config::JobConfig& job) {
   SprayParams out;
   out.seed = job.run.seed;
   out.diameter_rule = job.spray->diameter_rule;
+  out.substep_radii = job.spray->substep_radii;
   const double rho_f = job.gas->density_kg_m3;
   const double mu = job.gas->viscosity_Pa_s;
   for (const config::NozzleConfig& c : job.spray->nozzles) {

@@ -158,6 +158,9 @@ enum class DiameterRule { constant_density, additive_volume };
 struct SprayConfig {
   std::vector<NozzleConfig> nozzles;
   DiameterRule diameter_rule = DiameterRule::constant_density;
+  /// Sub-step travel limit in smallest particle radii: the flow step is cut so that no droplet
+  /// moves farther than this relative to any particle in a sub-step (docs/model.md §7).
+  double substep_radii = 1.0;
 };
 
 enum class StabilityAction { warn, refuse };
