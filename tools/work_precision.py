@@ -11,6 +11,7 @@ usage: tools/work_precision.py [--build DIR] [--root DIR] [--out DIR] [--scenes 
   --out   where the report goes: README.md (the tables), results.json (every run: its settings,
           observables, errors and wall time) and one PNG per scene (error against wall time,
           log-log, one line per swept setting; default docs/work-precision);
+  --analyse-only  report on the runs that finished, run nothing;
   --quick a reduced sweep (the settling sphere's flow step, three values, and the TC threshold of
           the cooling gas) for the test suite.
 
@@ -169,47 +170,85 @@ def obs_settling(root, rid, run):
         return {"v_end": float(h["particles/velocity_m_s"][0][2])}
 
 
+def buoyant_weight_above(m, h, z0):
+    """Buoyant weight per floor area of the solids above z0 (exact spherical caps): what the
+    catalogue's bed pressure drop, taken at the bottom cell layer's centres z0 = h_z/2, carries."""
+    z, d = h["particles/position_m"][:, 2], h["particles/diameter_m"][:]
+    rho_p = h["particles/mass_kg"][:] / (math.pi / 6 * d ** 3)
+    frac = np.array([slab_solid_volume([zc], [0.5 * dc], np.array([z0, zc + dc]))[0] for zc, dc in zip(z, d)])
+    frac /= math.pi / 6 * d ** 3
+    w = (frac * h["particles/mass_kg"][:] * (1 - m["gas"]["density_kg_m3"] / rho_p)).sum() * G
+    return float(w / (m["vessel"]["width_m"] * m["vessel"]["depth_m"]))
+
+
 def obs_fluidized(root, rid, run):
+    """Time-averaged bed pressure drop over the buoyant weight per area of the solids above the
+    bottom cell centres (the span the catalogue's pressure drop covers), averaged over the
+    checkpoints of the window."""
     m = manifest_of(run)
     rows = [r for r in psd_rows(root, rid) if r[0] >= 0.15 - 1e-12]
-    w = buoyant_weight_per_area(m, rows[-1][2])
+    hz = m["vessel"]["height_m"] / m["gas"]["grid"]["nz"]
+    ws = []
+    for f in checkpoints(run):
+        with h5py.File(f, "r") as h:
+            if float(sim_scalar(h, "time_s")) >= 0.15 - 1e-12:
+                ws.append(buoyant_weight_above(m, h, 0.5 * hz))
+    w = float(np.mean(ws))
     ratio = [(r[1] - gas_head(m)) / w for r in rows]
     mean, se = block_mean(ratio)
-    return {"dp_over_weight": mean, "dp_over_weight_se": se}
+    return {"dp_over_weight": mean, "dp_over_weight_se": se,
+            "weight_above_over_total": w / buoyant_weight_per_area(m, rows[-1][2])}
 
 
 def obs_fixed_bed(root, rid, run):
-    """Pressure drop of a bed at rest against the drag law integrated over the bed's solid
-    fraction profile, computed exactly from the particles (slabs of d/10)."""
+    """Pressure gradient inside a bed at rest against the drag law at the bed's solid fraction.
+    Inside: the cell centres between 2 d above the floor and 2 d below the bed top (the 95th
+    percentile of the particle centres), away from the wall layering of the floor and the loose
+    surface, where the drag law of a homogeneous bed holds; measured: the least-squares slope of
+    the cross-section mean pressure at those centres, less the gas's hydrostatic rho_g g; answer:
+    Koch-Hill at the solid fraction of the same span, computed exactly from the particles (the
+    solid volume between the first and the last centre used, spherical caps included)."""
     m = manifest_of(run)
-    gas = m["gas"]
-    rows = [r for r in psd_rows(root, rid) if r[0] >= m["run"]["end_time_s"] - 0.1 - 1e-12]
-    measured = float(np.mean([r[1] for r in rows])) - gas_head(m)
+    gas, gr = m["gas"], m["gas"]["grid"]
+    lz = m["vessel"]["height_m"]
+    hz = lz / gr["nz"]
     with h5py.File(checkpoints(run)[-1], "r") as h:
         z = h["particles/position_m"][:, 2]
         d = h["particles/diameter_m"][:]
         speed = float(np.sqrt((h["particles/velocity_m_s"][:] ** 2).sum(axis=1)).max())
+        p = h["gas/p_Pa"][:].reshape(gr["nz"] + 4, gr["ny"] + 4, gr["nx"] + 4)[2:-2, 2:-2, 2:-2].mean(axis=(1, 2))
+    dm = float(d.mean())
+    top = float(np.percentile(z, 95))
+    zc = (np.arange(gr["nz"]) + 0.5) * hz
+    inside = np.nonzero((zc >= 2 * dm) & (zc <= top - 2 * dm))[0]
+    if len(inside) < 2:
+        return {"dp_over_drag_law": float("nan"), "centres_inside": int(len(inside)), "max_speed_m_s": speed}
+    slope = np.polyfit(zc[inside], p[inside], 1)[0]
+    measured = -slope - gas["density_kg_m3"] * G
+    z0, z1 = zc[inside[0]], zc[inside[-1]]
     area = m["vessel"]["width_m"] * m["vessel"]["depth_m"]
-    dz = d.min() / 10
-    edges = np.arange(0.0, z.max() + d.max() + dz, dz)
-    eps = 1 - slab_solid_volume(z, 0.5 * d, edges) / (area * dz)
-    eps = np.minimum(eps, 1 - 1e-12)
+    eps = 1 - slab_solid_volume(z, 0.5 * d, np.array([z0, z1]))[0] / (area * (z1 - z0))
     u = gas["background_velocity_m_s"]
-    beta = koch_hill_beta(eps, u / eps, float(d.mean()), gas["viscosity_Pa_s"], gas["density_kg_m3"])
-    predicted = float((beta * u / eps ** 2 * dz).sum())
-    return {"dp_over_drag_law": measured / predicted, "dp_Pa": measured,
-            "drag_law_Pa": predicted, "max_speed_m_s": speed}
+    predicted = float(koch_hill_beta(eps, u / eps, dm, gas["viscosity_Pa_s"], gas["density_kg_m3"]) * u / eps ** 2)
+    return {"dp_over_drag_law": measured / predicted, "gradient_Pa_m": float(measured),
+            "drag_law_Pa_m": predicted, "eps_f": float(eps), "centres_inside": int(len(inside)),
+            "max_speed_m_s": speed}
 
 
 def obs_umf(root, rid, run):
-    """U at which the pressure drop first reaches the buoyant weight per area (linear
+    """U at which the pressure drop first reaches the buoyant weight per area of the solids above
+    the bottom cell centres (linear
     interpolation between samples) against the closed form for the packed bed's voidage (mean
     mapped eps_f of the cell rows fully inside the bed, read at U ~ 0.3 of the final velocity)."""
     m = manifest_of(run)
     gas = m["gas"]
     umax, ramp = gas["background_velocity_m_s"], gas["ramp_time_s"]
     rows = psd_rows(root, rid)
-    w = buoyant_weight_per_area(m, rows[-1][2])
+    gr = gas["grid"]
+    ck = min(checkpoints(run), key=lambda f: abs(sim_time(f) - 0.3 * ramp))
+    with h5py.File(ck, "r") as h:
+        w = buoyant_weight_above(m, h, 0.5 * m["vessel"]["height_m"] / gr["nz"])
+        e = h["gas/eps_f_prev"][:].reshape(gr["nz"] + 4, gr["ny"] + 4, gr["nx"] + 4)[2:-2, 2:-2, 2:-2]
     u_of = lambda t: umax * min(t / ramp, 1.0)
     ratio = [((r[1] - gas_head(m)) / w, u_of(r[0])) for r in rows]
     u_cross = float("nan")
@@ -217,10 +256,6 @@ def obs_umf(root, rid, run):
         if r0 < 1.0 <= r1:
             u_cross = u0 + (1.0 - r0) / (r1 - r0) * (u1 - u0)
             break
-    gr = gas["grid"]
-    ck = min(checkpoints(run), key=lambda f: abs(sim_time(f) - 0.3 * ramp))
-    with h5py.File(ck, "r") as h:
-        e = h["gas/eps_f_prev"][:].reshape(gr["nz"] + 4, gr["ny"] + 4, gr["nx"] + 4)[2:-2, 2:-2, 2:-2]
     rows_eps = e.mean(axis=(1, 2))
     top = int(np.argmax(rows_eps > 0.9)) if (rows_eps > 0.9).any() else len(rows_eps)
     eps_bed = float(rows_eps[1:max(2, top - 2)].mean())
@@ -353,23 +388,39 @@ SCENES = [
         "quick": [("flow step", ["/numerics/flow_dt_s"], [2e-3, 1e-3, 5e-4, 2.5e-4], "richardson")],
     },
     {
-        "name": "fixed-bed", "title": "Fixed bed (4000 beads of 2 mm at 0.6 m/s, about half of U_mf)",
+        "name": "fixed-bed-periodic",
+        "title": "Fixed bed, periodic across (4000 beads of 2 mm at 0.6 m/s, about half of U_mf)",
         "base": "tests/data/sim/fluidized_deep.json",
         "sets": {"/gas/background_velocity_m_s": 0.6, "/run/end_time_s": 0.4,
-                 "/output/psd_sample_interval_s": 0.01},
+                 "/vessel/periodic": {"x": True, "y": True}, "/output/psd_sample_interval_s": 0.01},
         "observe": obs_fixed_bed, "key": "dp_over_drag_law", "answer": lambda: 1.0,
-        "answer_text": "Koch-Hill integrated over the exact solid-fraction profile of the particles",
+        "answer_text": "Koch-Hill at the exact solid fraction of the bed's interior",
         "sweeps": [
             ("cells (4x2x20, 8x4x40, 12x6x60)", ["/gas/grid/nx", "/gas/grid/ny", "/gas/grid/nz"],
              [[4, 2, 20], [8, 4, 40], [12, 6, 60]], None),
             ("mapping kernel", ["/gas/mapping_kernel"], ["trilinear", "cube", "smooth"], None),
+            ("smooth kernel width (cells)", ["/gas/mapping_kernel", "/gas/mapping_width_cells"],
+             [["smooth", 2.0], ["smooth", 3.0], ["smooth", 5.0]], None),
             ("flow step", ["/numerics/flow_dt_s"], [2e-4, 1e-4, 5e-5], None),
+        ],
+    },
+    {
+        "name": "fixed-bed", "title": "Fixed bed between walls (the same bed in its 40 x 20 mm vessel, free-slip gas walls)",
+        "base": "tests/data/sim/fluidized_deep.json",
+        "sets": {"/gas/background_velocity_m_s": 0.6, "/run/end_time_s": 0.4,
+                 "/output/psd_sample_interval_s": 0.01},
+        "observe": obs_fixed_bed, "key": "dp_over_drag_law", "answer": lambda: 1.0,
+        "answer_text": "Koch-Hill at the exact solid fraction of the bed's interior",
+        "sweeps": [
+            ("cells (4x2x20, 8x4x40, 12x6x60)", ["/gas/grid/nx", "/gas/grid/ny", "/gas/grid/nz"],
+             [[4, 2, 20], [8, 4, 40], [12, 6, 60]], None),
         ],
     },
     {
         "name": "fluidized", "title": "Fluidized bed pressure drop (4000 beads of 2 mm at 2 m/s)",
         "base": "tests/data/sim/fluidized_deep.json",
-        "sets": {"/run/end_time_s": 0.4, "/output/psd_sample_interval_s": 0.002},
+        "sets": {"/run/end_time_s": 0.4, "/output/psd_sample_interval_s": 0.002,
+                 "/output/keep_checkpoints": 20},
         "observe": obs_fluidized, "key": "dp_over_weight", "answer": lambda: 1.0,
         "answer_text": "buoyant weight per area (time average 0.15-0.4 s; its standard error from 5 blocks)",
         "sweeps": [
@@ -438,30 +489,59 @@ SCENES = [
 # Running.
 
 
-def run_one(exe, scene, overrides, root_base):
-    """Runs the scene with the overrides in its own root (reused if it finished before); returns
-    (root, run id, run folder, wall s)."""
-    sets = dict(scene["sets"])
-    sets.update(overrides)
-    key = hashlib.sha256(json.dumps([scene["name"], sorted(sets.items())], default=str).encode()).hexdigest()[:12]
-    root = os.path.join(root_base, scene["name"], key)
-    done = os.path.join(root, "work_precision.json")
-    if os.path.exists(done):
-        rec = json.load(open(done))
-        return root, rec["run_id"], rec["run_dir"], rec["wall_s"]
-    shutil.rmtree(root, ignore_errors=True)
-    os.makedirs(root)
+def scene_path(scene, root_base):
     base = scene["base"]
     if isinstance(base, dict):
-        path = os.path.join(root, "scene.json")
-        json.dump(base, open(path, "w"), indent=1)
-        run_id = base["id"]
-    else:
-        path = os.path.join(REPO, base)
-        run_id = json.load(open(path))["id"]
-    cmd = [exe, "run", path, "--root", root]
+        path = os.path.join(root_base, scene["name"], "scene.json")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        text = json.dumps(base, indent=1)
+        if not os.path.exists(path) or open(path).read() != text:
+            open(path, "w").write(text)
+        return path, base["id"]
+    path = os.path.join(REPO, base)
+    return path, json.load(open(path))["id"]
+
+
+def set_args(sets):
+    out = []
     for k, v in sets.items():
-        cmd += ["--set", f"{k}={json.dumps(v)}"]
+        out += ["--set", f"{k}={json.dumps(v)}"]
+    return out
+
+
+def resolved_sha(exe, path, sets):
+    """The SHA-256 of the resolved manifest (`spoutdem validate`): two override sets that make
+    the same scene (a swept value equal to the base's) share one run."""
+    r = subprocess.run([exe, "validate", path] + set_args(sets), capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"{path} with {sets}: {r.stdout}{r.stderr}")
+    for word in r.stdout.replace(")", " ").split():
+        if len(word) >= 12 and all(c in "0123456789abcdef" for c in word):
+            return word
+    raise SystemExit(f"no manifest sha256 in: {r.stdout}")
+
+
+def run_one(exe, scene, overrides, root_base, analyse_only=False):
+    """Runs the scene with the overrides in its own root, keyed by the resolved manifest's hash
+    (reused if a run of the same resolved manifest finished before); returns (root, run id, run
+    folder, wall s), or None with analyse_only when it has not finished."""
+    sets = dict(scene["sets"])
+    sets.update(overrides)
+    path, run_id = scene_path(scene, root_base)
+    sha = resolved_sha(exe, path, sets)
+    for done in glob.glob(os.path.join(root_base, scene["name"], "*", "work_precision.json")):
+        rec = json.load(open(done))
+        if "sha" not in rec:  # a record of an earlier version of this tool
+            rec["sha"] = resolved_sha(exe, path, rec["sets"])
+            json.dump(rec, open(done, "w"), indent=1)
+        if rec["sha"] == sha:
+            return os.path.dirname(done), rec["run_id"], rec["run_dir"], rec["wall_s"]
+    if analyse_only:
+        return None
+    root = os.path.join(root_base, scene["name"], sha)
+    shutil.rmtree(root, ignore_errors=True)
+    os.makedirs(root)
+    cmd = [exe, "run", path, "--root", root] + set_args(sets)
     print(f"[{scene['name']}] {' '.join(f'{k}={json.dumps(v)}' for k, v in overrides.items()) or 'base'}",
           flush=True)
     t0 = time.perf_counter()
@@ -471,7 +551,8 @@ def run_one(exe, scene, overrides, root_base):
     if r.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed with exit {r.returncode}; see {root}/stdout.txt")
     run_dir = os.path.join(root, "runs", run_id)
-    json.dump({"run_id": run_id, "run_dir": run_dir, "wall_s": wall, "sets": sets}, open(done, "w"), indent=1)
+    json.dump({"run_id": run_id, "run_dir": run_dir, "wall_s": wall, "sets": sets, "sha": sha},
+              open(os.path.join(root, "work_precision.json"), "w"), indent=1)
     return root, run_id, run_dir, wall
 
 
@@ -484,14 +565,16 @@ def fit_order(hs, errs, floor):
     return float(np.polyfit(x, y, 1)[0])
 
 
-def study(exe, root_base, scenes, quick):
+def study(exe, root_base, scenes, quick, analyse_only=False):
     results = []
     for sc in scenes:
         keys = sc.get("keys", [sc["key"]])
         sweeps = sc.get("quick", sc["sweeps"]) if quick else sc["sweeps"]
         ref = None
         if sc["answer"] is None:
-            r = run_one(exe, sc, sc["reference"], root_base)
+            r = run_one(exe, sc, sc["reference"], root_base, analyse_only)
+            if r is None:
+                continue
             ref_obs = sc["observe"](r[0], r[1], r[2])
             ref = {k: ref_obs[k] for k in keys}
             ref_wall = r[3]
@@ -505,10 +588,15 @@ def study(exe, root_base, scenes, quick):
             for v in values:
                 vs = v if len(pointers) > 1 else [v]
                 ov = dict(zip(pointers, vs))
-                root, rid, run, wall = run_one(exe, sc, ov, root_base)
+                r = run_one(exe, sc, ov, root_base, analyse_only)
+                if r is None:
+                    continue
+                root, rid, run, wall = r
                 obs = sc["observe"](root, rid, run)
                 err = {k: abs(obs[k] / ref[k] - 1.0) for k in ref}
                 pts.append({"value": v, "overrides": ov, "wall_s": wall, "observables": obs, "error": err})
+            if not pts:
+                continue
             sw = {"name": name, "ordered": ordered, "points": pts}
             hfun = sc.get("h", lambda v: v)
             hs = [hfun(p["value"]) for p in pts]
@@ -555,6 +643,8 @@ def report(results, out, quick):
              "scene measures and why is in [../work-precision.md](../work-precision.md). Error = "
              "|observable / answer - 1|; wall time of the whole run on this machine (one thread).", ""]
     for e in results:
+        if not e["sweeps"]:
+            continue
         keys = list(e["answer"].keys())
         lines += [f"## {e['title']}", "", f"Answer: {e['answer_text']} = " +
                   ", ".join(f"{k} {v:.6g}" for k, v in e["answer"].items()) +
@@ -579,6 +669,8 @@ def report(results, out, quick):
         print("matplotlib missing: no plots", file=sys.stderr)
         return
     for e in results:
+        if not e["sweeps"]:
+            continue
         keys = list(e["answer"].keys())
         fig, axes = plt.subplots(1, len(keys), figsize=(5.5 * len(keys), 4.2), squeeze=False)
         for ax, k in zip(axes[0], keys):
@@ -606,6 +698,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(REPO, "docs", "work-precision"))
     ap.add_argument("--scenes", default="")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--analyse-only", action="store_true")
     a = ap.parse_args()
     exe = os.path.join(a.build, "bin", "spoutdem")
     names = [s for s in a.scenes.split(",") if s]
@@ -616,7 +709,7 @@ def main():
     if unknown:
         raise SystemExit(f"unknown scene(s): {', '.join(sorted(unknown))}; "
                          f"known: {', '.join(s['name'] for s in SCENES)}")
-    results = study(exe, a.root, scenes, a.quick)
+    results = study(exe, a.root, scenes, a.quick, a.analyse_only)
     report(results, a.out, a.quick)
     print(f"report: {os.path.join(a.out, 'README.md')}")
     return 0
