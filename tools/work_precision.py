@@ -182,22 +182,32 @@ def buoyant_weight_above(m, h, z0):
 
 
 def obs_fluidized(root, rid, run):
-    """Time-averaged bed pressure drop over the buoyant weight per area of the solids above the
-    bottom cell centres (the span the catalogue's pressure drop covers), averaged over the
-    checkpoints of the window."""
+    """Time-averaged bed pressure drop over the window FLUID_FROM to the end, against the buoyant
+    weight per area of the solids above the bottom cell centres (the span the catalogue's
+    pressure drop covers; averaged over the window's checkpoints) plus the rate of change of the
+    solids' vertical momentum per area over the window (a shallow bed's slow oscillation leaves
+    it nonzero over a finite window: dp A = W + dP/dt, up to the floor's contact impulses)."""
     m = manifest_of(run)
-    rows = [r for r in psd_rows(root, rid) if r[0] >= 0.15 - 1e-12]
+    rows = [r for r in psd_rows(root, rid) if r[0] >= FLUID_FROM - 1e-12]
     hz = m["vessel"]["height_m"] / m["gas"]["grid"]["nz"]
-    ws = []
+    area = m["vessel"]["width_m"] * m["vessel"]["depth_m"]
+    ws, mom = [], []
     for f in checkpoints(run):
         with h5py.File(f, "r") as h:
-            if float(sim_scalar(h, "time_s")) >= 0.15 - 1e-12:
+            t = float(sim_scalar(h, "time_s"))
+            if t >= FLUID_FROM - 1e-12:
                 ws.append(buoyant_weight_above(m, h, 0.5 * hz))
+                mom.append((t, float((h["particles/mass_kg"][:] * h["particles/velocity_m_s"][:, 2]).sum())))
     w = float(np.mean(ws))
-    ratio = [(r[1] - gas_head(m)) / w for r in rows]
-    mean, se = block_mean(ratio)
-    return {"dp_over_weight": mean, "dp_over_weight_se": se,
+    rate = (mom[-1][1] - mom[0][1]) / (mom[-1][0] - mom[0][0]) / area
+    dp = [r[1] - gas_head(m) for r in rows]
+    mean, se = block_mean(dp)
+    return {"dp_over_weight_and_inertia": mean / (w + rate), "dp_over_weight": mean / w,
+            "dp_se_over_weight": se / w, "inertia_over_weight": rate / w,
             "weight_above_over_total": w / buoyant_weight_per_area(m, rows[-1][2])}
+
+
+FLUID_FROM = 0.2
 
 
 def obs_fixed_bed(root, rid, run):
@@ -419,10 +429,11 @@ SCENES = [
     {
         "name": "fluidized", "title": "Fluidized bed pressure drop (4000 beads of 2 mm at 2 m/s)",
         "base": "tests/data/sim/fluidized_deep.json",
-        "sets": {"/run/end_time_s": 0.4, "/output/psd_sample_interval_s": 0.002,
-                 "/output/keep_checkpoints": 20},
-        "observe": obs_fluidized, "key": "dp_over_weight", "answer": lambda: 1.0,
-        "answer_text": "buoyant weight per area (time average 0.15-0.4 s; its standard error from 5 blocks)",
+        "sets": {"/run/end_time_s": 1.5, "/output/psd_sample_interval_s": 0.005,
+                 "/output/checkpoint_interval_s": 0.05, "/output/keep_checkpoints": 40},
+        "observe": obs_fluidized, "key": "dp_over_weight_and_inertia", "answer": lambda: 1.0,
+        "answer_text": "buoyant weight per area of the solids above the bottom cell centres plus "
+        "the rate of change of their momentum (time average 0.2-1.5 s)",
         "sweeps": [
             ("flow step", ["/numerics/flow_dt_s"], [2e-4, 1e-4, 5e-5], None),
             ("cells (4x2x20, 8x4x40, 12x6x60)", ["/gas/grid/nx", "/gas/grid/ny", "/gas/grid/nz"],
