@@ -72,6 +72,7 @@ TEST(Parser, FullManifestFillsEveryMember) {
   EXPECT_EQ(c.collisions.max_events_per_particle_per_step, 500);
   ASSERT_TRUE(c.spray);
   EXPECT_EQ(c.spray->diameter_rule, DiameterRule::additive_volume);
+  EXPECT_EQ(c.spray->substep_radii, 0.5);
   ASSERT_EQ(c.spray->nozzles.size(), 1u);
   const NozzleConfig& n = c.spray->nozzles[0];
   EXPECT_EQ(n.position_m, Vec3(0.09, 0.01, 0.002));
