@@ -252,15 +252,15 @@ def obs_umf(root, rid, run):
     mapped eps_f of the cell rows fully inside the bed, read at U ~ 0.3 of the final velocity)."""
     m = manifest_of(run)
     gas = m["gas"]
-    umax, ramp = gas["background_velocity_m_s"], gas["ramp_time_s"]
+    umax, ramp, t0 = gas["background_velocity_m_s"], gas["ramp_time_s"], gas["start_time_s"]
     rows = psd_rows(root, rid)
     gr = gas["grid"]
-    ck = min(checkpoints(run), key=lambda f: abs(sim_time(f) - 0.3 * ramp))
+    ck = min(checkpoints(run), key=lambda f: abs(sim_time(f) - (t0 + 0.3 * ramp)))
     with h5py.File(ck, "r") as h:
         w = buoyant_weight_above(m, h, 0.5 * m["vessel"]["height_m"] / gr["nz"])
         e = h["gas/eps_f_prev"][:].reshape(gr["nz"] + 4, gr["ny"] + 4, gr["nx"] + 4)[2:-2, 2:-2, 2:-2]
-    u_of = lambda t: umax * min(t / ramp, 1.0)
-    ratio = [((r[1] - gas_head(m)) / w, u_of(r[0])) for r in rows]
+    u_of = lambda t: umax * min(max(t - t0, 0.0) / ramp, 1.0)
+    ratio = [((r[1] - gas_head(m)) / w, u_of(r[0])) for r in rows if r[0] > t0]
     u_cross = float("nan")
     for (r0, u0), (r1, u1) in zip(ratio, ratio[1:]):
         if r0 < 1.0 <= r1:
@@ -270,10 +270,23 @@ def obs_umf(root, rid, run):
     top = int(np.argmax(rows_eps > 0.9)) if (rows_eps > 0.9).any() else len(rows_eps)
     eps_bed = float(rows_eps[1:max(2, top - 2)].mean())
     d = m["particles"]["size_distribution"]["diameter_m"]
-    umf = u_mf_koch_hill(eps_bed, d, gas["viscosity_Pa_s"], gas["density_kg_m3"],
-                         m["particles"]["density_kg_m3"])
-    return {"umf_over_closed_form": u_cross / umf, "umf_m_s": u_cross, "closed_form_m_s": umf,
-            "eps_bed": eps_bed}
+    mu, rho = gas["viscosity_Pa_s"], gas["density_kg_m3"]
+    umf = u_mf_koch_hill(eps_bed, d, mu, rho, m["particles"]["density_kg_m3"])
+    # The layered bed: the U at which the drag law over the packed bed's own voidage profile
+    # (each span between cell centres at the mean of its two cells' eps_f, from the bottom cell
+    # centre up) carries the buoyant weight above the bottom cell centre.
+    hz = m["vessel"]["height_m"] / gr["nz"]
+    faces = np.minimum(0.5 * (rows_eps[1:] + rows_eps[:-1]), 1 - 1e-12)
+    lo, hi = 0.0, 50.0
+    for _ in range(200):
+        u = 0.5 * (lo + hi)
+        if float((koch_hill_beta(faces, u / faces, d, mu, rho) * u / faces ** 2 * hz).sum()) > w:
+            hi = u
+        else:
+            lo = u
+    layered = 0.5 * (lo + hi)
+    return {"umf_over_layered": u_cross / layered, "umf_over_uniform": u_cross / umf,
+            "umf_m_s": u_cross, "layered_m_s": layered, "uniform_m_s": umf, "eps_bed": eps_bed}
 
 
 def sim_time(f):
@@ -282,9 +295,15 @@ def sim_time(f):
 
 
 def obs_capture(root, rid, run):
+    """Where the liquid lands: the mean height of the captures (growth events) and the fraction of
+    the injected droplets captured, from the catalogue."""
     rows = liquid_rows(root, rid)
     t, inj, merged, _ = rows[-1]
-    return {"captured_fraction": merged / inj, "droplets_injected": inj}
+    with sqlite3.connect(f"file:{os.path.join(root, 'catalog.sqlite')}?mode=ro", uri=True) as c:
+        zmean, n, wetted = c.execute("SELECT avg(z_m), count(*), count(DISTINCT particle_id) FROM "
+                                     "growth_events WHERE job_id = ?", (rid,)).fetchone()
+    return {"capture_height_m": zmean, "captured_fraction": merged / inj, "droplets_injected": inj,
+            "particles_wetted": wetted}
 
 
 def temperature(h):
@@ -442,23 +461,31 @@ SCENES = [
         ],
     },
     {
-        "name": "umf", "title": "U_mf by a ramp (4000 beads of 2 mm, 0 to 2 m/s)",
-        "base": "tests/data/sim/fluidized_deep.json", "sets": {"/output/keep_checkpoints": 50},
-        "observe": obs_umf, "key": "umf_over_closed_form", "answer": lambda: 1.0,
-        "answer_text": "closed-form Koch-Hill U_mf of the packed bed's mapped voidage",
+        "name": "umf", "title": "U_mf by a ramp (4000 beads of 2 mm settled for 0.3 s, then 0 to 2 m/s)",
+        "base": "tests/data/sim/fluidized_deep.json",
+        "sets": {"/output/keep_checkpoints": 50, "/gas/start_time_s": 0.3},
+        "observe": obs_umf, "key": "umf_over_uniform", "keys": ["umf_over_uniform", "umf_over_layered"],
+        "answer": lambda: 1.0,
+        "answer_text": "the closed-form Koch-Hill U_mf of the packed bed's interior voidage (uniform), and "
+        "the U at which the Koch-Hill drag over its own voidage profile carries its buoyant weight (layered)",
         "sweeps": [
             ("ramp time", ["/gas/ramp_time_s", "/run/end_time_s", "/output/psd_sample_interval_s",
                            "/output/checkpoint_interval_s"],
-             [[0.25, 0.25, 0.0025, 0.025], [0.5, 0.5, 0.005, 0.05], [1.0, 1.0, 0.01, 0.1]], None),
+             [[0.25, 0.55, 0.0025, 0.025], [0.5, 0.8, 0.005, 0.05], [1.0, 1.3, 0.01, 0.1]], None),
         ],
     },
     {
-        "name": "capture", "title": "Capture rate in a sprayed bed (1500 beads, 235 um droplets at 1 g/s)",
-        "base": "tests/data/service/sprayed.json", "sets": {"/run/end_time_s": 0.2},
-        "observe": obs_capture, "key": "captured_fraction", "answer": None,
+        "name": "capture", "title": "Capture in a sprayed bed (1500 beads, 235 um droplets at 1 g/s, "
+        "a 45 degree cone from the middle of the bed)",
+        "base": "tests/data/service/sprayed.json",
+        "sets": {"/run/end_time_s": 0.2, "/spray/nozzles/0/position_m": [0.03, 0.01, 0.02],
+                 "/spray/nozzles/0/cone_half_angle_deg": 45.0},
+        "observe": obs_capture, "key": "capture_height_m", "keys": ["capture_height_m", "captured_fraction"],
+        "answer": None,
         "reference": {"/spray/substep_radii": 0.125},
         "answer_text": "the run at sub-steps of 0.125 particle radii",
-        "sweeps": [("droplet sub-step (particle radii)", ["/spray/substep_radii"], [4.0, 2.0, 1.0, 0.5, 0.25], None)],
+        "sweeps": [("droplet sub-step (particle radii)", ["/spray/substep_radii"], [4.0, 2.0, 1.0, 0.5, 0.25], None),
+                   ("seed (the statistical floor)", ["/run/seed"], [4, 5], None)],
     },
     {
         "name": "haff", "title": "Homogeneous cooling (4096 spheres, e = 0.9, solid fraction 0.1)",
