@@ -59,11 +59,28 @@ if(SPOUTDEM_SANITIZE)
 endif()
 
 # One static library per module (docs/modules.md); the link line enforces the layering. ---------
+# Every header belongs to its module's library: the public ones (include/spoutdem/<module>/) are
+# the target's HEADERS file set, reached through a folder of the build tree that holds only a link
+# to them (module_include/<module>/spoutdem/<module>), so a module or test can include a header,
+# a header-only one too, only of a module it links; the private ones (src/<module>/*.hpp) are
+# the target's private sources.
 function(spoutdem_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(spoutdem_${name} STATIC ${M_SOURCES})
   add_library(spoutdem::${name} ALIAS spoutdem_${name})
-  target_include_directories(spoutdem_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  set(public_dir ${PROJECT_SOURCE_DIR}/include/spoutdem/${name})
+  set(root ${PROJECT_BINARY_DIR}/module_include/${name})
+  file(MAKE_DIRECTORY ${root}/spoutdem)
+  if(IS_DIRECTORY ${public_dir})
+    file(CREATE_LINK ${public_dir} ${root}/spoutdem/${name} SYMBOLIC)
+    file(GLOB headers RELATIVE ${public_dir} CONFIGURE_DEPENDS ${public_dir}/*.hpp)
+    list(TRANSFORM headers PREPEND ${root}/spoutdem/${name}/)
+    target_sources(spoutdem_${name} PUBLIC FILE_SET HEADERS BASE_DIRS ${root} FILES ${headers})
+  else()
+    target_include_directories(spoutdem_${name} PUBLIC ${root})
+  endif()
+  file(GLOB private_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
+  target_sources(spoutdem_${name} PRIVATE ${private_headers})
   target_link_libraries(spoutdem_${name} PUBLIC ${M_DEPS} PRIVATE spoutdem_warnings ${M_PRIVATE_DEPS})
 endfunction()
 

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # One command from a fresh Debian 12: install, build (warnings are errors), run the whole suite.
-# Options: --sanitize  also build build-asan/ with address+undefined sanitizers and run the
-#                      unit and verification tests there.
+# Then the format and tidy checks on the C++ files changed against origin/main (HEAD~1 without
+# that remote): tools/lint.sh, which fails on a violation.
+# Options: --sanitize  also the sanitizer build (tools/sanitize.sh: build-asan/ with
+#                      address+undefined sanitizers, every test label but slurm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The Slurm tests (label slurm) start a single-node Slurm from Debian's packages
@@ -9,9 +11,7 @@ cd "$(dirname "$0")/.."
 SPOUTDEM_EXTRA_PACKAGES="slurmctld slurmd slurm-client munge" tools/setup.sh
 JOBS=$(nproc 2>/dev/null || echo 2)
 ctest --test-dir build --output-on-failure -j"$JOBS" --timeout 600
+tools/lint.sh
 if [ "${1:-}" = "--sanitize" ]; then
-  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSPOUTDEM_WERROR=ON \
-    -DSPOUTDEM_SANITIZE=address,undefined -DSPOUTDEM_BUILD_BENCHMARKS=OFF >/dev/null
-  cmake --build build-asan -j"$JOBS"
-  ctest --test-dir build-asan --output-on-failure -j"$JOBS" -L 'unit|verification'
+  tools/sanitize.sh
 fi

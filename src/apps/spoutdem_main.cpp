@@ -39,6 +39,7 @@ int exit_code(worker::Outcome o) {
 
 std::vector<config::Override> parse_overrides(const std::vector<std::string>& sets) {
   std::vector<config::Override> out;
+  out.reserve(sets.size());
   for (const auto& s : sets) out.push_back(config::parse_override(s));
   return out;
 }
@@ -149,6 +150,7 @@ int cmd_slurm(worker::SlurmOptions o, const std::vector<std::string>& files,
   auto overrides = parse_overrides(sets);
   if (cpus_per_task > 0) overrides.push_back({"/numerics/threads", std::to_string(cpus_per_task)});
   std::vector<config::ParsedManifest> ms;
+  ms.reserve(files.size());
   for (const auto& f : files) ms.push_back(config::load_manifest(f, overrides));
   o.root = fs::absolute(o.root).lexically_normal();
   if (o.executable.empty()) o.executable = fs::read_symlink("/proc/self/exe");
@@ -387,6 +389,9 @@ int with_exit_status(F&& body) {
 
 }  // namespace
 
+// What main can throw outside with_exit_status is CLI11's set-up refusing a malformed command line
+// definition: a programmer error, for which terminate is the answer.
+// NOLINTNEXTLINE(bugprone-exception-escape)
 int main(int argc, char** argv) {
   CLI::App app{"spoutdem: CFD-DEM spray granulation in a spout-fluidized bed (batch service)"};
   app.require_subcommand(1);

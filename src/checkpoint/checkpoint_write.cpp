@@ -100,7 +100,7 @@ std::size_t payload_bytes(const sim::SimState& state, const std::string& manifes
 /// The complete checkpoint file, built in memory.
 h5::Image build_file(const fs::path& tmp, const sim::SimState& state,
                      const std::string& manifest_sha256, const std::string& manifest_json) {
-  constexpr std::size_t kMetadataAllowance = 256 * 1024;
+  constexpr std::size_t kMetadataAllowance = std::size_t{256} * 1024;
   const std::size_t hint = payload_bytes(state, manifest_json) + kMetadataAllowance;
   return h5::build_image(tmp.string(), hint, true, [&](hid_t root) {
     h5::write_attribute(root, "format_version", kFormatVersion);
@@ -186,7 +186,7 @@ fs::path write_durably(const fs::path& dir, const std::string& name, const sim::
                        const std::string& manifest_sha256,
                        const std::string& resolved_manifest_json) {
   h5::silence_errors();
-  const fs::path final_path = dir / name;
+  fs::path final_path = dir / name;
   const std::string failed = "writing checkpoint " + final_path.string() + " failed: ";
 
   std::error_code ec, dir_ec;
@@ -214,8 +214,8 @@ fs::path write_checkpoint(const fs::path& dir, const sim::SimState& state,
                           const std::string& resolved_manifest_json, int keep) {
   if (keep < 1)
     throw InputError("/output/keep_checkpoints", std::to_string(keep), "must be at least 1");
-  const fs::path final_path = write_durably(dir, checkpoint_file_name(state.step), state,
-                                            manifest_sha256, resolved_manifest_json);
+  fs::path final_path = write_durably(dir, checkpoint_file_name(state.step), state, manifest_sha256,
+                                      resolved_manifest_json);
   rotate(dir, final_path, keep);
   return final_path;
 }

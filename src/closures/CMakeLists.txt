@@ -1,3 +1,3 @@
 spoutdem_module(closures
   SOURCES drag.cpp
-  DEPS spoutdem::config spoutdem::core)
+  DEPS spoutdem::core)

@@ -50,15 +50,15 @@ double schiller_naumann_over_eps_p(const DragState& s) {
   return 18.0 * s.mu_f / (s.d_p * s.d_p) * cd_re_over_24(re);
 }
 
-double over_eps_p(config::DragModel model, const DragState& s) {
+double over_eps_p(DragModel model, const DragState& s) {
   switch (model) {
-    case config::DragModel::koch_hill:
+    case DragModel::koch_hill:
       return koch_hill_over_eps_p(s);
-    case config::DragModel::beetstra:
+    case DragModel::beetstra:
       return beetstra_over_eps_p(s);
-    case config::DragModel::wen_yu_ergun:
+    case DragModel::wen_yu_ergun:
       return gidaspow_over_eps_p(s);
-    case config::DragModel::schiller_naumann:
+    case DragModel::schiller_naumann:
       return schiller_naumann_over_eps_p(s);
   }
   throw RuntimeError("unknown drag model");
@@ -110,17 +110,17 @@ double beta_gidaspow(const DragState& s) {
 double beta_schiller_naumann(const DragState& s) {
   return (1.0 - s.eps_f) * schiller_naumann_over_eps_p(s);
 }
-double beta(config::DragModel model, const DragState& s) {
+double beta(DragModel model, const DragState& s) {
   return (1.0 - s.eps_f) * over_eps_p(model, s);
 }
 
-double particle_drag_coefficient(config::DragModel model, const DragState& s) {
+double particle_drag_coefficient(DragModel model, const DragState& s) {
   const double vp = std::numbers::pi / 6.0 * s.d_p * s.d_p * s.d_p;
   return vp * over_eps_p(model, s);
 }
 
-double terminal_velocity(config::DragModel model, double d_p, double rho_p, double rho_f,
-                         double mu_f, double g) {
+double terminal_velocity(DragModel model, double d_p, double rho_p, double rho_f, double mu_f,
+                         double g) {
   if (!(d_p > 0.0) || !(rho_p > rho_f) || !(mu_f > 0.0) || !(g > 0.0))
     throw InputError("/particles", "",
                      "a terminal velocity needs d > 0, rho_p > rho_f, mu > 0 and g > 0");

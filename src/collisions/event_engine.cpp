@@ -72,7 +72,7 @@ StepStats EventEngine::advance(particles::ParticleStore& p, double t0, double dt
   Impl& m = *impl_;
   const Choice c = choose(m.params, p, dt, m.free_path);
   m.used_nlist = c.nlist;
-  const StepStats s =
+  StepStats s =
       c.nlist ? m.nlist.advance(p, t0, dt, m.queues) : m.cells.advance(p, t0, dt, m.queues);
   const double collisions =
       2.0 * static_cast<double>(s.pair_events) + static_cast<double>(s.wall_events);

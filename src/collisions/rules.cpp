@@ -14,7 +14,7 @@ struct Rule {
   Vec3 v_ab0;  // contact-point relative velocity before
 };
 
-Impulse solve(const Rule& r, const config::ContactParams& p, bool elastic) {
+Impulse solve(const Rule& r, const ContactParams& p, bool elastic) {
   const double e_n = elastic ? 1.0 : p.restitution;
   const double beta0 = elastic ? -1.0 : p.tangential_restitution;
   const double mu = elastic ? 0.0 : p.friction;
@@ -44,11 +44,10 @@ Impulse solve(const Rule& r, const config::ContactParams& p, bool elastic) {
 
 }  // namespace
 
-Impulse collide_pair(Body& a, Body& b, const Vec3& n, const config::ContactParams& p,
-                     bool elastic) {
+Impulse collide_pair(Body& a, Body& b, const Vec3& n, const ContactParams& p, bool elastic) {
   const Vec3 v_ab0 = (a.v - b.v) - (a.radius * a.omega + b.radius * b.omega).cross(n);
   const double m_ab = 1.0 / (1.0 / a.mass + 1.0 / b.mass);
-  const Impulse imp = solve(Rule{m_ab, n, v_ab0}, p, elastic);
+  Impulse imp = solve(Rule{m_ab, n, v_ab0}, p, elastic);
   const Vec3 nxj = n.cross(imp.j);
   a.v -= imp.j / a.mass;
   b.v += imp.j / b.mass;
@@ -58,11 +57,11 @@ Impulse collide_pair(Body& a, Body& b, const Vec3& n, const config::ContactParam
   return imp;
 }
 
-Impulse collide_wall(Body& a, const Vec3& n, const config::ContactParams& p, bool elastic) {
+Impulse collide_wall(Body& a, const Vec3& n, const ContactParams& p, bool elastic) {
   // The wall is body b at rest with m_b, R_b -> infinity, on the -n side of a: the pair normal
   // (r_a - r_b)/|r_a - r_b| is the wall normal n, and v_ab = v_a - R_a omega_a x n.
   const Vec3 v_ab0 = a.v - (a.radius * a.omega).cross(n);
-  const Impulse imp = solve(Rule{a.mass, n, v_ab0}, p, elastic);
+  Impulse imp = solve(Rule{a.mass, n, v_ab0}, p, elastic);
   a.v -= imp.j / a.mass;
   a.omega += (2.5 / (a.mass * a.radius)) * n.cross(imp.j);
   return imp;

@@ -1,4 +1,4 @@
 spoutdem_module(coupling
   SOURCES mapping.cpp exchange.cpp
-  DEPS spoutdem::grid spoutdem::closures spoutdem::particles spoutdem::config spoutdem::core
+  DEPS spoutdem::grid spoutdem::closures spoutdem::particles spoutdem::core
   PRIVATE_DEPS OpenMP::OpenMP_CXX)

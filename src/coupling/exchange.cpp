@@ -207,7 +207,7 @@ void Exchange::prepare_impl(const particles::ParticleStore& p, const StepStencil
                   "gas density of another grid");
   // Beetstra's polydisperse factor: the diameter moments of this step, mapped with the cell
   // weights of ε_p (same interior as eps_f, so the same flat layout).
-  const bool poly = gas_.drag == config::DragModel::beetstra;
+  const bool poly = gas_.drag == closures::DragModel::beetstra;
   if (poly) {
     if (m2_.interior() != grid_.cell_extent()) m2_ = m3_ = grid_.make_cell_field(0.0);
     mapper_.diameter_moments(p, st, m2_, m3_);

@@ -72,7 +72,7 @@ void copy_periodic_duplicate(const grid::StaggeredGrid& g, int d, grid::Field& f
 
 }  // namespace detail
 
-Mapper::Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel, double width_cells)
+Mapper::Mapper(const grid::StaggeredGrid& grid, MappingKernel kernel, double width_cells)
     : grid_(grid), kernel_(kernel), width_cells_(width_cells) {
   if (!(width_cells >= 1.0 && width_cells <= 5.0))
     throw InputError("/gas/mapping_width_cells", std::to_string(width_cells), "must be in [1, 5]");
@@ -80,15 +80,14 @@ Mapper::Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel, do
 
 double Mapper::box_side(int axis, double d_p) const {
   const double h = grid_.h(axis);
-  double s = h;
+  double s = h;  // trilinear
   switch (kernel_) {
-    case config::MappingKernel::trilinear:
-      s = h;
+    case MappingKernel::trilinear:
       break;
-    case config::MappingKernel::cube:
+    case MappingKernel::cube:
       s = std::cbrt(std::numbers::pi / 6.0) * d_p;
       break;
-    case config::MappingKernel::smooth:
+    case MappingKernel::smooth:
       s = width_cells_ * h;
       break;
   }
@@ -105,7 +104,7 @@ void Mapper::axis_nodes(bool normal, int axis, double x, double d_p, int& count,
     if (!normal) add(st, 0, 1.0);
     return;  // the faces normal to a collapsed axis carry no unknown
   }
-  if (kernel_ == config::MappingKernel::trilinear) {
+  if (kernel_ == MappingKernel::trilinear) {
     // The box of side h in closed form: the tent over the two nearest nodes (positions
     // (k + ½) h for cells and tangential faces, k h for normal faces). A node beyond a wall is
     // the mirror of its neighbour inside (the fold), a wall face merges into the interior face
@@ -186,11 +185,11 @@ Stencil Mapper::stencil(int family, const Vec3& x, double d_p) const {
 
 bool Mapper::compact_for(double d_max) const {
   switch (kernel_) {
-    case config::MappingKernel::trilinear:
+    case MappingKernel::trilinear:
       return true;
-    case config::MappingKernel::smooth:
+    case MappingKernel::smooth:
       return width_cells_ <= 1.0;
-    case config::MappingKernel::cube:
+    case MappingKernel::cube:
       for (int a = 0; a < 3; ++a)
         if (!grid_.collapsed(a) && !(box_side(a, d_max) <= grid_.h(a))) return false;
       return true;
@@ -272,7 +271,7 @@ inline void trilinear_stencil(const std::array<TentAxis, 3>& axes, const Vec3& x
 }  // namespace
 
 bool Mapper::compact_stencil(const Vec3& x, double d_p, CompactStencil& out) const {
-  if (kernel_ == config::MappingKernel::trilinear) {
+  if (kernel_ == MappingKernel::trilinear) {
     trilinear_stencil(tent_axes(grid_), x, out);
     return true;
   }
@@ -325,7 +324,7 @@ void Mapper::build(const particles::ParticleStore& p, StepStencils& out, grid::F
       const parallel::Range r = parallel::chunk(p.size(), c, threads_);
       double* o = f != nullptr ? f->data().data() : nullptr;
       const detail::Layout cells = f != nullptr ? detail::layout(*f) : detail::Layout{};
-      const bool trilinear = kernel_ == config::MappingKernel::trilinear;
+      const bool trilinear = kernel_ == MappingKernel::trilinear;
       const std::array<TentAxis, 3> axes = tent_axes(grid_);
       for (std::size_t i = r.begin; i < r.end; ++i) {
         CompactStencil& s = out.pairs[i];

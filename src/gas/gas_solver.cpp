@@ -9,7 +9,6 @@
 #include "face_value.hpp"
 #include "parallel_loops.hpp"
 #include "spoutdem/core/error.hpp"
-#include "spoutdem/geometry/vessel.hpp"
 
 namespace spoutdem::gas {
 
@@ -127,30 +126,6 @@ double max_abs_interior(const grid::Field& f, int threads) {
 
 }  // namespace
 
-GasParams GasParams::from_config(const config::GasConfig& gas, const Vec3& gravity_m_s2) {
-  return GasParams{.density_model = gas.density_model,
-                   .density_kg_m3 = gas.density_kg_m3,
-                   .viscosity_Pa_s = gas.viscosity_Pa_s,
-                   .outlet_pressure_Pa = gas.outlet_pressure_Pa,
-                   .background_velocity_m_s = gas.background_velocity_m_s,
-                   .spout_velocity_m_s = gas.spout_velocity_m_s,
-                   .start_time_s = gas.start_time_s,
-                   .ramp_time_s = gas.ramp_time_s,
-                   .convection = gas.convection,
-                   .walls = gas.walls,
-                   .pressure_tolerance = gas.pressure_tolerance,
-                   .pressure_max_iterations = gas.pressure_max_iterations,
-                   .temperature_K = gas.temperature_K,
-                   .molar_mass_kg_mol = gas.molar_mass_kg_mol,
-                   .gravity_m_s2 = gravity_m_s2};
-}
-
-GasSolver GasSolver::from_config(const config::JobConfig& job) {
-  if (!job.gas) throw InputError("/gas", "", "the scene has no gas phase");
-  return GasSolver(grid::StaggeredGrid(geometry::Vessel::from_config(job.vessel), job.gas->grid),
-                   GasParams::from_config(*job.gas, job.gravity_m_s2));
-}
-
 GasSolver::GasSolver(grid::StaggeredGrid grid, GasParams params)
     : grid_(std::move(grid)), params_(std::move(params)) {
   for (int a = 0; a < 2; ++a) collapsed_[a] = grid_.n(a) == 1;
@@ -159,7 +134,7 @@ GasSolver::GasSolver(grid::StaggeredGrid grid, GasParams params)
   p_ = dp_ = div_ = residual_ = grid_.make_cell_field();
   eps_o_ = eps_n_ = grid_.make_cell_field(1.0);
   rho_ = erho_o_ = erho_n_ = grid_.make_cell_field(params_.density_kg_m3);
-  ideal_ = params_.density_model == config::DensityModel::ideal_gas;
+  ideal_ = params_.density_model == DensityModel::ideal_gas;
   if (ideal_) {
     if (!(params_.temperature_K > 0.0 && params_.molar_mass_kg_mol > 0.0))
       throw InputError("/gas/temperature_K", std::to_string(params_.temperature_K),
@@ -270,7 +245,7 @@ void GasSolver::fill_pressure_ghosts(grid::Field& f, double outlet_value) const 
 }
 
 void GasSolver::fill_velocity_ghosts(int d, grid::Field& f) const {
-  const bool no_slip = params_.walls == config::WallCondition::no_slip;
+  const bool no_slip = params_.walls == WallCondition::no_slip;
   for (int a = 0; a < 3; ++a) {
     Ghost lo, hi;
     if (grid_.periodic(a) || (collapsed_[a] && a != d)) {
@@ -464,7 +439,7 @@ void GasSolver::velocity_divergence() {
 
 void GasSolver::predict_momentum(int d, double dt, const GasStepInput& in) {
   const double mu = params_.viscosity_Pa_s;
-  const bool tvd = params_.convection == config::ConvectionScheme::tvd;
+  const bool tvd = params_.convection == ConvectionScheme::tvd;
   const bool conservative = params_.conservative_convection;
   ustar_[d] = u_[d];
   const grid::Field& u = u_[d];
@@ -649,7 +624,9 @@ void GasSolver::correct_velocity(int d) {
   grid::Field& u = u_[d];
   const std::ptrdiff_t cd = eps_n_.stride(d);
   const auto& ext = u.interior();
-  const auto [lo, hi] = unknown_range_[d];
+  // Named copies, not a structured binding: clang before 16 (clang-tidy 14 here) cannot capture
+  // one in a lambda (a C++20 rule, P1381).
+  const int lo = unknown_range_[d][0], hi = unknown_range_[d][1];
   for_planes(threads_, 0, ext[2], points(ext), [&](int k) {
     std::array<int, 3> p{};
     p[2] = k;

@@ -197,7 +197,7 @@ void GasSolver::budget_side_terms(const BudgetFamily& f, double dt, GasMomentumB
                                   double& scale) const {
   const auto& n = grid_.cells();
   const double mu = params_.viscosity_Pa_s, p_ref = params_.outlet_pressure_Pa;
-  const bool tvd = params_.convection == config::ConvectionScheme::tvd;
+  const bool tvd = params_.convection == ConvectionScheme::tvd;
   const double vol = grid_.cell_volume();
   const double* eo = eps_o_.data().data();
   const double* dv = div_.data().data();

@@ -1,1 +1,1 @@
-spoutdem_module(geometry SOURCES vessel.cpp DEPS spoutdem::config spoutdem::core)
+spoutdem_module(geometry SOURCES vessel.cpp DEPS spoutdem::core)

@@ -1,2 +1,2 @@
 spoutdem_module(grid SOURCES field.cpp staggered_grid.cpp
-  DEPS spoutdem::geometry spoutdem::config spoutdem::core)
+  DEPS spoutdem::geometry spoutdem::core)

@@ -18,10 +18,8 @@ StaggeredGrid::StaggeredGrid(const GridSpec& spec) : spec_(spec) {
   spout_fraction_.assign(static_cast<std::size_t>(spec.cells[0]) * spec.cells[1], 0.0);
 }
 
-StaggeredGrid::StaggeredGrid(const geometry::Vessel& vessel, const config::GridConfig& cells)
-    : StaggeredGrid(GridSpec{.cells = {cells.nx, cells.ny, cells.nz},
-                             .size_m = vessel.size,
-                             .periodic = vessel.periodic}) {
+StaggeredGrid::StaggeredGrid(const geometry::Vessel& vessel, const std::array<int, 3>& cells)
+    : StaggeredGrid(GridSpec{.cells = cells, .size_m = vessel.size, .periodic = vessel.periodic}) {
   if (!vessel.has_spout) return;
   // Exact overlap of each bottom face with the slot rectangle, so that the inflow through the
   // floor is the slot area times u_sp whatever the resolution.

@@ -1,3 +1,3 @@
 spoutdem_module(growth
   SOURCES merger.cpp
-  DEPS spoutdem::particles spoutdem::config spoutdem::core)
+  DEPS spoutdem::particles spoutdem::core)

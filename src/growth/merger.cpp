@@ -7,8 +7,7 @@
 
 namespace spoutdem::growth {
 
-Merger merge(particles::ParticleStore& p, std::size_t i, const Droplet& d,
-             config::DiameterRule rule) {
+Merger merge(particles::ParticleStore& p, std::size_t i, const Droplet& d, DiameterRule rule) {
   SPOUTDEM_ASSERT(i < p.size(), "merge: particle index out of range");
   SPOUTDEM_ASSERT(d.mass_kg > 0.0 && d.diameter_m > 0.0, "merge: droplet without mass");
   Merger m;
@@ -20,12 +19,12 @@ Merger merge(particles::ParticleStore& p, std::size_t i, const Droplet& d,
   const double dd3 = d.diameter_m * d.diameter_m * d.diameter_m;
   double d13 = 0.0;
   switch (rule) {
-    case config::DiameterRule::constant_density: {
+    case DiameterRule::constant_density: {
       const double rho_p = p.mass[i] / (std::numbers::pi / 6.0 * d03);
       d13 = d03 + (d.density_kg_m3 / rho_p) * dd3;
       break;
     }
-    case config::DiameterRule::additive_volume:
+    case DiameterRule::additive_volume:
       d13 = d03 + dd3;
       break;
   }

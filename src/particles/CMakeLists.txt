@@ -1,3 +1,3 @@
 spoutdem_module(particles
   SOURCES particle_store.cpp size_distribution.cpp insertion.cpp
-  DEPS spoutdem::config spoutdem::core)
+  DEPS spoutdem::core)

@@ -16,7 +16,7 @@ struct Lattice {
   Vec3 origin = Vec3::Zero();
 };
 
-Lattice make_lattice(const config::Box& region, double d_max, double gap_fraction) {
+Lattice make_lattice(const Box& region, double d_max, double gap_fraction) {
   Lattice l;
   l.spacing = (1.0 + gap_fraction) * d_max;
   for (int k = 0; k < 3; ++k) {
@@ -30,16 +30,15 @@ Lattice make_lattice(const config::Box& region, double d_max, double gap_fractio
 }
 }  // namespace
 
-std::int64_t lattice_capacity(const config::Box& region, double d_max, double gap_fraction) {
+std::int64_t lattice_capacity(const Box& region, double d_max, double gap_fraction) {
   const Lattice l = make_lattice(region, d_max, gap_fraction);
   return l.n[0] * l.n[1] * l.n[2];
 }
 
-ParticleStore insert_particles(const config::JobConfig& job) {
-  const auto& pc = job.particles;
-  const std::vector<double> d = sample_diameters(pc.size, pc.count, job.run.seed);
+ParticleStore insert_particles(const Insertion& pc) {
+  const std::vector<double> d = sample_diameters(pc.size, pc.count, pc.seed);
   const double d_max = max_diameter(pc.size);
-  const Lattice lat = make_lattice(pc.insertion.region, d_max, pc.insertion.gap_fraction);
+  const Lattice lat = make_lattice(pc.region, d_max, pc.gap_fraction);
   const std::int64_t capacity = lat.n[0] * lat.n[1] * lat.n[2];
   if (pc.count > capacity)
     throw InputError("/particles/count", std::to_string(pc.count),
@@ -52,15 +51,15 @@ ParticleStore insert_particles(const config::JobConfig& job) {
     const auto idx = static_cast<std::int64_t>(i);
     const std::int64_t cell[3] = {idx % lat.n[0], (idx / lat.n[0]) % lat.n[1],
                                   idx / (lat.n[0] * lat.n[1])};
-    CounterRng rng(job.run.seed, RngStream::insertion, i);
+    CounterRng rng(pc.seed, RngStream::insertion, i);
     const double room = 0.5 * (lat.spacing - d[i]);  // jitter that keeps the sphere in its cell
     Vec3 x;
     for (int k = 0; k < 3; ++k)
       x[k] = lat.origin[k] + (static_cast<double>(cell[k]) + 0.5) * lat.spacing +
              room * (2.0 * rng.uniform() - 1.0);
-    Vec3 v = pc.insertion.velocity_m_s;
-    if (pc.insertion.velocity_sd_m_s > 0.0)
-      for (int k = 0; k < 3; ++k) v[k] += pc.insertion.velocity_sd_m_s * rng.normal();
+    Vec3 v = pc.velocity_m_s;
+    if (pc.velocity_sd_m_s > 0.0)
+      for (int k = 0; k < 3; ++k) v[k] += pc.velocity_sd_m_s * rng.normal();
     p.id[i] = i;
     p.position[i] = x;
     p.velocity[i] = v;

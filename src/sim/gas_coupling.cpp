@@ -11,6 +11,7 @@
 
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/core/logging.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 namespace spoutdem::sim::detail {
 namespace {
@@ -18,10 +19,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-coupling::GasProperties properties(const config::GasConfig& g) {
-  return {.density_kg_m3 = g.density_kg_m3, .viscosity_Pa_s = g.viscosity_Pa_s, .drag = g.drag};
 }
 
 /// Whether every interior value of f is finite (branch-free over each row).
@@ -49,9 +46,10 @@ void restore(const std::vector<double>& from, std::vector<double>& to, const cha
 
 GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
     : job_(job),
-      solver_(gas::GasSolver::from_config(job)),
-      mapper_(solver_.grid(), job.gas->kernel, job.gas->mapping_width_cells),
-      exchange_(solver_.grid(), mapper_, properties(*job.gas)),
+      solver_(assemble::gas_solver(job)),
+      mapper_(solver_.grid(), assemble::mapping_kernel(job.gas->kernel),
+              job.gas->mapping_width_cells),
+      exchange_(solver_.grid(), mapper_, assemble::gas_properties(*job.gas)),
       eps_prev_(solver_.grid().make_cell_field(1.0)),
       eps_new_(solver_.grid().make_cell_field(1.0)),
       eps_p_(solver_.grid().make_cell_field(0.0)),

@@ -14,6 +14,7 @@
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/core/logging.hpp"
 #include "spoutdem/particles/insertion.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 namespace spoutdem::sim {
 
@@ -32,7 +33,7 @@ void check_stability(const config::JobConfig& job) {
                        rule + " (set /numerics/stability_checks to \"warn\" to run anyway)");
     log().warn("{}: {}: {}", pointer, value, rule);
   };
-  const gas::GasSolver solver = gas::GasSolver::from_config(job);
+  const gas::GasSolver solver = assemble::gas_solver(job);
   const double dt_max = solver.stable_dt(job.numerics.cfl);
   if (!job.numerics.adaptive_dt && job.numerics.flow_dt_s > dt_max)
     problem("/numerics/flow_dt_s", fmt::format("{:g} s", job.numerics.flow_dt_s),
@@ -95,8 +96,6 @@ void check_collapse(const config::JobConfig& job) {
 void check_supported(const config::JobConfig& job) {
   // Capabilities that later issues bring (pair collisions #3, gas #4/#5, spray #6). A manifest
   // that asks for them is refused up front rather than run without them.
-  if (job.gas)
-    (void)gas::GasParams::from_config(*job.gas, job.gravity_m_s2);  // refuses what it lacks
   if (job.numerics.adaptive_dt && !job.gas)
     throw InputError("/numerics/adaptive_dt", "true",
                      "the adaptive flow step follows the gas CFL limit and needs a gas phase");
@@ -112,7 +111,7 @@ void check_supported(const config::JobConfig& job) {
 
 SimState initial_state(const config::JobConfig& job) {
   SimState s;
-  s.particles = particles::insert_particles(job);
+  s.particles = particles::insert_particles(assemble::insertion(job));
   if (job.spray) s.nozzles.resize(job.spray->nozzles.size());
   return s;
 }
@@ -124,48 +123,14 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-collisions::EngineParams engine_params(const config::JobConfig& job) {
-  collisions::EngineParams p;
-  p.particle = job.collisions.particle;
-  p.wall = job.collisions.wall;
-  p.tc_s = job.collisions.tc_s;
-  p.max_events_per_particle_per_step = job.collisions.max_events_per_particle_per_step;
-  p.skin_fraction = job.collisions.skin_fraction;
-  switch (job.collisions.neighbour_search) {
-    case config::NeighbourSearch::automatic:
-      p.search = collisions::Search::automatic;
-      break;
-    case config::NeighbourSearch::cell_crossings:
-      p.search = collisions::Search::cell_crossings;
-      break;
-    case config::NeighbourSearch::neighbour_lists:
-      p.search = collisions::Search::neighbour_lists;
-      break;
-  }
-  return p;
-}
+}  // namespace
 
-const char* kind_name(collisions::EventKind k) {
-  switch (k) {
-    case collisions::EventKind::pair:
-      return "pair collision";
-    case collisions::EventKind::wall:
-      return "wall collision";
-    case collisions::EventKind::cell:
-      return "cell crossing";
-  }
-  return "event";
-}
-
-/// A wall by its overlap-report code −1 − (2 axis + side): "the wall z = 0" / "the wall x = L".
 std::string wall_name(std::int64_t partner, const geometry::Vessel& vessel) {
   const auto code = static_cast<int>(-1 - partner);
   const int axis = code >> 1;
   const double at = (code & 1) ? vessel.size[axis] : 0.0;
   return fmt::format("the wall {} = {:g} m", "xyz"[axis], at);
 }
-
-}  // namespace
 
 Simulation::~Simulation() = default;
 
@@ -194,9 +159,10 @@ std::int64_t Simulation::clipped_cells() const {
 }
 
 Simulation::Simulation(const config::JobConfig& job, SimState state)
-    : job_(job), vessel_(geometry::Vessel::from_config(job.vessel)), state_(std::move(state)) {
+    : job_(job), vessel_(assemble::vessel(job.vessel)), state_(std::move(state)) {
   if (job_.collisions.particle_particle)
-    engine_ = std::make_unique<collisions::EventEngine>(vessel_, engine_params(job_));
+    engine_ = std::make_unique<collisions::EventEngine>(vessel_,
+                                                        assemble::engine_params(job_.collisions));
   if (job_.gas) gas_ = std::make_unique<detail::GasCoupling>(job_, state_);
   if (job_.spray) {
     SPOUTDEM_ASSERT(gas_ != nullptr, "a spray needs the gas (config checks it)");
@@ -204,7 +170,7 @@ Simulation::Simulation(const config::JobConfig& job, SimState state)
       throw RuntimeError("the state holds the bookkeeping of " +
                          std::to_string(state_.nozzles.size()) + " nozzles, the manifest has " +
                          std::to_string(job_.spray->nozzles.size()));
-    spray_ = std::make_unique<spray::Spray>(vessel_, spray::SprayParams::from_config(job_));
+    spray_ = std::make_unique<spray::Spray>(vessel_, assemble::spray_params(job_));
   }
   // Steps needed to reach end_time; the relative slack keeps end_time/dt = integer from adding a
   // sliver step through round-off.
@@ -234,31 +200,77 @@ double Simulation::time_of_step(std::uint64_t k) const {
 void Simulation::step() {
   SPOUTDEM_ASSERT(!finished(), "step() after the end");
   SPOUTDEM_ASSERT(!failed_, "step() after a failed step");
+  // The coupled step (docs/coupled-step.md), one call per stage in the order they run.
   const double t0 = state_.time_s;
-  double t1 = time_of_step(state_.step + 1);
-  if (adaptive_) {
-    // The gas limit of the state at the start of the step (deterministic, so a resumed run
-    // takes the same steps); a last step shorter than 1e-6 of the limit is merged into this one.
-    const double limit =
-        std::min(job_.numerics.flow_dt_s, gas_->solver().stable_dt(job_.numerics.cfl));
-    t1 = t0 + limit;
-    if (!(t1 < job_.run.end_time_s - 1e-6 * limit)) t1 = job_.run.end_time_s;
+  const double t1 = step_end(t0);  // 0. the step size, fixed or adaptive
+  const double dt = t1 - t0;
+  begin_step(t1);  // the last good state kept, should a stage throw
+  try {
+    kick(dt);                             // 1. the gas step and the kick (gravity alone: no gas)
+    inject_due_fault(Fault::overlap);     //    (debugging: a particle moved onto another)
+    fly(t0, dt);                          // 2. free flight and collisions over [t0, t1]
+    count_collisions();                   //    counters to the state, overlaps and cap hits
+    check_overlaps(t1);                   //    guard: no overlap beyond kOverlapStopFraction
+    if (spray_) spray_step(t0, dt);       // 3. spray: droplets, mergers, growth overlaps
+    inject_due_fault(Fault::non_finite);  //    (debugging: a velocity set to NaN)
+    check_finite(t1);                     // 4. guard: every particle's state finite
+  } catch (...) {
+    fail_step();
+    throw;
   }
+  end_step(t1);  // step count and time advanced
+}
+
+double Simulation::step_end(double t0) const {
+  if (!adaptive_) return time_of_step(state_.step + 1);
+  // The gas limit of the state at the start of the step (deterministic, so a resumed run takes
+  // the same steps); a last step shorter than 1e-6 of the limit is merged into this one.
+  const double limit =
+      std::min(job_.numerics.flow_dt_s, gas_->solver().stable_dt(job_.numerics.cfl));
+  const double t1 = t0 + limit;
+  return t1 < job_.run.end_time_s - 1e-6 * limit ? t1 : job_.run.end_time_s;
+}
+
+void Simulation::begin_step(double t1) {
+  step_clock_ = Clock::now();
+  timings_at_start_ = timings_;
+  last_dt_ = t1 - state_.time_s;
+  report_ = StepReport{.step = state_.step + 1, .time_s = t1};
   // The last good state, should the step fail: a copy into buffers kept from step to step (no
   // allocation once the sizes settle); ~1.3 % of a step of jobs/spout-bed-spray.json
   // (docs/service.md, "Guards at run time").
-  const auto t_copy = Clock::now();
   step_start_ = state_;
-  timings_.other_s += seconds_since(t_copy);
-  try {
-    advance(t0, t1);
-  } catch (...) {
-    std::swap(state_, step_start_);
-    failed_ = true;
-    throw;
-  }
+}
+
+void Simulation::fail_step() {
+  std::swap(state_, step_start_);
+  failed_ = true;
+}
+
+void Simulation::end_step(double t1) {
   state_.step += 1;
   state_.time_s = t1;
+  const StepTimings& before = timings_at_start_;
+  const double parts = (timings_.gas_s - before.gas_s) + (timings_.mapping_s - before.mapping_s) +
+                       (timings_.collisions_s - before.collisions_s) +
+                       (timings_.spray_s - before.spray_s);
+  timings_.other_s += std::max(0.0, seconds_since(step_clock_) - parts);
+}
+
+void Simulation::inject_due_fault(Fault kind) {
+  if (fault_ != kind || state_.step + 1 != fault_step_) return;
+  auto& p = state_.particles;
+  if (kind == Fault::overlap) {
+    const double sigma = 0.5 * (p.diameter[0] + p.diameter[1]);
+    const double inward = p.position[0].x() < 0.5 * vessel_.size.x() ? 1.0 : -1.0;
+    p.position[1] = p.position[0] + Vec3(0.01 * inward * sigma, 0.0, 0.0);
+    log().warn("step {}: debugging fault: particle {} moved onto particle {}", state_.step + 1,
+               p.id[1], p.id[0]);
+  } else if (kind == Fault::non_finite) {
+    p.velocity[0].x() = std::numeric_limits<double>::quiet_NaN();
+    log().warn("step {}: debugging fault: the velocity of particle {} set to NaN", state_.step + 1,
+               p.id[0]);
+  }
 }
 
 void Simulation::inject_fault(Fault kind, std::uint64_t at_step) {
@@ -272,49 +284,6 @@ void Simulation::inject_fault(Fault kind, std::uint64_t at_step) {
     throw RuntimeError("an injected non-finite state needs a particle");
   fault_ = kind;
   fault_step_ = at_step;
-}
-
-void Simulation::advance(double t0, double t1) {
-  const double dt = t1 - t0;
-  last_dt_ = dt;
-  const auto t_start = Clock::now();
-  const StepTimings before = timings_;
-
-  // The coupled step (docs/coupled-step.md), one call per stage in the order they run:
-  // 1. with gas: map ε_f from the particles at the start of the step, prepare the exchange,
-  //    solve the gas, kick the particles (drag, pressure gradient, gravity); without gas: the
-  //    gravity kick alone;
-  kick(dt);
-  if (fault_due(Fault::overlap)) {
-    auto& p = state_.particles;
-    const double sigma = 0.5 * (p.diameter[0] + p.diameter[1]);
-    const double inward = p.position[0].x() < 0.5 * vessel_.size.x() ? 1.0 : -1.0;
-    p.position[1] = p.position[0] + Vec3(0.01 * inward * sigma, 0.0, 0.0);
-    log().warn("step {}: debugging fault: particle {} moved onto particle {}", state_.step + 1,
-               p.id[1], p.id[0]);
-  }
-  // 2. the event-driven flight of the particles over [t0, t1] (collisions, walls);
-  fly(t0, dt);
-  report_collisions(t1);
-  check_overlaps(t1);
-  // 3. the spray: droplets injected, moved and captured, particles grown, overlaps resolved;
-  if (spray_) {
-    const auto t_spray = Clock::now();
-    spray_step(t0, dt);
-    timings_.spray_s += seconds_since(t_spray);
-  }
-  if (fault_due(Fault::non_finite)) {
-    state_.particles.velocity[0].x() = std::numeric_limits<double>::quiet_NaN();
-    log().warn("step {}: debugging fault: the velocity of particle {} set to NaN", state_.step + 1,
-               state_.particles.id[0]);
-  }
-  // 4. the guard: no non-finite particle state goes on (nor reaches a checkpoint).
-  check_finite(t1);
-
-  const double parts = (timings_.gas_s - before.gas_s) + (timings_.mapping_s - before.mapping_s) +
-                       (timings_.collisions_s - before.collisions_s) +
-                       (timings_.spray_s - before.spray_s);
-  timings_.other_s += std::max(0.0, seconds_since(t_start) - parts);
 }
 
 void Simulation::kick(double dt) {
@@ -332,11 +301,8 @@ void Simulation::fly(double t0, double dt) {
   if (engine_) {
     last_stats_ = engine_->advance(p, t0, dt);
   } else {
-    const collisions::WallFlightParams params{
-        .wall = job_.collisions.wall,
-        .tc_s = job_.collisions.tc_s,
-        .max_events_per_particle = job_.collisions.max_events_per_particle_per_step};
-    const auto c = collisions::advance_with_walls(p, vessel_, params, t0, dt);
+    const auto c = collisions::advance_with_walls(
+        p, vessel_, assemble::wall_flight_params(job_.collisions), t0, dt);
     last_stats_ = collisions::StepStats{};
     last_stats_.wall_events = c.wall_events;
     last_stats_.cap_hits = c.cap_hits;
@@ -345,41 +311,23 @@ void Simulation::fly(double t0, double dt) {
   timings_.collisions_s += seconds_since(t_flight);
 }
 
-void Simulation::report_collisions(double t1) {
+void Simulation::count_collisions() {
   const collisions::StepStats& c = last_stats_;
-  const auto& p = state_.particles;
   state_.wall_collisions += c.wall_events;
   state_.pair_collisions += c.pair_events;
   state_.overlaps_detected += c.overlaps;
-  if (c.overlaps > 0) {
-    const collisions::OverlapReport& d = c.deepest_overlap;
-    log().warn(
-        "step {} (t = {:.6g} s): {} overlapping pairs or wall contacts after the step (deepest: "
-        "{}, {:.3g} of the smaller diameter)",
-        state_.step + 1, t1, c.overlaps,
-        d.partner >= 0 ? fmt::format("particles {} and {}", d.id, d.partner_id)
-                       : fmt::format("particle {} into {}", d.id, wall_name(d.partner, vessel_)),
-        d.relative);
-  }
-  if (c.cap_hits == 0) return;
-  ++state_.event_cap_hits;
-  // Say what caused it, for the first few steps where it happens (then once per 1000).
-  if (cap_reports_logged_ >= 10 && state_.event_cap_hits % 1000 != 0) return;
-  std::string what;
-  for (const auto& h : c.cap_reports) {
-    if (!what.empty()) what += "; ";
-    what += fmt::format("particle {} at t = {:.9g} s ({}", h.id, h.time_s, kind_name(h.kind));
-    what += h.partner >= 0
-                ? fmt::format(" with particle {})", p.id[static_cast<std::size_t>(h.partner)])
-                : fmt::format(" with wall {})", -1 - h.partner);
-  }
-  log().warn(
-      "step {}: {} particle(s) reached the cap of {} collisions per step and were frozen for "
-      "the rest of it (most: {} events); {} (raise /collisions/tc_s or "
-      "/collisions/max_events_per_particle_per_step)",
-      state_.step + 1, c.cap_hits, job_.collisions.max_events_per_particle_per_step,
-      c.max_particle_events, what.empty() ? "wall flight" : what);
-  ++cap_reports_logged_;
+  if (c.cap_hits > 0) ++state_.event_cap_hits;
+  StepReport& r = report_;
+  r.overlaps = c.overlaps;
+  r.deepest_overlap = c.deepest_overlap;
+  r.cap_hits = c.cap_hits;
+  r.max_particle_events = c.max_particle_events;
+  r.cap = job_.collisions.max_events_per_particle_per_step;
+  r.cap_hit_steps = state_.event_cap_hits;
+  r.cap_reports.clear();
+  for (const collisions::CapHit& h : c.cap_reports)
+    r.cap_reports.push_back(
+        {h, h.partner >= 0 ? state_.particles.id[static_cast<std::size_t>(h.partner)] : 0});
 }
 
 void Simulation::check_overlaps(double t1) const {
@@ -436,6 +384,12 @@ void Simulation::check_finite(double t1) const {
 }
 
 void Simulation::spray_step(double t0, double dt) {
+  const auto t_spray = Clock::now();
+  spray_and_grow(t0, dt);
+  timings_.spray_s += seconds_since(t_spray);
+}
+
+void Simulation::spray_and_grow(double t0, double dt) {
   auto& p = state_.particles;
   events_.clear();
   const detail::GasVelocity u = gas_->velocity_field();
@@ -467,11 +421,7 @@ void Simulation::spray_step(double t0, double dt) {
       e.diameter_after_m = std::min(e.diameter_after_m, cap);
     }
     ++growth_shrinks_;
-    if (growth_shrinks_ <= 10 || growth_shrinks_ % 1000 == 0)
-      log().warn(
-          "step {}: particle {} has no room to grow at its place; diameter capped at {:.6g} m "
-          "({} such cases so far)",
-          state_.step + 1, p.id[changes[k].index], res[k].diameter_m, growth_shrinks_);
+    report_.growth_caps.push_back({p.id[changes[k].index], res[k].diameter_m, growth_shrinks_});
   }
 }
 

@@ -1,4 +1,4 @@
 spoutdem_module(spray
   SOURCES droplet_store.cpp spray.cpp
   DEPS spoutdem::growth spoutdem::collisions spoutdem::geometry spoutdem::particles
-       spoutdem::config spoutdem::core)
+       spoutdem::core)

@@ -13,30 +13,12 @@
 
 namespace spoutdem::spray {
 
-SprayParams SprayParams::from_config(const config::JobConfig& job) {
-  SPOUTDEM_ASSERT(job.spray && job.gas, "SprayParams::from_config needs a spray and a gas");
-  SprayParams out;
-  out.seed = job.run.seed;
-  out.diameter_rule = job.spray->diameter_rule;
-  out.substep_radii = job.spray->substep_radii;
-  const double rho_f = job.gas->density_kg_m3;
-  const double mu = job.gas->viscosity_Pa_s;
-  for (const config::NozzleConfig& c : job.spray->nozzles) {
-    Nozzle n;
-    n.position_m = c.position_m;
-    n.direction = c.direction.normalized();
-    n.cone_half_angle_rad = c.cone_half_angle_rad;
-    n.mass_rate_kg_s = c.mass_rate_kg_s;
-    n.droplet_diameter_m = c.droplet_diameter_m;
-    n.droplet_density_kg_m3 = c.droplet_density_kg_m3;
-    n.start_time_s = c.start_time_s;
-    n.stop_time_s = c.stop_time_s;
-    const double d = c.droplet_diameter_m;
-    n.droplet_mass_kg = c.droplet_density_kg_m3 * std::numbers::pi / 6.0 * d * d * d;
-    n.slip_m_s = d * d * (c.droplet_density_kg_m3 - rho_f) / (18.0 * mu) * job.gravity_m_s2;
-    out.nozzles.push_back(n);
-  }
-  return out;
+Nozzle resolved(Nozzle n, double rho_f_kg_m3, double mu_Pa_s, const Vec3& gravity_m_s2) {
+  n.direction = n.direction.normalized();
+  const double d = n.droplet_diameter_m;
+  n.droplet_mass_kg = n.droplet_density_kg_m3 * std::numbers::pi / 6.0 * d * d * d;
+  n.slip_m_s = d * d * (n.droplet_density_kg_m3 - rho_f_kg_m3) / (18.0 * mu_Pa_s) * gravity_m_s2;
+  return n;
 }
 
 std::vector<std::uint64_t> airborne_per_nozzle(const DropletStore& d, std::size_t nozzles) {
@@ -51,6 +33,7 @@ std::vector<std::uint64_t> airborne_per_nozzle(const DropletStore& d, std::size_
 Spray::Spray(const geometry::Vessel& vessel, SprayParams params)
     : vessel_(vessel), params_(std::move(params)) {
   for (int k = 0; k < 3; ++k) SPOUTDEM_ASSERT(!vessel_.periodic[k], "spray in a periodic vessel");
+  SPOUTDEM_ASSERT(params_.substep_radii > 0.0, "spray sub-step of no length");
 }
 
 bool Spray::injecting(double t0, double t1) const {

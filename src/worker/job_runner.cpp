@@ -21,6 +21,7 @@
 #include "spoutdem/sim/simulation.hpp"
 #include "spoutdem/worker/run_folder.hpp"
 #include "spoutdem/worker/signals.hpp"
+#include "step_log.hpp"
 
 namespace spoutdem::worker {
 namespace fs = std::filesystem;
@@ -148,6 +149,7 @@ class Run {
   std::uint64_t steps_at_start_ = 0;
   std::string last_checkpoint_;
   std::pair<sim::Fault, std::uint64_t> fault_;  ///< SPOUTDEM_DEBUG_INJECT_FAULT
+  detail::StepLog step_log_;                    ///< the warnings of each step's report
 };
 
 void Run::start_or_resume() {
@@ -410,8 +412,10 @@ Outcome Run::execute() {
     try {
       sim_->step();
     } catch (const RuntimeError& e) {
+      step_log_.write(sim_->last_report(), sim_->vessel());
       stop_after_failed_step(e.what());
     }
+    step_log_.write(sim_->last_report(), sim_->vessel());
     for (const growth::GrowthEvent& e : sim_->last_growth_events())
       pending_events_.push_back(growth_event_row(e));
     record_due_outputs();

@@ -30,7 +30,7 @@
 
 using namespace spoutdem;
 using namespace spoutdem::closures;
-using config::DragModel;
+using closures::DragModel;
 
 namespace {
 

@@ -11,10 +11,28 @@
 #include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/collisions/prediction.hpp"
 #include "spoutdem/collisions/rules.hpp"
+#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/rng.hpp"
 #include "spoutdem/particles/particle_store.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 namespace spoutdem::collisions::testing {
+
+/// The engine's parameters the tests start from: the manifest's defaults of /collisions
+/// (config::CollisionsConfig{} through the assembly layer, sim/assemble.hpp; the defaults live only
+/// in config/job_config.hpp) with the TC model off (tc_s = 0).
+inline EngineParams engine_params() {
+  EngineParams p = sim::assemble::engine_params(config::CollisionsConfig{});
+  p.tc_s = 0.0;
+  return p;
+}
+/// engine_params() with `edit` applied.
+template <class Edit>
+EngineParams engine_params(Edit&& edit) {
+  EngineParams p = engine_params();
+  edit(p);
+  return p;
+}
 
 inline geometry::Vessel box(double lx, double ly, double lz, bool periodic) {
   geometry::Vessel v;

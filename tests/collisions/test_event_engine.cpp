@@ -30,7 +30,9 @@ TEST(EventEngine, HeadOnPairConservesMomentumAndLosesNormalEnergy) {
   particles::ParticleStore p;
   add_sphere(p, Vec3(0.020, 0.025, 0.025), Vec3(1.0, 0, 0), 3e-3);
   add_sphere(p, Vec3(0.030, 0.025, 0.025), Vec3(-0.5, 0, 0), 2e-3);
-  EngineParams ep{.particle = {.restitution = 0.8, .tangential_restitution = 0.3, .friction = 0.2}};
+  EngineParams ep = engine_params([&](EngineParams& ep_) {
+    ep_.particle = {.restitution = 0.8, .tangential_restitution = 0.3, .friction = 0.2};
+  });
   EventEngine engine(v, ep);
   const double m_ab = p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
   const double vn = -1.5, e0 = total_energy(p);
@@ -52,8 +54,8 @@ TEST(EventEngine, ObliqueStickingCollisionLosesNormalAndTangentialEnergy) {
   const double sigma = kD, h = 0.4 * kD;
   add_sphere(p, Vec3(0.035, 0.025 + h, 0.025), Vec3(-0.8, 0, 0), kD);
   add_sphere(p, Vec3(0.025, 0.025, 0.025), Vec3::Zero(), kD);
-  const config::ContactParams cp{.restitution = 0.9, .tangential_restitution = 0.4, .friction = 5};
-  EventEngine engine(v, EngineParams{.particle = cp});
+  const ContactParams cp{.restitution = 0.9, .tangential_restitution = 0.4, .friction = 5};
+  EventEngine engine(v, engine_params([&](EngineParams& ep_) { ep_.particle = cp; }));
   const Vec3 n(std::sqrt(sigma * sigma - h * h) / sigma, h / sigma, 0);
   const Vec3 v0(-0.8, 0, 0);
   const double vn0 = n.dot(v0), vt0 = (v0 - vn0 * n).norm();
@@ -73,7 +75,9 @@ TEST(EventEngine, WallRebound) {
   const geometry::Vessel v = box(0.05, 0.05, 0.05, false);
   particles::ParticleStore p;
   add_sphere(p, Vec3(0.01, 0.025, 0.025), Vec3(-0.3, 0.1, 0), kD);
-  EngineParams ep{.wall = {.restitution = 0.6, .tangential_restitution = 0.3, .friction = 0.1}};
+  EngineParams ep = engine_params([&](EngineParams& ep_) {
+    ep_.wall = {.restitution = 0.6, .tangential_restitution = 0.3, .friction = 0.1};
+  });
   EventEngine engine(v, ep);
   const StepStats s = engine.advance(p, 0.0, 0.05);
   ASSERT_EQ(s.wall_events, 1u);
@@ -90,8 +94,10 @@ TEST(EventEngine, BouncingBallApexHeights) {
   particles::ParticleStore p;
   const double h0 = 0.2, e = 0.8, dt = 1e-5, g = 9.81;
   add_sphere(p, Vec3(0.01, 0.01, h0 + 0.5 * kD), Vec3::Zero(), kD);
-  EventEngine engine(
-      v, EngineParams{.wall = {.restitution = e, .tangential_restitution = 0.3, .friction = 0.1}});
+  EventEngine engine(v, engine_params([&](EngineParams& ep_) {
+                       ep_.wall = {
+                           .restitution = e, .tangential_restitution = 0.3, .friction = 0.1};
+                     }));
   std::vector<double> apex;
   double prev_vz = 0.0;
   for (int k = 0; k < 200000 && apex.size() < 4; ++k) {
@@ -159,9 +165,10 @@ void compare_with_brute_force(const geometry::Vessel& v, particles::ParticleStor
 }
 
 EngineParams rough_params() {
-  return EngineParams{
-      .particle = {.restitution = 0.9, .tangential_restitution = 0.3, .friction = 0.2},
-      .wall = {.restitution = 0.8, .tangential_restitution = 0.2, .friction = 0.3}};
+  return engine_params([&](EngineParams& ep_) {
+    ep_.particle = {.restitution = 0.9, .tangential_restitution = 0.3, .friction = 0.2};
+    ep_.wall = {.restitution = 0.8, .tangential_restitution = 0.2, .friction = 0.3};
+  });
 }
 
 }  // namespace
@@ -390,9 +397,11 @@ TEST(EventEngine, EventCapEndsTheStepAndIsReported) {
   particles::ParticleStore p;
   for (int k = 0; k < 3; ++k)
     add_sphere(p, Vec3((0.5 + k + 0.0001 * k) * kD, kD, kD), Vec3(k == 0 ? 1.0 : 0.0, 0, 0), kD);
-  EngineParams ep{.particle = {.restitution = 0.05, .tangential_restitution = -1, .friction = 0},
-                  .wall = {.restitution = 0.05, .tangential_restitution = -1, .friction = 0},
-                  .max_events_per_particle_per_step = 20};
+  EngineParams ep = engine_params([&](EngineParams& ep_) {
+    ep_.particle = {.restitution = 0.05, .tangential_restitution = -1, .friction = 0};
+    ep_.wall = {.restitution = 0.05, .tangential_restitution = -1, .friction = 0};
+    ep_.max_events_per_particle_per_step = 20;
+  });
   EventEngine engine(v, ep);
   const StepStats s = engine.advance(p, 0.0, 0.01);
   EXPECT_GT(s.cap_hits, 0u);

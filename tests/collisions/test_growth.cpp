@@ -22,7 +22,7 @@ TEST(Growth, FreeSphereGrowsInPlace) {
   particles::ParticleStore p;
   add_sphere(p, Vec3(0.025, 0.025, 0.025), Vec3::Zero(), kD);
   add_sphere(p, Vec3(0.035, 0.025, 0.025), Vec3::Zero(), kD);
-  EventEngine engine(v, EngineParams{});
+  EventEngine engine(v, engine_params());
   const double m = p.mass[0] * cube(1.5);
   const GrowthResult g = engine.set_diameter(p, 0, 1.5 * kD, m);
   EXPECT_EQ(g.passes, 0);
@@ -40,7 +40,7 @@ TEST(Growth, OneContactIsClearedByMovingTheGrownSphereAlongTheNormal) {
   particles::ParticleStore p;
   add_sphere(p, Vec3(0.025, 0.025, 0.025), Vec3::Zero(), kD);
   add_sphere(p, Vec3(0.025 + 1.1 * kD, 0.025, 0.025), Vec3::Zero(), kD);
-  EventEngine engine(v, EngineParams{});
+  EventEngine engine(v, engine_params());
   const GrowthResult g = engine.set_diameter(p, 0, 1.5 * kD, p.mass[0] * cube(1.5));
   EXPECT_EQ(g.passes, 1);
   EXPECT_FALSE(g.shrunk);
@@ -54,7 +54,7 @@ TEST(Growth, WallContactIsCleared) {
   const geometry::Vessel v = box(0.05, 0.05, 0.05, false);
   particles::ParticleStore p;
   add_sphere(p, Vec3(0.6 * kD, 0.025, 0.025), Vec3(-0.1, 0, 0), kD);
-  EventEngine engine(v, EngineParams{});
+  EventEngine engine(v, engine_params());
   const GrowthResult g = engine.set_diameter(p, 0, 1.5 * kD, p.mass[0] * cube(1.5));
   EXPECT_EQ(g.passes, 1);
   EXPECT_NEAR(p.position[0].x(), 0.75 * kD, 1e-10 * kD);
@@ -85,7 +85,7 @@ TEST(Growth, CagedSphereMovesAtMostItsGrowthAndRunsClean) {
         const Vec3 jitter = 1e-3 * kD * Vec3(rng.normal(), rng.normal(), rng.normal());
         add_sphere(p, Vec3(x + 5.5, y + 5.5, z + 5.5) * a + jitter, Vec3::Zero(), kD);
       }
-  EventEngine engine(v, EngineParams{.tc_s = 1e-5});
+  EventEngine engine(v, engine_params([&](EngineParams& ep_) { ep_.tc_s = 1e-5; }));
   ASSERT_EQ(engine.count_overlaps(p), 0u);
   const Vec3 x0 = p.position[centre];
   const GrowthResult g = engine.set_diameter(p, centre, 1.5 * kD, p.mass[centre] * cube(1.5));
@@ -110,7 +110,7 @@ TEST(Growth, NoRoomCapsTheDiameter) {
   const geometry::Vessel v = box(1.2 * kD, 0.05, 0.05, false);
   particles::ParticleStore p;
   add_sphere(p, Vec3(0.6 * kD, 0.025, 0.025), Vec3::Zero(), kD);
-  EventEngine engine(v, EngineParams{});
+  EventEngine engine(v, engine_params());
   const double m = p.mass[0] * cube(1.5);
   const GrowthResult g = engine.set_diameter(p, 0, 1.5 * kD, m);
   EXPECT_TRUE(g.shrunk);

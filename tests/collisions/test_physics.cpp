@@ -83,8 +83,11 @@ double enskog_frequency(double phi, double d, double kT, double m) {
 }
 
 EngineParams smooth(double e) {
-  const config::ContactParams c{.restitution = e, .tangential_restitution = -1.0, .friction = 0.0};
-  return EngineParams{.particle = c, .wall = c};
+  const ContactParams c{.restitution = e, .tangential_restitution = -1.0, .friction = 0.0};
+  return engine_params([&](EngineParams& ep_) {
+    ep_.particle = c;
+    ep_.wall = c;
+  });
 }
 
 }  // namespace
@@ -112,10 +115,13 @@ TEST(Physics, LinearAndAngularMomentumConservedInRoughInelasticCloud) {
     p.position[i] = centre + rel;
     p.velocity[i] += spin.cross(rel) + drift - 300.0 * rel;  // rim: ~8 m/s inwards, ~6 m/s around
   }
-  const config::ContactParams cp{
-      .restitution = 0.9, .tangential_restitution = 0.3, .friction = 0.2};
+  const ContactParams cp{.restitution = 0.9, .tangential_restitution = 0.3, .friction = 0.2};
   // TC against inelastic collapse in the imploding core; elastic collisions conserve P, L too.
-  EventEngine engine(v, EngineParams{.particle = cp, .wall = cp, .tc_s = 1e-6});
+  EventEngine engine(v, engine_params([&](EngineParams& ep_) {
+                       ep_.particle = cp;
+                       ep_.wall = cp;
+                       ep_.tc_s = 1e-6;
+                     }));
   const Vec3 p0 = momentum(p), l0 = angular_momentum(p);
   const double ps = momentum_scale(p), ls = angular_momentum_scale(p);
   std::uint64_t pairs = 0, inelastic = 0;
@@ -154,8 +160,7 @@ TEST(Physics, PairRuleConservesMomentaForRandomCollisions) {
   // The rule alone, over 10⁴ random unequal pairs with spins and both friction regimes: P and L
   // about an arbitrary origin are conserved per collision, and the energy change is never
   // positive and equals ΔKE_n + ΔKE_t for sticking contacts (docs/verification.md §1).
-  const config::ContactParams cp{
-      .restitution = 0.7, .tangential_restitution = 0.35, .friction = 0.4};
+  const ContactParams cp{.restitution = 0.7, .tangential_restitution = 0.35, .friction = 0.4};
   int sticking = 0, sliding = 0;
   double worst_p = 0.0, worst_l = 0.0, worst_e = 0.0;
   for (std::uint64_t s = 0; s < 10000; ++s) {
@@ -212,8 +217,7 @@ TEST(Physics, WallRuleEnergyLossAndSwitch) {
   const double e = 0.6, beta0 = 0.2;
   const double mu_star = (2.0 / 7.0) * (1 + beta0) * 1.0 / ((1 + e) * 2.0);  // v_t 1, v_n −2
   for (double mu : {0.95 * mu_star, 1.05 * mu_star}) {
-    const config::ContactParams cp{
-        .restitution = e, .tangential_restitution = beta0, .friction = mu};
+    const ContactParams cp{.restitution = e, .tangential_restitution = beta0, .friction = mu};
     const double m = 1e-5, r = 1e-3;
     Body a{Vec3(1.0, 0.0, -2.0), Vec3::Zero(), m, r};
     auto E = [&](const Body& x) {
@@ -382,9 +386,12 @@ TEST(Physics, PouredColumnComesToRest) {
   const geometry::Vessel v = box(lx, lx, lz, false);
   particles::ParticleStore p = lattice_gas(v, 1000, kD, 1.2 * kD, 0.05, 23);
   for (auto& x : p.position) x.z() += 3 * kD;
-  const config::ContactParams cp{
-      .restitution = 0.5, .tangential_restitution = 0.33, .friction = 0.3};
-  EngineParams ep{.particle = cp, .wall = cp, .tc_s = 1e-4};
+  const ContactParams cp{.restitution = 0.5, .tangential_restitution = 0.33, .friction = 0.3};
+  EngineParams ep = engine_params([&](EngineParams& ep_) {
+    ep_.particle = cp;
+    ep_.wall = cp;
+    ep_.tc_s = 1e-4;
+  });
   EventEngine engine(v, ep);
   const std::size_t n = p.size();
   const double m_total = static_cast<double>(n) * p.mass[0];
@@ -519,8 +526,10 @@ TEST(Physics, BidisperseSizeRatioTenAndGrowthRunClean) {
   const double side = 40 * kD;
   const geometry::Vessel v = box(side, side, side, true);
   particles::ParticleStore p = bidisperse(v);
-  EngineParams ep{.particle = {.restitution = 0.9, .tangential_restitution = 0.3, .friction = 0.2},
-                  .tc_s = 1e-6};
+  EngineParams ep = engine_params([&](EngineParams& ep_) {
+    ep_.particle = {.restitution = 0.9, .tangential_restitution = 0.3, .friction = 0.2};
+    ep_.tc_s = 1e-6;
+  });
   EventEngine engine(v, ep);
   const Vec3 p0 = momentum(p);
   const double ps = momentum_scale(p);

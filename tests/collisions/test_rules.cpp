@@ -20,7 +20,7 @@ constexpr double kTol = 1e-12;
 }  // namespace
 
 TEST(PairRule, NormalEnergyLoss) {
-  const config::ContactParams p{.restitution = 0.7, .tangential_restitution = 0.3, .friction = 0.5};
+  const ContactParams p{.restitution = 0.7, .tangential_restitution = 0.3, .friction = 0.5};
   Body a{Vec3(-1.0, 0, 0), Vec3::Zero(), 2.0, 0.002};
   Body b{Vec3(0.5, 0, 0), Vec3::Zero(), 1.0, 0.001};
   const Vec3 n(1, 0, 0);  // a sits at +x of b... approaching requires n.v_ab < 0
@@ -36,8 +36,7 @@ TEST(PairRule, NormalEnergyLoss) {
 TEST(PairRule, StickingEnergyLossAndMomentum) {
   // High friction: sticking. Tangential loss -1/2 (2/7) m_ab (1 - beta0^2) vt^2 on top of the
   // normal loss; spins enter the energy.
-  const config::ContactParams p{
-      .restitution = 0.9, .tangential_restitution = 0.4, .friction = 10.0};
+  const ContactParams p{.restitution = 0.9, .tangential_restitution = 0.4, .friction = 10.0};
   const Vec3 ra(0.003, 0, 0), rb(0, 0, 0);
   Body a{Vec3(-1.0, 0.3, 0.1), Vec3(0, 0, 0), 2.0, 0.002};
   Body b{Vec3(0.2, -0.1, 0.0), Vec3(0, 0, 0), 1.0, 0.001};
@@ -68,8 +67,7 @@ TEST(PairRule, StickingSlidingSwitch) {
   // beta0 = 0.4 the switch is at mu* = (2/7)(1.4)/1.5 = 0.26667.
   const double mu_star = (2.0 / 7.0) * 1.4 / 1.5;
   for (double mu : {0.9 * mu_star, 1.1 * mu_star}) {
-    const config::ContactParams p{
-        .restitution = 0.5, .tangential_restitution = 0.4, .friction = mu};
+    const ContactParams p{.restitution = 0.5, .tangential_restitution = 0.4, .friction = mu};
     Body a{Vec3(-1.0, 1.0, 0), Vec3::Zero(), 1.0, 0.001};
     Body b{Vec3::Zero(), Vec3::Zero(), 1.0, 0.001};
     const auto imp = collide_pair(a, b, Vec3(1, 0, 0), p);
@@ -83,7 +81,7 @@ TEST(PairRule, StickingSlidingSwitch) {
 }
 
 TEST(WallRule, ReboundAndTangentialLimit) {
-  const config::ContactParams p{.restitution = 0.8, .tangential_restitution = 0.0, .friction = 0.0};
+  const ContactParams p{.restitution = 0.8, .tangential_restitution = 0.0, .friction = 0.0};
   Body a{Vec3(0.3, -0.2, -2.0), Vec3::Zero(), 1e-5, 0.001};
   collide_wall(a, Vec3(0, 0, 1), p);
   EXPECT_NEAR(a.v.z(), 1.6, kTol);  // v_n' = -e_w v_n
@@ -91,7 +89,7 @@ TEST(WallRule, ReboundAndTangentialLimit) {
   EXPECT_EQ(a.omega, Vec3::Zero());
   // Full sticking with beta0 = 0 on a wall: the contact point stops, spin rolls the ball with
   // v_t' = (5/7) v_t (classic rolling result).
-  const config::ContactParams q{.restitution = 0.8, .tangential_restitution = 0.0, .friction = 10};
+  const ContactParams q{.restitution = 0.8, .tangential_restitution = 0.0, .friction = 10};
   Body b{Vec3(0.7, 0, -1.0), Vec3::Zero(), 1e-5, 0.001};
   const auto imp = collide_wall(b, Vec3(0, 0, 1), q);
   EXPECT_TRUE(imp.sticking);
@@ -101,7 +99,7 @@ TEST(WallRule, ReboundAndTangentialLimit) {
 }
 
 TEST(PairRule, ElasticUnderTc) {
-  const config::ContactParams p{.restitution = 0.5, .tangential_restitution = 0.3, .friction = 0.4};
+  const ContactParams p{.restitution = 0.5, .tangential_restitution = 0.3, .friction = 0.4};
   Body a{Vec3(-1.0, 0.5, 0), Vec3::Zero(), 1.0, 0.001};
   Body b{Vec3::Zero(), Vec3::Zero(), 3.0, 0.002};
   const double e0 = energy(a) + energy(b);

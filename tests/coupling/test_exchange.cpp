@@ -13,10 +13,21 @@
 #include <numbers>
 
 #include "spoutdem/closures/drag.hpp"
+#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/rng.hpp"
 #include "spoutdem/coupling/exchange.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
+
+namespace {
+/// The manifest's default gas (config::GasConfig{} through sim/assemble.hpp), with a drag model.
+coupling::GasProperties air(closures::DragModel drag = closures::DragModel::koch_hill) {
+  coupling::GasProperties a = sim::assemble::gas_properties(config::GasConfig{});
+  a.drag = drag;
+  return a;
+}
+}  // namespace
 
 namespace {
 
@@ -56,11 +67,11 @@ grid::FaceFields random_faces(const grid::StaggeredGrid& g, std::uint64_t seed, 
 TEST(Exchange, ParticlesReceiveWhatTheGasGivesToRoundOff) {
   for (auto periodic :
        {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, false}})
-    for (auto kernel : {config::MappingKernel::smooth, config::MappingKernel::trilinear,
-                        config::MappingKernel::cube}) {
+    for (auto kernel : {coupling::MappingKernel::smooth, coupling::MappingKernel::trilinear,
+                        coupling::MappingKernel::cube}) {
       const grid::StaggeredGrid g = make_grid(periodic);
-      const coupling::Mapper m(g, kernel);
-      const coupling::Exchange ex(g, m, {});
+      const coupling::Mapper m(g, kernel, 3.0);
+      const coupling::Exchange ex(g, m, air());
       particles::ParticleStore p;
       std::vector<Vec3> accel;
       for (std::uint64_t k = 0; k < 400; ++k) {
@@ -120,11 +131,11 @@ TEST(Exchange, CompactAndGeneralStencilsGiveTheSameBits) {
                         {{false, false, false}, {6, 1, 8}},  // 2-D: y collapsed
                         {{true, true, false}, {2, 1, 3}}};   // two cells along x, periodic
   for (const Case& cs : cases)
-    for (auto kernel : {config::MappingKernel::trilinear, config::MappingKernel::cube}) {
+    for (auto kernel : {coupling::MappingKernel::trilinear, coupling::MappingKernel::cube}) {
       const auto periodic = cs.periodic;
       const grid::StaggeredGrid g = make_grid(periodic, cs.cells);
-      const coupling::Mapper m(g, kernel);
-      const coupling::Exchange ex(g, m, {});
+      const coupling::Mapper m(g, kernel, 3.0);
+      const coupling::Exchange ex(g, m, air());
       const particles::ParticleStore p0 = random_particles(g, 800, 11);
       coupling::StepStencils compact, general;
       m.stencils(p0, compact);
@@ -191,12 +202,12 @@ TEST(Exchange, TwoThreadsConserveToRoundOffAndRepeatTheirBits) {
   // fields differ only by the summation order (1e-13 relative).
   // Beetstra adds the diameter moments, mapped with per-thread partials too.
   const grid::StaggeredGrid g = make_grid({false, false, false});
-  for (auto drag : {config::DragModel::koch_hill, config::DragModel::beetstra})
-    for (auto kernel : {config::MappingKernel::smooth, config::MappingKernel::trilinear}) {
+  for (auto drag : {closures::DragModel::koch_hill, closures::DragModel::beetstra})
+    for (auto kernel : {coupling::MappingKernel::smooth, coupling::MappingKernel::trilinear}) {
       auto run = [&](int threads, grid::FaceFields& beta, grid::Field& eps_p) {
-        coupling::Mapper m(g, kernel);
+        coupling::Mapper m(g, kernel, 3.0);
         m.set_threads(threads);
-        const coupling::Exchange ex(g, m, {.drag = drag});
+        const coupling::Exchange ex(g, m, air(drag));
         particles::ParticleStore p;
         std::vector<Vec3> accel;
         for (std::uint64_t k = 0; k < 2000; ++k) {
@@ -286,10 +297,10 @@ TEST(Exchange, BidisperseFixedBedFeelsBeetstraPerSpecies) {
   const double phi = std::numbers::pi / 6.0 * (d_a * d_a * d_a + d_b * d_b * d_b) / (a * a * a);
   const double mean_d = (d_a * d_a * d_a + d_b * d_b * d_b) / (d_a * d_a + d_b * d_b);
   const double mu = 1.8e-5, rho = 1.2;
-  for (auto kernel : {config::MappingKernel::trilinear, config::MappingKernel::smooth}) {
+  for (auto kernel : {coupling::MappingKernel::trilinear, coupling::MappingKernel::smooth}) {
     coupling::Mapper m(g, kernel, 3.0);
     const coupling::Exchange ex(
-        g, m, {.density_kg_m3 = rho, .viscosity_Pa_s = mu, .drag = config::DragModel::beetstra});
+        g, m, {.density_kg_m3 = rho, .viscosity_Pa_s = mu, .drag = closures::DragModel::beetstra});
     coupling::StepStencils st;
     grid::Field eps_p = g.make_cell_field(), eps_f = g.make_cell_field(1.0);
     m.stencils(p, st, eps_p);
@@ -329,7 +340,7 @@ TEST(Exchange, DragTakesTheLocalGasDensity) {
   // tent interpolates a linear field exactly between the first and last cell centres, so each
   // sphere's drag coefficient must be Koch–Hill's at ρ_f(z_p) to round-off (1e-12).
   const grid::StaggeredGrid g = make_grid({false, false, false});
-  const coupling::Mapper m(g, config::MappingKernel::trilinear);
+  const coupling::Mapper m(g, coupling::MappingKernel::trilinear, 3.0);
   const double rho_ref = 1.2, mu = 1.8e-5;
   const coupling::Exchange ex(g, m, {.density_kg_m3 = rho_ref, .viscosity_Pa_s = mu});
   particles::ParticleStore p;
@@ -352,7 +363,7 @@ TEST(Exchange, DragTakesTheLocalGasDensity) {
     const double rho_p = 1.2 + 40.0 * p.position[n].z();
     auto k_at = [&](double density) {
       return closures::particle_drag_coefficient(
-          config::DragModel::koch_hill,
+          closures::DragModel::koch_hill,
           {.eps_f = 0.7, .d_p = 0.002, .slip = 2.0, .rho_f = density, .mu_f = mu});
     };
     const double k_local = p.mass[n] / local.tau_s[n];
@@ -366,14 +377,14 @@ TEST(Exchange, StiffParticleLandsOnItsSlipVelocityWithoutOscillation) {
   // A viscous "gas" makes τ_p = 1e-3 Δt for a 100 µm sphere: after one step v = u + g τ to
   // round-off (E = e^−1000 = 0), and every later step keeps it there.
   const grid::StaggeredGrid g = make_grid({false, false, false});
-  const coupling::Mapper m(g, config::MappingKernel::trilinear);
+  const coupling::Mapper m(g, coupling::MappingKernel::trilinear, 3.0);
   const double d = 1e-4, rho_p = 2500.0;
   const double mass = particles::sphere_mass(d, rho_p);
   const double dt = 1e-3;
   const double mu = mass / (3.0 * std::numbers::pi * d * 1e-3 * dt);  // Stokes: τ = m/(3π μ d)
   const coupling::Exchange ex(
       g, m,
-      {.density_kg_m3 = 1.2, .viscosity_Pa_s = mu, .drag = config::DragModel::schiller_naumann});
+      {.density_kg_m3 = 1.2, .viscosity_Pa_s = mu, .drag = closures::DragModel::schiller_naumann});
   particles::ParticleStore p;
   add_particle(p, Vec3(0.03, 0.02, 0.04), Vec3(0.0, 0.0, 5.0), d, rho_p);
   grid::Field eps = g.make_cell_field(1.0);
@@ -400,8 +411,8 @@ TEST(Exchange, SettlingSphereReachesTheTerminalVelocity) {
   // by 0.51 × 7.5e-8 = 3.8e-8 (measured −3.817e-8). Bound 1e-6 (26x that; the old 1 % let a drag
   // law off by 2 % pass).
   const grid::StaggeredGrid g = make_grid({false, false, false});
-  const coupling::Mapper m(g, config::MappingKernel::trilinear);
-  const coupling::Exchange ex(g, m, {});
+  const coupling::Mapper m(g, coupling::MappingKernel::trilinear, 3.0);
+  const coupling::Exchange ex(g, m, air());
   particles::ParticleStore p;
   add_particle(p, Vec3(0.03, 0.02, 0.04), Vec3::Zero(), 0.0015, 2505.0);
   grid::Field eps = g.make_cell_field(1.0 - 1e-12);
@@ -441,7 +452,7 @@ TEST(Exchange, PressureGradientOfALinearField) {
 // sum over the faces with unknowns as the gas solver has them (x, y: 1..n−1; z: 1..n, the top one
 // the outlet with p_out beyond it and ε_f of the top cell), written here from that definition.
 TEST(Exchange, PressureKickIsTheCounterpartOfTheGasSolidsShareIncludingTheOutlet) {
-  for (auto kernel : {config::MappingKernel::trilinear, config::MappingKernel::smooth}) {
+  for (auto kernel : {coupling::MappingKernel::trilinear, coupling::MappingKernel::smooth}) {
     const grid::StaggeredGrid g = make_grid({false, false, false});
     const coupling::Mapper m(g, kernel, 3.0);
     particles::ParticleStore p;
@@ -471,7 +482,7 @@ TEST(Exchange, PressureKickIsTheCounterpartOfTheGasSolidsShareIncludingTheOutlet
     plan.dt_s = dt;
     plan.accel_m_s2.assign(p.size(), gravity);  // prepared without a pressure part
     particles::ParticleStore q = p;
-    const coupling::Exchange ex(g, m, {});
+    const coupling::Exchange ex(g, m, air());
     const Vec3 particles_got = ex.pressure_kick(q, st, plan, pressure, gravity, p_out);
     // The particles' momentum changed by exactly what the kick reports.
     Vec3 dmv = Vec3::Zero();

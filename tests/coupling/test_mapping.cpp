@@ -16,7 +16,7 @@
 #include "spoutdem/coupling/mapping.hpp"
 
 using namespace spoutdem;
-using config::MappingKernel;
+using coupling::MappingKernel;
 
 namespace {
 
@@ -112,7 +112,7 @@ TEST(Mapping, SolidVolumeIsConserved) {
     }
     for (MappingKernel kernel : kKernels) {
       grid::Field eps = g.make_cell_field();
-      coupling::Mapper(g, kernel).solid_fraction(p, eps);
+      coupling::Mapper(g, kernel, 3.0).solid_fraction(p, eps);
       double mapped = 0.0;
       for (int k = 0; k < g.n(2); ++k)
         for (int j = 0; j < g.n(1); ++j)
@@ -141,7 +141,7 @@ TEST(Mapping, DiameterMomentsAreSpreadWithTheWeightsOfTheSolidFraction) {
     for (MappingKernel kernel : kKernels) {
       std::array<grid::Field, 2> m2, m3;
       for (int threads : {1, 2}) {
-        coupling::Mapper m(g, kernel);
+        coupling::Mapper m(g, kernel, 3.0);
         m.set_threads(threads);
         coupling::StepStencils st;
         grid::Field eps_p = g.make_cell_field();
@@ -179,7 +179,7 @@ TEST(Mapping, SpreadThenGatherIsTheSameWeights) {
   // A force spread to the faces sums to the force (exact exchange), and gathering a uniform
   // field returns it: the same weights both ways.
   const grid::StaggeredGrid g = make_grid({true, false, false});
-  const coupling::Mapper m(g, MappingKernel::smooth);
+  const coupling::Mapper m(g, MappingKernel::smooth, 3.0);
   for (int family = 0; family < 3; ++family) {
     grid::Field f = g.make_face_field(family);
     const Vec3 x = random_position(g, 77 + static_cast<std::uint64_t>(family));
@@ -201,7 +201,7 @@ TEST(Mapping, SpreadThenGatherIsTheSameWeights) {
 
 TEST(Mapping, TrilinearInterpolatesLinearFieldsExactlyInside) {
   const grid::StaggeredGrid g = make_grid({false, false, false});
-  const coupling::Mapper m(g, MappingKernel::trilinear);
+  const coupling::Mapper m(g, MappingKernel::trilinear, 3.0);
   grid::Field f = g.make_cell_field();
   auto linear = [](const Vec3& x) { return 1.0 + 3.0 * x.x() - 2.0 * x.y() + 5.0 * x.z(); };
   for (int k = 0; k < g.n(2); ++k)
@@ -301,7 +301,7 @@ TEST(Mapping, StepStencilsTakeTheCompactFormWhereItAppliesAndMapTheSameBits) {
         u[d].data()[k] = std::sin(0.37 * static_cast<double>(k) + d);
     for (MappingKernel kernel : kKernels) {
       for (int threads : {1, 2}) {
-        coupling::Mapper m(g, kernel);
+        coupling::Mapper m(g, kernel, 3.0);
         m.set_threads(threads);
         coupling::StepStencils st;
         m.stencils(p, st);
@@ -340,7 +340,7 @@ TEST(Mapping, StepStencilsTakeTheCompactFormWhereItAppliesAndMapTheSameBits) {
     // A cube wider than a cell takes the general form.
     p.diameter[3] = 0.015;
     coupling::StepStencils st;
-    coupling::Mapper(g, MappingKernel::cube).stencils(p, st);
+    coupling::Mapper(g, MappingKernel::cube, 3.0).stencils(p, st);
     EXPECT_FALSE(st.compact);
     EXPECT_EQ(st.general.size(), p.size());
   }

@@ -7,9 +7,11 @@
 #include <cmath>
 #include <numbers>
 
+#include "gas_test_params.hpp"
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::gas;
@@ -63,11 +65,13 @@ TEST_P(Poiseuille, WithinOnePercent) {
   const StaggeredGrid grid(GridSpec{.cells = {nx, 1, 4},
                                     .size_m = Vec3(L, L / nx, 4 * L / nx),
                                     .periodic = {false, false, true}});
-  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
-                                   .viscosity_Pa_s = mu,
-                                   .convection = config::ConvectionScheme::tvd,
-                                   .preconditioner = GetParam(),
-                                   .gravity_m_s2 = Vec3(0, 0, g)});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_kg_m3 = rho;
+                     gp.viscosity_Pa_s = mu;
+                     gp.convection = ConvectionScheme::tvd;
+                     gp.preconditioner = GetParam();
+                     gp.gravity_m_s2 = Vec3(0, 0, g);
+                   }));
   const Phase phase(grid);
   const double dt = 0.9 * solver.stable_dt(0.5);
   const double t_end = 1.5 * L * L / (mu / rho);
@@ -102,8 +106,11 @@ TEST(GasVerification, SquareDuctAgainstSeriesSolution) {
   const int n = 16;
   const StaggeredGrid grid(GridSpec{
       .cells = {n, n, 2}, .size_m = Vec3(a, a, 2 * a / n), .periodic = {false, false, true}});
-  GasSolver solver(
-      grid, GasParams{.density_kg_m3 = rho, .viscosity_Pa_s = mu, .gravity_m_s2 = Vec3(0, 0, g)});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_kg_m3 = rho;
+                     gp.viscosity_Pa_s = mu;
+                     gp.gravity_m_s2 = Vec3(0, 0, g);
+                   }));
   const Phase phase(grid);
   const double dt = 0.9 * solver.stable_dt(0.5);
   while (solver.time() < a * a / (mu / rho)) solver.step(dt, phase.input());
@@ -145,11 +152,13 @@ TEST(GasVerification, FrozenPorousBedPressureDrop) {
   const StaggeredGrid grid(GridSpec{
       .cells = {2, 2, nz}, .size_m = Vec3(0.01, 0.01, 0.2), .periodic = {true, true, false}});
   const double beta = koch_hill_beta(eps, rho, mu, d, U / eps);
-  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
-                                   .viscosity_Pa_s = mu,
-                                   .outlet_pressure_Pa = 1e5,
-                                   .background_velocity_m_s = U,
-                                   .gravity_m_s2 = Vec3::Zero()});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_kg_m3 = rho;
+                     gp.viscosity_Pa_s = mu;
+                     gp.outlet_pressure_Pa = 1e5;
+                     gp.background_velocity_m_s = U;
+                     gp.gravity_m_s2 = Vec3::Zero();
+                   }));
   const Phase phase(grid, eps, beta);
   for (int s = 0; s < 200; ++s) solver.step(1e-4, phase.input());
   const double expected = beta * U / (eps * eps);
@@ -170,21 +179,23 @@ TEST(GasVerification, FrozenPorousBedPressureDrop) {
 // background inflow. Every step the continuity residual d(eps)/dt + div(eps u) of each cell must
 // be the pressure solver's residual: |R|_2 <= tol |R*|_2 (R* before the projection), and the gas
 // mass balance storage + out - in must close to the same tolerance.
-class MassConservation : public ::testing::TestWithParam<config::DensityModel> {};
+class MassConservation : public ::testing::TestWithParam<DensityModel> {};
 
 TEST_P(MassConservation, MovingVoidFraction) {
-  const bool ideal = GetParam() == config::DensityModel::ideal_gas;
+  const bool ideal = GetParam() == DensityModel::ideal_gas;
   config::VesselConfig vc{
       .width_m = 0.06,
       .depth_m = 0.005,
       .height_m = 0.12,
       .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.005, .center_x_m = 0.03}};
-  const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{12, 1, 24});
+  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{12, 1, 24});
   const double tol = 1e-10;
-  GasSolver solver(grid, GasParams{.density_model = GetParam(),
-                                   .background_velocity_m_s = 0.5,
-                                   .spout_velocity_m_s = 5.0,
-                                   .pressure_tolerance = tol});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_model = GetParam();
+                     gp.background_velocity_m_s = 0.5;
+                     gp.spout_velocity_m_s = 5.0;
+                     gp.pressure_tolerance = tol;
+                   }));
   Phase phase(grid, 1.0, 50.0);
   const auto eps_at = [&](double t, int i, int k) {
     const Vec3 r = grid.cell_centre(i, 0, k);
@@ -221,8 +232,7 @@ TEST_P(MassConservation, MovingVoidFraction) {
   EXPECT_NEAR(mass1 - mass0, inflow - outflow, 1e-8 * inflow);
 }
 INSTANTIATE_TEST_SUITE_P(GasVerification, MassConservation,
-                         ::testing::Values(config::DensityModel::constant,
-                                           config::DensityModel::ideal_gas));
+                         ::testing::Values(DensityModel::constant, DensityModel::ideal_gas));
 
 // The frozen porous column of FrozenPorousBedPressureDrop with the isothermal ideal gas
 // (rho = p M/(R T), 1.204 kg/m^3 at 101325 Pa, 293.15 K). The mass flux G = eps rho w is uniform
@@ -238,13 +248,15 @@ TEST(GasVerification, IdealGasPorousBedAgainstConstantDensity) {
       .cells = {1, 1, nz}, .size_m = Vec3(0.01, 0.01, 0.2), .periodic = {true, true, false}});
   const double beta = koch_hill_beta(eps, 1.2, mu, d, U / eps);
   const Phase phase(grid, eps, beta);
-  const auto drop = [&](config::DensityModel model, double* max_local_error, double* flux_spread) {
-    GasSolver solver(grid, GasParams{.density_model = model,
-                                     .density_kg_m3 = 1.2,
-                                     .viscosity_Pa_s = mu,
-                                     .outlet_pressure_Pa = p_out,
-                                     .background_velocity_m_s = U,
-                                     .gravity_m_s2 = Vec3::Zero()});
+  const auto drop = [&](DensityModel model, double* max_local_error, double* flux_spread) {
+    GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                       gp.density_model = model;
+                       gp.density_kg_m3 = 1.2;
+                       gp.viscosity_Pa_s = mu;
+                       gp.outlet_pressure_Pa = p_out;
+                       gp.background_velocity_m_s = U;
+                       gp.gravity_m_s2 = Vec3::Zero();
+                     }));
     GasStepStats st;
     for (int s = 0; s < 300; ++s) st = solver.step(1e-4, phase.input());
     EXPECT_LE(std::abs(st.global_imbalance_kg_s), 1e-8 * st.inflow_kg_s);
@@ -252,9 +264,8 @@ TEST(GasVerification, IdealGasPorousBedAgainstConstantDensity) {
     const double psi = 0.028964 / (8.314462618 * 293.15);
     double gmin = 1e30, gmax = 0.0, err = 0.0;
     for (int k = 1; k < nz; ++k) {
-      const double rho_f = model == config::DensityModel::ideal_gas
-                               ? 0.5 * psi * (p(0, 0, k) + p(0, 0, k - 1))
-                               : 1.2;
+      const double rho_f =
+          model == DensityModel::ideal_gas ? 0.5 * psi * (p(0, 0, k) + p(0, 0, k - 1)) : 1.2;
       const double w = solver.velocity(2)(0, 0, k);
       const double g = eps * rho_f * w;
       gmin = std::min(gmin, g);
@@ -267,8 +278,8 @@ TEST(GasVerification, IdealGasPorousBedAgainstConstantDensity) {
     return p(0, 0, 0) - p(0, 0, nz - 1);
   };
   double e_c = 0, e_i = 0, f_c = 0, f_i = 0;
-  const double dp_c = drop(config::DensityModel::constant, &e_c, &f_c);
-  const double dp_i = drop(config::DensityModel::ideal_gas, &e_i, &f_i);
+  const double dp_c = drop(DensityModel::constant, &e_c, &f_c);
+  const double dp_i = drop(DensityModel::ideal_gas, &e_i, &f_i);
   std::printf(
       "porous bed: dp constant %.2f Pa, ideal gas %.2f Pa (ratio - 1 = %.3e, dp/p = %.3e); "
       "local -dp/dz vs beta U/eps^2 %.1e, mass-flux spread %.1e\n",
@@ -305,11 +316,13 @@ TEST(GasVerification, FlatBedJetStable) {
       .depth_m = 0.014,
       .height_m = 1.0,
       .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
-  const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{30, 1, 200});
-  GasSolver solver(grid, GasParams{.background_velocity_m_s = 2.0,
-                                   .spout_velocity_m_s = 40.0,
-                                   .pressure_tolerance = 1e-8,
-                                   .preconditioner = Preconditioner::multigrid});
+  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{30, 1, 200});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.background_velocity_m_s = 2.0;
+                     gp.spout_velocity_m_s = 40.0;
+                     gp.pressure_tolerance = 1e-8;
+                     gp.preconditioner = Preconditioner::multigrid;
+                   }));
   const Phase phase(grid);
   int steps = 0, iterations = 0;
   double max_cfl = 0.0, worst_balance = 0.0;
@@ -418,16 +431,17 @@ struct Manufactured {
 };
 
 /// RMS error of the steady face velocities against the manufactured field, relative to max |u|.
-double manufactured_error(int n, config::ConvectionScheme scheme, double rho = 1.0,
-                          double mu = 0.01) {
+double manufactured_error(int n, ConvectionScheme scheme, double rho = 1.0, double mu = 0.01) {
   const double beta = 10.0;
   const StaggeredGrid grid(GridSpec{
       .cells = {n, 1, n}, .size_m = Vec3(1.0, 1.0 / n, 1.0), .periodic = {true, true, true}});
-  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
-                                   .viscosity_Pa_s = mu,
-                                   .convection = scheme,
-                                   .pressure_tolerance = 1e-10,
-                                   .gravity_m_s2 = Vec3::Zero()});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_kg_m3 = rho;
+                     gp.viscosity_Pa_s = mu;
+                     gp.convection = scheme;
+                     gp.pressure_tolerance = 1e-10;
+                     gp.gravity_m_s2 = Vec3::Zero();
+                   }));
   Phase phase(grid, 1.0, beta);
   for (int k = 0; k < n; ++k)
     for (int i = 0; i < n; ++i) {
@@ -470,11 +484,11 @@ double manufactured_error(int n, config::ConvectionScheme scheme, double rho = 1
 // for first-order upwind. Measured: TVD RMS errors 3.25e-3, 5.21e-4, 7.76e-5 (orders 2.64,
 // 2.75: the coarse grids also carry the stress and drag errors), upwind order 0.92.
 TEST(GasVerification, ManufacturedSolutionOrder) {
-  const double e16 = manufactured_error(16, config::ConvectionScheme::tvd);
-  const double e32 = manufactured_error(32, config::ConvectionScheme::tvd);
-  const double e64 = manufactured_error(64, config::ConvectionScheme::tvd);
-  const double u32 = manufactured_error(32, config::ConvectionScheme::upwind);
-  const double u64 = manufactured_error(64, config::ConvectionScheme::upwind);
+  const double e16 = manufactured_error(16, ConvectionScheme::tvd);
+  const double e32 = manufactured_error(32, ConvectionScheme::tvd);
+  const double e64 = manufactured_error(64, ConvectionScheme::tvd);
+  const double u32 = manufactured_error(32, ConvectionScheme::upwind);
+  const double u64 = manufactured_error(64, ConvectionScheme::upwind);
   std::printf("manufactured TVD: rms error %.3e %.3e %.3e, order %.2f %.2f; upwind order %.2f\n",
               e16, e32, e64, std::log2(e16 / e32), std::log2(e32 / e64), std::log2(u32 / u64));
   EXPECT_GT(std::log2(e32 / e64), 1.7);
@@ -490,7 +504,7 @@ TEST(GasSolver, RestartFromVelocityPressureAndTimeIsBitForBit) {
       .depth_m = 0.01,
       .height_m = 0.12,
       .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.01, .center_x_m = 0.03}};
-  const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{12, 2, 24});
+  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{12, 2, 24});
   const GasParams params{
       .background_velocity_m_s = 1.0, .spout_velocity_m_s = 20.0, .ramp_time_s = 0.01};
   const Phase phase(grid, 0.8, 20.0);
@@ -513,19 +527,21 @@ TEST(GasSolver, RestartFromVelocityPressureAndTimeIsBitForBit) {
 // the same column grows boundary layers and the centre speeds up). The inflow ramps linearly.
 TEST(GasSolver, FreeSlipPlugFlowAndRamp) {
   const StaggeredGrid grid(GridSpec{.cells = {8, 4, 16}, .size_m = Vec3(0.04, 0.02, 0.08)});
-  const auto run = [&](config::WallCondition walls) {
-    GasSolver solver(grid, GasParams{.background_velocity_m_s = 1.0,
-                                     .ramp_time_s = 0.004,
-                                     .walls = walls,
-                                     .gravity_m_s2 = Vec3::Zero()});
+  const auto run = [&](WallCondition walls) {
+    GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                       gp.background_velocity_m_s = 1.0;
+                       gp.ramp_time_s = 0.004;
+                       gp.walls = walls;
+                       gp.gravity_m_s2 = Vec3::Zero();
+                     }));
     EXPECT_DOUBLE_EQ(solver.inflow_velocity(3, 1, 0.001), 0.25);
     EXPECT_DOUBLE_EQ(solver.inflow_velocity(3, 1, 0.01), 1.0);
     const Phase phase(grid);
     for (int s = 0; s < 100; ++s) solver.step(2e-4, phase.input());
     return solver.velocity(2)(4, 2, 12);  // near the axis, high up
   };
-  const double w_free = run(config::WallCondition::free_slip);
-  const double w_wall = run(config::WallCondition::no_slip);
+  const double w_free = run(WallCondition::free_slip);
+  const double w_wall = run(WallCondition::no_slip);
   EXPECT_NEAR(w_free, 1.0, 1e-9);
   EXPECT_GT(w_wall, 1.0 + 1e-3);
 }
@@ -534,10 +550,12 @@ TEST(GasSolver, FreeSlipPlugFlowAndRamp) {
 // counted from it.
 TEST(GasSolver, InflowStartsAtItsStartTimeAndRampsFromThere) {
   const StaggeredGrid grid(GridSpec{.cells = {8, 4, 16}, .size_m = Vec3(0.04, 0.02, 0.08)});
-  GasSolver solver(grid, GasParams{.background_velocity_m_s = 2.0,
-                                   .start_time_s = 0.3,
-                                   .ramp_time_s = 0.05,
-                                   .gravity_m_s2 = Vec3::Zero()});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.background_velocity_m_s = 2.0;
+                     gp.start_time_s = 0.3;
+                     gp.ramp_time_s = 0.05;
+                     gp.gravity_m_s2 = Vec3::Zero();
+                   }));
   EXPECT_EQ(solver.inflow_velocity(3, 1, 0.0), 0.0);
   EXPECT_EQ(solver.inflow_velocity(3, 1, 0.2999), 0.0);
   EXPECT_DOUBLE_EQ(solver.inflow_velocity(3, 1, 0.3125), 0.5);

@@ -18,8 +18,10 @@
 #include <cstdio>
 #include <numbers>
 
+#include "gas_test_params.hpp"
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::gas;
@@ -129,12 +131,14 @@ TEST_P(ClosedBox, ClosesWithWallForcesAndGravity) {
   const int nx = 8, ny = 4, nz = 10;
   const StaggeredGrid grid = wall_box(nx, ny, nz);
   const double rho = 1.2;
-  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
-                                   .viscosity_Pa_s = 1e-3,
-                                   .pressure_tolerance = 1e-10,
-                                   .gravity_m_s2 = Vec3(-3.0, 1.0, -9.81),
-                                   .conservative_convection = conservative,
-                                   .momentum_budget = true});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_kg_m3 = rho;
+                     gp.viscosity_Pa_s = 1e-3;
+                     gp.pressure_tolerance = 1e-10;
+                     gp.gravity_m_s2 = Vec3(-3.0, 1.0, -9.81);
+                     gp.conservative_convection = conservative;
+                     gp.momentum_budget = true;
+                   }));
   const Phase phase(grid);
   const double hx = grid.h(0), hz = grid.h(2);
   const auto psi = [&](int i, int j, int k) {  // zero on the x walls, periodic in z
@@ -198,11 +202,13 @@ INSTANTIATE_TEST_SUITE_P(GasMomentum, ClosedBox, ::testing::Bool());
 TEST(GasMomentum, PrescribedDragIsTheExchangeImpulse) {
   const int nx = 8, ny = 4, nz = 10;
   const StaggeredGrid grid = wall_box(nx, ny, nz);
-  GasSolver solver(grid, GasParams{.density_kg_m3 = 1.2,
-                                   .viscosity_Pa_s = 1.8e-5,
-                                   .pressure_tolerance = 1e-10,
-                                   .gravity_m_s2 = Vec3(0, 0, -9.81),
-                                   .momentum_budget = true});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_kg_m3 = 1.2;
+                     gp.viscosity_Pa_s = 1.8e-5;
+                     gp.pressure_tolerance = 1e-10;
+                     gp.gravity_m_s2 = Vec3(0, 0, -9.81);
+                     gp.momentum_budget = true;
+                   }));
   Phase phase(grid);
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j)
@@ -257,12 +263,14 @@ TEST_P(MovingVoidFraction, DefectIsTheSecondDifferenceOfEpsInTheAdvectiveForm) {
   const int nx = 8, ny = 4, nz = 10;
   const StaggeredGrid grid = wall_box(nx, ny, nz);
   const double rho = 1.2;
-  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
-                                   .viscosity_Pa_s = 1.8e-5,
-                                   .pressure_tolerance = 1e-12,
-                                   .gravity_m_s2 = Vec3(0, 0, -9.81),
-                                   .conservative_convection = conservative,
-                                   .momentum_budget = true});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_kg_m3 = rho;
+                     gp.viscosity_Pa_s = 1.8e-5;
+                     gp.pressure_tolerance = 1e-12;
+                     gp.gravity_m_s2 = Vec3(0, 0, -9.81);
+                     gp.conservative_convection = conservative;
+                     gp.momentum_budget = true;
+                   }));
   Phase phase(grid, 1.0, 50.0);
   for (int d = 0; d < 3; ++d) phase.vp[d].fill(d == 2 ? 0.2 : 0.0);
   const auto set_eps = [&](Field& f, double t) {
@@ -323,22 +331,24 @@ INSTANTIATE_TEST_SUITE_P(GasMomentum, MovingVoidFraction, ::testing::Bool());
 // density change that the update (at rho^n) does not see, sum_f V eps_f psi p'_f u^{n+1},
 // predicted here from the pressures before and after the step: measured 1.3e-2 of the largest
 // term while the inflow ramps (and the pressure with it), matching the prediction to 4e-15 of it.
-class MomentumInflowOutflow : public ::testing::TestWithParam<config::DensityModel> {};
+class MomentumInflowOutflow : public ::testing::TestWithParam<DensityModel> {};
 
 TEST_P(MomentumInflowOutflow, FloorAndOutletFluxes) {
-  const bool ideal = GetParam() == config::DensityModel::ideal_gas;
+  const bool ideal = GetParam() == DensityModel::ideal_gas;
   config::VesselConfig vc{
       .width_m = 0.06,
       .depth_m = 0.005,
       .height_m = 0.12,
       .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.005, .center_x_m = 0.03}};
-  const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{12, 1, 24});
-  GasSolver solver(grid, GasParams{.density_model = GetParam(),
-                                   .background_velocity_m_s = 0.5,
-                                   .spout_velocity_m_s = 5.0,
-                                   .ramp_time_s = 2e-3,
-                                   .pressure_tolerance = 1e-10,
-                                   .momentum_budget = true});
+  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{12, 1, 24});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_model = GetParam();
+                     gp.background_velocity_m_s = 0.5;
+                     gp.spout_velocity_m_s = 5.0;
+                     gp.ramp_time_s = 2e-3;
+                     gp.pressure_tolerance = 1e-10;
+                     gp.momentum_budget = true;
+                   }));
   const double eps = 0.8, psi = 0.028964 / (8.314462618 * 293.15), vol = grid.cell_volume();
   const Phase phase(grid, eps, 30.0);
   Worst worst;
@@ -378,8 +388,7 @@ TEST_P(MomentumInflowOutflow, FloorAndOutletFluxes) {
   EXPECT_LT(worst_prediction, 1e-9);
 }
 INSTANTIATE_TEST_SUITE_P(GasMomentum, MomentumInflowOutflow,
-                         ::testing::Values(config::DensityModel::constant,
-                                           config::DensityModel::ideal_gas));
+                         ::testing::Values(DensityModel::constant, DensityModel::ideal_gas));
 
 // (iii b) The steady frozen porous column (FrozenPorousBedPressureDrop: eps_f = 0.4, uniform
 // beta, u = U/eps_f, no gravity): the terms mean what they say. The floor brings in
@@ -396,11 +405,13 @@ TEST(GasMomentum, SteadyPorousColumnBalance) {
   const int nz = 40;
   const StaggeredGrid grid(GridSpec{
       .cells = {2, 2, nz}, .size_m = Vec3(0.01, 0.01, 0.2), .periodic = {true, true, false}});
-  GasSolver solver(grid, GasParams{.density_kg_m3 = rho,
-                                   .viscosity_Pa_s = 1.8e-5,
-                                   .outlet_pressure_Pa = 1e5,
-                                   .background_velocity_m_s = U,
-                                   .gravity_m_s2 = Vec3::Zero()});
+  GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                     gp.density_kg_m3 = rho;
+                     gp.viscosity_Pa_s = 1.8e-5;
+                     gp.outlet_pressure_Pa = 1e5;
+                     gp.background_velocity_m_s = U;
+                     gp.gravity_m_s2 = Vec3::Zero();
+                   }));
   const Phase phase(grid, eps, beta);
   for (int s = 0; s < 200; ++s) solver.step(dt, phase.input());
   solver.set_momentum_budget(true);
@@ -428,14 +439,16 @@ TEST(GasMomentum, BudgetDoesNotChangeTheSolution) {
       .depth_m = 0.01,
       .height_m = 0.12,
       .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.01, .center_x_m = 0.03}};
-  const StaggeredGrid grid(geometry::Vessel::from_config(vc), config::GridConfig{12, 2, 24});
+  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{12, 2, 24});
   const Phase phase(grid, 0.8, 20.0);
-  const auto run = [&](bool on, config::DensityModel model, bool conservative) {
-    GasSolver solver(grid, GasParams{.density_model = model,
-                                     .background_velocity_m_s = 1.0,
-                                     .spout_velocity_m_s = 20.0,
-                                     .ramp_time_s = 0.01,
-                                     .conservative_convection = conservative});
+  const auto run = [&](bool on, DensityModel model, bool conservative) {
+    GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
+                       gp.density_model = model;
+                       gp.background_velocity_m_s = 1.0;
+                       gp.spout_velocity_m_s = 20.0;
+                       gp.ramp_time_s = 0.01;
+                       gp.conservative_convection = conservative;
+                     }));
     solver.set_momentum_budget(on);
     for (int s = 0; s < 30; ++s) {
       const GasStepStats st = solver.step(1e-4, phase.input());
@@ -443,7 +456,7 @@ TEST(GasMomentum, BudgetDoesNotChangeTheSolution) {
     }
     return solver;
   };
-  for (const auto model : {config::DensityModel::constant, config::DensityModel::ideal_gas})
+  for (const auto model : {DensityModel::constant, DensityModel::ideal_gas})
     for (const bool conservative : {true, false}) {
       const GasSolver off = run(false, model, conservative), on = run(true, model, conservative);
       for (int d = 0; d < 3; ++d) EXPECT_EQ(on.velocity(d).data(), off.velocity(d).data());

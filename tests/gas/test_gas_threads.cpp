@@ -11,8 +11,10 @@
 #include <functional>
 #include <vector>
 
+#include "gas_test_params.hpp"
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::gas;
@@ -86,16 +88,17 @@ Scene flat_bed_jet(Smoother smoother) {
       .depth_m = 0.014,
       .height_m = 1.0,
       .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
-  return Scene{
-      .grid = StaggeredGrid(geometry::Vessel::from_config(vc), config::GridConfig{30, 3, 200}),
-      .params =
-          GasParams{
-              .background_velocity_m_s = 2.0, .spout_velocity_m_s = 40.0, .smoother = smoother},
-      .steps = 30,
-      .dt = 1e-4,
-      .eps = [](const Vec3&, double) { return 1.0; },
-      .beta = 0.0,
-      .moving_particles = false};
+  return Scene{.grid = StaggeredGrid(sim::assemble::vessel(vc), std::array<int, 3>{30, 3, 200}),
+               .params = test::gas_params([&](GasParams& gp) {
+                 gp.background_velocity_m_s = 2.0;
+                 gp.spout_velocity_m_s = 40.0;
+                 gp.smoother = smoother;
+               }),
+               .steps = 30,
+               .dt = 1e-4,
+               .eps = [](const Vec3&, double) { return 1.0; },
+               .beta = 0.0,
+               .moving_particles = false};
 }
 
 /// A bubble of solids rising through a 3-D column (24 x 4 x 48 cells) with drag on moving
@@ -106,21 +109,22 @@ Scene ideal_gas_bubble() {
       .depth_m = 0.01,
       .height_m = 0.12,
       .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.005, .center_x_m = 0.03}};
-  return Scene{
-      .grid = StaggeredGrid(geometry::Vessel::from_config(vc), config::GridConfig{24, 4, 48}),
-      .params = GasParams{.density_model = config::DensityModel::ideal_gas,
-                          .background_velocity_m_s = 0.5,
-                          .spout_velocity_m_s = 5.0,
-                          .pressure_tolerance = 1e-10},
-      .steps = 30,
-      .dt = 2e-4,
-      .eps =
-          [](const Vec3& r, double t) {
-            const double zc = 0.03 + 0.5 * t, dx = r.x() - 0.03, dz = r.z() - zc;
-            return 1.0 - 0.4 * std::exp(-(dx * dx + dz * dz) / (0.012 * 0.012));
-          },
-      .beta = 50.0,
-      .moving_particles = true};
+  return Scene{.grid = StaggeredGrid(sim::assemble::vessel(vc), std::array<int, 3>{24, 4, 48}),
+               .params = test::gas_params([&](GasParams& gp) {
+                 gp.density_model = DensityModel::ideal_gas;
+                 gp.background_velocity_m_s = 0.5;
+                 gp.spout_velocity_m_s = 5.0;
+                 gp.pressure_tolerance = 1e-10;
+               }),
+               .steps = 30,
+               .dt = 2e-4,
+               .eps =
+                   [](const Vec3& r, double t) {
+                     const double zc = 0.03 + 0.5 * t, dx = r.x() - 0.03, dz = r.z() - zc;
+                     return 1.0 - 0.4 * std::exp(-(dx * dx + dz * dz) / (0.012 * 0.012));
+                   },
+               .beta = 50.0,
+               .moving_particles = true};
 }
 
 /// Periodic in y and z, walls in x, no outlet (32 x 5 x 27 cells): the singular system (the mean of
@@ -131,9 +135,11 @@ Scene periodic_porous(Smoother smoother) {
       .grid = StaggeredGrid(GridSpec{.cells = {32, 5, 27},
                                      .size_m = Vec3(0.01, 0.002, 0.008),
                                      .periodic = {false, true, true}}),
-      .params = GasParams{.convection = config::ConvectionScheme::upwind,
-                          .smoother = smoother,
-                          .conservative_convection = false},
+      .params = test::gas_params([&](GasParams& gp) {
+        gp.convection = ConvectionScheme::upwind;
+        gp.smoother = smoother;
+        gp.conservative_convection = false;
+      }),
       .steps = 30,
       .dt = 1e-4,
       .eps = [](const Vec3& r,

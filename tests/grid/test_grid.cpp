@@ -5,6 +5,7 @@
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/grid/staggered_grid.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::grid;
@@ -43,8 +44,8 @@ TEST(StaggeredGrid, SpoutFractionsCoverTheSlotArea) {
       .depth_m = 0.014,
       .height_m = 1.0,
       .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
-  const auto vessel = geometry::Vessel::from_config(vc);
-  const StaggeredGrid g(vessel, config::GridConfig{.nx = 30, .ny = 3, .nz = 200});
+  const auto vessel = sim::assemble::vessel(vc);
+  const StaggeredGrid g(vessel, std::array<int, 3>{30, 3, 200});
   double area = 0.0;
   int partial = 0;
   for (int j = 0; j < 3; ++j)

@@ -8,12 +8,13 @@
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/particles/insertion.hpp"
 #include "spoutdem/particles/size_distribution.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::particles;
 
 TEST(SizeDistribution, CutNormalMomentsAndBounds) {
-  const config::NormalPsd g{.mean_m = 2.5e-3, .sd_m = 0.2e-3, .cut_sd = 3.0};
+  const NormalPsd g{.mean_m = 2.5e-3, .sd_m = 0.2e-3, .cut_sd = 3.0};
   const auto d = sample_diameters(g, 100000, 5);
   double s = 0, s2 = 0;
   for (double x : d) {
@@ -33,8 +34,7 @@ TEST(SizeDistribution, CutNormalMomentsAndBounds) {
 }
 
 TEST(SizeDistribution, MixtureEqualMassCounts) {
-  config::MixturePsd mix{.basis = config::MixtureBasis::mass,
-                         .components = {{2e-3, 0.5}, {3e-3, 0.5}}};
+  MixturePsd mix{.basis = MixtureBasis::mass, .components = {{2e-3, 0.5}, {3e-3, 0.5}}};
   const auto n = mixture_counts(mix, 1000);
   ASSERT_EQ(n.size(), 2u);
   EXPECT_EQ(n[0] + n[1], 1000);
@@ -45,7 +45,7 @@ TEST(SizeDistribution, MixtureEqualMassCounts) {
   EXPECT_EQ(std::count(d.begin(), d.end(), 3e-3), 229);
   // Shuffled: the large ones are not all at the end.
   EXPECT_LT(std::count(d.end() - 229, d.end(), 3e-3), 229);
-  mix.basis = config::MixtureBasis::number;
+  mix.basis = MixtureBasis::number;
   const auto m = mixture_counts(mix, 1001);
   EXPECT_EQ(m[0] + m[1], 1001);
   EXPECT_LE(std::abs(m[0] - m[1]), 1);
@@ -60,7 +60,7 @@ TEST(Insertion, OverlapFreeInsideRegion) {
   job.particles.size = config::MixturePsd{.components = {{1e-3, 0.5}, {2e-3, 0.5}}};
   job.particles.insertion.region = {Vec3(0, 0, 0.01), Vec3(0.05, 0.02, 0.2)};
   job.particles.insertion.velocity_sd_m_s = 0.1;
-  const ParticleStore p = insert_particles(job);
+  const ParticleStore p = insert_particles(sim::assemble::insertion(job));
   ASSERT_EQ(p.size(), 2000u);
   ASSERT_TRUE(p.consistent());
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -74,6 +74,7 @@ TEST(Insertion, OverlapFreeInsideRegion) {
       ASSERT_GE((p.position[i] - p.position[j]).norm(), 0.5 * (p.diameter[i] + p.diameter[j]))
           << i << " " << j;
   }
-  job.particles.count = lattice_capacity(job.particles.insertion.region, 2e-3, 0.02) + 1;
-  EXPECT_THROW(insert_particles(job), InputError);
+  job.particles.count =
+      lattice_capacity(sim::assemble::box(job.particles.insertion.region), 2e-3, 0.02) + 1;
+  EXPECT_THROW(insert_particles(sim::assemble::insertion(job)), InputError);
 }

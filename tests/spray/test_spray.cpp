@@ -27,6 +27,7 @@ geometry::Vessel box(double lx, double ly, double lz) {
 /// A nozzle that defines the droplet (235 µm water) and injects nothing unless rate > 0.
 spray::Nozzle water_nozzle(double rate_kg_s = 0.0) {
   spray::Nozzle n;
+  n.direction = Vec3::UnitZ();
   n.droplet_diameter_m = 235e-6;
   n.droplet_density_kg_m3 = 1000.0;
   n.droplet_mass_kg = 1000.0 * kPi / 6.0 * std::pow(235e-6, 3);
@@ -59,6 +60,7 @@ std::vector<std::uint64_t> stream_captures(const geometry::Vessel& v,
                                            const particles::ParticleStore& fixed, const Stream& s,
                                            int per_step, int steps, double dt) {
   spray::SprayParams params;
+  params.substep_radii = 1.0;  // the manifest's default
   params.nozzles.push_back(water_nozzle());
   spray::Spray sp(v, params);
   spray::DropletStore d;
@@ -196,7 +198,7 @@ TEST(Merger, MassAndMomentumConservedToRoundOffAndDiameterFollowsTheRule) {
   const growth::Droplet drop{1000.0 * kPi / 6.0 * std::pow(235e-6, 3), 235e-6, 1000.0,
                              Vec3(0.3, -1.2, 38.0)};
   for (auto rule :
-       {config::DiameterRule::constant_density, config::DiameterRule::additive_volume}) {
+       {growth::DiameterRule::constant_density, growth::DiameterRule::additive_volume}) {
     auto p = spheres({Vec3(0.01, 0.01, 0.01)}, {2.5e-3});
     p.velocity[0] = Vec3(0.5, 0.1, -2.0);
     p.angular_velocity[0] = Vec3(10.0, 0.0, -5.0);
@@ -211,7 +213,7 @@ TEST(Merger, MassAndMomentumConservedToRoundOffAndDiameterFollowsTheRule) {
     EXPECT_EQ(m.diameter_before_m, d0);
     EXPECT_EQ(m.diameter_after_m, p.diameter[0]);
     const double v_after = kPi / 6.0 * std::pow(p.diameter[0], 3);
-    if (rule == config::DiameterRule::constant_density) {
+    if (rule == growth::DiameterRule::constant_density) {
       EXPECT_NEAR(p.mass[0] / v_after, 2500.0, 2500.0 * 1e-14);
     } else {
       const double v_sum = kPi / 6.0 * (std::pow(d0, 3) + std::pow(235e-6, 3));
@@ -238,6 +240,7 @@ TEST(SprayNozzle, LiquidBalanceClosesExactlyAndTheCarryLosesNothing) {
   double mass0 = 0.0;
   for (double m : p.mass) mass0 += m;
   spray::SprayParams params;
+  params.substep_radii = 1.0;  // the manifest's default
   spray::Nozzle n = water_nozzle(1e-3);
   n.position_m = Vec3(0.015, 0.015, 0.002);
   n.cone_half_angle_rad = 20.0 * kPi / 180.0;
@@ -279,6 +282,7 @@ TEST(SprayNozzle, LiquidBalanceClosesExactlyAndTheCarryLosesNothing) {
 TEST(SprayNozzle, ARestartFromAnyStepBoundaryGivesTheSameDropletsAndEventsBitForBit) {
   const geometry::Vessel v = box(0.03, 0.03, 0.06);
   spray::SprayParams params;
+  params.substep_radii = 1.0;  // the manifest's default
   spray::Nozzle n = water_nozzle(2e-3);
   n.position_m = Vec3(0.015, 0.015, 0.002);
   n.cone_half_angle_rad = 0.3;
@@ -329,6 +333,7 @@ TEST(SprayNozzle, DropletsLeaveThroughTheOutletOrOnAWallByCause) {
   for (const auto& [u, outlet] :
        {std::pair{Vec3(0, 0, 5.0), true}, std::pair{Vec3(5.0, 0, 0), false}}) {
     spray::SprayParams params;
+    params.substep_radii = 1.0;  // the manifest's default
     spray::Nozzle n = water_nozzle(1e-3);
     n.position_m = Vec3(0.015, 0.015, 0.015);
     params.nozzles.push_back(n);

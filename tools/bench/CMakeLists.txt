@@ -8,7 +8,7 @@ add_executable(bench_collisions bench_collisions.cpp)
 target_link_libraries(bench_collisions PRIVATE spoutdem::collisions benchmark::benchmark_main spoutdem_warnings)
 
 add_executable(bench_gas bench_gas.cpp)
-target_link_libraries(bench_gas PRIVATE spoutdem::gas benchmark::benchmark_main spoutdem_warnings)
+target_link_libraries(bench_gas PRIVATE spoutdem::gas spoutdem::sim spoutdem::config benchmark::benchmark_main spoutdem_warnings)
 
 add_executable(bench_spray bench_spray.cpp)
 target_link_libraries(bench_spray PRIVATE spoutdem::spray benchmark::benchmark_main spoutdem_warnings)

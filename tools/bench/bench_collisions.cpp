@@ -71,6 +71,7 @@ void elastic_gas(benchmark::State& st, collisions::QueueKind queue,
   particles::ParticleStore p = lattice(side, phi, v);
   EngineParams ep;
   ep.particle = {.restitution = 1.0, .tangential_restitution = -1.0, .friction = 0.0};
+  ep.max_events_per_particle_per_step = 1000;
   ep.queue = queue;
   ep.search = search;
   ep.skin_fraction = skin;
@@ -180,7 +181,9 @@ void settling_bed(benchmark::State& st, collisions::Search search) {
   ep.particle = {.restitution = 0.9, .tangential_restitution = 0.33, .friction = 0.1};
   ep.wall = ep.particle;
   ep.tc_s = 1e-5;
+  ep.max_events_per_particle_per_step = 1000;
   ep.search = search;
+  ep.skin_fraction = 0.25;
   ep.check_overlaps = false;
   EventEngine engine(v, ep);
   const double dt = 1e-4;

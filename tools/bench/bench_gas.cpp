@@ -26,6 +26,7 @@
 
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
+#include "spoutdem/sim/assemble.hpp"
 
 namespace {
 
@@ -44,15 +45,19 @@ void BM_FlatBedGas(benchmark::State& state) {
       .depth_m = 0.014,
       .height_m = 1.0,
       .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
-  const grid::StaggeredGrid g(geometry::Vessel::from_config(vc),
-                              config::GridConfig{.nx = 30 * r, .ny = 3 * r, .nz = 200 * r});
+  const grid::StaggeredGrid g(sim::assemble::vessel(vc),
+                              std::array<int, 3>{30 * r, 3 * r, 200 * r});
   const auto params = [&](gas::Preconditioner which, gas::Smoother sm) {
-    return gas::GasParams{.background_velocity_m_s = 2.0,
-                          .spout_velocity_m_s = 40.0,
-                          .pressure_tolerance = 1e-8,
-                          .pressure_max_iterations = 20000,  // Jacobi needs ~900 at r = 2
-                          .preconditioner = which,
-                          .smoother = sm};
+    // The manifest's defaults (sim/assemble.hpp), edited.
+    gas::GasParams gp =
+        sim::assemble::gas_params(config::GasConfig{}, config::JobConfig{}.gravity_m_s2);
+    gp.background_velocity_m_s = 2.0;
+    gp.spout_velocity_m_s = 40.0;
+    gp.pressure_tolerance = 1e-8;
+    gp.pressure_max_iterations = 20000;  // Jacobi needs ~900 at r = 2
+    gp.preconditioner = which;
+    gp.smoother = sm;
+    return gp;
   };
   const grid::Field eps = g.make_cell_field(1.0);
   const grid::FaceFields beta = g.make_face_fields(0.0), vp = g.make_face_fields(0.0);

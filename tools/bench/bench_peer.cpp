@@ -87,6 +87,7 @@ void BM_PeerCase(benchmark::State& st) {
   particles::ParticleStore p = fcc(static_cast<int>(st.range(0)), phi, v);
   collisions::EngineParams ep;
   ep.particle = {.restitution = 1.0, .tangential_restitution = -1.0, .friction = 0.0};
+  ep.max_events_per_particle_per_step = 1000;
   ep.search = collisions::Search::automatic;
   ep.skin_fraction = 0.5;  // the peer's neighbour shell: (r_i + r_k) × 1.5
   if (const char* e = std::getenv("SPOUTDEM_PEER_SEARCH"))

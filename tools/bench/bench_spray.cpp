@@ -56,7 +56,9 @@ spray::DropletStore droplets(std::size_t n, double z0, double z1) {
 void run(benchmark::State& st, double z0, double z1) {
   const std::size_t nd = static_cast<std::size_t>(st.range(0));
   spray::SprayParams params;
+  params.substep_radii = 1.0;  // the manifest's default
   spray::Nozzle n;
+  n.direction = Vec3::UnitZ();
   n.droplet_diameter_m = 235e-6;
   n.droplet_density_kg_m3 = 1000.0;
   n.droplet_mass_kg = 1000.0 * M_PI / 6.0 * std::pow(235e-6, 3);

@@ -26,9 +26,10 @@
 //    for Re < 1000, 0.44 above (single sphere, no voidage correction).
 #pragma once
 
-#include "spoutdem/config/job_config.hpp"
-
 namespace spoutdem::closures {
+
+/// The drag closures of this header (the manifest's /gas/drag_model).
+enum class DragModel { koch_hill, beetstra, wen_yu_ergun, schiller_naumann };
 
 /// The local state a closure sees. eps_f in (0, 1], slip = |u_f − v_p| ≥ 0.
 struct DragState {
@@ -57,16 +58,16 @@ double beta_koch_hill(const DragState& s);
 double beta_beetstra(const DragState& s);
 double beta_gidaspow(const DragState& s);
 double beta_schiller_naumann(const DragState& s);
-double beta(config::DragModel model, const DragState& s);
+double beta(DragModel model, const DragState& s);
 
 /// Drag force on one particle per unit slip, V_p β / ε_p (kg/s): F_d = this × (u_f − v_p).
 /// Finite as ε_p → 0 (evaluated without dividing by ε_p).
-double particle_drag_coefficient(config::DragModel model, const DragState& s);
+double particle_drag_coefficient(DragModel model, const DragState& s);
 
 /// Terminal settling velocity of one sphere (ε_f = 1) under gravity g: the root of
 /// particle_drag_coefficient · u = (ρ_p − ρ_f) V_p g, by bracketed Newton (relative 1e-13).
-double terminal_velocity(config::DragModel model, double d_p, double rho_p, double rho_f,
-                         double mu_f, double g);
+double terminal_velocity(DragModel model, double d_p, double rho_p, double rho_f, double mu_f,
+                         double g);
 
 /// Closed form for Koch–Hill in the dilute limit (docs/verification.md §3):
 /// u_t = (−1 + √(1 + 4 a u_St))/(2a), a = F3(0) ρ_f d / (2 μ_f),

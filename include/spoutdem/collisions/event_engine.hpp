@@ -16,7 +16,7 @@
 
 #include "spoutdem/collisions/cell_list.hpp"
 #include "spoutdem/collisions/event_queue.hpp"
-#include "spoutdem/config/job_config.hpp"
+#include "spoutdem/collisions/rules.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/particles/particle_store.hpp"
 
@@ -37,16 +37,19 @@ namespace spoutdem::collisions {
 ///    choose differently and still ends equal to the uninterrupted one.
 enum class Search : std::uint8_t { automatic, cell_crossings, neighbour_lists };
 
+/// The engine's parameters. Those of the manifest's /collisions come from the assembly
+/// (sim/assemble.hpp) with the manifest's defaults (config/job_config.hpp) and start at zero here;
+/// the engine's own choices (queue, cell size, overlap count) have their defaults here.
 struct EngineParams {
-  config::ContactParams particle{};             ///< pair collisions
-  config::ContactParams wall{};                 ///< wall collisions
-  double tc_s = 0.0;                            ///< TC model duration (0: off)
-  int max_events_per_particle_per_step = 1000;  ///< collisions (pair + wall) per sphere per step
+  ContactParams particle{};                ///< pair collisions
+  ContactParams wall{};                    ///< wall collisions
+  double tc_s{};                           ///< TC model duration (0: off)
+  int max_events_per_particle_per_step{};  ///< collisions (pair + wall) per sphere per step
   QueueKind queue = QueueKind::calendar;
   double cell_size_m = 0.0;    ///< 0: auto_cell_size of the diameters at each step
   bool check_overlaps = true;  ///< count overlaps at the end of every advance()
-  Search search = Search::automatic;
-  double skin_fraction = 0.25;  ///< neighbourhood diameter / largest sphere diameter
+  Search search{};
+  double skin_fraction{};  ///< neighbourhood diameter / largest sphere diameter
 };
 
 enum class EventKind : std::uint8_t { pair, wall, cell };

@@ -4,10 +4,17 @@
 // Units: velocities m/s, spins rad/s, masses kg, radii m, impulses N s.
 #pragma once
 
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
 
 namespace spoutdem::collisions {
+
+/// The three parameters of the model (the manifest's /collisions/particle and /collisions/wall,
+/// whose defaults are the manifest's: config/job_config.hpp).
+struct ContactParams {
+  double restitution{};             ///< e_n
+  double tangential_restitution{};  ///< beta_0
+  double friction{};                ///< mu
+};
 
 /// The kinematic state of one sphere that a collision changes.
 struct Body {
@@ -26,11 +33,10 @@ struct Impulse {
 
 /// Pair collision of a and b with unit normal n = (r_a - r_b)/|r_a - r_b|; updates both bodies.
 /// Treated as elastic and smooth (e_n = 1, beta_0 = -1, mu = 0) when `elastic` (TC model).
-Impulse collide_pair(Body& a, Body& b, const Vec3& n, const config::ContactParams& p,
-                     bool elastic = false);
+Impulse collide_pair(Body& a, Body& b, const Vec3& n, const ContactParams& p, bool elastic = false);
 
 /// Wall collision of a with the wall whose unit normal n points from the wall into the domain
 /// (so n . v_a < 0 when approaching); the wall has infinite mass and does not move.
-Impulse collide_wall(Body& a, const Vec3& n, const config::ContactParams& p, bool elastic = false);
+Impulse collide_wall(Body& a, const Vec3& n, const ContactParams& p, bool elastic = false);
 
 }  // namespace spoutdem::collisions

@@ -18,10 +18,11 @@ struct FlightCounters {
   std::uint64_t cap_hits = 0;            ///< particles whose events in this step reached the cap
 };
 
+/// The manifest's /collisions values (sim/assemble.hpp).
 struct WallFlightParams {
-  config::ContactParams wall;
-  double tc_s = 0.0;  ///< TC model: a collision within tc of the last is elastic
-  int max_events_per_particle = 1000;
+  ContactParams wall;
+  double tc_s{};                  ///< TC model: a collision within tc of the last is elastic
+  int max_events_per_particle{};  ///< the event cap per sphere and step
 };
 
 /// Advances every particle from t0 to t0 + dt; returns the events executed.

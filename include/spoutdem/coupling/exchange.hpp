@@ -37,15 +37,16 @@
 #include <array>
 #include <vector>
 
-#include "spoutdem/config/job_config.hpp"
+#include "spoutdem/closures/drag.hpp"
 #include "spoutdem/coupling/mapping.hpp"
 
 namespace spoutdem::coupling {
 
+/// The gas as the drag closures see it (values from the manifest's /gas: sim/assemble.hpp).
 struct GasProperties {
-  double density_kg_m3 = 1.2;
-  double viscosity_Pa_s = 1.8e-5;
-  config::DragModel drag = config::DragModel::koch_hill;
+  double density_kg_m3{};
+  double viscosity_Pa_s{};
+  closures::DragModel drag{};
 };
 
 /// What one step's exchange computed before the gas solve, per particle (store order).

@@ -11,10 +11,10 @@
 //   half cells are merged into the neighbouring interior face. The part of the box beyond a wall
 //   is folded back inside (mirror), so nothing is lost; on a periodic axis it wraps.
 //
-// Kernels (config::MappingKernel): trilinear, s = h per axis (the box overlap of a cell-sized
+// Kernels (MappingKernel): trilinear, s = h per axis (the box overlap of a cell-sized
 // cube is exactly the trilinear "cloud-in-cell" tent); cube, s = the particle's volume-equivalent
 // edge (π/6)^(1/3) d_p (the particle's own overlap with the cells, sharp when d_p < h); smooth,
-// s = w h, w = gas.mapping_width_cells in [1, 5], 3 by default (a wide trapezoid spreading over
+// s = w h, w = gas.mapping_width_cells in [1, 5] (a wide trapezoid spreading over
 // w + 1 nodes per axis at most, for cells not much larger than the
 // particles). A collapsed axis (one cell) has a single node of weight 1 and no normal faces.
 // Lengths in m.
@@ -34,13 +34,15 @@
 #include <cstdint>
 #include <vector>
 
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
 #include "spoutdem/grid/field.hpp"
 #include "spoutdem/grid/staggered_grid.hpp"
 #include "spoutdem/particles/particle_store.hpp"
 
 namespace spoutdem::coupling {
+
+/// The mapping kernels of this header (the manifest's /gas/mapping_kernel).
+enum class MappingKernel { trilinear, cube, smooth };
 
 /// The nodes and weights of one particle for one family: per axis up to kMax nodes.
 struct Stencil {
@@ -107,7 +109,7 @@ struct StepStencils {
 class Mapper {
  public:
   /// width_cells: the smooth kernel's box side in cells (1–5; gas.mapping_width_cells).
-  Mapper(const grid::StaggeredGrid& grid, config::MappingKernel kernel, double width_cells = 3.0);
+  Mapper(const grid::StaggeredGrid& grid, MappingKernel kernel, double width_cells);
 
   /// Threads of the per-particle loops (numerics.threads; 1 by default). Spreads sum per-thread
   /// partial fields in thread order: the same count gives the same bits (core/parallel.hpp).
@@ -172,7 +174,7 @@ class Mapper {
   void build(const particles::ParticleStore& p, StepStencils& out, grid::Field* eps_p) const;
 
   const grid::StaggeredGrid& grid_;
-  config::MappingKernel kernel_;
+  MappingKernel kernel_;
   double width_cells_;
   int threads_ = 1;
   mutable std::vector<grid::Field> partial_;         ///< per-thread spread buffers

@@ -18,7 +18,6 @@
 #include <optional>
 #include <vector>
 
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
 #include "spoutdem/gas/pressure_solver.hpp"
 #include "spoutdem/grid/field.hpp"
@@ -26,26 +25,35 @@
 
 namespace spoutdem::gas {
 
+enum class DensityModel { constant, ideal_gas };
+enum class ConvectionScheme { tvd, upwind };
+enum class WallCondition { no_slip, free_slip };
+
+/// The solver's parameters. The values of the manifest's /gas (and /gravity_m_s2) come from the
+/// assembly (sim/assemble.hpp), whose defaults are the manifest's (config/job_config.hpp): the
+/// members below that mirror a manifest key start at zero here. Only the solver's own choices,
+/// which no manifest sets (preconditioner, smoother, convection form, momentum budget), have
+/// their defaults here.
 struct GasParams {
-  config::DensityModel density_model = config::DensityModel::constant;
-  double density_kg_m3 = 1.2;  ///< the constant density; the ideal gas's only for the start
-  double viscosity_Pa_s = 1.8e-5;
-  double outlet_pressure_Pa = 101325.0;
-  double background_velocity_m_s = 0.0;  ///< superficial inflow through the distributor
-  double spout_velocity_m_s = 0.0;       ///< superficial inflow through the spout slot
-  double start_time_s = 0.0;             ///< no inflow before this time (a bed settles first)
-  double ramp_time_s = 0.0;              ///< inflow grows linearly from 0 over this time
-  config::ConvectionScheme convection = config::ConvectionScheme::tvd;
-  config::WallCondition walls = config::WallCondition::no_slip;
-  double pressure_tolerance = 1e-8;
-  int pressure_max_iterations = 500;
+  DensityModel density_model{};
+  double density_kg_m3{};  ///< the constant density; the ideal gas's only for the start
+  double viscosity_Pa_s{};
+  double outlet_pressure_Pa{};
+  double background_velocity_m_s{};  ///< superficial inflow through the distributor
+  double spout_velocity_m_s{};       ///< superficial inflow through the spout slot
+  double start_time_s{};             ///< no inflow before this time (a bed settles first)
+  double ramp_time_s{};              ///< inflow grows linearly from 0 over this time
+  ConvectionScheme convection{};
+  WallCondition walls{};
+  double pressure_tolerance{};
+  int pressure_max_iterations{};
   Preconditioner preconditioner = Preconditioner::multigrid;
   /// The multigrid's smoother (pressure_solver.hpp): multicolour, the default, is faster on one
   /// thread and threaded; gauss_seidel gives the results of the builds before issue 10.
   Smoother smoother = Smoother::multicolour;
-  double temperature_K = 293.15;        ///< isothermal ideal gas
-  double molar_mass_kg_mol = 0.028964;  ///< air
-  Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
+  double temperature_K{};      ///< isothermal ideal gas
+  double molar_mass_kg_mol{};  ///< of the gas
+  Vec3 gravity_m_s2 = Vec3::Zero();
   /// The momentum update's time derivative and convection. true: conservative flux form,
   ///   (eps rho)_f u^{n+1} - M^n_f u^n + dt div(F phi) = dt (forces),
   /// so the gas momentum changes only by the boundary fluxes and forces (GasMomentumBudget closes
@@ -60,9 +68,6 @@ struct GasParams {
   /// Compute the per-step momentum budget (GasStepStats::momentum): one extra pass over the
   /// faces, about 10 % of a step, so off by default.
   bool momentum_budget = false;
-
-  /// The gas section of a manifest.
-  static GasParams from_config(const config::GasConfig& gas, const Vec3& gravity_m_s2);
 };
 
 /// The particle side of one flow step, all on this solver's grid: eps_f at cell centres at the
@@ -164,8 +169,6 @@ struct GasStepStats {
 class GasSolver {
  public:
   GasSolver(grid::StaggeredGrid grid, GasParams params);
-  /// The gas phase of a manifest (which must have one).
-  static GasSolver from_config(const config::JobConfig& job);
 
   /// Advances u and p by dt to time() + dt.
   GasStepStats step(double dt, const GasStepInput& in);

@@ -5,7 +5,6 @@
 
 #include <array>
 
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
 
 namespace spoutdem::geometry {
@@ -16,8 +15,6 @@ struct Vessel {
   bool has_spout = false;
   double spout_x_min_m = 0.0, spout_x_max_m = 0.0;
   double spout_y_min_m = 0.0, spout_y_max_m = 0.0;
-
-  static Vessel from_config(const config::VesselConfig& c);
 
   double volume() const { return size.x() * size.y() * size.z(); }
   /// True if point r lies inside the box (boundaries included).

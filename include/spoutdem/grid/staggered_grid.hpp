@@ -8,7 +8,6 @@
 #include <array>
 #include <vector>
 
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/grid/field.hpp"
@@ -24,8 +23,9 @@ struct GridSpec {
 class StaggeredGrid {
  public:
   explicit StaggeredGrid(const GridSpec& spec);
-  /// The grid of a manifest: the vessel box cut into gas.grid cells, the spout slot on the floor.
-  StaggeredGrid(const geometry::Vessel& vessel, const config::GridConfig& cells);
+  /// The grid over a vessel: its box cut into cells (nx, ny, nz; a manifest's /gas/grid), the
+  /// spout slot on the floor.
+  StaggeredGrid(const geometry::Vessel& vessel, const std::array<int, 3>& cells);
 
   int n(int a) const { return spec_.cells[a]; }
   const std::array<int, 3>& cells() const { return spec_.cells; }

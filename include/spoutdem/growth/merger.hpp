@@ -11,11 +11,13 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
 #include "spoutdem/particles/particle_store.hpp"
 
 namespace spoutdem::growth {
+
+/// How a merger changes the diameter (the manifest's /spray/diameter_rule).
+enum class DiameterRule { constant_density, additive_volume };
 
 struct Droplet {
   double mass_kg = 0.0;
@@ -32,8 +34,7 @@ struct Merger {
 };
 
 /// Merges droplet d into particle i of p (mass, velocity, spin, diameter).
-Merger merge(particles::ParticleStore& p, std::size_t i, const Droplet& d,
-             config::DiameterRule rule);
+Merger merge(particles::ParticleStore& p, std::size_t i, const Droplet& d, DiameterRule rule);
 
 /// One growth event: the catalogue's growth_events row (docs/service.md) of a merger. position and
 /// velocity are the particle's at time_s, before the merger.

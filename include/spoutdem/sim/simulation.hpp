@@ -9,9 +9,12 @@
 // (collisions::EventEngine::set_diameters). Times in s.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string>
+#include <vector>
 
 #include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/config/job_config.hpp"
@@ -73,6 +76,43 @@ enum class Fault : std::uint8_t {
   overlap,
 };
 
+/// A sphere that reached the event cap in a step, with its partner's particle id.
+struct CapHitReport {
+  collisions::CapHit hit;
+  std::uint64_t partner_id = 0;  ///< the partner's particle id (a pair; 0 for a wall)
+};
+
+/// A grown particle whose diameter was capped for want of room (collisions::GrowthResult::shrunk).
+struct GrowthCapReport {
+  std::uint64_t id = 0;      ///< particle id
+  double diameter_m = 0.0;   ///< the capped diameter
+  std::uint64_t so_far = 0;  ///< such cases in the run so far, this one included
+};
+
+/// What one step leaves for the log: the step fills it and logs nothing itself (but its debugging
+/// faults); the worker writes it (src/worker/step_log.cpp). Also filled by a step that throws, as
+/// far as it got.
+struct StepReport {
+  std::uint64_t step = 0;  ///< the step's number (state().step once it is taken)
+  double time_s = 0.0;     ///< the time at its end
+  /// Overlaps beyond 1e-9 that the flight left (pairs and wall contacts), and the deepest one.
+  std::uint64_t overlaps = 0;
+  collisions::OverlapReport deepest_overlap;
+  /// Spheres that reached the event cap (/collisions/max_events_per_particle_per_step = cap) and
+  /// were frozen for the rest of the step; the events of the busiest sphere; the engine's reports
+  /// of the first ones (none in the wall-only flight).
+  std::uint64_t cap_hits = 0;
+  std::uint64_t max_particle_events = 0;
+  int cap = 0;
+  std::vector<CapHitReport> cap_reports;
+  /// Steps with a cap hit so far (SimState::event_cap_hits after this step).
+  std::uint64_t cap_hit_steps = 0;
+  std::vector<GrowthCapReport> growth_caps;
+};
+
+/// A wall by its code in an overlap or cap report, −1 − (2 axis + side): "the wall z = 0 m".
+std::string wall_name(std::int64_t partner, const geometry::Vessel& vessel);
+
 /// Scene set-up errors that config cannot see (a capability a manifest asks for and this build
 /// does not have) are InputErrors naming the pointer.
 void check_supported(const config::JobConfig& job);
@@ -95,11 +135,15 @@ class Simulation {
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
 
-  /// Advances one flow step (the last one is shortened to land on run.end_time_s exactly). A step
-  /// that throws (a GuardError, a pressure solve that does not converge...) leaves state() as it
-  /// was at the start of the step, the last good state, bit for bit (the state is copied at the
-  /// start of every step); the simulation is then spent: step() must not be called again.
+  /// Advances one flow step (the last one is shortened to land on run.end_time_s exactly) and
+  /// fills last_report(). A step that throws (a GuardError, a pressure solve that does not
+  /// converge...) leaves state() as it was at the start of the step, the last good state, bit for
+  /// bit (the state is copied at the start of every step); the simulation is then spent: step()
+  /// must not be called again.
   void step();
+  /// What the last step (taken or failed) reports for the log.
+  const StepReport& last_report() const { return report_; }
+  const geometry::Vessel& vessel() const { return vessel_; }
   /// Whether a step has thrown (state() is the state at its start).
   bool failed() const { return failed_; }
   /// Debugging: injects `kind` in the step that ends at step count `at_step` (Fault). An overlap
@@ -153,21 +197,30 @@ class Simulation {
   collisions::GrowthResult set_diameter(std::size_t i, double diameter_m, double mass_kg);
 
  private:
-  // The stages of step() (docs/coupled-step.md).
+  // The stages of step(), in the order it calls them (docs/coupled-step.md).
+  /// Stage 0: the end time of the step that starts at t0 (fixed or adaptive step).
+  double step_end(double t0) const;
+  /// Keeps the state at the start of the step (the last good one), starts the report and clock.
+  void begin_step(double t1);
   /// Stage 1: the gas step and the particles' kick (or gravity alone without gas).
   void kick(double dt);
   /// Stage 2: the particles' event-driven flight over [t0, t0 + dt] into last_stats_.
   void fly(double t0, double dt);
-  /// The flight's counters into the state, and the log lines of overlaps and cap hits.
-  void report_collisions(double t1);
-  /// The stages of one step, on state_ (step() keeps the copy of the state at its start).
-  void advance(double t0, double t1);
+  /// The flight's counters into the state; its overlaps and cap hits into the report.
+  void count_collisions();
   /// Throws GuardError if the flight left an overlap deeper than kOverlapStopFraction.
   void check_overlaps(double t1) const;
+  /// Stage 3: droplets injected, moved and captured, particles grown, growth overlaps resolved.
+  void spray_step(double t0, double dt);
+  void spray_and_grow(double t0, double dt);
   /// Stage 4: throws GuardError naming the first particle whose state is not finite.
   void check_finite(double t1) const;
-  /// The debugging fault of this step, if it is due at this point of it.
-  bool fault_due(Fault kind) const { return fault_ == kind && state_.step + 1 == fault_step_; }
+  /// A step that threw: the state back to the one at its start; the simulation is spent.
+  void fail_step();
+  /// The step taken: step count and time advanced, the rest of its wall time as `other`.
+  void end_step(double t1);
+  /// Debugging: injects `kind` if it is due in this step (Fault).
+  void inject_due_fault(Fault kind);
 
   const config::JobConfig& job_;
   geometry::Vessel vessel_;
@@ -187,11 +240,12 @@ class Simulation {
   std::vector<growth::GrowthEvent> events_;
   std::vector<std::uint8_t> grown_;  ///< scratch: particles grown in this step
   std::uint64_t growth_shrinks_ = 0;
-  void spray_step(double t0, double dt);
   std::vector<collisions::GrowthResult> grow(std::span<const collisions::DiameterChange> changes);
   StepTimings timings_;
+  StepTimings timings_at_start_;  ///< timings_ at the start of the step under way
+  std::chrono::steady_clock::time_point step_clock_;
   collisions::StepStats last_stats_;
-  std::uint64_t cap_reports_logged_ = 0;
+  StepReport report_;
 };
 
 }  // namespace spoutdem::sim

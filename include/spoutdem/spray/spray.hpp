@@ -42,7 +42,6 @@
 #include <vector>
 
 #include "spoutdem/collisions/cell_list.hpp"
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/vec3.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/growth/merger.hpp"
@@ -72,31 +71,32 @@ class UniformVelocity final : public VelocityField {
   Vec3 u_;
 };
 
-/// One nozzle, resolved from config::NozzleConfig.
+/// One nozzle (a manifest's /spray/nozzles entry, assembled in sim/assemble.hpp; its defaults
+/// are the manifest's, config/job_config.hpp), with the derived droplet mass and slip (resolved).
 struct Nozzle {
   Vec3 position_m = Vec3::Zero();
-  Vec3 direction = Vec3::UnitZ();  ///< unit
-  double cone_half_angle_rad = 0.0;
-  double mass_rate_kg_s = 0.0;
-  double droplet_diameter_m = 0.0;
-  double droplet_density_kg_m3 = 1000.0;
-  double start_time_s = 0.0;
-  double stop_time_s = 0.0;
-  double droplet_mass_kg = 0.0;  ///< ρ_d π d_d³ / 6
+  Vec3 direction = Vec3::Zero();  ///< unit
+  double cone_half_angle_rad{};
+  double mass_rate_kg_s{};
+  double droplet_diameter_m{};
+  double droplet_density_kg_m3{};
+  double start_time_s{};
+  double stop_time_s{};
+  double droplet_mass_kg{};      ///< ρ_d π d_d³ / 6
   Vec3 slip_m_s = Vec3::Zero();  ///< Stokes terminal velocity relative to the gas
 };
+
+/// The nozzle n with its direction normalised and its droplet mass and slip velocity in a gas of
+/// density rho_f (kg/m³) and viscosity mu (Pa s) under gravity g (m/s²).
+Nozzle resolved(Nozzle n, double rho_f_kg_m3, double mu_Pa_s, const Vec3& gravity_m_s2);
 
 struct SprayParams {
   std::vector<Nozzle> nozzles;
   std::uint64_t seed = 0;
-  config::DiameterRule diameter_rule = config::DiameterRule::constant_density;
-  /// Sub-step travel limit in smallest particle radii (1 per docs/model.md §7; tests raise it to
-  /// check the swept capture).
-  double substep_radii = 1.0;
-
-  /// From the manifest: nozzles with their droplet mass and slip velocity in the gas
-  /// (gas.density_kg_m3, gas.viscosity_Pa_s, gravity). Needs job.spray and job.gas.
-  static SprayParams from_config(const config::JobConfig& job);
+  growth::DiameterRule diameter_rule{};
+  /// Sub-step travel limit in smallest particle radii (the manifest's /spray/substep_radii,
+  /// default 1 per docs/model.md §7; tests raise it to check the swept capture). Must be > 0.
+  double substep_radii = 0.0;
 };
 
 /// The spray's counters of one step.

@@ -1,0 +1,73 @@
+// The assembly layer: the parsed manifest (config::JobConfig) turned into the parameter types of
+// the physics modules, here and only here. The physics modules (geometry ... spray) do not know
+// the manifest: each owns its parameter types, and the values, defaults included, come from the
+// config's typed structs (config/job_config.hpp, the one place of the defaults, checked against
+// schemas/job.schema.json by tests/config/test_schema_sync.cpp). Where the config and a module
+// name the same choice (drag model, mapping kernel, ...), the two enums are converted here by an
+// exhaustive switch, so a choice added to one and not the other does not compile (-Wswitch).
+#pragma once
+
+#include <array>
+
+#include "spoutdem/closures/drag.hpp"
+#include "spoutdem/collisions/event_engine.hpp"
+#include "spoutdem/collisions/rules.hpp"
+#include "spoutdem/collisions/wall_flight.hpp"
+#include "spoutdem/config/job_config.hpp"
+#include "spoutdem/coupling/exchange.hpp"
+#include "spoutdem/coupling/mapping.hpp"
+#include "spoutdem/gas/gas_solver.hpp"
+#include "spoutdem/geometry/vessel.hpp"
+#include "spoutdem/grid/staggered_grid.hpp"
+#include "spoutdem/growth/merger.hpp"
+#include "spoutdem/particles/insertion.hpp"
+#include "spoutdem/particles/size_distribution.hpp"
+#include "spoutdem/spray/spray.hpp"
+
+namespace spoutdem::sim::assemble {
+
+// geometry and grid
+/// The vessel box, its periodic axes and the spout slot (centred in the depth).
+geometry::Vessel vessel(const config::VesselConfig& c);
+/// Cells per axis (nx, ny, nz).
+std::array<int, 3> grid_cells(const config::GridConfig& c);
+/// The gas grid of a scene: the vessel cut into /gas/grid cells. InputError (/gas) without gas.
+grid::StaggeredGrid gas_grid(const config::JobConfig& job);
+
+// particles
+particles::SizeDistribution size_distribution(const config::SizeDistribution& c);
+particles::Box box(const config::Box& c);
+/// The initial particles of a scene: /particles and the seed of /run.
+particles::Insertion insertion(const config::JobConfig& job);
+
+// closures and coupling
+closures::DragModel drag_model(config::DragModel m);
+coupling::MappingKernel mapping_kernel(config::MappingKernel k);
+/// The gas as the drag closures see it: density, viscosity, drag model.
+coupling::GasProperties gas_properties(const config::GasConfig& c);
+
+// gas
+gas::DensityModel density_model(config::DensityModel m);
+gas::ConvectionScheme convection_scheme(config::ConvectionScheme s);
+gas::WallCondition wall_condition(config::WallCondition w);
+/// The solver's parameters of /gas under gravity g (the solver's own choices at their defaults).
+gas::GasParams gas_params(const config::GasConfig& c, const Vec3& gravity_m_s2);
+/// The gas solver of a scene (its grid and parameters). InputError (/gas) without gas.
+gas::GasSolver gas_solver(const config::JobConfig& job);
+
+// collisions
+collisions::ContactParams contact(const config::ContactParams& c);
+collisions::Search search(config::NeighbourSearch s);
+/// The event engine of /collisions (its own choices, the queue and cell size, at their defaults).
+collisions::EngineParams engine_params(const config::CollisionsConfig& c);
+/// The wall-only flight of a scene without pair collisions.
+collisions::WallFlightParams wall_flight_params(const config::CollisionsConfig& c);
+
+// growth and spray
+growth::DiameterRule diameter_rule(config::DiameterRule r);
+/// The spray of a scene: the nozzles with their droplet mass and slip velocity in the gas
+/// (/gas/density_kg_m3, /gas/viscosity_Pa_s, gravity), the seed, the diameter rule. Needs
+/// job.spray and job.gas.
+spray::SprayParams spray_params(const config::JobConfig& job);
+
+}  // namespace spoutdem::sim::assemble
