@@ -25,7 +25,6 @@ definitions are in docs/work-precision.md.
 Needs Debian's python3-h5py and python3-numpy (python3-matplotlib for the plots)."""
 import argparse
 import glob
-import hashlib
 import json
 import math
 import os
@@ -656,21 +655,18 @@ def study(exe, root_base, scenes, quick, analyse_only=False):
 
 def fmt_value(v):
     if isinstance(v, list):
-        return "x".join(f"{x:g}" for x in v)
+        return " ".join(fmt_value(x) for x in v) if any(isinstance(x, str) for x in v) else \
+            "x".join(f"{x:g}" for x in v)
     if isinstance(v, float):
         return f"{v:g}"
     return str(v)
 
 
-def recommend(sc_entry, key, target):
-    """The cheapest swept setting whose error is below target, per sweep."""
-    out = []
-    for sw in sc_entry["sweeps"]:
-        ok = [p for p in sw["points"] if p["error"][key] <= target]
-        if ok:
-            best = min(ok, key=lambda p: p["wall_s"])
-            out.append(f"{sw['name']}: {fmt_value(best['value'])}")
-    return "; ".join(out)
+def point_label(sweep_name, v):
+    # The ramp sweep sets four keys together; its ramp time names the point.
+    if sweep_name == "ramp time":
+        return f"{v[0]:g} s"
+    return fmt_value(v)
 
 
 def report(results, out, quick):
@@ -693,7 +689,7 @@ def report(results, out, quick):
         for sw in e["sweeps"]:
             for p in sw["points"]:
                 cells = " | ".join(f"{p['observables'][k]:.6g} | {p['error'][k]:.2e}" for k in keys)
-                lines.append(f"| {sw['name']} | {fmt_value(p['value'])} | {p['wall_s']:.1f} | {cells} |")
+                lines.append(f"| {sw['name']} | {point_label(sw['name'], p['value'])} | {p['wall_s']:.1f} | {cells} |")
         orders = [f"{sw['name']}: {sw['order']:.2f}" for sw in e["sweeps"] if "order" in sw]
         if orders:
             lines += ["", "Observed order: " + "; ".join(orders) + "."]
@@ -717,7 +713,7 @@ def report(results, out, quick):
                 er = [max(p["error"][k], 1e-7) for p in sw["points"]]
                 ax.loglog(w, er, "o-", label=sw["name"])
                 for p, x, y in zip(sw["points"], w, er):
-                    ax.annotate(fmt_value(p["value"]), (x, y), fontsize=7, xytext=(3, 3),
+                    ax.annotate(point_label(sw["name"], p["value"]), (x, y), fontsize=7, xytext=(3, 3),
                                 textcoords="offset points")
             ax.set_xlabel("wall time (s)")
             ax.set_ylabel(f"relative error of {k}")
