@@ -62,6 +62,12 @@ add_test(NAME repo.no_outside_docs
          COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/repo/no_outside_docs.cmake)
 set_tests_properties(repo.no_outside_docs PROPERTIES LABELS "unit")
+# No physics library (geometry ... spray) depends on spoutdem::config, read from `cmake --graphviz`.
+add_test(NAME repo.physics_layers
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+                 -DSCRATCH=${CMAKE_CURRENT_BINARY_DIR}/physics_layers
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/repo/physics_layers.cmake)
+set_tests_properties(repo.physics_layers PROPERTIES LABELS "unit")
 # Every tracked C++ file is formatted as .clang-format says (clang-format --dry-run -Werror).
 find_program(SPOUTDEM_CLANG_FORMAT NAMES clang-format clang-format-14)
 add_test(NAME repo.format
