@@ -171,8 +171,10 @@ void settling_bed(benchmark::State& st, collisions::Search search) {
   const int nx = static_cast<int>(v.size.x() / a), ny = static_cast<int>(v.size.y() / a);
   particles::ParticleStore p;
   for (std::size_t s = 0; p.size() < n; ++s) {
-    const auto ix = static_cast<double>(s % nx), iy = static_cast<double>((s / nx) % ny),
-               iz = static_cast<double>(s / (nx * ny));
+    const std::size_t row = s / static_cast<std::size_t>(nx);  // the lattice site's indices
+    const std::size_t layer = row / static_cast<std::size_t>(ny);
+    const auto ix = static_cast<double>(s % nx), iy = static_cast<double>(row % ny),
+               iz = static_cast<double>(layer);
     CounterRng r(3, RngStream::test, s);
     add(p, Vec3((ix + 0.5) * a, (iy + 0.5) * a, 0.01 + (iz + 0.5) * a),
         0.1 * Vec3(r.normal(), r.normal(), r.normal()), kD);

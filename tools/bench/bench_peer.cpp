@@ -93,7 +93,7 @@ void BM_PeerCase(benchmark::State& st) {
   if (const char* e = std::getenv("SPOUTDEM_PEER_SEARCH"))
     ep.search =
         e[0] == 'n' ? collisions::Search::neighbour_lists : collisions::Search::cell_crossings;
-  if (const char* e = std::getenv("SPOUTDEM_PEER_SKIN")) ep.skin_fraction = std::atof(e);
+  if (const char* e = std::getenv("SPOUTDEM_PEER_SKIN")) ep.skin_fraction = std::strtod(e, nullptr);
   ep.check_overlaps = false;
   collisions::EventEngine engine(v, ep);
   double t = 0.0;
