@@ -11,7 +11,7 @@ namespace spoutdem::checkpoint {
 
 namespace fs = std::filesystem;
 
-CorruptCheckpoint::CorruptCheckpoint(fs::path file, std::string reason)
+CorruptCheckpoint::CorruptCheckpoint(const fs::path& file, const std::string& reason)
     : CorruptCheckpoint(file, reason, "checkpoint " + file.string() + " is corrupt: " + reason) {}
 
 CorruptCheckpoint::CorruptCheckpoint(fs::path file, std::string reason, const std::string& message)

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <cstring>
 #include <optional>
@@ -220,7 +221,8 @@ sim::SimState read_checkpoint(const fs::path& file, const std::string& expected_
           [&](const char* name, std::vector<double>& v) { r.array(g.get(), name, v); });
     }
     // The root attributes duplicate two scalars for tools; they must agree bit for bit.
-    if (std::memcmp(&out.time_s, &state.time_s, sizeof(double)) != 0 || out.step != state.step)
+    if (std::bit_cast<std::uint64_t>(out.time_s) != std::bit_cast<std::uint64_t>(state.time_s) ||
+        out.step != state.step)
       throw Bad{"root attributes time_s/step disagree with /sim"};
   } catch (const Bad& b) {
     throw CorruptCheckpoint(file, b.reason);

@@ -464,7 +464,7 @@ struct PressureSolver::Impl {
 };
 
 PressureSolver::PressureSolver(std::array<int, 3> dims, std::vector<std::pair<int, int>> links,
-                               std::vector<int> link_axis, bool singular,
+                               const std::vector<int>& link_axis, bool singular,
                                Preconditioner preconditioner, double tolerance, int max_iterations,
                                Smoother smoother)
     : impl_(std::make_unique<Impl>()) {

@@ -114,7 +114,8 @@ h5::Image build_gas_file(const fs::path& name, std::uint64_t index, double time_
     const Handle dcpl = detail::snapshot_dataset_properties();
     const hsize_t dims[4] = {static_cast<hsize_t>(g.cells[2]), static_cast<hsize_t>(g.cells[1]),
                              static_cast<hsize_t>(g.cells[0]), 3};
-    const void* data[3] = {g.pressure_Pa.data(), g.eps_f.data(), g.velocity_m_s.data()};
+    const std::array<const void*, kFields.size()> data = {g.pressure_Pa.data(), g.eps_f.data(),
+                                                          g.velocity_m_s.data()};
     for (std::size_t q = 0; q < kFields.size(); ++q)
       write_dataset(f, kFields[q].name, kFields[q].vector ? 4 : 3, dims, data[q], kFields[q].units,
                     kFields[q].description, dcpl.get());

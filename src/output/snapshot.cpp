@@ -319,7 +319,7 @@ fs::path write_snapshot(const fs::path& run_dir, std::uint64_t index, double tim
   h5::silence_errors();
   SPOUTDEM_ASSERT(p.consistent(), "particle fields differ in length");
   const fs::path dir = run_dir / "snapshots";
-  const fs::path file = dir / snapshot_file_name(index);
+  fs::path file = dir / snapshot_file_name(index);
   std::error_code ec, dir_ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir, dir_ec))

@@ -87,6 +87,7 @@ TEST_F(Query, DoublesRoundTripExactlyThroughTheTableAndTheFormats) {
 
 TEST_F(Query, WriteStatementsAreRefused) {
   const std::vector<std::string> writes = {
+      // NOLINTNEXTLINE(bugprone-suspicious-missing-comma): one statement over two literals
       "INSERT INTO jobs(job_id, manifest_json, manifest_sha256, state, submitted_at, updated_at, "
       "end_time_s) VALUES('b', '{}', 's', 'queued', 'now', 'now', 1)",
       "UPDATE jobs SET state = 'done'",

@@ -6,6 +6,8 @@
 #include <spdlog/sinks/ostream_sink.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <set>
 #include <sstream>
 
@@ -97,7 +99,7 @@ TEST(Checkpoint, RoundTripIsBitExact) {
   EXPECT_TRUE(bitwise_equal(s, r));
   EXPECT_EQ(info.path, p);
   EXPECT_EQ(info.format_version, kFormatVersion);
-  EXPECT_EQ(std::memcmp(&info.time_s, &s.time_s, sizeof(double)), 0);
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(info.time_s), std::bit_cast<std::uint64_t>(s.time_s));
   EXPECT_EQ(info.step, s.step);
   EXPECT_EQ(info.manifest_sha256, kSha);
   EXPECT_EQ(open_hdf5_objects(), 0);

@@ -74,6 +74,7 @@ TEST(Cli, QueryIsReadOnlyAndStatusReportsJobs) {
   EXPECT_NE(q.output.find("n\n11"), std::string::npos) << q.output;
   // No gas in this scene: no bed pressure drop in any sample.
   q = cli({"query", "--root", root.path().string(), "--csv",
+           // NOLINTNEXTLINE(bugprone-suspicious-missing-comma): one statement over two literals
            "SELECT COUNT(*) AS n FROM psd_samples WHERE job_id = 'w1' AND "
            "bed_pressure_drop_Pa IS NULL"});
   EXPECT_NE(q.output.find("n\n11"), std::string::npos) << q.output;

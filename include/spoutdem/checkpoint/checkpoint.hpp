@@ -33,7 +33,7 @@ struct CheckpointInfo {
 /// checkpoint. what() = "checkpoint <file> is corrupt: <reason>" (or a summary for a folder).
 class CorruptCheckpoint : public RuntimeError {
  public:
-  CorruptCheckpoint(std::filesystem::path file, std::string reason);
+  CorruptCheckpoint(const std::filesystem::path& file, const std::string& reason);
   CorruptCheckpoint(std::filesystem::path file, std::string reason, const std::string& message);
   const std::filesystem::path& file() const { return file_; }
   const std::string& reason() const { return reason_; }

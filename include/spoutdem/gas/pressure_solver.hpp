@@ -47,7 +47,7 @@ class PressureSolver {
   /// Cells numbered i + nx (j + ny k) on a dims grid; links: the cell pairs (a, b) coupled by a
   /// face normal to link_axis; singular: no Dirichlet part exists.
   PressureSolver(std::array<int, 3> dims, std::vector<std::pair<int, int>> links,
-                 std::vector<int> link_axis, bool singular, Preconditioner preconditioner,
+                 const std::vector<int>& link_axis, bool singular, Preconditioner preconditioner,
                  double tolerance, int max_iterations, Smoother smoother = Smoother::gauss_seidel);
   ~PressureSolver();
   PressureSolver(PressureSolver&&) noexcept;
