@@ -71,7 +71,9 @@ void walk(const Schema& schema, const Json& node, const Json& resolved, const Js
     EXPECT_TRUE(props.contains(key)) << pointer << "/" << key << " is not in the schema";
   }
   for (const auto& [key, sub] : props) {
-    const std::string p = pointer + "/" + key;
+    std::string p = pointer;
+    p += "/";
+    p += key;
     const bool given = input != nullptr && input->contains(key);
     if (!resolved.contains(key)) {
       EXPECT_FALSE(sub->contains("default")) << p << " has a schema default but is not filled in";
@@ -110,8 +112,11 @@ TEST(SchemaSync, ResolvedManifestsFollowTheSchemaAndItsDefaults) {
 void key_paths(const Json& j, const std::string& pointer, std::vector<std::string>& out) {
   if (j.is_object()) {
     for (const auto& [k, v] : j.items()) {
-      out.push_back(pointer + "/" + k);
-      key_paths(v, pointer + "/" + k, out);
+      std::string p = pointer;
+      p += "/";
+      p += k;
+      out.push_back(p);
+      key_paths(v, p, out);
     }
   } else if (j.is_array()) {
     for (std::size_t i = 0; i < j.size(); ++i)

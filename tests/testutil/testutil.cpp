@@ -27,6 +27,7 @@ TempDir::~TempDir() {
 namespace {
 std::vector<char*> make_argv(const std::vector<std::string>& argv) {
   std::vector<char*> out;
+  out.reserve(argv.size() + 1);
   for (const auto& a : argv) out.push_back(const_cast<char*>(a.c_str()));
   out.push_back(nullptr);
   return out;

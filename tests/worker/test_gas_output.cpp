@@ -42,7 +42,7 @@ struct GasRun {
     const auto& g = manifest["gas"]["grid"];
     n = {g["nx"].get<int>(), g["ny"].get<int>(), g["nz"].get<int>()};
   }
-  double outlet_Pa() const { return manifest["gas"]["outlet_pressure_Pa"].get<double>(); }
+  double outlet_pressure() const { return manifest["gas"]["outlet_pressure_Pa"].get<double>(); }
 };
 const GasRun& gas_run() {
   static GasRun r;
@@ -137,7 +137,7 @@ TEST(GasOutput, GasSnapshotHoldsTheCheckpointFieldsOfTheSameStep) {
     ++matched;
     SCOPED_TRACE(ckpt.string() + " and " + it->second.string());
     const GasFile g = read_gas(it->second);
-    EXPECT_EQ(g.outlet_Pa, r.outlet_Pa());
+    EXPECT_EQ(g.outlet_Pa, r.outlet_pressure());
     const std::array<std::array<int, 3>, 3> faces = {
         {{n[0] + 1, n[1], n[2]}, {n[0], n[1] + 1, n[2]}, {n[0], n[1], n[2] + 1}}};
     const std::array<const std::vector<double>*, 3> u = {&st.gas_u_x, &st.gas_u_y, &st.gas_u_z};
@@ -191,7 +191,7 @@ TEST(GasOutput, CatalogueBedPressureDropIsTheBottomLayerOfThePressureFieldOfTheS
     const auto it = by_time.find(st.time_s);
     if (it == by_time.end()) continue;
     ++matched;
-    EXPECT_NEAR(it->second, bed_drop_from_checkpoint(st.gas_p, r.n, r.outlet_Pa()), kRoundOff)
+    EXPECT_NEAR(it->second, bed_drop_from_checkpoint(st.gas_p, r.n, r.outlet_pressure()), kRoundOff)
         << ckpt;
   }
   EXPECT_GE(matched, 4u);

@@ -161,6 +161,7 @@ TEST(Service, TwoWorkersFourJobsEachRunsExactlyOnce) {
   submit.insert(submit.end(), {"--root", root.path().string()});
   ASSERT_EQ(cli(submit).exit_code, 0);
   std::vector<pid_t> pids;
+  pids.reserve(2);
   for (int w = 0; w < 2; ++w)
     pids.push_back(spawn_process(
         {spoutdem_binary().string(), "worker", "--root", root.path().string(), "--until-idle"},

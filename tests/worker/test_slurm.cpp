@@ -225,6 +225,7 @@ echo "4242;ci"
   // Both queued, with the task's cores as the manifest's threads (the bits of a 2-thread run).
   const auto q =
       cli({"query", "--root", root.string(), "--csv",
+           // NOLINTNEXTLINE(bugprone-suspicious-missing-comma): one statement over two literals
            "SELECT job_id, state, json_extract(manifest_json, '$.numerics.threads') AS threads "
            "FROM jobs ORDER BY job_id"});
   EXPECT_EQ(q.output, "job_id,state,threads\nw1,queued,2\nw2,queued,2\n");
