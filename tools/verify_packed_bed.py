@@ -26,30 +26,19 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
+import work_precision as wp  # noqa: E402  (the independent closure formulas)
 MU, RHO, RHO_P, G, D = 1.8e-5, 1.2, 2500.0, 9.81, 0.002
 NX, NY, NZ, H, A = 8, 3, 60, 0.3, 0.04 * 0.015
 U_MAX, RAMP = 3.0, 1.5
 
 
 def koch_hill_beta(eps_f, slip):
-    eps_f = np.asarray(eps_f, dtype=float)
-    p = 1.0 - eps_f
-    re = eps_f * RHO * slip * D / MU
-    pl = np.maximum(p, 1e-300)
-    dilute = (1 + 3 * np.sqrt(p / 2) + (135 / 64) * p * np.log(pl) + 16.14 * p) / (
-        1 + 0.681 * p - 8.48 * p ** 2 + 8.16 * p ** 3)
-    f0 = np.where(p < 0.4, dilute, 10 * p / eps_f ** 3)
-    f3 = 0.0673 + 0.212 * p + 0.0232 / eps_f ** 5
-    return 18 * MU * eps_f ** 2 * p / D ** 2 * (f0 + 0.5 * f3 * re)
+    """Koch-Hill's beta for this bed's beads and air (the formula of tools/work_precision.py)."""
+    return wp.koch_hill_beta(eps_f, slip, D, MU, RHO)
 
 
 def u_mf(eps_f):
-    weight = (1 - eps_f) * (RHO_P - RHO) * G
-    lo, hi = 0.0, 20.0
-    for _ in range(200):
-        u = 0.5 * (lo + hi)
-        lo, hi = (lo, u) if koch_hill_beta(eps_f, u / eps_f) * u / eps_f ** 2 > weight else (u, hi)
-    return 0.5 * (lo + hi)
+    return wp.u_mf_koch_hill(eps_f, D, MU, RHO, RHO_P)
 
 
 def interior(ds, shape):

@@ -68,8 +68,8 @@ with tempfile.TemporaryDirectory() as tmp:
     # own eps_p and the gas it drags), which is not a step error.
     pts = res["settling"]["sweeps"][0]["points"]
     exact = res["settling"]["answer"]["v_end"]
+    rec = [json.load(open(f)) for f in glob.glob(os.path.join(root, "settling", "*", "work_precision.json"))]
     for p in pts:
-        rec = [json.load(open(f)) for f in glob.glob(os.path.join(root, "settling", "*", "work_precision.json"))]
         run = next(x["run_dir"] for x in rec if x["sets"].get("/numerics/flow_dt_s") == p["value"])
         last = sorted(glob.glob(os.path.join(run, "checkpoints", "ckpt_*.h5")))[-1]
         with h5py.File(last, "r") as h:
@@ -88,8 +88,8 @@ with tempfile.TemporaryDirectory() as tmp:
     # statistical error of the slope and the homogeneous cooling state's non-Gaussian a2 ~ 1e-2
     # are each below 1 %); the error grows with t_c, since collisions within t_c are elastic.
     pts = res["haff"]["sweeps"][0]["points"]
+    rec = [json.load(open(f)) for f in glob.glob(os.path.join(root, "haff", "*", "work_precision.json"))]
     for p in pts:
-        rec = [json.load(open(f)) for f in glob.glob(os.path.join(root, "haff", "*", "work_precision.json"))]
         run = next(x["run_dir"] for x in rec if x["sets"].get("/collisions/tc_s") == p["value"])
         c, lt = [], []
         for f in sorted(glob.glob(os.path.join(run, "checkpoints", "ckpt_*.h5"))):
