@@ -20,7 +20,8 @@
 # window (O(N) each, one per t_melt) are included. Times come from the Enskog rate with the
 # Carnahan–Starling contact value (as in bench_peer.cpp) in the peer's units (d = m = kT = 1):
 # 5 collisions per sphere for the melt-in, 100 measured (--quick: 20). Ours: a fresh process per
-# repeat, melt-in of 5 collisions per sphere, then advance() calls of 20 collisions per sphere for
+# repeat, melt-in of 5 collisions per sphere and one untimed step of 20 (our search builds its
+# structures, as the peer does in its untimed init), then advance() calls of 20 collisions per sphere for
 # at least --benchmark_min_time seconds (2; --quick: 0.5).
 #
 # Usage: tools/bench_edmd.sh PEER_DIR [--quick] [--repeats R]

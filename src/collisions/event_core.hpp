@@ -13,6 +13,11 @@
 //       schedules i's next structure event after its path changed;
 //   void after_wall_placement(std::uint32_t i)
 //       a sphere was moved exactly onto a wall (a large sphere's cell box may change);
+//   void prefetch(std::uint32_t i) const
+//       asks for the memory of i's neighbour structure that its next prediction reads (a hint:
+//       may do nothing);
+//   void prefetch_candidates(std::uint32_t i) const
+//       asks for the flights of i's candidates (a hint: may do nothing);
 //   static constexpr bool kRepredictsAtStructure
 //       whether every structure event predicts the sphere afresh: then a prediction may drop the
 //       contacts after the sphere's own structure event (they are found again when it happens),
@@ -34,13 +39,17 @@ namespace spoutdem::collisions::detail {
 // re-predicted. Far above round-off, far below any genuine approach of another image.
 inline constexpr double kJustCollided = 1e-10;
 
+// Best::aux of a partner found by consider() until store_best() reads its event counter (an
+// event counter counts one step's collisions of a sphere: far below this).
+inline constexpr std::uint32_t kUnread = 0xffffffffu;
+
 template <class Search>
 class EventCore : public FlightSet {
  public:
   /// Time of sphere i's next event: its earliest collision or structure event.
   double key(std::uint32_t i) const {
     const double s = self().structure_time(i);
-    return best_[i].t < s ? best_[i].t : s;
+    return book_[i].best.t < s ? book_[i].best.t : s;
   }
 
   /// Executes the earliest event of sphere i, due at τ = t; returns the spheres re-keyed.
@@ -61,6 +70,15 @@ class EventCore : public FlightSet {
   /// Keeps in b the earlier of b and i's contact with k (equal times: the lower rank).
   /// Contacts after `cut` (and after the step) may be dropped.
   void consider(std::uint32_t i, std::uint32_t k, double now, Best& b, double cut = kNever) const;
+  /// Stores b as i's earliest collision. A partner found by consider() gets its event counter
+  /// here, read once for the final partner rather than at every improvement (it does not
+  /// change while i is predicted): one bookkeeping line, not one per improvement. A kept
+  /// earlier prediction keeps the counter it was made with (a partner that collided since
+  /// makes it stale).
+  void store_best(std::uint32_t i, Best b) {
+    if (b.partner < kWallBase && b.aux == kUnread) b.aux = book_[b.partner].ver;
+    book_[i].best = b;
+  }
   /// The walls sphere i moves towards (never the wall it has just hit).
   void consider_walls(std::uint32_t i, double now, Best& b) const;
 
@@ -73,18 +91,22 @@ class EventCore : public FlightSet {
 
 template <class Search>
 Rekeyed EventCore<Search>::execute(std::uint32_t i, double t) {
-  if (self().structure_time(i) < best_[i].t) {
+  // In a large bed the spheres of consecutive events are far apart in memory: ask for what the
+  // predictions after this event read while the event itself is computed.
+  self().prefetch(i);
+  if (self().structure_time(i) < book_[i].best.t) {
     self().structure_event(i, t);
     return {i};
   }
-  const Best e = best_[i];
+  const Best e = book_[i].best;
   if (e.partner < kWallBase) {
     const std::uint32_t j = e.partner;
-    if (ver_[j] != e.aux) {  // the partner collided since: predict again
+    if (book_[j].ver != e.aux) {  // the partner collided since: predict again
       ++stats_.stale_events;
       predict(i, t);
       return {i};
     }
+    self().prefetch(j);
     do_pair(i, j, t);
     predict(i, t);
     predict(j, t);
@@ -120,12 +142,13 @@ StepStats EventCore<Search>::finish(particles::ParticleStore& p) {
 
 template <class Search>
 void EventCore<Search>::predict(std::uint32_t i, double now) {
+  self().prefetch_candidates(i);  // their misses overlap the structure prediction's
   self().predict_structure(i, now);
   const double cut = Search::kRepredictsAtStructure ? self().structure_time(i) : kNever;
   Best b{kNever, kNoParticle, 0};
   consider_walls(i, now, b);
   self().for_each_candidate(i, [&](std::uint32_t k) { consider(i, k, now, b, cut); });
-  best_[i] = b;
+  store_best(i, b);
 }
 
 template <class Search>
@@ -144,11 +167,11 @@ inline void EventCore<Search>::consider(std::uint32_t i, std::uint32_t k, double
   if (!(t < tend_)) return;  // beyond the step, or never
   if (t < now) t = now;
   if (t > b.t || (t == b.t && rank(k) > rank(b.partner))) return;
-  if (last_[i] == k && last_[k] == i) {
+  if (book_[i].last == k && book_[k].last == i) {
     const double s = a.r + c.r;
     if (pp.gap2 < kJustCollided * s * s) return;
   }
-  b = Best{t, k, ver_[k]};
+  b = Best{t, k, kUnread};  // the partner's event counter is read by store_best()
 }
 
 template <class Search>
@@ -159,7 +182,7 @@ void EventCore<Search>::consider_walls(std::uint32_t i, double now, Best& b) con
     const WallPrediction w = predict_wall(f, k, g_.length[k]);
     if (!(w.t < tend_)) continue;
     const std::uint32_t partner = kWallBase + static_cast<std::uint32_t>(2 * k + w.side);
-    if (last_[i] == partner) continue;  // cannot hit the same wall twice in a row
+    if (book_[i].last == partner) continue;  // cannot hit the same wall twice in a row
     const double t = w.t < now ? now : w.t;
     if (t < b.t || (t == b.t && partner < b.partner)) b = Best{t, partner, 0};
   }

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "spoutdem/collisions/rules.hpp"
 #include "spoutdem/core/error.hpp"
@@ -41,6 +42,25 @@ FlightSet::FlightSet(const geometry::Vessel& vessel, const EngineParams& params)
                      std::to_string(params.max_events_per_particle_per_step), "must be >= 1");
 }
 
+namespace {
+
+// The bits of a 21-bit integer spread three apart (bit b to bit 3 b).
+std::uint64_t spread3(std::uint64_t x) {
+  x &= 0x1fffffu;
+  x = (x | x << 32) & 0x1f00000000ffffu;
+  x = (x | x << 16) & 0x1f0000ff0000ffu;
+  x = (x | x << 8) & 0x100f00f00f00f00fu;
+  x = (x | x << 4) & 0x10c30c30c30c30c3u;
+  x = (x | x << 2) & 0x1249249249249249u;
+  return x;
+}
+
+}  // namespace
+
+std::uint64_t morton_key(std::uint32_t cx, std::uint32_t cy, std::uint32_t cz) {
+  return spread3(cx) | spread3(cy) << 1 | spread3(cz) << 2;
+}
+
 std::vector<std::uint32_t> FlightSet::order_by_cell(const particles::ParticleStore& p) {
   const std::size_t n = p.size();
   if (n >= kWallBase) throw RuntimeError("event engine: too many particles for 32-bit indices");
@@ -53,8 +73,25 @@ std::vector<std::uint32_t> FlightSet::order_by_cell(const particles::ParticleSto
     }
     return x;
   });
-  orig_ = bins.order();
-  return bins.cell_of();
+  // The occupied cells in Morton (Z) order of their coordinates: cells close in space are close
+  // in the order along all three axes (in linear order a neighbour along z is a whole x–y plane
+  // of cells away), so that the 27 cells of a neighbourhood, and their spheres' states, lie in
+  // few stretches of memory. Each cell's spheres follow in store order (the bins are stable).
+  const auto nx = static_cast<std::uint32_t>(g_.n[0]), ny = static_cast<std::uint32_t>(g_.n[1]);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> cells;  // (Morton key, linear cell)
+  const std::vector<std::uint32_t>& sorted = bins.order();
+  const std::vector<std::uint32_t>& cell_of = bins.cell_of();
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t c = cell_of[sorted[a]];
+    if (!cells.empty() && cells.back().second == c) continue;
+    cells.emplace_back(morton_key(c % nx, (c / nx) % ny, c / (nx * ny)), c);
+  }
+  std::sort(cells.begin(), cells.end());
+  orig_.clear();
+  orig_.reserve(n);
+  for (const auto& [key, c] : cells)
+    for (const std::uint32_t s : bins.cell(c)) orig_.push_back(s);
+  return cell_of;
 }
 
 void FlightSet::load_flights(const particles::ParticleStore& p, double t0, double dt) {
@@ -66,16 +103,9 @@ void FlightSet::load_flights(const particles::ParticleStore& p, double t0, doubl
   tend_ = dt;
   stats_ = StepStats{};
   flight_.resize(n);
-  best_.assign(n, Best{kNever, kNoParticle, 0});
-  ver_.assign(n, 0);
-  last_.assign(n, kNoParticle);
-  nev_.assign(n, 0);
-  flags_.assign(n, 0);
+  book_.assign(n, Book{});
   omega_.resize(n);
   saved_v_.resize(n);
-  mass_.resize(n);
-  tlast_.resize(n);
-  touched_.assign(n, 0);
   for (std::uint32_t i = 0; i < n; ++i) {
     const std::uint32_t s = orig_[i];
     Flight& f = flight_[i];
@@ -88,13 +118,15 @@ void FlightSet::load_flights(const particles::ParticleStore& p, double t0, doubl
     f.t = 0.0;
     f.r = 0.5 * p.diameter[s];
     omega_[i] = p.angular_velocity[s];
-    mass_[i] = p.mass[s];
-    tlast_[i] = p.last_collision_time[s] - t0;
+    Book& b = book_[i];
+    b.mass = p.mass[s];
+    b.tlast = p.last_collision_time[s] - t0;
+    b.rank = s;
   }
 }
 
 void FlightSet::do_pair(std::uint32_t i, std::uint32_t j, double t) {
-  if (orig_[j] < orig_[i]) std::swap(i, j);  // the same bits whichever sphere's event it was
+  if (book_[j].rank < book_[i].rank) std::swap(i, j);  // the same bits whichever sphere's event
   advance_to(i, t);
   advance_to(j, t);
   Flight& a = flight_[i];
@@ -103,11 +135,11 @@ void FlightSet::do_pair(std::uint32_t i, std::uint32_t j, double t) {
   relative_state(a, c, img_, t, t, r, dv);
   const double dist = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
   const Vec3 n = dist > 0.0 ? Vec3(r[0] / dist, r[1] / dist, r[2] / dist) : Vec3::UnitZ();
-  const bool frozen_a = flags_[i] & kFrozen, frozen_c = flags_[j] & kFrozen;
-  const bool elastic = (t - tlast_[i] < params_.tc_s) || (t - tlast_[j] < params_.tc_s);
+  const bool frozen_a = book_[i].flags & kFrozen, frozen_c = book_[j].flags & kFrozen;
+  const bool elastic = (t - book_[i].tlast < params_.tc_s) || (t - book_[j].tlast < params_.tc_s);
   if (elastic) ++stats_.elastic_events;
-  Body ba{to_vec(a.v), omega_[i], mass_[i], a.r};
-  Body bc{to_vec(c.v), omega_[j], mass_[j], c.r};
+  Body ba{to_vec(a.v), omega_[i], book_[i].mass, a.r};
+  Body bc{to_vec(c.v), omega_[j], book_[j].mass, c.r};
   if (!frozen_a && !frozen_c) {
     const Impulse imp = collide_pair(ba, bc, n, params_.particle, elastic);
     stats_.collision_virial_J -= r[0] * imp.j.x() + r[1] * imp.j.y() + r[2] * imp.j.z();
@@ -116,8 +148,8 @@ void FlightSet::do_pair(std::uint32_t i, std::uint32_t j, double t) {
   } else {
     collide_wall(bc, -n, params_.particle, elastic);
   }
-  last_[i] = j;
-  last_[j] = i;
+  book_[i].last = j;
+  book_[j].last = i;
   ++stats_.pair_events;
   if (log_) log_->push_back({t0_ + t, orig_[i], orig_[j], EventKind::pair});
   if (!frozen_a) {
@@ -144,25 +176,25 @@ void FlightSet::wall_impulse(std::uint32_t i, std::uint32_t code, double t) {
   const int k = static_cast<int>(code >> 1);
   Vec3 n = Vec3::Zero();
   n[k] = (code & 1) ? -1.0 : 1.0;
-  const bool elastic = t - tlast_[i] < params_.tc_s;
+  const bool elastic = t - book_[i].tlast < params_.tc_s;
   if (elastic) ++stats_.elastic_events;
-  Body b{to_vec(f.v), omega_[i], mass_[i], f.r};
+  Body b{to_vec(f.v), omega_[i], book_[i].mass, f.r};
   const Vec3 v_before = b.v;
   collide_wall(b, n, params_.wall, elastic);
-  stats_.wall_impulse_N_s += mass_[i] * (b.v - v_before);
+  stats_.wall_impulse_N_s += book_[i].mass * (b.v - v_before);
   from_vec(b.v, f.v);
   omega_[i] = b.omega;
-  last_[i] = kWallBase + code;
+  book_[i].last = kWallBase + code;
   ++stats_.wall_events;
   if (log_) log_->push_back({t0_ + t, orig_[i], code, EventKind::wall});
   after_collision(i, t, EventKind::wall, kWallBase + code);
 }
 
 void FlightSet::after_collision(std::uint32_t i, double t, EventKind kind, std::uint32_t partner) {
-  ++ver_[i];
-  tlast_[i] = t;
-  touched_[i] = 1;
-  const std::uint32_t events = ++nev_[i];
+  ++book_[i].ver;
+  book_[i].tlast = t;
+  book_[i].touched = 1;
+  const std::uint32_t events = ++book_[i].nev;
   if (events > stats_.max_particle_events) {
     stats_.max_particle_events = events;
     stats_.busiest_particle = orig_[i];
@@ -175,9 +207,9 @@ void FlightSet::freeze(std::uint32_t i, double t, EventKind kind, std::uint32_t 
   Flight& f = flight_[i];
   saved_v_[i] = to_vec(f.v);
   f.v[0] = f.v[1] = f.v[2] = 0.0;
-  flags_[i] |= kFrozen;
-  ++ver_[i];
-  last_[i] = kNoParticle;
+  book_[i].flags |= kFrozen;
+  ++book_[i].ver;
+  book_[i].last = kNoParticle;
   ++stats_.cap_hits;
   if (stats_.cap_reports.size() < StepStats::kMaxCapReports) {
     CapHit h;
@@ -238,7 +270,7 @@ void FlightSet::synchronise() {
   const std::uint32_t n = size();
   for (std::uint32_t i = 0; i < n; ++i) {
     advance_to(i, tend_);
-    if (flags_[i] & kFrozen) from_vec(saved_v_[i], flight_[i].v);
+    if (book_[i].flags & kFrozen) from_vec(saved_v_[i], flight_[i].v);
   }
 }
 
@@ -253,7 +285,7 @@ StepStats FlightSet::write_back(particles::ParticleStore& p) {
     p.position[s] = x;
     p.velocity[s] = to_vec(f.v);
     p.angular_velocity[s] = omega_[i];
-    if (touched_[i]) p.last_collision_time[s] = t0_ + tlast_[i];
+    if (book_[i].touched) p.last_collision_time[s] = t0_ + book_[i].tlast;
   }
   for (CapHit& h : stats_.cap_reports) h.id = p.id[h.index];
   OverlapReport& d = stats_.deepest_overlap;

@@ -1,7 +1,7 @@
 // Private to the collisions module: the bottom layer of the event core (event_core.hpp), shared by
 // both neighbour-search policies (search_cells.hpp, search_nlist.hpp). The per-sphere
 // struct-of-arrays state of one flow step in internal order (a spatial order chosen by the
-// policy: cells in linear order, store order within a cell), lazy straight-line flights, and the
+// policy: cells in Morton order, store order within a cell), lazy straight-line flights, and the
 // execution of a pair or wall collision: the rule, the TC model, the event cap, statistics and
 // the event log. Internal times are relative to the start of the step (τ = t − t0 ∈ [0, dt]).
 //
@@ -31,6 +31,24 @@ struct Best {
 };
 inline constexpr std::uint32_t kWallBase = 0xfffffff0u;
 
+/// A sphere's bookkeeping in one cache line: everything an event reads or writes about a sphere
+/// beside its flight (and its spin). In a large bed events come in time order, scattered over
+/// the bed, so each sphere an event touches costs a cache miss per line it uses: one record
+/// instead of an array per field (measured: bench_coupled on the Yue bed, README).
+struct alignas(64) Book {
+  Best best{kNever, kNoParticle, 0};  // earliest predicted collision
+  double tlast = 0.0;                 // previous collision (τ), for the TC model
+  double mass = 0.0;
+  double exit = kNever;   // the neighbour-list policy's structure time (search_nlist.hpp)
+  std::uint32_t ver = 0;  // event counter: bumped at every velocity change
+  std::uint32_t last = kNoParticle;  // last collision partner (sphere or kWallBase + code)
+  std::uint32_t nev = 0;             // collisions in this step
+  std::uint32_t rank = 0;            // store index (orig_): the tie-break rank
+  std::uint8_t flags = 0;
+  std::uint8_t touched = 0;  // collided in this step (last_collision_time changes)
+};
+static_assert(sizeof(Book) == 64);
+
 /// The spheres whose key changed in an execute() (kNoParticle if unused).
 struct Rekeyed {
   std::uint32_t a = kNoParticle;
@@ -39,6 +57,8 @@ struct Rekeyed {
 
 /// x wrapped into [0, length).
 double wrap_coordinate(double x, double length);
+/// Morton (Z-order) key of cell coordinates below 2^21: their bits interleaved, x lowest.
+std::uint64_t morton_key(std::uint32_t cx, std::uint32_t cy, std::uint32_t cz);
 
 class FlightSet {
  public:
@@ -54,7 +74,8 @@ class FlightSet {
 
   FlightSet(const geometry::Vessel& vessel, const EngineParams& params);
 
-  /// With g_ set: the internal order by cell (linear), store order within a cell (orig_);
+  /// With g_ set: the internal order by cell (cells in Morton order of their coordinates, store
+  /// order within a cell) in orig_;
   /// returns the linear cell of each store index (positions wrapped on periodic axes).
   std::vector<std::uint32_t> order_by_cell(const particles::ParticleStore& p);
   /// In the current internal order: fills every per-sphere array of the step [t0, t0 + dt]
@@ -63,7 +84,7 @@ class FlightSet {
   /// Tie-break rank of a predicted partner: a sphere's store index (below every wall), a wall's
   /// code kWallBase + 2 axis + side.
   std::uint32_t rank(std::uint32_t partner) const {
-    return partner < kWallBase ? orig_[partner] : partner;
+    return partner < kWallBase ? book_[partner].rank : partner;
   }
   /// Synchronises every sphere at the end of the step (a frozen one gets its velocity back).
   void synchronise();
@@ -101,17 +122,10 @@ class FlightSet {
 
   // Per sphere, in internal order.
   std::vector<Flight> flight_;
-  std::vector<Best> best_;
-  std::vector<std::uint32_t> ver_;   // event counter: bumped at every velocity change
-  std::vector<std::uint32_t> last_;  // last collision partner (sphere or kWallBase + code)
-  std::vector<std::uint32_t> nev_;   // collisions in this step
-  std::vector<std::uint8_t> flags_;
+  std::vector<Book> book_;
   std::vector<Vec3> omega_;
-  std::vector<Vec3> saved_v_;  // velocity of a frozen sphere
-  std::vector<double> mass_;
-  std::vector<double> tlast_;          // previous collision (τ), for the TC model
-  std::vector<std::uint32_t> orig_;    // store index of each internal index
-  std::vector<std::uint8_t> touched_;  // collided in this step (last_collision_time changes)
+  std::vector<Vec3> saved_v_;        // velocity of a frozen sphere
+  std::vector<std::uint32_t> orig_;  // store index of each internal index
 
   StepStats stats_;
   std::vector<EventRecord>* log_ = nullptr;

@@ -41,7 +41,7 @@ void CellCrossings::load(const particles::ParticleStore& p, double t0, double dt
       lin_[i] = cell_of[s];
       cells_.insert(i, lin_[i]);
     } else {
-      flags_[i] = kLarge;
+      book_[i].flags = kLarge;
       set_box(i);
       // Cell neighbours must lie within half a box length (nearest image, see prediction.hpp):
       // the box grown by one cell on each side spans at most widest + 2 cells.
@@ -153,7 +153,7 @@ void CellCrossings::predict_crossing(std::uint32_t i, double now) {
       code = static_cast<std::uint8_t>(c);
     }
   };
-  if (flags_[i] & kLarge) {
+  if (book_[i].flags & kLarge) {
     const double r = f.r + margin_;
     for (int k = 0; k < 3; ++k) {
       const double s = g_.cell[k];
@@ -187,7 +187,7 @@ void CellCrossings::predict_crossing(std::uint32_t i, double now) {
 }
 
 void CellCrossings::after_wall_placement(std::uint32_t i) {
-  if (flags_[i] & kLarge) {
+  if (book_[i].flags & kLarge) {
     const Box old = box_[i];
     set_box(i);
     const Box now = box_[i];
@@ -217,9 +217,9 @@ void CellCrossings::do_crossing_small(std::uint32_t i, double t) {
     hi[a] = bx.lo[a] + 1;
   }
   lo[k] = hi[k] = c + dir;
-  Best b = best_[i];
+  Best b = book_[i].best;
   scan<true, true>(i, lo, hi, [&](std::uint32_t m) { consider(i, m, t, b); });
-  best_[i] = b;
+  store_best(i, b);
   predict_crossing(i, t);
   ++stats_.cell_events;
 }
@@ -244,7 +244,7 @@ void CellCrossings::do_crossing_large(std::uint32_t i, double t) {
       bx.lo[k] = layer;
     }
     register_layer(i, k, layer, true);
-    Best b = best_[i];
+    Best b = book_[i].best;
     auto f = [&](std::uint32_t m) { consider(i, m, t, b); };
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
@@ -259,7 +259,7 @@ void CellCrossings::do_crossing_large(std::uint32_t i, double t) {
     }
     lo[k] = hi[k] = layer;  // large spheres now sharing a cell with the box
     scan<false, true>(i, lo, hi, f);
-    best_[i] = b;
+    store_best(i, b);
   }
   predict_crossing(i, t);
   ++stats_.cell_events;

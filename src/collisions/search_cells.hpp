@@ -40,9 +40,11 @@ class CellCrossings : public EventCore<CellCrossings> {
   void for_each_candidate(std::uint32_t i, F&& f) {
     scan_all(i, f);
   }
+  void prefetch(std::uint32_t) const {}
+  void prefetch_candidates(std::uint32_t) const {}
   double structure_time(std::uint32_t i) const { return cross_[i]; }
   void structure_event(std::uint32_t i, double t) {
-    if (flags_[i] & kLarge) {
+    if (book_[i].flags & kLarge) {
       do_crossing_large(i, t);
     } else {
       do_crossing_small(i, t);

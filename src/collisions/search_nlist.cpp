@@ -119,7 +119,6 @@ void NeighbourLists::load(const particles::ParticleStore& p, double t0, double d
   } else {
     build_all(p, t0, dt, dmax);
   }
-  exit_.assign(p.size(), kNever);
   if (predict_all)
     for (std::uint32_t i = 0; i < size(); ++i) predict(i, 0.0);
 }
@@ -220,7 +219,7 @@ void NeighbourLists::predict_exit(std::uint32_t i, double now) {
   // decided without the square root (a resting bed's spheres almost never leave in a step).
   const double left = tend_ - now;
   if (2.0 * (c + half2_ + a * left * left) < half2_) {
-    exit_[i] = kNever;
+    book_[i].exit = kNever;
     return;
   }
   double t = kNever;
@@ -237,7 +236,7 @@ void NeighbourLists::predict_exit(std::uint32_t i, double now) {
   } else if (t < now) {
     t = now;
   }
-  exit_[i] = t;
+  book_[i].exit = t;
 }
 
 template class EventCore<NeighbourLists>;

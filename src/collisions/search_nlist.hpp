@@ -46,12 +46,21 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   void for_each_candidate(std::uint32_t i, F&& f) const {
     const std::uint32_t* l = nbr_.data() + static_cast<std::size_t>(i) * cap_;
     const std::uint32_t m = nn_[i];
-    // The neighbours' flights are scattered over the bed: ask for all of them before the first
-    // is needed, so that their cache misses overlap.
-    for (std::uint32_t a = 0; a < m; ++a) __builtin_prefetch(&flight_[l[a]]);
     for (std::uint32_t a = 0; a < m; ++a) f(l[a]);
   }
-  double structure_time(std::uint32_t i) const { return exit_[i]; }
+  void prefetch(std::uint32_t i) const {
+    __builtin_prefetch(&centre_[i]);
+    __builtin_prefetch(&nn_[i]);
+    __builtin_prefetch(nbr_.data() + static_cast<std::size_t>(i) * cap_);
+  }
+  void prefetch_candidates(std::uint32_t i) const {
+    // The neighbours' flights are scattered over the bed: ask for all of them before the first
+    // is needed, so that their cache misses overlap.
+    const std::uint32_t* l = nbr_.data() + static_cast<std::size_t>(i) * cap_;
+    const std::uint32_t m = nn_[i];
+    for (std::uint32_t a = 0; a < m; ++a) __builtin_prefetch(&flight_[l[a]]);
+  }
+  double structure_time(std::uint32_t i) const { return book_[i].exit; }
   void structure_event(std::uint32_t i, double t) {
     rebuild(i, t);
     ++stats_.cell_events;
@@ -88,7 +97,6 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   double dcap_ = 0.0;   // largest diameter the grid holds with the skin (m)
 
   // Per sphere, in internal order, beside FlightSet's.
-  std::vector<double> exit_;                   // time the centre reaches the neighbourhood's edge
   std::vector<std::array<double, 4>> centre_;  // neighbourhood centre and the radius linked with
   std::vector<std::uint32_t> cell_;
   std::vector<std::uint32_t> nbr_;  // the lists, cap_ slots per sphere

@@ -4,10 +4,14 @@
 //   SPOUTDEM_BENCH_RUN=ROOT/runs/spout-bed build/bin/bench_coupled
 // (for example after `spoutdem run jobs/spout-bed.json --set /run/end_time_s=0.5`). The newest
 // checkpoint's state is stepped with the run's manifest, numerics.threads set to the benchmark
-// argument; each benchmark runs the same 400 flow steps from the same state.
+// argument; each benchmark runs the same 400 flow steps from the same state
+// (SPOUTDEM_BENCH_STEPS=N: N steps instead, for a large bed such as jobs/yue2020.json's).
 #include <benchmark/benchmark.h>
 
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 
 #include "spoutdem/checkpoint/checkpoint.hpp"
@@ -63,6 +67,35 @@ void BM_CoupledStep(benchmark::State& st) {
   st.counters["mapping_%"] = 100.0 * t.mapping_s / wall;
   st.counters["collisions_%"] = 100.0 * t.collisions_s / wall;
   st.counters["spray_%"] = 100.0 * t.spray_s / wall;
+  // The end state's fingerprint (FNV-1a over the bits of every position and velocity) and the
+  // collision count: two builds that should step alike (an engine change that keeps the bits)
+  // print the same label.
+  std::uint64_t h = 1469598103934665603ull;
+  const auto mix = [&h](double x) {
+    std::uint64_t u;
+    std::memcpy(&u, &x, sizeof u);
+    for (int b = 0; b < 8; ++b) {
+      h ^= (u >> (8 * b)) & 0xffu;
+      h *= 1099511628211ull;
+    }
+  };
+  for (std::size_t i = 0; i < sim.state().particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      mix(sim.state().particles.position[i][k]);
+      mix(sim.state().particles.velocity[i][k]);
+    }
+  char label[64];
+  std::snprintf(label, sizeof label, "state %016llx, %llu collisions",
+                static_cast<unsigned long long>(h),
+                static_cast<unsigned long long>(sim.state().pair_collisions - pairs0 +
+                                                sim.state().wall_collisions - walls0));
+  st.SetLabel(label);
+}
+
+int bench_steps() {
+  const char* e = std::getenv("SPOUTDEM_BENCH_STEPS");
+  const long n = e != nullptr ? std::strtol(e, nullptr, 10) : 400;
+  return n > 0 ? static_cast<int>(n) : 400;
 }
 
 }  // namespace
@@ -70,6 +103,6 @@ void BM_CoupledStep(benchmark::State& st) {
 BENCHMARK(BM_CoupledStep)
     ->Arg(1)
     ->Arg(2)
-    ->Iterations(400)
+    ->Iterations(bench_steps())
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

@@ -3,9 +3,12 @@
 //  - BM_PeerCase/n/phi_permille: N = 4 n³ elastic smooth monodisperse spheres in a fully periodic
 //    cube, started on an FCC lattice of n³ cubic cells at packing fraction phi (the peer's fcc()),
 //    Maxwellian velocities from CounterRng shifted to zero total momentum and scaled to
-//    T/m = 1 m²/s² exactly (the peer's randommovement()), melted in for 5 collisions per sphere,
-//    then measured over advance() calls of ~20 collisions per sphere each (Enskog rate with the
-//    Carnahan–Starling contact value; every call rebuilds queue and search, as in a flow step).
+//    T/m = 1 m²/s² exactly (the peer's randommovement()), melted in for 5 collisions per sphere
+//    and one untimed advance() of ~20 (the first step of the chosen search builds its structures
+//    from scratch, as the peer builds its neighbour lists in its untimed init), then measured
+//    over advance() calls of ~20 collisions per sphere each (Enskog rate with the
+//    Carnahan–Starling contact value; every call loads, predicts every sphere, rebuilds the queue
+//    and synchronises at its end, as a flow step does; the neighbour lists are kept).
 //    How long is set by --benchmark_min_time (the script passes it). The engine runs with its
 //    automatic neighbour search and the peer's neighbour shell (skin 0.5 d, the peer's
 //    shellsize 1.5): neighbour lists where the free path is below a quarter diameter (packing
@@ -13,7 +16,9 @@
 // Environment (for exploring, not used by the script): SPOUTDEM_PEER_SEARCH=n|c forces neighbour
 // lists or cell crossings instead of the automatic choice, SPOUTDEM_PEER_SKIN the skin fraction.
 // Counters: collisions/s (pair events per wall-clock second), coll/particle (collisions per sphere
-// per advance() call, 2 × pair events / N: ≈ 20 checks the rate formula), N, overlaps at the end.
+// per advance() call, 2 × pair events / N: ≈ 20 checks the rate formula), N, overlaps at the end,
+// rebuild/coll and stale/coll (structure events: neighbourhood rebuilds or cell crossings, and
+// stale events, per pair collision).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -100,9 +105,14 @@ void BM_PeerCase(benchmark::State& st) {
   const double melt = time_for(5.0, phi), dt = time_for(20.0, phi);
   (void)engine.advance(p, t, melt);
   t += melt;
-  std::uint64_t events = 0, steps = 0;
+  (void)engine.advance(p, t, dt);  // untimed: the search's structures built (see above)
+  t += dt;
+  std::uint64_t events = 0, steps = 0, structure = 0, stale = 0;
   for (auto _ : st) {
-    events += engine.advance(p, t, dt).pair_events;
+    const collisions::StepStats s = engine.advance(p, t, dt);
+    events += s.pair_events;
+    structure += s.cell_events;
+    stale += s.stale_events;
     t += dt;
     ++steps;
   }
@@ -112,6 +122,11 @@ void BM_PeerCase(benchmark::State& st) {
       benchmark::Counter(static_cast<double>(events), benchmark::Counter::kIsRate);
   st.counters["coll/particle"] =
       2.0 * static_cast<double>(events) / (static_cast<double>(steps) * n);
+  const auto per_collision = [&](std::uint64_t x) {
+    return static_cast<double>(x) / static_cast<double>(events > 0 ? events : 1);
+  };
+  st.counters["rebuild/coll"] = per_collision(structure);
+  st.counters["stale/coll"] = per_collision(stale);
   st.counters["overlaps"] = static_cast<double>(engine.count_overlaps(p));
 }
 BENCHMARK(BM_PeerCase)
