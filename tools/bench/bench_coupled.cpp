@@ -5,7 +5,8 @@
 // (for example after `spoutdem run jobs/spout-bed.json --set /run/end_time_s=0.5`). The newest
 // checkpoint's state is stepped with the run's manifest, numerics.threads set to the benchmark
 // argument; each benchmark runs the same 400 flow steps from the same state
-// (SPOUTDEM_BENCH_STEPS=N: N steps instead, for a large bed such as jobs/yue2020.json's).
+// (SPOUTDEM_BENCH_STEPS=N: N steps instead, for a large bed such as jobs/yue2020.json's;
+// SPOUTDEM_BENCH_SET=/pointer=value: one more manifest override).
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
@@ -13,6 +14,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "spoutdem/checkpoint/checkpoint.hpp"
 #include "spoutdem/config/manifest.hpp"
@@ -33,9 +36,19 @@ void BM_CoupledStep(benchmark::State& st) {
   // The run's end is pushed out so that a finished run's last state can be stepped on. The run
   // folder's manifest is the resolved one: each nozzle keeps the stop time it had there (a run
   // made with --set /run/end_time_s=1.2 --set /spray/nozzles/0/stop_time_s=2.2 still sprays).
-  const auto m = config::load_manifest(fs::path(run) / "manifest.json",
-                                       {config::Override{"/numerics/threads", threads},
-                                        config::Override{"/run/end_time_s", "1000"}});
+  std::vector<config::Override> set{config::Override{"/numerics/threads", threads},
+                                    config::Override{"/run/end_time_s", "1000"}};
+  // SPOUTDEM_BENCH_SET=/pointer=value: one more override (a search parameter, for example).
+  if (const char* e = std::getenv("SPOUTDEM_BENCH_SET")) {
+    const std::string kv = e;
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) {
+      st.SkipWithError("SPOUTDEM_BENCH_SET must be /pointer=value");
+      return;
+    }
+    set.push_back(config::Override{kv.substr(0, eq), kv.substr(eq + 1)});
+  }
+  const auto m = config::load_manifest(fs::path(run) / "manifest.json", set);
   const auto all = checkpoint::list_checkpoints(fs::path(run) / "checkpoints");
   if (all.empty()) {
     st.SkipWithError("no checkpoint in the run folder");
