@@ -108,6 +108,7 @@ Rekeyed EventCore<Search>::execute(std::uint32_t i, double t) {
     }
     self().prefetch(j);
     do_pair(i, j, t);
+    self().prefetch_candidates(j);  // j's misses overlap i's prediction
     predict(i, t);
     predict(j, t);
     return {i, j};
