@@ -172,7 +172,7 @@ inline void EventCore<Search>::consider(std::uint32_t i, std::uint32_t k, double
     const double s = a.r + c.r;
     if (pp.gap2 < kJustCollided * s * s) return;
   }
-  b = Best{t, k, kUnread};  // the partner's event counter is read by store_best()
+  b = Best{t, k, kUnread};        // the partner's event counter is read by store_best()
   __builtin_prefetch(&book_[k]);  // ... so ask for its line now
 }
 

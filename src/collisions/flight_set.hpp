@@ -1,9 +1,10 @@
 // Private to the collisions module: the bottom layer of the event core (event_core.hpp), shared by
-// both neighbour-search policies (search_cells.hpp, search_nlist.hpp). The per-sphere
-// struct-of-arrays state of one flow step in internal order (a spatial order chosen by the
-// policy: cells in Morton order, store order within a cell), lazy straight-line flights, and the
-// execution of a pair or wall collision: the rule, the TC model, the event cap, statistics and
-// the event log. Internal times are relative to the start of the step (τ = t − t0 ∈ [0, dt]).
+// both neighbour-search policies (search_cells.hpp, search_nlist.hpp). The per-sphere state of
+// one flow step in internal order (cells in Morton order, store order within a cell), a few
+// records per sphere rather than an array per field (Flight: one cache line; Book: one more;
+// the spin apart), lazy straight-line flights, and the execution of a pair or wall collision:
+// the rule, the TC model, the event cap, statistics and the event log. Internal times are
+// relative to the start of the step (τ = t − t0 ∈ [0, dt]).
 //
 // Nothing observable depends on the internal order: every tie (equal event times in the queue,
 // equal contact times of two partners) is broken by store index (rank()), and a pair collision
