@@ -48,10 +48,12 @@ endif()
 # work_precision (issue 13: its reduced sweep, its answers against closed forms, its observables
 # against the runs' files) and study_findings (issue 12: its verdict rules on synthetic summaries
 # with known answers) and study_report (issue 12: the study's figures and tables from a small
-# finished root in one command); they need python3-h5py, python3-numpy and python3-matplotlib.
+# finished root in one command) and packed_bed_collisions (issue 10: its rates against the
+# checkpoints of two tiny settling slices); they need python3-h5py, python3-numpy and
+# python3-matplotlib.
 if(DEBIAN_PYTHON3)
   foreach(tool yue2020_profiles growth_analysis work_precision study_findings
-              study_report)
+              study_report packed_bed_collisions)
     add_test(NAME tools.${tool}
              COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_${tool}.py
                      $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
