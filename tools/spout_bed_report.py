@@ -19,7 +19,10 @@ Definitions (stated so that numbers can be compared with other codes):
   growth near the   events whose particle centre lies within 3 cm of the centre of the spout
   spout mouth       mouth (x_spout, y_spout, 0), and within 3 cm of the nozzle.
 Time averages are over snapshots/samples/checkpoints with T_S <= t <= --to (default 0.5 s to the
-end).
+end). The +- after a mean is the spread (standard deviation) of the series; "standard error" is
+that of the mean, sd sqrt(tau / n), with tau the series' integrated autocorrelation time in
+samples, 1 + 2 sum rho(lag) summed up to the first negative rho (a slugging or spouting bed's
+series are correlated over many snapshots, so sd / sqrt(n) would understate it).
 Needs Debian's python3-h5py and python3-numpy (python3-matplotlib for --plot)."""
 import argparse
 import glob
@@ -30,6 +33,26 @@ import sys
 
 import h5py
 import numpy as np
+
+
+def mean_standard_error(series):
+    """Standard error of the mean of a correlated series, and its integrated autocorrelation
+    time in samples (the module's header states the estimator); nan for fewer than 4 values."""
+    x = np.asarray(series, dtype=float)
+    n = len(x)
+    if n < 4:
+        return float("nan"), float("nan")
+    d = x - x.mean()
+    var = float(np.dot(d, d))
+    if var == 0.0:
+        return 0.0, 1.0
+    tau = 1.0
+    for lag in range(1, n // 2):
+        rho = float(np.dot(d[:-lag], d[lag:])) / var
+        if rho < 0.0:
+            break
+        tau += 2.0 * rho
+    return float(x.std() * np.sqrt(tau / n)), tau
 
 
 def main():
@@ -104,6 +127,10 @@ def main():
         print(f"bed height (95th pct, annulus), t >= {a.t_from} s: {bed.mean()*100:.2f} +- {bed.std()*100:.2f} cm")
         print(f"fountain top (99th pct, spout column):    {top.mean()*100:.2f} +- {top.std()*100:.2f} cm "
               f"(max {top.max()*100:.2f} cm); fountain height above the bed {100*(top.mean()-bed.mean()):.2f} cm")
+        se_bed, tau_bed = mean_standard_error(bed)
+        se_top, tau_top = mean_standard_error(top)
+        print(f"standard error of the means: bed height {se_bed*100:.2f} cm (tau {tau_bed:.1f} "
+              f"snapshots), fountain top {se_top*100:.2f} cm (tau {tau_top:.1f}), {sel.sum()} snapshots")
     if len(dps):
         s = (dps[:, 0] >= a.t_from) & (dps[:, 0] <= a.t_to)
         if s.any():
