@@ -28,6 +28,7 @@ import glob
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 
@@ -64,8 +65,7 @@ def slice_manifest(job, fraction, t_end, checkpoint_interval=0.05):
     m = json.loads(json.dumps(job))
     m.pop("$schema", None)
     v = m["vessel"]
-    full_width = v["width_m"]
-    v["width_m"] = full_width * fraction
+    v["width_m"] *= fraction
     v["spout"]["center_x_m"] = v["width_m"] / 2
     v["spout"]["width_m"] = min(v["spout"]["width_m"], v["width_m"] / 2)
     grid = m["gas"]["grid"]
@@ -97,8 +97,7 @@ def counters(path):
         }
 
 
-def at_time(files, t, tolerance):
-    rows = [counters(f) for f in files]
+def at_time(rows, t, tolerance):
     best = min(rows, key=lambda r: abs(r["t"] - t))
     if abs(best["t"] - t) > tolerance:
         sys.exit(f"no checkpoint near t = {t} s (have {[r['t'] for r in rows]})")
@@ -153,7 +152,7 @@ def main():
             with open(done) as f:
                 if json.load(f).get("state") == "done":
                     return
-        subprocess.run(["rm", "-rf", run_dir], check=True)
+        shutil.rmtree(run_dir, ignore_errors=True)
         print(f"[{name}] running {m['particles']['count']} beads to {a.t1} s ...", flush=True)
         r = subprocess.run([a.bin, "run", mpath, "--root", root],
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -165,9 +164,9 @@ def main():
 
     rows = []
     for name, sets, m, d, root, mpath, run_dir in prepared:
-        files = sorted(glob.glob(os.path.join(run_dir, "checkpoints", "*.h5")))
+        kept = [counters(f) for f in glob.glob(os.path.join(run_dir, "checkpoints", "*.h5"))]
         tol = a.checkpoint_interval / 2
-        c0, c1 = at_time(files, a.t0, tol), at_time(files, a.t1, tol)
+        c0, c1 = at_time(kept, a.t0, tol), at_time(kept, a.t1, tol)
         n = m["particles"]["count"]
         span = c1["t"] - c0["t"]
         steps = c1["step"] - c0["step"]

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""tools/packed_bed_collisions.py on two tiny slices of jobs/yue2020.json (2 % of the width, 3400
+"""tools/packed_bed_collisions.py on two tiny slices of jobs/yue2020.json (2 % of the width, 3500
 beads, 0.04 s): the slices validate and keep the full bed's depth, the variant's pointer lands in
 the run's manifest, and every figure of the CSV equals an independent computation from the runs'
 own checkpoints (counters and velocities read here with h5py, the load-bearing speed from its
