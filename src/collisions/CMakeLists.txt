@@ -1,3 +1,3 @@
 spoutdem_module(collisions
-  SOURCES rules.cpp wall_flight.cpp cell_list.cpp flight_set.cpp search_cells.cpp search_nlist.cpp event_engine.cpp growth.cpp
+  SOURCES rules.cpp prediction.cpp wall_flight.cpp cell_list.cpp flight_set.cpp search_cells.cpp search_nlist.cpp event_engine.cpp growth.cpp
   DEPS spoutdem::particles spoutdem::geometry spoutdem::core)

@@ -18,6 +18,8 @@
 //       may do nothing);
 //   void prefetch_candidates(std::uint32_t i) const
 //       asks for the flights of i's candidates (a hint: may do nothing);
+//   CandidateList candidates(std::uint32_t i) const   (optional)
+//       the candidates of for_each_candidate as one array: predicted as a batch (consider_all);
 //   static constexpr bool kRepredictsAtStructure
 //       whether every structure event predicts the sphere afresh: then a prediction may drop the
 //       contacts after the sphere's own structure event (they are found again when it happens),
@@ -26,6 +28,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "flight_set.hpp"
 #include "spoutdem/collisions/event_queue.hpp"
@@ -42,6 +45,12 @@ inline constexpr double kJustCollided = 1e-10;
 // Best::aux of a partner found by consider() until store_best() reads its event counter (an
 // event counter counts one step's collisions of a sphere: far below this).
 inline constexpr std::uint32_t kUnread = 0xffffffffu;
+
+/// A policy's candidates of one sphere as one array.
+struct CandidateList {
+  const std::uint32_t* index;
+  std::uint32_t count;
+};
 
 template <class Search>
 class EventCore : public FlightSet {
@@ -84,10 +93,16 @@ class EventCore : public FlightSet {
     if (b.partner < kWallBase && b.aux == kUnread) b.aux = book_[b.partner].ver;
     book_[i].best = b;
   }
+  /// consider(i, k, now, b, cut) for the m candidates idx[0..m), their contacts computed as one
+  /// batch (predict_pairs): the same b.
+  void consider_all(std::uint32_t i, const std::uint32_t* idx, std::uint32_t m, double now, Best& b,
+                    double cut);
   /// The walls sphere i moves towards (never the wall it has just hit).
   void consider_walls(std::uint32_t i, double now, Best& b) const;
 
  private:
+  std::vector<double> tbuf_, gbuf_;  // consider_all(): contact times and gaps of a batch
+
   Search& self() { return static_cast<Search&>(*this); }
   const Search& self() const { return static_cast<const Search&>(*this); }
 };
@@ -153,8 +168,44 @@ void EventCore<Search>::predict(std::uint32_t i, double now) {
   const double cut = Search::kRepredictsAtStructure ? self().structure_time(i) : kNever;
   Best b{kNever, kNoParticle, 0};
   consider_walls(i, now, b);
-  self().for_each_candidate(i, [&](std::uint32_t k) { consider(i, k, now, b, cut); });
+  if constexpr (requires(const Search& s) { s.candidates(i); }) {
+    const CandidateList c = self().candidates(i);
+    consider_all(i, c.index, c.count, now, b, cut);
+  } else {
+    self().for_each_candidate(i, [&](std::uint32_t k) { consider(i, k, now, b, cut); });
+  }
   store_best(i, b);
+}
+
+template <class Search>
+void EventCore<Search>::consider_all(std::uint32_t i, const std::uint32_t* idx, std::uint32_t m,
+                                     double now, Best& b, double cut) {
+  if (tbuf_.size() < m) {
+    tbuf_.resize(m);
+    gbuf_.resize(m);
+  }
+  // consider()'s limit at the first candidate, kept for all: a contact it would have cut at a
+  // later candidate's tighter limit comes after the best so far, so it is not taken either way.
+  double limit = b.t < tend_ ? b.t : tend_;
+  if (cut < limit) limit = cut;
+  limit += 1e-12 * tend_;
+  predict_pairs(flight_[i], flight_.data(), idx, m, img_, now, limit, tbuf_.data(), gbuf_.data());
+  // consider()'s checks, in any order: the minimum of (time, rank) does not depend on it.
+  const std::uint32_t last = book_[i].last;
+  for (std::uint32_t a = 0; a < m; ++a) {
+    double t = tbuf_[a];
+    if (!(t < tend_)) continue;  // beyond the step, or never
+    if (t < now) t = now;
+    if (t > b.t) continue;
+    const std::uint32_t k = idx[a];
+    if (t == b.t && rank(k) > rank(b.partner)) continue;
+    if (k == last && book_[k].last == i) {
+      const double s = flight_[i].r + flight_[k].r;
+      if (gbuf_[a] < kJustCollided * s * s) continue;
+    }
+    b = Best{t, k, kUnread};
+    __builtin_prefetch(&book_[k]);
+  }
 }
 
 template <class Search>

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <string>
 
 #include "spoutdem/core/error.hpp"
@@ -146,24 +147,23 @@ void NeighbourLists::link(std::uint32_t i, bool higher_only) {
   // misses of a scattered neighbourhood overlap instead of queueing one after another.
   scratch_.clear();
   for_each_neighbour_cell(g_, cx, cy, cz, [&](std::uint32_t cell) {
-    for (const std::uint32_t k : cells_.members(cell)) scratch_.push_back(k);
+    const std::span<const std::uint32_t> members = cells_.members(cell);
+    scratch_.insert(scratch_.end(), members.begin(), members.end());
   });
   for (const std::uint32_t k : scratch_) __builtin_prefetch(&centre_[k]);
   // Neighbourhoods overlap when |c_i − c_k| < R_i + R_k + skin; the 1e-9 margin covers the
   // round-off of exit times (a centre is never more than skin/2 (1 + 1e-15) from its
-  // neighbourhood's centre). Centre and radius of a candidate are one 32-byte load.
+  // neighbourhood's centre). Centre and radius of a candidate are one 32-byte load; the
+  // distances are tested several at a time (within_reach), the kept in scratch order.
   const std::array<double, 4> ci = centre_[i];
   const double reach_i = ci[3] + skin_ * (1.0 + 1e-9);
-  const bool periodic = g_.periodic[0] || g_.periodic[1] || g_.periodic[2];
-  for (const std::uint32_t k : scratch_) {
+  const auto m = static_cast<std::uint32_t>(scratch_.size());
+  near_.resize(m);
+  const std::uint32_t kept =
+      within_reach(centre_.data(), scratch_.data(), m, ci.data(), reach_i, img_, near_.data());
+  for (std::uint32_t a = 0; a < kept; ++a) {
+    const std::uint32_t k = near_[a];
     if (k == i || (higher_only && k < i)) continue;
-    const std::array<double, 4>& ck = centre_[k];
-    double d[3] = {ci[0] - ck[0], ci[1] - ck[1], ci[2] - ck[2]};
-    if (periodic)
-      for (int a = 0; a < 3; ++a)
-        if (g_.periodic[a]) d[a] = min_image(d[a], g_.length[a]);
-    const double reach = reach_i + ck[3];
-    if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach)) continue;
     push(i, k);
     push(k, i);
   }

@@ -48,6 +48,9 @@ class NeighbourLists : public EventCore<NeighbourLists> {
     const std::uint32_t m = nn_[i];
     for (std::uint32_t a = 0; a < m; ++a) f(l[a]);
   }
+  CandidateList candidates(std::uint32_t i) const {
+    return {nbr_.data() + static_cast<std::size_t>(i) * cap_, nn_[i]};
+  }
   void prefetch(std::uint32_t i) const {
     __builtin_prefetch(&centre_[i]);
     __builtin_prefetch(&nn_[i]);
@@ -103,6 +106,7 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   std::vector<std::uint32_t> nn_;   // list lengths
   std::uint32_t cap_ = 0;
   std::vector<std::uint32_t> scratch_;  // link(): the candidates of the 27 cells
+  std::vector<std::uint32_t> near_;     // link(): those whose neighbourhood overlaps
 
   // Kept from the previous load.
   bool kept_ = false;

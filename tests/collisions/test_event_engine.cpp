@@ -6,11 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "engine_fixtures.hpp"
 
@@ -483,6 +485,139 @@ TEST(PairPrediction, TheSelectsGiveTheBitsOfTheEarlyReturns) {
   EXPECT_GT(touching, 1000);
   EXPECT_GT(contact, 1000);
   EXPECT_GT(cut, 1000);
+}
+
+TEST(PairPrediction, TheBatchGivesTheBitsOfOnePairAtATime) {
+  // predict_pairs against predict_pair for the same candidates: batches of odd and even length
+  // (the scalar tail), in the form this processor runs and in the two- and four-lane forms
+  // (where it has AVX2), repeated and scattered indices, a closed and a periodic box with pairs
+  // up to several box lengths apart across the images (the lanes' nearbyint), every kind of
+  // result met many times.
+  std::mt19937_64 gen(20261225);
+  std::uniform_real_distribution<double> pos(0.0, 0.01), vel(-1.0, 1.0), rad(0.4e-3, 1.2e-3),
+      lt(0.0, 2e-3), unit(0.0, 1.0);
+  const collisions::Images closed{}, periodic{{0.01, 0.01, 0.01}}, slab{{0.01, 0.0, 0.004}};
+  std::vector<collisions::Flight> f(64);
+  int never = 0, touching = 0, contact = 0, wrapped = 0, wide = 0;
+  for (int n = 0; n < 20000; ++n) {
+    collisions::Flight a{};
+    for (int k = 0; k < 3; ++k) {
+      a.x[k] = pos(gen);
+      a.v[k] = vel(gen);
+    }
+    a.r = rad(gen);
+    a.t = lt(gen);
+    for (auto& b : f) {
+      b.r = rad(gen);
+      const double spread = unit(gen) < 0.5 ? 4.0 * (a.r + b.r) : 0.03;  // 0.03: 3 boxes
+      for (int k = 0; k < 3; ++k) {
+        b.x[k] = a.x[k] + spread * (unit(gen) - 0.5);
+        b.v[k] = n % 13 == 0 ? a.v[k] : vel(gen);
+      }
+      b.t = lt(gen);
+    }
+    const auto m = static_cast<std::uint32_t>(n % 40);
+    std::vector<std::uint32_t> idx(m);
+    for (auto& k : idx) k = static_cast<std::uint32_t>(gen() % f.size());
+    const double now = a.t + 1e-4 * unit(gen);
+    const double limit = n % 3 == 0 ? collisions::kNever : now + lt(gen);
+    const auto& img = n % 3 == 0 ? closed : (n % 3 == 1 ? periodic : slab);
+    std::vector<double> t(m), g(m), tn(m), gn(m), tw(m), gw(m);
+    collisions::predict_pairs(a, f.data(), idx.data(), m, img, now, limit, t.data(), g.data());
+    collisions::predict_pairs_narrow(a, f.data(), idx.data(), m, img, now, limit, tn.data(),
+                                     gn.data());
+    if (collisions::predict_pairs_wide != nullptr) {
+      collisions::predict_pairs_wide(a, f.data(), idx.data(), m, img, now, limit, tw.data(),
+                                     gw.data());
+      ++wide;
+    }
+    for (std::uint32_t j = 0; j < m; ++j) {
+      const collisions::Flight& b = f[idx[j]];
+      const auto want = collisions::predict_pair(a, b, img, now, limit);
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(t[j]), std::bit_cast<std::uint64_t>(want.t))
+          << "batch " << n << " pair " << j;
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(g[j]), std::bit_cast<std::uint64_t>(want.gap2));
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(tn[j]), std::bit_cast<std::uint64_t>(want.t));
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(gn[j]), std::bit_cast<std::uint64_t>(want.gap2));
+      if (collisions::predict_pairs_wide != nullptr) {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(tw[j]), std::bit_cast<std::uint64_t>(want.t));
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(gw[j]), std::bit_cast<std::uint64_t>(want.gap2));
+      }
+      if (want.t == collisions::kNever)
+        ++never;
+      else if (want.gap2 <= 0.0)
+        ++touching;
+      else
+        ++contact;
+      if (&img != &closed && std::abs(a.x[0] - b.x[0]) > 0.005) ++wrapped;
+    }
+  }
+  EXPECT_GT(never, 10000);
+  EXPECT_GT(touching, 1000);
+  EXPECT_GT(contact, 1000);
+  EXPECT_GT(wrapped, 10000);
+  if (wide == 0) std::puts("no AVX2 here: the four-lane form was not run");
+}
+
+TEST(NeighbourhoodReach, TheBatchMakesTheScalarDecisions) {
+  // within_reach against the scalar test (min_image, the squared distance against the squared
+  // reach) in the form this processor runs and in the two- and four-lane forms: centres inside,
+  // outside and within a few ulps of the reach, across periodic images several boxes away; the
+  // kept candidates in the order given, odd and even counts.
+  std::mt19937_64 gen(20261226);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const collisions::Images closed{}, periodic{{0.01, 0.01, 0.01}}, slab{{0.0, 0.01, 0.0}};
+  std::vector<std::array<double, 4>> c(97);
+  int kept = 0, dropped = 0, edge = 0;
+  for (int n = 0; n < 20000; ++n) {
+    const double p[3] = {0.01 * unit(gen), 0.01 * unit(gen), 0.01 * unit(gen)};
+    const double reach = 1e-3 * (0.5 + unit(gen));
+    const auto& img = n % 3 == 0 ? closed : (n % 3 == 1 ? periodic : slab);
+    for (auto& ck : c) {
+      ck[3] = 1e-3 * (0.4 + unit(gen));
+      // A direction, a distance around the reach (some exactly at it), an image offset.
+      double u[3], norm = 0.0;
+      for (double& x : u) {
+        x = unit(gen) - 0.5;
+        norm += x * x;
+      }
+      const double dist = (reach + ck[3]) * (gen() % 4 == 0 ? 1.0 : 0.5 + unit(gen));
+      for (int k = 0; k < 3; ++k) {
+        const double wrap =
+            img.length[k] > 0.0 ? 0.01 * static_cast<double>(gen() % 5) - 0.02 : 0.0;
+        ck[k] = p[k] + dist * u[k] / std::sqrt(norm) + wrap;
+      }
+    }
+    const auto m = static_cast<std::uint32_t>(n % 45);
+    std::vector<std::uint32_t> cand(m), want, got(m), narrow(m), wide(m);
+    for (auto& k : cand) k = static_cast<std::uint32_t>(gen() % c.size());
+    for (const std::uint32_t k : cand) {
+      double d[3];
+      for (int a = 0; a < 3; ++a) {
+        d[a] = p[a] - c[k][a];
+        if (img.length[a] > 0.0) d[a] = collisions::min_image(d[a], img.length[a]);
+      }
+      const double r = reach + c[k][3];
+      const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      if (d2 < r * r) want.push_back(k);
+      if (std::abs(d2 - r * r) < 1e-12 * r * r) ++edge;
+    }
+    kept += static_cast<int>(want.size());
+    dropped += static_cast<int>(m - want.size());
+    got.resize(collisions::within_reach(c.data(), cand.data(), m, p, reach, img, got.data()));
+    EXPECT_EQ(got, want) << "batch " << n;
+    narrow.resize(
+        collisions::within_reach_narrow(c.data(), cand.data(), m, p, reach, img, narrow.data()));
+    EXPECT_EQ(narrow, want) << "batch " << n;
+    if (collisions::within_reach_wide != nullptr) {
+      wide.resize(
+          collisions::within_reach_wide(c.data(), cand.data(), m, p, reach, img, wide.data()));
+      EXPECT_EQ(wide, want) << "batch " << n;
+    }
+  }
+  EXPECT_GT(kept, 100000);
+  EXPECT_GT(dropped, 100000);
+  EXPECT_GT(edge, 10000);
 }
 
 TEST(WallPrediction, TheSelectsGiveTheBitsOfTheEarlyReturns) {

@@ -6,7 +6,9 @@
 // compute bit-identical times. Times in s, lengths in m, velocities in m/s.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -114,6 +116,39 @@ inline PairPrediction predict_pair(const Flight& a, const Flight& b, const Image
   return {tref + gap2 / (-bb + std::sqrt(disc)), gap2};
 #endif
 }
+
+/// predict_pair(a, f[idx[j]], img, now, limit) for every j < m, into t[j] and gap2[j]: the same
+/// bits, several pairs at a time (prediction.cpp). A sphere's prediction takes the earliest of
+/// its candidates; written one pair at a time with the best so far as the limit, each pair's
+/// square root and division waited on the comparison before it. Here no pair depends on another,
+/// the limit is fixed for the batch (a contact after the best so far cannot be the earliest
+/// anyway), and the caller takes the minimum afterwards. Every operation is the scalar form's,
+/// in the same order, on the same IEEE doubles: vector lanes round as scalars do, no contraction
+/// is possible (no FMA is enabled), and nearbyint is the current (nearest-even) mode's rounding.
+/// Runs the widest form the processor has; all give the same bits.
+void predict_pairs(const Flight& a, const Flight* f, const std::uint32_t* idx, std::uint32_t m,
+                   const Images& img, double now, double limit, double* t, double* gap2);
+/// The forms predict_pairs() chooses from (x86-64: two lanes with SSE2, four with AVX2; else
+/// one pair at a time), for the tests; predict_pairs_wide is null where the processor lacks AVX2.
+using PairBatch = void (*)(const Flight&, const Flight*, const std::uint32_t*, std::uint32_t,
+                           const Images&, double, double, double*, double*);
+extern const PairBatch predict_pairs_narrow;
+extern const PairBatch predict_pairs_wide;
+
+/// The candidates k = cand[a] (a < m) whose ball (centre c[k][0..2], radius c[k][3] + reach)
+/// reaches the point p: |p − c_k|² < (reach + c[k][3])², the displacement's component on an
+/// axis with img.length > 0 taken to its nearest image as min_image does. Writes those k to
+/// out in the order of cand and returns their count; the same decisions as the scalar test for
+/// every candidate, several at a time (as predict_pairs).
+std::uint32_t within_reach(const std::array<double, 4>* c, const std::uint32_t* cand,
+                           std::uint32_t m, const double p[3], double reach, const Images& img,
+                           std::uint32_t* out);
+/// The forms within_reach() chooses from, for the tests (wide: null without AVX2).
+using ReachBatch = std::uint32_t (*)(const std::array<double, 4>*, const std::uint32_t*,
+                                     std::uint32_t, const double*, double, const Images&,
+                                     std::uint32_t*);
+extern const ReachBatch within_reach_narrow;
+extern const ReachBatch within_reach_wide;
 
 /// Wall contact along one axis of the box [0, L]: the time at which the sphere's surface
 /// reaches the face it moves towards, and that face (0 low, 1 high); kNever if at rest on that
