@@ -92,8 +92,10 @@ void pairs_sse2(const Flight& a, const Flight* f, const std::uint32_t* idx, std:
         const __m128d at_now = _mm_add_pd(dx, _mm_mul_pd(v[k], _mm_sub_pd(vnow, tref)));
         const __m128d far =
             _mm_or_pd(_mm_cmpgt_pd(at_now, h), _mm_cmplt_pd(at_now, _mm_xor_pd(h, sign)));
-        const __m128d moved = _mm_sub_pd(dx, _mm_mul_pd(l, round_even2(_mm_div_pd(at_now, l))));
-        dx = pick2(far, moved, dx);
+        if (_mm_movemask_pd(far) != 0) {  // rare: the division only where a lane needs it
+          const __m128d moved = _mm_sub_pd(dx, _mm_mul_pd(l, round_even2(_mm_div_pd(at_now, l))));
+          dx = pick2(far, moved, dx);
+        }
       }
       r[k] = dx;
     }
@@ -140,8 +142,10 @@ std::uint32_t reach_sse2(const std::array<double, 4>* c, const std::uint32_t* ca
         const __m128d l = _mm_set1_pd(img.length[k]), h = _mm_set1_pd(0.5 * img.length[k]);
         const __m128d far =
             _mm_or_pd(_mm_cmpgt_pd(d[k], h), _mm_cmplt_pd(d[k], _mm_xor_pd(h, sign)));
-        const __m128d moved = _mm_sub_pd(d[k], _mm_mul_pd(l, round_even2(_mm_div_pd(d[k], l))));
-        d[k] = pick2(far, moved, d[k]);
+        if (_mm_movemask_pd(far) != 0) {
+          const __m128d moved = _mm_sub_pd(d[k], _mm_mul_pd(l, round_even2(_mm_div_pd(d[k], l))));
+          d[k] = pick2(far, moved, d[k]);
+        }
       }
     }
     const __m128d d2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(d[0], d[0]), _mm_mul_pd(d[1], d[1])),
@@ -206,8 +210,10 @@ __attribute__((target("avx2"))) void pairs_avx2(const Flight& a, const Flight* f
         const __m256d at_now = _mm256_add_pd(dx, _mm256_mul_pd(v[k], _mm256_sub_pd(vnow, tref)));
         const __m256d far = _mm256_or_pd(_mm256_cmp_pd(at_now, h, _CMP_GT_OQ),
                                          _mm256_cmp_pd(at_now, _mm256_xor_pd(h, sign), _CMP_LT_OQ));
-        const __m256d n = _mm256_round_pd(_mm256_div_pd(at_now, l), _MM_FROUND_CUR_DIRECTION);
-        dx = pick4(far, _mm256_sub_pd(dx, _mm256_mul_pd(l, n)), dx);
+        if (_mm256_movemask_pd(far) != 0) {
+          const __m256d n = _mm256_round_pd(_mm256_div_pd(at_now, l), _MM_FROUND_CUR_DIRECTION);
+          dx = pick4(far, _mm256_sub_pd(dx, _mm256_mul_pd(l, n)), dx);
+        }
       }
       r[k] = dx;
     }
@@ -257,8 +263,10 @@ __attribute__((target("avx2"))) std::uint32_t reach_avx2(const std::array<double
         const __m256d l = _mm256_set1_pd(img.length[k]), h = _mm256_set1_pd(0.5 * img.length[k]);
         const __m256d far = _mm256_or_pd(_mm256_cmp_pd(d[k], h, _CMP_GT_OQ),
                                          _mm256_cmp_pd(d[k], _mm256_xor_pd(h, sign), _CMP_LT_OQ));
-        const __m256d nl = _mm256_round_pd(_mm256_div_pd(d[k], l), _MM_FROUND_CUR_DIRECTION);
-        d[k] = pick4(far, _mm256_sub_pd(d[k], _mm256_mul_pd(l, nl)), d[k]);
+        if (_mm256_movemask_pd(far) != 0) {
+          const __m256d nl = _mm256_round_pd(_mm256_div_pd(d[k], l), _MM_FROUND_CUR_DIRECTION);
+          d[k] = pick4(far, _mm256_sub_pd(d[k], _mm256_mul_pd(l, nl)), d[k]);
+        }
       }
     }
     const __m256d d2 =

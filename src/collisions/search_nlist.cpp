@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <span>
 #include <string>
 
 #include "spoutdem/core/error.hpp"
@@ -147,8 +146,7 @@ void NeighbourLists::link(std::uint32_t i, bool higher_only) {
   // misses of a scattered neighbourhood overlap instead of queueing one after another.
   scratch_.clear();
   for_each_neighbour_cell(g_, cx, cy, cz, [&](std::uint32_t cell) {
-    const std::span<const std::uint32_t> members = cells_.members(cell);
-    scratch_.insert(scratch_.end(), members.begin(), members.end());
+    for (const std::uint32_t k : cells_.members(cell)) scratch_.push_back(k);
   });
   for (const std::uint32_t k : scratch_) __builtin_prefetch(&centre_[k]);
   // Neighbourhoods overlap when |c_i − c_k| < R_i + R_k + skin; the 1e-9 margin covers the
