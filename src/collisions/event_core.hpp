@@ -101,7 +101,8 @@ class EventCore : public FlightSet {
   void consider_walls(std::uint32_t i, double now, Best& b) const;
 
  private:
-  std::vector<double> tbuf_, gbuf_;  // consider_all(): contact times and gaps of a batch
+  std::vector<double> tbuf_, gbuf_;    // consider_all(): contact times and gaps of a batch
+  std::vector<std::uint32_t> higher_;  // predict_all_once(): the candidates of higher index
 
   Search& self() { return static_cast<Search&>(*this); }
   const Search& self() const { return static_cast<const Search&>(*this); }
@@ -251,16 +252,40 @@ void EventCore<Search>::predict_all_once(double now) {
   for (std::uint32_t i = 0; i < n; ++i) {
     self().prefetch_candidates(i);
     const Flight& a = flight_[i];
-    self().for_each_candidate(i, [&](std::uint32_t k) {
-      if (k < i) return;
-      const double li = limit_of(i), lk = limit_of(k);
-      const PairPrediction pp = predict_pair(a, flight_[k], img_, now, li > lk ? li : lk);
-      double t = pp.t;
-      if (!(t < tend_)) return;  // beyond the step, or never
-      if (t < now) t = now;
-      offer(i, k, t, pp.gap2);
-      offer(k, i, t, pp.gap2);
-    });
+    if constexpr (requires(const Search& s) { s.candidates(i); }) {
+      // The pairs of higher index as one batch (predict_pairs), without a limit: a contact the
+      // limit would have cut comes after both sides' limits, and offer() drops it on either
+      // side (after the cut, after the best so far or beyond the step).
+      const CandidateList c = self().candidates(i);
+      if (higher_.size() < c.count) higher_.resize(c.count);
+      if (tbuf_.size() < c.count) {
+        tbuf_.resize(c.count);
+        gbuf_.resize(c.count);
+      }
+      std::uint32_t m = 0;
+      for (std::uint32_t a2 = 0; a2 < c.count; ++a2)
+        if (c.index[a2] > i) higher_[m++] = c.index[a2];
+      predict_pairs(a, flight_.data(), higher_.data(), m, img_, now, kNever, tbuf_.data(),
+                    gbuf_.data());
+      for (std::uint32_t a2 = 0; a2 < m; ++a2) {
+        double t = tbuf_[a2];
+        if (!(t < tend_)) continue;  // beyond the step, or never
+        if (t < now) t = now;
+        offer(i, higher_[a2], t, gbuf_[a2]);
+        offer(higher_[a2], i, t, gbuf_[a2]);
+      }
+    } else {
+      self().for_each_candidate(i, [&](std::uint32_t k) {
+        if (k < i) return;
+        const double li = limit_of(i), lk = limit_of(k);
+        const PairPrediction pp = predict_pair(a, flight_[k], img_, now, li > lk ? li : lk);
+        double t = pp.t;
+        if (!(t < tend_)) return;  // beyond the step, or never
+        if (t < now) t = now;
+        offer(i, k, t, pp.gap2);
+        offer(k, i, t, pp.gap2);
+      });
+    }
   }
   for (std::uint32_t i = 0; i < n; ++i) store_best(i, book_[i].best);
 }
