@@ -183,12 +183,13 @@ __attribute__((target("avx2"))) void pairs_avx2(const Flight& a, const Flight* f
   const __m256d vnow = _mm256_set1_pd(now), vlimit = _mm256_set1_pd(limit),
                 ar = _mm256_set1_pd(a.r);
   const __m256d sign = _mm256_set1_pd(-0.0);
-  std::uint32_t j = 0;
-  for (; j + 4 <= m; j += 4) {
-    // Four flights (x0 x1 x2 t | v0 v1 v2 r each) transposed into one vector per field.
+  for (std::uint32_t j = 0; j < m; j += 4) {
+    // Four flights (x0 x1 x2 t | v0 v1 v2 r each) transposed into one vector per field; a last
+    // batch of fewer repeats its last candidate in the spare lanes, whose results are dropped.
+    const std::uint32_t left = m - j;
     __m256d pos[4], vel[4];
-    for (int q = 0; q < 4; ++q) {
-      const Flight& b = f[idx[j + static_cast<std::uint32_t>(q)]];
+    for (std::uint32_t q = 0; q < 4; ++q) {
+      const Flight& b = f[idx[j + (q < left ? q : left - 1)]];
       pos[q] = _mm256_load_pd(b.x);
       vel[q] = _mm256_load_pd(b.v);
     }
@@ -240,10 +241,19 @@ __attribute__((target("avx2"))) void pairs_avx2(const Flight& a, const Flight* f
         never, tt);
     tt = pick4(_mm256_cmp_pd(g, zero, _CMP_LE_OQ), tref, tt);
     tt = pick4(_mm256_cmp_pd(bb, zero, _CMP_GE_OQ), never, tt);
-    _mm256_storeu_pd(t + j, tt);
-    _mm256_storeu_pd(gap2 + j, g);
+    if (left >= 4) {
+      _mm256_storeu_pd(t + j, tt);
+      _mm256_storeu_pd(gap2 + j, g);
+    } else {
+      alignas(32) double tl[4], gl[4];
+      _mm256_store_pd(tl, tt);
+      _mm256_store_pd(gl, g);
+      for (std::uint32_t q = 0; q < left; ++q) {
+        t[j + q] = tl[q];
+        gap2[j + q] = gl[q];
+      }
+    }
   }
-  pairs_sse2(a, f, idx + j, m - j, img, now, limit, t + j, gap2 + j);
 }
 
 __attribute__((target("avx2"))) std::uint32_t reach_avx2(const std::array<double, 4>* c,
@@ -251,10 +261,13 @@ __attribute__((target("avx2"))) std::uint32_t reach_avx2(const std::array<double
                                                          const double p[3], double reach,
                                                          const Images& img, std::uint32_t* out) {
   const __m256d sign = _mm256_set1_pd(-0.0), vreach = _mm256_set1_pd(reach);
-  std::uint32_t n = 0, a = 0;
-  for (; a + 4 <= m; a += 4) {
+  std::uint32_t n = 0;
+  for (std::uint32_t a = 0; a < m; a += 4) {
+    // A last batch of fewer repeats its last candidate in the spare lanes (their bits dropped).
+    const std::uint32_t left = m - a;
     __m256d row[4], cc[4];
-    for (std::uint32_t q = 0; q < 4; ++q) row[q] = _mm256_loadu_pd(c[cand[a + q]].data());
+    for (std::uint32_t q = 0; q < 4; ++q)
+      row[q] = _mm256_loadu_pd(c[cand[a + (q < left ? q : left - 1)]].data());
     transpose4(row, cc);  // x, y, z, radius
     __m256d d[3];
     for (int k = 0; k < 3; ++k) {
@@ -275,10 +288,11 @@ __attribute__((target("avx2"))) std::uint32_t reach_avx2(const std::array<double
     const __m256d r = _mm256_add_pd(vreach, cc[3]);
     auto bits = static_cast<unsigned>(
         _mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(r, r), _CMP_LT_OQ)));
+    if (left < 4) bits &= (1u << left) - 1u;
     for (std::uint32_t q = 0; bits != 0; ++q, bits >>= 1)
       if (bits & 1u) out[n++] = cand[a + q];
   }
-  return n + reach_sse2(c, cand + a, m - a, p, reach, img, out + n);
+  return n;
 }
 
 ReachBatch choose_reach() {
