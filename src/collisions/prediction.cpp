@@ -314,30 +314,34 @@ const PairBatch predict_pairs_narrow = &pairs_sse2;
 const PairBatch predict_pairs_wide = choose() == &pairs_avx2 ? &pairs_avx2 : nullptr;
 const ReachBatch within_reach_narrow = &reach_sse2;
 const ReachBatch within_reach_wide = choose_reach() == &reach_avx2 ? &reach_avx2 : nullptr;
-namespace {
-const PairBatch kChosen = choose();
-const ReachBatch kChosenReach = choose_reach();
-}  // namespace
 #else
 const PairBatch predict_pairs_narrow = &pairs_scalar;
 const PairBatch predict_pairs_wide = nullptr;
 const ReachBatch within_reach_narrow = &reach_scalar;
 const ReachBatch within_reach_wide = nullptr;
-namespace {
-const PairBatch kChosen = &pairs_scalar;
-const ReachBatch kChosenReach = &reach_scalar;
-}  // namespace
 #endif
 
+// The form is chosen at the first call (a function-local static: no order of static
+// initialisation to depend on), the same for every call after it.
 std::uint32_t within_reach(const std::array<double, 4>* c, const std::uint32_t* cand,
                            std::uint32_t m, const double p[3], double reach, const Images& img,
                            std::uint32_t* out) {
-  return kChosenReach(c, cand, m, p, reach, img, out);
+#if defined(SPOUTDEM_X86_BATCH)
+  static const ReachBatch chosen = choose_reach();
+#else
+  static const ReachBatch chosen = &reach_scalar;
+#endif
+  return chosen(c, cand, m, p, reach, img, out);
 }
 
 void predict_pairs(const Flight& a, const Flight* f, const std::uint32_t* idx, std::uint32_t m,
                    const Images& img, double now, double limit, double* t, double* gap2) {
-  kChosen(a, f, idx, m, img, now, limit, t, gap2);
+#if defined(SPOUTDEM_X86_BATCH)
+  static const PairBatch chosen = choose();
+#else
+  static const PairBatch chosen = &pairs_scalar;
+#endif
+  chosen(a, f, idx, m, img, now, limit, t, gap2);
 }
 
 }  // namespace spoutdem::collisions
