@@ -101,8 +101,9 @@ class EventCore : public FlightSet {
   void consider_walls(std::uint32_t i, double now, Best& b) const;
 
  private:
-  std::vector<double> tbuf_, gbuf_;    // consider_all(): contact times and gaps of a batch
-  std::vector<std::uint32_t> higher_;  // predict_all_once(): the candidates of higher index
+  std::vector<double> tbuf_, gbuf_;      // consider_all(): contact times and gaps of a batch
+  std::vector<std::uint32_t> higher_;    // predict_all_once(): the candidates of higher index
+  std::vector<std::uint32_t> gathered_;  // predict(): a policy's candidates, for consider_all
 
   Search& self() { return static_cast<Search&>(*this); }
   const Search& self() const { return static_cast<const Search&>(*this); }
@@ -173,7 +174,11 @@ void EventCore<Search>::predict(std::uint32_t i, double now) {
     const CandidateList c = self().candidates(i);
     consider_all(i, c.index, c.count, now, b, cut);
   } else {
-    self().for_each_candidate(i, [&](std::uint32_t k) { consider(i, k, now, b, cut); });
+    // Gathered first, then predicted as one batch as the lists are (a candidate offered twice,
+    // a large sphere in several cells, changes no minimum).
+    gathered_.clear();
+    self().for_each_candidate(i, [&](std::uint32_t k) { gathered_.push_back(k); });
+    consider_all(i, gathered_.data(), static_cast<std::uint32_t>(gathered_.size()), now, b, cut);
   }
   store_best(i, b);
 }
