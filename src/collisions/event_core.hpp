@@ -18,8 +18,9 @@
 //       may do nothing);
 //   void prefetch_candidates(std::uint32_t i) const
 //       asks for the flights of i's candidates (a hint: may do nothing);
-//   CandidateList candidates(std::uint32_t i) const   (optional)
-//       the candidates of for_each_candidate as one array: predicted as a batch (consider_all);
+//   CandidateList candidates(std::uint32_t i) const   (optional: HasCandidateList)
+//       the candidates of for_each_candidate as one array, predicted as they are (others are
+//       gathered first), and needed by predict_all_once;
 //   static constexpr bool kRepredictsAtStructure
 //       whether every structure event predicts the sphere afresh: then a prediction may drop the
 //       contacts after the sphere's own structure event (they are found again when it happens),
@@ -27,6 +28,7 @@
 // Policies: CellCrossings (search_cells.hpp) and NeighbourLists (search_nlist.hpp).
 #pragma once
 
+#include <concepts>
 #include <cstdint>
 #include <vector>
 
@@ -50,6 +52,11 @@ inline constexpr std::uint32_t kUnread = 0xffffffffu;
 struct CandidateList {
   const std::uint32_t* index;
   std::uint32_t count;
+};
+/// A policy that holds each sphere's candidates as one array (the neighbour lists).
+template <class Search>
+concept HasCandidateList = requires(const Search& s) {
+  { s.candidates(0u) } -> std::same_as<CandidateList>;
 };
 
 template <class Search>
@@ -78,8 +85,12 @@ class EventCore : public FlightSet {
   void predict(std::uint32_t i, double now);
   /// predict(i, now) for every sphere, each pair's contact computed once instead of once from
   /// each side; the same predictions as the loop over predict() wherever they can be executed.
-  /// Needs symmetric candidates (k a candidate of i exactly when i is one of k): the neighbour
-  /// lists. See the definition for why the result is that of the loop.
+  /// Needs symmetric candidates (k a candidate of i exactly when i is one of k) as one array
+  /// (candidates()): the neighbour lists. See the definition for why the result is that of the
+  /// loop.
+  /// (A member template: a policy without the array, instantiated with the class, never
+  /// instantiates it.)
+  template <HasCandidateList S = Search>
   void predict_all_once(double now);
   /// Keeps in b the earlier of b and i's contact with k (equal times: the lower rank).
   /// Contacts after `cut` (and after the step) may be dropped.
@@ -97,6 +108,20 @@ class EventCore : public FlightSet {
   /// batch (predict_pairs): the same b.
   void consider_all(std::uint32_t i, const std::uint32_t* idx, std::uint32_t m, double now, Best& b,
                     double cut);
+  /// consider()'s limit: the earliest of the best so far, the step's end and the cut, plus an
+  /// absolute margin of 1e-12 of the step (an exact tie at the limit is kept, for rank).
+  double limit(const Best& b, double cut) const {
+    double l = b.t < tend_ ? b.t : tend_;
+    if (cut < l) l = cut;
+    return l + 1e-12 * tend_;
+  }
+  /// The batch buffers, room for m candidates.
+  void batch_room(std::uint32_t m) {
+    if (tbuf_.size() >= m) return;
+    tbuf_.resize(m);
+    gbuf_.resize(m);
+    higher_.resize(m);
+  }
   /// The walls sphere i moves towards (never the wall it has just hit).
   void consider_walls(std::uint32_t i, double now, Best& b) const;
 
@@ -170,7 +195,7 @@ void EventCore<Search>::predict(std::uint32_t i, double now) {
   const double cut = Search::kRepredictsAtStructure ? self().structure_time(i) : kNever;
   Best b{kNever, kNoParticle, 0};
   consider_walls(i, now, b);
-  if constexpr (requires(const Search& s) { s.candidates(i); }) {
+  if constexpr (HasCandidateList<Search>) {
     const CandidateList c = self().candidates(i);
     consider_all(i, c.index, c.count, now, b, cut);
   } else {
@@ -186,16 +211,11 @@ void EventCore<Search>::predict(std::uint32_t i, double now) {
 template <class Search>
 void EventCore<Search>::consider_all(std::uint32_t i, const std::uint32_t* idx, std::uint32_t m,
                                      double now, Best& b, double cut) {
-  if (tbuf_.size() < m) {
-    tbuf_.resize(m);
-    gbuf_.resize(m);
-  }
+  batch_room(m);
   // consider()'s limit at the first candidate, kept for all: a contact it would have cut at a
   // later candidate's tighter limit comes after the best so far, so it is not taken either way.
-  double limit = b.t < tend_ ? b.t : tend_;
-  if (cut < limit) limit = cut;
-  limit += 1e-12 * tend_;
-  predict_pairs(flight_[i], flight_.data(), idx, m, img_, now, limit, tbuf_.data(), gbuf_.data());
+  predict_pairs(flight_[i], flight_.data(), idx, m, img_, now, limit(b, cut), tbuf_.data(),
+                gbuf_.data());
   // consider()'s checks, in any order: the minimum of (time, rank) does not depend on it.
   const std::uint32_t last = book_[i].last;
   for (std::uint32_t a = 0; a < m; ++a) {
@@ -215,14 +235,15 @@ void EventCore<Search>::consider_all(std::uint32_t i, const std::uint32_t* idx, 
 }
 
 template <class Search>
+template <HasCandidateList S>
 void EventCore<Search>::predict_all_once(double now) {
   // Every pair contact is a pure function of the two flights, the image and `now`, with bits
   // symmetric in the two (x_a − x_b = −(x_b − x_a) and (−r)(−v) = r v exactly, nearbyint is odd):
   // computed once, it is what each side's consider() computes. Each side keeps the lexicographic
   // minimum of (time, rank) over its walls and candidates, which does not depend on the order in
-  // which they are offered; a pair is cut (kNever) only when it certainly comes after both
-  // sides' limits. The one difference from the loop: a side whose only contacts come
-  // after its structure event (the cut) may keep none here where the loop's weaker cut kept one;
+  // which they are offered, and offer() drops exactly what consider()'s limit and checks drop on
+  // that side. The one difference from the loop: a side whose only contacts come after its
+  // structure event (the cut) may keep none here where the loop's weaker cut kept one;
   // that side's key is its structure event either way, which predicts it afresh
   // (kRepredictsAtStructure), so no executed event differs.
   const std::uint32_t n = size();
@@ -236,13 +257,6 @@ void EventCore<Search>::predict_all_once(double now) {
   const auto cut_of = [&](std::uint32_t i) {
     return Search::kRepredictsAtStructure ? self().structure_time(i) : kNever;
   };
-  // The limit of consider(): the best so far, the step's end, the cut, plus the margin.
-  const auto limit_of = [&](std::uint32_t i) {
-    double l = book_[i].best.t < tend_ ? book_[i].best.t : tend_;
-    const double c = cut_of(i);
-    if (c < l) l = c;
-    return l + margin;
-  };
   // consider()'s checks after the prediction, for side i with partner k.
   const auto offer = [&](std::uint32_t i, std::uint32_t k, double t, double gap2) {
     Best& b = book_[i].best;
@@ -254,42 +268,24 @@ void EventCore<Search>::predict_all_once(double now) {
     }
     b = Best{t, k, kUnread};
   };
+  // The pairs of higher index as one batch (predict_pairs), without a limit: a contact that
+  // consider()'s limit would have cut comes after both sides' limits, and offer() drops it on
+  // either side (after the cut, after the best so far or beyond the step).
   for (std::uint32_t i = 0; i < n; ++i) {
     self().prefetch_candidates(i);
-    const Flight& a = flight_[i];
-    if constexpr (requires(const Search& s) { s.candidates(i); }) {
-      // The pairs of higher index as one batch (predict_pairs), without a limit: a contact the
-      // limit would have cut comes after both sides' limits, and offer() drops it on either
-      // side (after the cut, after the best so far or beyond the step).
-      const CandidateList c = self().candidates(i);
-      if (higher_.size() < c.count) higher_.resize(c.count);
-      if (tbuf_.size() < c.count) {
-        tbuf_.resize(c.count);
-        gbuf_.resize(c.count);
-      }
-      std::uint32_t m = 0;
-      for (std::uint32_t a2 = 0; a2 < c.count; ++a2)
-        if (c.index[a2] > i) higher_[m++] = c.index[a2];
-      predict_pairs(a, flight_.data(), higher_.data(), m, img_, now, kNever, tbuf_.data(),
-                    gbuf_.data());
-      for (std::uint32_t a2 = 0; a2 < m; ++a2) {
-        double t = tbuf_[a2];
-        if (!(t < tend_)) continue;  // beyond the step, or never
-        if (t < now) t = now;
-        offer(i, higher_[a2], t, gbuf_[a2]);
-        offer(higher_[a2], i, t, gbuf_[a2]);
-      }
-    } else {
-      self().for_each_candidate(i, [&](std::uint32_t k) {
-        if (k < i) return;
-        const double li = limit_of(i), lk = limit_of(k);
-        const PairPrediction pp = predict_pair(a, flight_[k], img_, now, li > lk ? li : lk);
-        double t = pp.t;
-        if (!(t < tend_)) return;  // beyond the step, or never
-        if (t < now) t = now;
-        offer(i, k, t, pp.gap2);
-        offer(k, i, t, pp.gap2);
-      });
+    const CandidateList c = self().candidates(i);
+    batch_room(c.count);
+    std::uint32_t m = 0;
+    for (std::uint32_t a = 0; a < c.count; ++a)
+      if (c.index[a] > i) higher_[m++] = c.index[a];
+    predict_pairs(flight_[i], flight_.data(), higher_.data(), m, img_, now, kNever, tbuf_.data(),
+                  gbuf_.data());
+    for (std::uint32_t a = 0; a < m; ++a) {
+      double t = tbuf_[a];
+      if (!(t < tend_)) continue;  // beyond the step, or never
+      if (t < now) t = now;
+      offer(i, higher_[a], t, gbuf_[a]);
+      offer(higher_[a], i, t, gbuf_[a]);
     }
   }
   for (std::uint32_t i = 0; i < n; ++i) store_best(i, book_[i].best);
@@ -303,10 +299,7 @@ inline void EventCore<Search>::consider(std::uint32_t i, std::uint32_t k, double
   // Contacts after the best so far (or the step's end, or the cut) are dropped before the
   // square root; the absolute margin (1e-12 of the step) keeps an exact tie at the limit, which
   // rank decides.
-  double limit = b.t < tend_ ? b.t : tend_;
-  if (cut < limit) limit = cut;
-  limit += 1e-12 * tend_;
-  const PairPrediction pp = predict_pair(a, c, img_, now, limit);
+  const PairPrediction pp = predict_pair(a, c, img_, now, limit(b, cut));
   double t = pp.t;
   if (!(t < tend_)) return;  // beyond the step, or never
   if (t < now) t = now;

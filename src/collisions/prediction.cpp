@@ -59,6 +59,24 @@ inline __m128d round_even2(__m128d x) {
   return pick2(_mm_cmplt_pd(_mm_andnot_pd(sign, x), big), r, x);
 }
 
+// min_image in every lane, deciding by `probe` (the displacement itself, or where it is at
+// `now`): dx − l nearbyint(probe / l) where |probe| > l/2, else dx. The division only when a
+// lane needs it (rare: a pair across the box's edge).
+inline __m128d nearest_image2(__m128d dx, __m128d probe, double length) {
+  const __m128d h = _mm_set1_pd(0.5 * length);
+  const __m128d far =
+      _mm_or_pd(_mm_cmpgt_pd(probe, h), _mm_cmplt_pd(probe, _mm_xor_pd(h, _mm_set1_pd(-0.0))));
+  if (_mm_movemask_pd(far) == 0) return dx;
+  const __m128d l = _mm_set1_pd(length);
+  return pick2(far, _mm_sub_pd(dx, _mm_mul_pd(l, round_even2(_mm_div_pd(probe, l)))), dx);
+}
+
+// (a0 b0 + a1 b1) + a2 b2 in every lane, the scalar form's order.
+inline __m128d dot2(const __m128d* a, const __m128d* b) {
+  return _mm_add_pd(_mm_add_pd(_mm_mul_pd(a[0], b[0]), _mm_mul_pd(a[1], b[1])),
+                    _mm_mul_pd(a[2], b[2]));
+}
+
 void pairs_sse2(const Flight& a, const Flight* f, const std::uint32_t* idx, std::uint32_t m,
                 const Images& img, double now, double limit, double* t, double* gap2) {
   const __m128d at = _mm_set1_pd(a.t), zero = _mm_setzero_pd(), never = _mm_set1_pd(kNever);
@@ -87,27 +105,15 @@ void pairs_sse2(const Flight& a, const Flight* f, const std::uint32_t* idx, std:
       const __m128d xb = _mm_add_pd(bx[k], _mm_mul_pd(bv[k], db));
       __m128d dx = _mm_sub_pd(xa, xb);
       v[k] = _mm_sub_pd(_mm_set1_pd(a.v[k]), bv[k]);
-      if (img.length[k] > 0.0) {
-        const __m128d l = _mm_set1_pd(img.length[k]), h = _mm_set1_pd(0.5 * img.length[k]);
-        const __m128d at_now = _mm_add_pd(dx, _mm_mul_pd(v[k], _mm_sub_pd(vnow, tref)));
-        const __m128d far =
-            _mm_or_pd(_mm_cmpgt_pd(at_now, h), _mm_cmplt_pd(at_now, _mm_xor_pd(h, sign)));
-        if (_mm_movemask_pd(far) != 0) {  // rare: the division only where a lane needs it
-          const __m128d moved = _mm_sub_pd(dx, _mm_mul_pd(l, round_even2(_mm_div_pd(at_now, l))));
-          dx = pick2(far, moved, dx);
-        }
-      }
+      if (img.length[k] > 0.0)
+        dx = nearest_image2(dx, _mm_add_pd(dx, _mm_mul_pd(v[k], _mm_sub_pd(vnow, tref))),
+                            img.length[k]);
       r[k] = dx;
     }
-    const __m128d bb = _mm_add_pd(_mm_add_pd(_mm_mul_pd(r[0], v[0]), _mm_mul_pd(r[1], v[1])),
-                                  _mm_mul_pd(r[2], v[2]));
+    const __m128d bb = dot2(r, v);
     const __m128d sigma = _mm_add_pd(ar, br);
-    const __m128d g =
-        _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(r[0], r[0]), _mm_mul_pd(r[1], r[1])),
-                              _mm_mul_pd(r[2], r[2])),
-                   _mm_mul_pd(sigma, sigma));
-    const __m128d v2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(v[0], v[0]), _mm_mul_pd(v[1], v[1])),
-                                  _mm_mul_pd(v[2], v[2]));
+    const __m128d g = _mm_sub_pd(dot2(r, r), _mm_mul_pd(sigma, sigma));
+    const __m128d v2 = dot2(v, v);
     const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), _mm_mul_pd(v2, g));
     const __m128d lhs = _mm_mul_pd(g, _mm_set1_pd(1.0 - 1e-9));
     const __m128d rhs = _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(-2.0), bb), _mm_sub_pd(vlimit, tref));
@@ -125,7 +131,7 @@ void pairs_sse2(const Flight& a, const Flight* f, const std::uint32_t* idx, std:
 
 std::uint32_t reach_sse2(const std::array<double, 4>* c, const std::uint32_t* cand, std::uint32_t m,
                          const double p[3], double reach, const Images& img, std::uint32_t* out) {
-  const __m128d sign = _mm_set1_pd(-0.0), vreach = _mm_set1_pd(reach);
+  const __m128d vreach = _mm_set1_pd(reach);
   std::uint32_t n = 0, a = 0;
   for (; a + 2 <= m; a += 2) {
     const double* c0 = c[cand[a]].data();
@@ -138,18 +144,9 @@ std::uint32_t reach_sse2(const std::array<double, 4>* c, const std::uint32_t* ca
     __m128d d[3];
     for (int k = 0; k < 3; ++k) {
       d[k] = _mm_sub_pd(_mm_set1_pd(p[k]), cc[k]);
-      if (img.length[k] > 0.0) {
-        const __m128d l = _mm_set1_pd(img.length[k]), h = _mm_set1_pd(0.5 * img.length[k]);
-        const __m128d far =
-            _mm_or_pd(_mm_cmpgt_pd(d[k], h), _mm_cmplt_pd(d[k], _mm_xor_pd(h, sign)));
-        if (_mm_movemask_pd(far) != 0) {
-          const __m128d moved = _mm_sub_pd(d[k], _mm_mul_pd(l, round_even2(_mm_div_pd(d[k], l))));
-          d[k] = pick2(far, moved, d[k]);
-        }
-      }
+      if (img.length[k] > 0.0) d[k] = nearest_image2(d[k], d[k], img.length[k]);
     }
-    const __m128d d2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(d[0], d[0]), _mm_mul_pd(d[1], d[1])),
-                                  _mm_mul_pd(d[2], d[2]));
+    const __m128d d2 = dot2(d, d);
     const __m128d r = _mm_add_pd(vreach, cr);
     const int bits = _mm_movemask_pd(_mm_cmplt_pd(d2, _mm_mul_pd(r, r)));
     if (bits & 1) out[n++] = cand[a];
@@ -171,6 +168,24 @@ __attribute__((target("avx2"))) inline void transpose4(const __m256d* row, __m25
   col[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
   col[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
   col[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+// nearest_image2 and dot2 in four lanes, nearbyint as roundpd in the current mode.
+__attribute__((target("avx2"))) inline __m256d nearest_image4(__m256d dx, __m256d probe,
+                                                              double length) {
+  const __m256d h = _mm256_set1_pd(0.5 * length);
+  const __m256d far =
+      _mm256_or_pd(_mm256_cmp_pd(probe, h, _CMP_GT_OQ),
+                   _mm256_cmp_pd(probe, _mm256_xor_pd(h, _mm256_set1_pd(-0.0)), _CMP_LT_OQ));
+  if (_mm256_movemask_pd(far) == 0) return dx;
+  const __m256d l = _mm256_set1_pd(length);
+  const __m256d n = _mm256_round_pd(_mm256_div_pd(probe, l), _MM_FROUND_CUR_DIRECTION);
+  return pick4(far, _mm256_sub_pd(dx, _mm256_mul_pd(l, n)), dx);
+}
+
+__attribute__((target("avx2"))) inline __m256d dot4(const __m256d* a, const __m256d* b) {
+  return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a[0], b[0]), _mm256_mul_pd(a[1], b[1])),
+                       _mm256_mul_pd(a[2], b[2]));
 }
 
 // The same expression tree as the two lanes', with nearbyint as roundpd in the current mode.
@@ -206,29 +221,15 @@ __attribute__((target("avx2"))) void pairs_avx2(const Flight& a, const Flight* f
       const __m256d xb = _mm256_add_pd(pc[k], _mm256_mul_pd(vc[k], db));
       __m256d dx = _mm256_sub_pd(xa, xb);
       v[k] = _mm256_sub_pd(_mm256_set1_pd(a.v[k]), vc[k]);
-      if (img.length[k] > 0.0) {
-        const __m256d l = _mm256_set1_pd(img.length[k]), h = _mm256_set1_pd(0.5 * img.length[k]);
-        const __m256d at_now = _mm256_add_pd(dx, _mm256_mul_pd(v[k], _mm256_sub_pd(vnow, tref)));
-        const __m256d far = _mm256_or_pd(_mm256_cmp_pd(at_now, h, _CMP_GT_OQ),
-                                         _mm256_cmp_pd(at_now, _mm256_xor_pd(h, sign), _CMP_LT_OQ));
-        if (_mm256_movemask_pd(far) != 0) {
-          const __m256d n = _mm256_round_pd(_mm256_div_pd(at_now, l), _MM_FROUND_CUR_DIRECTION);
-          dx = pick4(far, _mm256_sub_pd(dx, _mm256_mul_pd(l, n)), dx);
-        }
-      }
+      if (img.length[k] > 0.0)
+        dx = nearest_image4(dx, _mm256_add_pd(dx, _mm256_mul_pd(v[k], _mm256_sub_pd(vnow, tref))),
+                            img.length[k]);
       r[k] = dx;
     }
-    const __m256d bb =
-        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(r[0], v[0]), _mm256_mul_pd(r[1], v[1])),
-                      _mm256_mul_pd(r[2], v[2]));
+    const __m256d bb = dot4(r, v);
     const __m256d sigma = _mm256_add_pd(ar, br);
-    const __m256d g = _mm256_sub_pd(
-        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(r[0], r[0]), _mm256_mul_pd(r[1], r[1])),
-                      _mm256_mul_pd(r[2], r[2])),
-        _mm256_mul_pd(sigma, sigma));
-    const __m256d v2 =
-        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(v[0], v[0]), _mm256_mul_pd(v[1], v[1])),
-                      _mm256_mul_pd(v[2], v[2]));
+    const __m256d g = _mm256_sub_pd(dot4(r, r), _mm256_mul_pd(sigma, sigma));
+    const __m256d v2 = dot4(v, v);
     const __m256d disc = _mm256_sub_pd(_mm256_mul_pd(bb, bb), _mm256_mul_pd(v2, g));
     const __m256d lhs = _mm256_mul_pd(g, _mm256_set1_pd(1.0 - 1e-9));
     const __m256d rhs =
@@ -260,7 +261,7 @@ __attribute__((target("avx2"))) std::uint32_t reach_avx2(const std::array<double
                                                          const std::uint32_t* cand, std::uint32_t m,
                                                          const double p[3], double reach,
                                                          const Images& img, std::uint32_t* out) {
-  const __m256d sign = _mm256_set1_pd(-0.0), vreach = _mm256_set1_pd(reach);
+  const __m256d vreach = _mm256_set1_pd(reach);
   std::uint32_t n = 0;
   for (std::uint32_t a = 0; a < m; a += 4) {
     // A last batch of fewer repeats its last candidate in the spare lanes (their bits dropped).
@@ -272,19 +273,9 @@ __attribute__((target("avx2"))) std::uint32_t reach_avx2(const std::array<double
     __m256d d[3];
     for (int k = 0; k < 3; ++k) {
       d[k] = _mm256_sub_pd(_mm256_set1_pd(p[k]), cc[k]);
-      if (img.length[k] > 0.0) {
-        const __m256d l = _mm256_set1_pd(img.length[k]), h = _mm256_set1_pd(0.5 * img.length[k]);
-        const __m256d far = _mm256_or_pd(_mm256_cmp_pd(d[k], h, _CMP_GT_OQ),
-                                         _mm256_cmp_pd(d[k], _mm256_xor_pd(h, sign), _CMP_LT_OQ));
-        if (_mm256_movemask_pd(far) != 0) {
-          const __m256d nl = _mm256_round_pd(_mm256_div_pd(d[k], l), _MM_FROUND_CUR_DIRECTION);
-          d[k] = pick4(far, _mm256_sub_pd(d[k], _mm256_mul_pd(l, nl)), d[k]);
-        }
-      }
+      if (img.length[k] > 0.0) d[k] = nearest_image4(d[k], d[k], img.length[k]);
     }
-    const __m256d d2 =
-        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d[0], d[0]), _mm256_mul_pd(d[1], d[1])),
-                      _mm256_mul_pd(d[2], d[2]));
+    const __m256d d2 = dot4(d, d);
     const __m256d r = _mm256_add_pd(vreach, cc[3]);
     auto bits = static_cast<unsigned>(
         _mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(r, r), _CMP_LT_OQ)));
@@ -295,14 +286,9 @@ __attribute__((target("avx2"))) std::uint32_t reach_avx2(const std::array<double
   return n;
 }
 
-ReachBatch choose_reach() {
+bool has_avx2() {
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") ? &reach_avx2 : &reach_sse2;
-}
-
-PairBatch choose() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") ? &pairs_avx2 : &pairs_sse2;
+  return __builtin_cpu_supports("avx2") != 0;
 }
 
 #endif
@@ -311,9 +297,9 @@ PairBatch choose() {
 
 #if defined(SPOUTDEM_X86_BATCH)
 const PairBatch predict_pairs_narrow = &pairs_sse2;
-const PairBatch predict_pairs_wide = choose() == &pairs_avx2 ? &pairs_avx2 : nullptr;
+const PairBatch predict_pairs_wide = has_avx2() ? &pairs_avx2 : nullptr;
 const ReachBatch within_reach_narrow = &reach_sse2;
-const ReachBatch within_reach_wide = choose_reach() == &reach_avx2 ? &reach_avx2 : nullptr;
+const ReachBatch within_reach_wide = has_avx2() ? &reach_avx2 : nullptr;
 #else
 const PairBatch predict_pairs_narrow = &pairs_scalar;
 const PairBatch predict_pairs_wide = nullptr;
@@ -327,7 +313,7 @@ std::uint32_t within_reach(const std::array<double, 4>* c, const std::uint32_t* 
                            std::uint32_t m, const double p[3], double reach, const Images& img,
                            std::uint32_t* out) {
 #if defined(SPOUTDEM_X86_BATCH)
-  static const ReachBatch chosen = choose_reach();
+  static const ReachBatch chosen = has_avx2() ? &reach_avx2 : &reach_sse2;
 #else
   static const ReachBatch chosen = &reach_scalar;
 #endif
@@ -337,7 +323,7 @@ std::uint32_t within_reach(const std::array<double, 4>* c, const std::uint32_t* 
 void predict_pairs(const Flight& a, const Flight* f, const std::uint32_t* idx, std::uint32_t m,
                    const Images& img, double now, double limit, double* t, double* gap2) {
 #if defined(SPOUTDEM_X86_BATCH)
-  static const PairBatch chosen = choose();
+  static const PairBatch chosen = has_avx2() ? &pairs_avx2 : &pairs_sse2;
 #else
   static const PairBatch chosen = &pairs_scalar;
 #endif
