@@ -68,6 +68,11 @@ class EventCore : public FlightSet {
     return book_[i].best.t < s ? book_[i].best.t : s;
   }
 
+  /// Asks for the memory an event of sphere i reads first (a hint).
+  void prefetch_event(std::uint32_t i) const {
+    __builtin_prefetch(&book_[i]);
+    __builtin_prefetch(&flight_[i]);
+  }
   /// Executes the earliest event of sphere i, due at τ = t; returns the spheres re-keyed.
   Rekeyed execute(std::uint32_t i, double t);
   /// Pairs and sphere–wall contacts overlapping beyond 1e-9 σ at the spheres' own times; the
@@ -349,7 +354,10 @@ void run_events(State& s, Queue& q) {
   for (;;) {
     const double t = q.top_time();
     if (!(t < end)) break;
-    const Rekeyed r = s.execute(q.top(), t);
+    const std::uint32_t i = q.top();
+    if constexpr (requires { q.upcoming([](std::uint32_t) {}); })
+      q.upcoming([&](std::uint32_t k) { s.prefetch_event(k); });
+    const Rekeyed r = s.execute(i, t);
     q.set(r.a, s.key(r.a));
     if (r.b != kNoParticle) q.set(r.b, s.key(r.b));
   }

@@ -58,36 +58,51 @@ TEST(EventQueue, CalendarTopIsTheMinimumWithTiesToTheLowerIndex) {
   for (std::uint32_t n : {1u, 2u, 3u, 5u, 17u, 1000u}) check_against_scan<CalendarQueue>(n, n + 13);
 }
 
-TEST(EventQueue, CalendarBuiltFromKeysAgreesWithTheTreeThroughAFlowStep) {
-  // As the engine uses it: build() from every sphere's key in [0, 1), then pop the top and re-key
-  // it later (or never) until nothing is left before the end, against the tournament tree.
-  for (std::uint32_t n : {1u, 7u, 500u}) {
-    std::vector<double> key(n);
-    std::vector<std::uint32_t> rank(n);
-    for (std::uint32_t k = 0; k < n; ++k) {
-      CounterRng r(5, RngStream::test, k);
-      key[k] = r.uniform() < 0.05 ? std::numeric_limits<double>::infinity()
-                                  : static_cast<int>(r.uniform() * 256) / 256.0;
-      rank[k] = n - 1 - k;  // ties go to the lower rank, not the lower index
-    }
-    CalendarQueue c;
-    TournamentTree t;
-    c.build(n, rank.data(), [&](std::uint32_t k) { return key[k]; });
-    t.build(n, rank.data(), [&](std::uint32_t k) { return key[k]; });
-    for (std::uint64_t step = 0;; ++step) {
-      ASSERT_EQ(c.top_time(), t.top_time()) << "n " << n << " step " << step;
-      if (!(t.top_time() < 1.0)) break;
-      ASSERT_EQ(c.top(), t.top()) << "n " << n << " step " << step;
-      const std::uint32_t i = t.top();
-      CounterRng r(6, RngStream::test, step);
-      const double u = r.uniform();
-      // Later by up to 0.1 (ties frequent), beyond the horizon, or never.
-      const double next = u < 0.1    ? std::numeric_limits<double>::infinity()
-                          : u < 0.15 ? t.top_time() + 2.0
-                                     : t.top_time() + static_cast<int>(u * 26) / 256.0;
-      c.set(i, next);
-      t.set(i, next);
-      ASSERT_LT(step, 100u * n + 100u);
-    }
+namespace {
+
+// As the engine uses the calendar: build() from every sphere's key in [0, 1) (one of `levels`
+// values, or never), then pop the top and re-key it later (or never) until nothing is left before
+// the end, against the tournament tree.
+void pop_against_tree(std::uint32_t n, int levels) {
+  std::vector<double> key(n);
+  std::vector<std::uint32_t> rank(n);
+  for (std::uint32_t k = 0; k < n; ++k) {
+    CounterRng r(5, RngStream::test, k);
+    key[k] = r.uniform() < 0.05
+                 ? std::numeric_limits<double>::infinity()
+                 : static_cast<int>(r.uniform() * levels) / static_cast<double>(levels);
+    rank[k] = n - 1 - k;  // ties go to the lower rank, not the lower index
   }
+  CalendarQueue c;
+  TournamentTree t;
+  c.build(n, rank.data(), [&](std::uint32_t k) { return key[k]; });
+  t.build(n, rank.data(), [&](std::uint32_t k) { return key[k]; });
+  for (std::uint64_t step = 0;; ++step) {
+    ASSERT_EQ(c.top_time(), t.top_time()) << "n " << n << " step " << step;
+    if (!(t.top_time() < 1.0)) break;
+    ASSERT_EQ(c.top(), t.top()) << "n " << n << " step " << step;
+    const std::uint32_t i = t.top();
+    CounterRng r(6, RngStream::test, step);
+    const double u = r.uniform();
+    // Later by up to 0.1 (ties frequent), beyond the horizon, or never.
+    const double next = u < 0.1    ? std::numeric_limits<double>::infinity()
+                        : u < 0.15 ? t.top_time() + 2.0
+                                   : t.top_time() + static_cast<int>(u * 26) / 256.0;
+    c.set(i, next);
+    t.set(i, next);
+    ASSERT_LT(step, 100u * n + 100u);
+  }
+}
+
+}  // namespace
+
+TEST(EventQueue, CalendarBuiltFromKeysAgreesWithTheTreeThroughAFlowStep) {
+  for (std::uint32_t n : {1u, 7u, 500u}) pop_against_tree(n, 256);
+}
+
+TEST(EventQueue, CalendarBucketsFullerThanALineChainAndEmptyAgain) {
+  // 4000 keys on 16 values: ~240 keys share a bucket (a line holds 14), so buckets chain lines
+  // from the pool, which return to it when the calendar passes them and are taken again by the
+  // re-keys; a tenth of the keys wait beyond the horizon (its 90th percentile) and are re-spread.
+  pop_against_tree(4000, 16);
 }

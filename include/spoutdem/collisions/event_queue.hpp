@@ -20,11 +20,16 @@
 // one core, GCC 12 -O3): tournament tree 167 k, indexed heap 172 k (level, within noise), lazy
 // heap 153 k collisions/s; the queue is a small share of the cost (predictions dominate).
 // Since the other costs fell (issue 10) the queue took 13-25 % of a dense bed's time, most of it
-// cache misses on the tree's lower levels: the calendar, which touches one bucket slot and a
-// heap of a few entries per re-key, is the default (EngineParams::queue). Measured against the
-// tree alternating in one session: BM_SettlingBed 1013 / 1043 / 933 k against 944 / 944 / 840 k
+// cache misses on the tree's lower levels: the calendar, which touches one bucket and a heap of
+// a few entries per re-key, is the default (EngineParams::queue). Measured against the tree
+// alternating in one session: BM_SettlingBed 1013 / 1043 / 933 k against 944 / 944 / 840 k
 // collisions/s (+8 %), BM_PeerCase/29/300 214 / 217 / 236 k against 185 / 200 / 228 k (+7 %),
-// BM_PeerCase/29/500 403 / 412 k against 391 / 392 k (+4 %). Every queue gives the same bits.
+// BM_PeerCase/29/500 403 / 412 k against 391 / 392 k (+4 %). Its buckets were std::vectors until
+// they became one cache line each with a horizon up to the keys' 90th percentile (see the class)
+// and the engine prefetches the likeliest next top (upcoming()): against that build, alternating,
+// 3 repeats (min / median, k collisions/s) BM_PeerCase/29/300 417 / 477 → 426 / 505 (+6 %),
+// /29/500 801 / 837 → 796 / 944 (+13 %), level at N 1e4 and on BM_SettlingBed and the Yue bed.
+// Every queue gives the same bits.
 // Times in s.
 #pragma once
 
@@ -51,24 +56,21 @@ inline std::uint32_t rank_of(const std::uint32_t* rank, std::size_t k) {
   return rank != nullptr ? rank[k] : static_cast<std::uint32_t>(k);
 }
 
-// A binary min-heap of keys with a position index (pos[key.i] = its slot), shared by
-// IndexedHeap and CalendarQueue.
-inline void heap_place(std::vector<Key>& heap, std::vector<std::uint32_t>& pos, std::size_t p,
-                       const Key& k) {
-  heap[p] = k;
-  pos[k.i] = static_cast<std::uint32_t>(p);
-}
-inline void heap_up(std::vector<Key>& heap, std::vector<std::uint32_t>& pos, std::size_t p) {
+// A binary min-heap of keys, shared by IndexedHeap and CalendarQueue: place(p, key) stores key
+// in slot p and records the slot where the queue keeps its entries' positions.
+template <class Place>
+void heap_up(std::vector<Key>& heap, std::size_t p, Place&& place) {
   const Key k = heap[p];
   while (p > 0) {
     const std::size_t q = (p - 1) / 2;
     if (!before(k, heap[q])) break;
-    heap_place(heap, pos, p, heap[q]);
+    place(p, heap[q]);
     p = q;
   }
-  heap_place(heap, pos, p, k);
+  place(p, k);
 }
-inline void heap_down(std::vector<Key>& heap, std::vector<std::uint32_t>& pos, std::size_t p) {
+template <class Place>
+void heap_down(std::vector<Key>& heap, std::size_t p, Place&& place) {
   const Key k = heap[p];
   const std::size_t n = heap.size();
   for (;;) {
@@ -76,10 +78,10 @@ inline void heap_down(std::vector<Key>& heap, std::vector<std::uint32_t>& pos, s
     if (c >= n) break;
     if (c + 1 < n && before(heap[c + 1], heap[c])) ++c;
     if (!before(heap[c], k)) break;
-    heap_place(heap, pos, p, heap[c]);
+    place(p, heap[c]);
     p = c;
   }
-  heap_place(heap, pos, p, k);
+  place(p, k);
 }
 }  // namespace detail
 
@@ -162,8 +164,16 @@ class IndexedHeap {
   double top_time() const { return heap_[0].t; }
 
  private:
-  void up(std::size_t p) { detail::heap_up(heap_, pos_, p); }
-  void down(std::size_t p) { detail::heap_down(heap_, pos_, p); }
+  void place(std::size_t p, const detail::Key& k) {
+    heap_[p] = k;
+    pos_[k.i] = static_cast<std::uint32_t>(p);
+  }
+  void up(std::size_t p) {
+    detail::heap_up(heap_, p, [this](std::size_t q, const detail::Key& k) { place(q, k); });
+  }
+  void down(std::size_t p) {
+    detail::heap_down(heap_, p, [this](std::size_t q, const detail::Key& k) { place(q, k); });
+  }
   std::vector<detail::Key> heap_;
   std::vector<std::uint32_t> pos_;
 };
@@ -227,25 +237,35 @@ class LazyHeap {
 
 /// A calendar of time buckets in front of a small indexed heap (after Paul's event calendar,
 /// J. Comput. Phys. 221 (2007) 615, as Smallenburg's EDMD uses it): the bucket of a key is
-/// floor((t − lo) / w) over a horizon [lo, hi) of B buckets (B ≈ n / 2, the horizon the finite
-/// keys span at build(); keys beyond it wait in an overflow bucket, re-spread when the calendar
-/// reaches it). Only the keys of the current bucket and earlier sit in the heap, ordered by
-/// (time, rank); a later bucket is an unsorted list, entered and left in O(1). Because the
-/// bucket index is a non-decreasing function of t, every key in a later bucket is strictly later
-/// than every key in the heap: the heap's top is the global minimum, ties to the lower rank,
-/// exactly as the other queues. A re-key touches one list slot and a heap of a few entries
-/// instead of a leaf-to-root path through a tree of n leaves.
+/// floor((t − lo) / w) over a horizon [lo, hi) of B buckets (B ≈ n / 2; at build() and at each
+/// re-spread the horizon runs from the earliest key to the 90th percentile, see horizon(); keys
+/// beyond it wait in an overflow list, re-spread when the calendar reaches it). Only the keys of
+/// the current bucket and earlier sit in the heap, ordered by (time, rank); a later bucket is an
+/// unsorted set, entered and left in O(1). Because the bucket index is a non-decreasing function of
+/// t, every key in a later bucket is strictly later than every key in the heap: the heap's top is
+/// the global minimum, ties to the lower rank, exactly as the other queues (nothing depends on the
+/// order within a bucket).
+///
+/// Memory: in a large bed consecutive re-keys are scattered, so a re-key costs a cache miss per
+/// line it touches. A bucket is one 64-byte line holding its count and up to 14 entry indices
+/// (a full first line moves behind a fresh one from a pool, so an insert writes one line; the
+/// chained lines return to the pool when the calendar passes the bucket), and an
+/// entry's key, rank and place (bucket, heap slot or overflow slot) are one 16-byte record:
+/// a re-key reads the entry's record, its old bucket's line and its new bucket's line. (The
+/// calendar before kept a std::vector per bucket: header, storage and the moved entry's slot,
+/// twice, and three per-entry arrays.) Times and ranks of a bucket's entries are read from their
+/// records when the calendar reaches it.
 class CalendarQueue {
  public:
   void reset(std::size_t n, const std::uint32_t* rank = nullptr) {
-    rank_.resize(n);
-    where_.assign(n, kNone);
-    slot_.assign(n, 0);
-    for (std::size_t k = 0; k < n; ++k) rank_[k] = detail::rank_of(rank, k);
+    rec_.resize(n);
+    for (std::size_t k = 0; k < n; ++k)
+      rec_[k] = Rec{std::numeric_limits<double>::infinity(), detail::rank_of(rank, k), kNone};
     heap_.clear();
+    over_.clear();
     nb_ = std::max<std::size_t>(1, n / 2);
-    if (bucket_.size() < nb_ + 1) bucket_.resize(nb_ + 1);
-    for (auto& b : bucket_) b.clear();
+    line_.assign(nb_, Line{});
+    free_ = 0;
     lo_ = 0.0;
     inv_w_ = static_cast<double>(nb_);  // horizon [0, 1) until build() or a re-spread
     cur_ = 0;
@@ -253,18 +273,15 @@ class CalendarQueue {
   template <class KeyOf>
   void build(std::size_t n, const std::uint32_t* rank, KeyOf&& key) {
     reset(n, rank);
-    keys_.resize(n);
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    spill_.clear();
     for (std::size_t k = 0; k < n; ++k) {
-      const double t = key(static_cast<std::uint32_t>(k));
-      keys_[k] = t;
-      if (t < std::numeric_limits<double>::infinity()) {
-        lo = std::min(lo, t);
-        hi = std::max(hi, t);
-      }
+      rec_[k].t = key(static_cast<std::uint32_t>(k));
+      if (rec_[k].t < std::numeric_limits<double>::infinity())
+        spill_.push_back(static_cast<std::uint32_t>(k));
     }
-    if (lo <= hi) horizon(lo, hi);
-    for (std::size_t k = 0; k < n; ++k) insert(static_cast<std::uint32_t>(k), keys_[k]);
+    horizon(spill_);
+    spill_.clear();
+    for (std::size_t k = 0; k < n; ++k) insert(static_cast<std::uint32_t>(k), rec_[k].t);
   }
   void set(std::uint32_t i, double t) {
     remove(i);
@@ -278,17 +295,51 @@ class CalendarQueue {
     settle();
     return heap_.empty() ? std::numeric_limits<double>::infinity() : heap_.front().t;
   }
+  /// Calls f(i) for the entries likeliest to be the next top after the current one (the heap's
+  /// second level), for prefetching: a hint, nothing more.
+  template <class F>
+  void upcoming(F&& f) const {
+    for (std::size_t p = 1; p < 3 && p < heap_.size(); ++p) f(heap_[p].i);
+  }
 
  private:
-  static constexpr std::uint32_t kNone = 0xffffffffu;  // no key (never)
-  static constexpr std::uint32_t kHeap = 0xfffffffeu;
+  static constexpr std::uint32_t kNone = 0xffffffffu;     // no key (never)
+  static constexpr std::uint32_t kHeapBit = 0x80000000u;  // | heap slot
+  static constexpr std::uint32_t kOverBit = 0x40000000u;  // | overflow slot
+  static constexpr std::uint32_t kSlot = 0x3fffffffu;
+  static constexpr std::uint32_t kPerLine = 14;
 
-  void horizon(double lo, double hi) {
-    lo_ = lo;
-    const double span = hi - lo;
+  struct Rec {
+    double t;
+    std::uint32_t rank;
+    std::uint32_t where;  // a bucket (< nb_), kHeapBit | slot, kOverBit | slot, or kNone
+  };
+  static_assert(sizeof(Rec) == 16);
+  struct alignas(64) Line {
+    std::uint32_t count = 0;
+    std::uint32_t next = 0;  // the bucket's next line in line_ (0: none; line 0 is a bucket)
+    std::uint32_t item[kPerLine] = {};
+  };
+  static_assert(sizeof(Line) == 64);
+
+  /// A horizon for the (finite) keys of entries idx: from the earliest to the 90th percentile
+  /// of them (to the latest if that is no later than the earliest). The keys of a flow step are
+  /// dense near its start and thin out (each sphere's next event, ~exponential, and a tail of
+  /// slow spheres): spread up to the latest, the front buckets would hold tens of keys each,
+  /// spread up to the 90th percentile they hold a few and a tenth of the keys overflow.
+  void horizon(const std::vector<std::uint32_t>& idx) {
+    cur_ = 0;
+    if (idx.empty()) return;
+    times_.resize(idx.size());
+    for (std::size_t a = 0; a < idx.size(); ++a) times_[a] = rec_[idx[a]].t;
+    const auto [lo, hi] = std::minmax_element(times_.begin(), times_.end());
+    lo_ = *lo;
+    double span = *hi - lo_;
+    auto q = times_.begin() + static_cast<std::ptrdiff_t>((9 * (times_.size() - 1)) / 10);
+    std::nth_element(times_.begin(), q, times_.end());
+    if (*q > lo_) span = *q - lo_;
     inv_w_ =
         span > 0.0 ? static_cast<double>(nb_) / (span * (1.0 + 1e-9)) : static_cast<double>(nb_);
-    cur_ = 0;
   }
   std::size_t index(double t) const {
     const double x = (t - lo_) * inv_w_;
@@ -297,27 +348,41 @@ class CalendarQueue {
     return static_cast<std::size_t>(x);
   }
   void insert(std::uint32_t i, double t) {
+    Rec& r = rec_[i];
+    r.t = t;
     if (!(t < std::numeric_limits<double>::infinity())) {
-      where_[i] = kNone;
+      r.where = kNone;
       return;
     }
     const std::size_t b = index(t);
     if (b <= cur_) {
-      where_[i] = kHeap;
-      slot_[i] = static_cast<std::uint32_t>(heap_.size());
-      heap_.push_back({t, i, rank_[i]});
+      heap_.push_back({t, i, r.rank});
       up(heap_.size() - 1);
       return;
     }
-    where_[i] = static_cast<std::uint32_t>(b);
-    slot_[i] = static_cast<std::uint32_t>(bucket_[b].size());
-    bucket_[b].push_back({t, i, rank_[i]});
+    if (b == nb_) {
+      r.where = kOverBit | static_cast<std::uint32_t>(over_.size());
+      over_.push_back(i);
+      return;
+    }
+    r.where = static_cast<std::uint32_t>(b);
+    if (line_[b].count == kPerLine) {
+      // A full first line moves behind a fresh one: an insert touches one line.
+      const std::uint32_t fresh = take_line();
+      line_[fresh] = line_[b];
+      line_[b].count = 0;
+      line_[b].next = fresh;
+    }
+    Line& line = line_[b];
+    line.item[line.count++] = i;
   }
   void remove(std::uint32_t i) {
-    const std::uint32_t w = where_[i];
+    Rec& r = rec_[i];
+    const std::uint32_t w = r.where;
     if (w == kNone) return;
-    const std::size_t s = slot_[i];
-    if (w == kHeap) {
+    r.where = kNone;
+    if (w & kHeapBit) {
+      const std::size_t s = w & kSlot;
       const detail::Key last = heap_.back();
       heap_.pop_back();
       if (s < heap_.size()) {
@@ -329,16 +394,38 @@ class CalendarQueue {
           down(s);
         }
       }
-    } else {
-      std::vector<detail::Key>& b = bucket_[w];
-      const detail::Key last = b.back();
-      b.pop_back();
-      if (s < b.size()) {
-        b[s] = last;
-        slot_[last.i] = static_cast<std::uint32_t>(s);
-      }
+      return;
     }
-    where_[i] = kNone;
+    if (w & kOverBit) {
+      const std::size_t s = w & kSlot;
+      const std::uint32_t last = over_.back();
+      over_.pop_back();
+      if (s < over_.size()) {
+        over_[s] = last;
+        rec_[last].where = kOverBit | static_cast<std::uint32_t>(s);
+      }
+      return;
+    }
+    // A bucket: i is in one of its lines (a line emptied in the middle of the chain stays
+    // chained; insert fills it first).
+    for (std::uint32_t l = w;; l = line_[l].next) {
+      Line& line = line_[l];
+      for (std::uint32_t a = 0; a < line.count; ++a)
+        if (line.item[a] == i) {
+          line.item[a] = line.item[--line.count];
+          return;
+        }
+    }
+  }
+  std::uint32_t take_line() {
+    if (free_ != 0) {
+      const std::uint32_t l = free_;
+      free_ = line_[l].next;
+      line_[l] = Line{};
+      return l;
+    }
+    line_.emplace_back();
+    return static_cast<std::uint32_t>(line_.size() - 1);
   }
   /// Moves buckets into the empty heap until it holds the earliest keys (or none are left).
   void settle() {
@@ -347,38 +434,54 @@ class CalendarQueue {
         ++cur_;
       } else {
         // Past the horizon: spread the overflow over a new one.
-        std::vector<detail::Key>& over = bucket_[nb_];
-        if (over.empty()) return;
-        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-        for (const detail::Key& k : over) {
-          lo = std::min(lo, k.t);
-          hi = std::max(hi, k.t);
-        }
-        spill_.swap(over);
-        horizon(lo, hi);
-        for (const detail::Key& k : spill_) insert(k.i, k.t);
+        if (over_.empty()) return;
+        spill_.swap(over_);
+        over_.clear();
+        horizon(spill_);
+        for (const std::uint32_t k : spill_) insert(k, rec_[k].t);
         spill_.clear();
         continue;
       }
       if (cur_ >= nb_) continue;
-      std::vector<detail::Key>& b = bucket_[cur_];
-      for (const detail::Key& k : b) {
-        where_[k.i] = kHeap;
-        slot_[k.i] = static_cast<std::uint32_t>(heap_.size());
-        heap_.push_back(k);
-        up(heap_.size() - 1);
-      }
-      b.clear();
+      if (cur_ + 1 < nb_) __builtin_prefetch(&line_[cur_ + 1]);
+      // Bucket cur_ (≥ 1: bucket 0's keys go to the heap at once) into the heap, its extra
+      // lines back to the pool.
+      auto l = static_cast<std::uint32_t>(cur_);
+      do {
+        Line& line = line_[l];
+        for (std::uint32_t a = 0; a < line.count; ++a) {
+          const std::uint32_t k = line.item[a];
+          heap_.push_back({rec_[k].t, k, rec_[k].rank});
+          up(heap_.size() - 1);
+        }
+        const std::uint32_t next = line.next;
+        line.count = 0;
+        line.next = 0;
+        if (l != cur_) {
+          line.next = free_;
+          free_ = l;
+        }
+        l = next;
+      } while (l != 0);
     }
   }
-  void place(std::size_t p, const detail::Key& k) { detail::heap_place(heap_, slot_, p, k); }
-  void up(std::size_t p) { detail::heap_up(heap_, slot_, p); }
-  void down(std::size_t p) { detail::heap_down(heap_, slot_, p); }
+  void place(std::size_t p, const detail::Key& k) {
+    heap_[p] = k;
+    rec_[k.i].where = kHeapBit | static_cast<std::uint32_t>(p);
+  }
+  void up(std::size_t p) {
+    detail::heap_up(heap_, p, [this](std::size_t q, const detail::Key& k) { place(q, k); });
+  }
+  void down(std::size_t p) {
+    detail::heap_down(heap_, p, [this](std::size_t q, const detail::Key& k) { place(q, k); });
+  }
 
-  std::vector<std::uint32_t> rank_, where_, slot_;
-  std::vector<detail::Key> heap_, spill_;
-  std::vector<std::vector<detail::Key>> bucket_;  // nb_ buckets and the overflow
-  std::vector<double> keys_;
+  std::vector<Rec> rec_;
+  std::vector<detail::Key> heap_;
+  std::vector<Line> line_;  // line b < nb_: bucket b's first line; beyond: the chain pool
+  std::vector<std::uint32_t> over_, spill_;
+  std::vector<double> times_;  // horizon(): the keys spread
+  std::uint32_t free_ = 0;     // first free pool line (0: none)
   std::size_t nb_ = 1, cur_ = 0;
   double lo_ = 0.0, inv_w_ = 1.0;
 };
