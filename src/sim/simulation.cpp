@@ -309,6 +309,13 @@ void Simulation::fly(double t0, double dt) {
     last_stats_.wall_impulse_N_s = c.wall_impulse_N_s;
   }
   timings_.collisions_s += seconds_since(t_flight);
+  flown_ = true;
+}
+
+const char* Simulation::last_search() const {
+  if (!flown_) return "none";
+  if (!engine_) return "walls_only";
+  return engine_->used_neighbour_lists() ? "neighbour_lists" : "cell_crossings";
 }
 
 void Simulation::count_collisions() {

@@ -447,6 +447,18 @@ void Run::write_status(const std::string& state, const std::string& error) {
                    {"mapping", t.mapping_s},
                    {"collisions", t.collisions_s},
                    {"other", t.other_s}};
+  {
+    // The event engine's last flow step: how the collision time is spent (stale events and
+    // structure events per pair collision tell whether the skin suits the bed).
+    const collisions::StepStats& c = sim_->last_step_stats();
+    j["collisions"] = {{"search", sim_->last_search()},
+                       {"pair_events", c.pair_events},
+                       {"wall_events", c.wall_events},
+                       {"stale_events", c.stale_events},
+                       {"structure_events", c.cell_events},
+                       {"elastic_events", c.elastic_events},
+                       {"max_particle_events", c.max_particle_events}};
+  }
   if (const gas::GasStepStats* g = sim_->last_gas_stats()) {
     j["gas"] = {{"pressure_iterations", g->pressure.iterations},
                 {"pressure_residual", g->pressure.relative_residual},

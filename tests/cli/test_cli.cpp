@@ -1,6 +1,7 @@
 // The command line of docs/service.md through the real executable: every broken manifest of the
 // corpus is refused with exit 2 naming its JSON pointer and nothing is created under the root;
-// every job in jobs/ validates; query is read-only; status reports the jobs.
+// every job in jobs/ validates; query is read-only; status reports the jobs; status.json states
+// the event engine's last step.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -238,4 +239,35 @@ TEST(Cli, NewBadInputsOfTheCorpusNameThePointerAndTheLimit) {
     EXPECT_EQ(v.exit_code, 2) << v.output;
     EXPECT_NE(v.output.find(c.text), std::string::npos) << v.output;
   }
+}
+
+TEST(Cli, StatusJsonStatesTheLastStepsCollisionEngine) {
+  // One flow step from a fresh start: the last step's counts are the run's totals, and the search
+  // named is the one forced; a scene without pair collisions names the wall-only flight.
+  const std::string job = (source_dir() / "tests" / "data" / "service" / "collide.json").string();
+  for (const std::string search : {"neighbour_lists", "cell_crossings"}) {
+    TempDir root("spoutdem-engine-status");
+    const auto r = cli({"run", job, "--root", root.path().string(), "--set", "/run/end_time_s=1e-4",
+                        "--set", "/collisions/neighbour_search=\"" + search + "\""});
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto status =
+        nlohmann::json::parse(read_file(root.path() / "runs" / "collide" / "status.json"));
+    ASSERT_EQ(status["step"], 1) << status.dump(2);
+    const auto& c = status["collisions"];
+    EXPECT_EQ(c["search"], search);
+    EXPECT_EQ(c["pair_events"], status["counters"]["pair_collisions"]);
+    EXPECT_EQ(c["wall_events"], status["counters"]["wall_collisions"]);
+    EXPECT_GT(c["pair_events"].get<std::uint64_t>(), 0u) << "800 spheres, no collision in a step";
+    EXPECT_LE(c["max_particle_events"].get<std::uint64_t>(),
+              c["pair_events"].get<std::uint64_t>() + c["wall_events"].get<std::uint64_t>());
+  }
+  TempDir root("spoutdem-engine-status");
+  const std::string walls =
+      (source_dir() / "tests" / "data" / "service" / "worker-1.json").string();
+  ASSERT_EQ(cli({"run", walls, "--root", root.path().string(), "--set", "/run/end_time_s=5e-5"})
+                .exit_code,
+            0);
+  const auto status = nlohmann::json::parse(read_file(root.path() / "runs" / "w1" / "status.json"));
+  EXPECT_EQ(status["collisions"]["search"], "walls_only");
+  EXPECT_EQ(status["collisions"]["pair_events"], 0);
 }

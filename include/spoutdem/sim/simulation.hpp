@@ -166,6 +166,10 @@ class Simulation {
   /// Collision statistics of the last step (zeros before the first, or without pair collisions
   /// except wall_events and cap_hits).
   const collisions::StepStats& last_step_stats() const { return last_stats_; }
+  /// The neighbour search of the last step's event engine: "neighbour_lists" or
+  /// "cell_crossings"; "walls_only" in a scene without pair collisions; "none" before this
+  /// process's first step.
+  const char* last_search() const;
   const StepTimings& timings() const { return timings_; }
   /// Gas diagnostics of the last step (pressure iterations and residual, CFL, mass balance);
   /// null in a scene without gas.
@@ -245,6 +249,7 @@ class Simulation {
   StepTimings timings_at_start_;  ///< timings_ at the start of the step under way
   std::chrono::steady_clock::time_point step_clock_;
   collisions::StepStats last_stats_;
+  bool flown_ = false;  ///< a step's flight has run in this process (last_search())
   StepReport report_;
 };
 
