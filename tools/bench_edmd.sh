@@ -6,8 +6,10 @@
 # n = 29: 97556), packing fraction 0.1 / 0.3 / 0.5, T/m = 1, zero total momentum, no thermostat
 # (plain NVE), measured after a melt-in of 5 collisions per sphere. Prints pair collisions per
 # wall-clock second of both (min / median over the repeats, peer and ours alternating) and the
-# ratio of the medians. Compiler flags differ: the peer's are its own Makefile's (gcc -Ofast
-# -funroll-loops -march=native), ours the project's Release build.
+# ratio of the medians, and with both N the growth of the cost per collision (1 / the median
+# rate) from the smaller N to the larger against log N's (issue 10's target). Compiler flags
+# differ: the peer's are its own Makefile's (gcc -Ofast -funroll-loops -march=native), ours the
+# project's Release build.
 #
 # The peer: its sources are copied into a temporary folder (the peer folder is only read), its
 # globals patched with sed (initialconfig = 1: FCC; packfrac; N; usethermostat = 0; no snapshots;
@@ -185,7 +187,20 @@ peer = [float(x) for x in sys.argv[3].split()]
 ours = [float(x) for x in sys.argv[4].split()]
 pm, om = s.median(peer), s.median(ours)
 print('%8d %5.2f  %10.3f / %10.3f  %10.3f / %10.3f  %9.3f'
-      % (n, phi, min(peer) / 1e6, pm / 1e6, min(ours) / 1e6, om / 1e6, om / pm))" \
-      "$((4 * n * n * n))" "$phi" "${peer[*]}" "${ours[*]}"
+      % (n, phi, min(peer) / 1e6, pm / 1e6, min(ours) / 1e6, om / 1e6, om / pm))
+with open(sys.argv[5], 'a') as f: f.write('%d %r %r %r\\n' % (n, phi, pm, om))" \
+      "$((4 * n * n * n))" "$phi" "${peer[*]}" "${ours[*]}" "$tmp/medians"
   done
 done
+# Cost per collision (1 / median rate) from the smallest N to the largest, against log N's growth.
+py "import collections, math, sys
+rows = collections.defaultdict(dict)
+for line in open(sys.argv[1]):
+    n, phi, pm, om = line.split()
+    rows[float(phi)][int(n)] = (float(pm), float(om))
+for phi, by_n in sorted(rows.items()):
+    if len(by_n) < 2: continue
+    a, b = min(by_n), max(by_n)
+    print('cost per collision from N %d to %d at packing %.2f: ours x %.2f, the peer x %.2f, log N x %.2f'
+          % (a, b, phi, by_n[a][1] / by_n[b][1], by_n[a][0] / by_n[b][0], math.log(b) / math.log(a)))" \
+  "$tmp/medians"
