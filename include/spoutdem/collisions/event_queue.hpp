@@ -273,14 +273,12 @@ class CalendarQueue {
   template <class KeyOf>
   void build(std::size_t n, const std::uint32_t* rank, KeyOf&& key) {
     reset(n, rank);
-    spill_.clear();
+    times_.clear();
     for (std::size_t k = 0; k < n; ++k) {
       rec_[k].t = key(static_cast<std::uint32_t>(k));
-      if (rec_[k].t < std::numeric_limits<double>::infinity())
-        spill_.push_back(static_cast<std::uint32_t>(k));
+      if (rec_[k].t < std::numeric_limits<double>::infinity()) times_.push_back(rec_[k].t);
     }
-    horizon(spill_);
-    spill_.clear();
+    horizon();
     for (std::size_t k = 0; k < n; ++k) insert(static_cast<std::uint32_t>(k), rec_[k].t);
   }
   void set(std::uint32_t i, double t) {
@@ -322,16 +320,14 @@ class CalendarQueue {
   };
   static_assert(sizeof(Line) == 64);
 
-  /// A horizon for the (finite) keys of entries idx: from the earliest to the 90th percentile
-  /// of them (to the latest if that is no later than the earliest). The keys of a flow step are
-  /// dense near its start and thin out (each sphere's next event, ~exponential, and a tail of
-  /// slow spheres): spread up to the latest, the front buckets would hold tens of keys each,
+  /// A horizon for the finite keys in times_ (reordered): from the earliest to the 90th
+  /// percentile of them (to the latest if that is no later than the earliest). The keys of a flow
+  /// step are dense near its start and thin out (each sphere's next event, ~exponential, and a tail
+  /// of slow spheres): spread up to the latest, the front buckets would hold tens of keys each,
   /// spread up to the 90th percentile they hold a few and a tenth of the keys overflow.
-  void horizon(const std::vector<std::uint32_t>& idx) {
+  void horizon() {
     cur_ = 0;
-    if (idx.empty()) return;
-    times_.resize(idx.size());
-    for (std::size_t a = 0; a < idx.size(); ++a) times_[a] = rec_[idx[a]].t;
+    if (times_.empty()) return;
     const auto [lo, hi] = std::minmax_element(times_.begin(), times_.end());
     lo_ = *lo;
     double span = *hi - lo_;
@@ -437,7 +433,9 @@ class CalendarQueue {
         if (over_.empty()) return;
         spill_.swap(over_);
         over_.clear();
-        horizon(spill_);
+        times_.clear();
+        for (const std::uint32_t k : spill_) times_.push_back(rec_[k].t);
+        horizon();
         for (const std::uint32_t k : spill_) insert(k, rec_[k].t);
         spill_.clear();
         continue;
@@ -480,7 +478,7 @@ class CalendarQueue {
   std::vector<detail::Key> heap_;
   std::vector<Line> line_;  // line b < nb_: bucket b's first line; beyond: the chain pool
   std::vector<std::uint32_t> over_, spill_;
-  std::vector<double> times_;  // horizon(): the keys spread
+  std::vector<double> times_;  // horizon(): the keys to spread
   std::uint32_t free_ = 0;     // first free pool line (0: none)
   std::size_t nb_ = 1, cur_ = 0;
   double lo_ = 0.0, inv_w_ = 1.0;
