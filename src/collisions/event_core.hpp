@@ -120,18 +120,23 @@ class EventCore : public FlightSet {
     if (cut < l) l = cut;
     return l + 1e-12 * tend_;
   }
-  /// The batch buffers, room for m candidates.
-  void batch_room(std::uint32_t m) {
-    if (tbuf_.size() >= m) return;
-    tbuf_.resize(m);
-    gbuf_.resize(m);
-    higher_.resize(m);
+  /// The calling lane's batch buffers (tl_lane), room for m candidates.
+  struct Batch {
+    std::vector<double> t, gap2;
+  };
+  Batch& batch_room(std::uint32_t m) {
+    Batch& b = batch_[tl_lane];
+    if (b.t.size() < m) {
+      b.t.resize(m);
+      b.gap2.resize(m);
+    }
+    return b;
   }
   /// The walls sphere i moves towards (never the wall it has just hit).
   void consider_walls(std::uint32_t i, double now, Best& b) const;
 
  private:
-  std::vector<double> tbuf_, gbuf_;      // consider_all(): contact times and gaps of a batch
+  Batch batch_[2];                       // consider_all(): contact times and gaps, per lane
   std::vector<std::uint32_t> higher_;    // predict_all_once(): the candidates of higher index
   std::vector<std::uint32_t> gathered_;  // predict(): a policy's candidates, for consider_all
 
@@ -154,7 +159,7 @@ Rekeyed EventCore<Search>::execute(std::uint32_t i, double t) {
   if (e.partner < kWallBase) {
     const std::uint32_t j = e.partner;
     if (book_[j].ver != e.aux) {  // the partner collided since: predict again
-      ++stats_.stale_events;
+      ++st().stale_events;
       predict(i, t);
       return {i};
     }
@@ -216,15 +221,17 @@ void EventCore<Search>::predict(std::uint32_t i, double now) {
 template <class Search>
 void EventCore<Search>::consider_all(std::uint32_t i, const std::uint32_t* idx, std::uint32_t m,
                                      double now, Best& b, double cut) {
-  batch_room(m);
+  Batch& batch = batch_room(m);
+  const double* tbuf = batch.t.data();
+  const double* gbuf = batch.gap2.data();
   // consider()'s limit at the first candidate, kept for all: a contact it would have cut at a
   // later candidate's tighter limit comes after the best so far, so it is not taken either way.
-  predict_pairs(flight_[i], flight_.data(), idx, m, img_, now, limit(b, cut), tbuf_.data(),
-                gbuf_.data());
+  predict_pairs(flight_[i], flight_.data(), idx, m, img_, now, limit(b, cut), batch.t.data(),
+                batch.gap2.data());
   // consider()'s checks, in any order: the minimum of (time, rank) does not depend on it.
   const std::uint32_t last = book_[i].last;
   for (std::uint32_t a = 0; a < m; ++a) {
-    double t = tbuf_[a];
+    double t = tbuf[a];
     if (!(t < tend_)) continue;  // beyond the step, or never
     if (t < now) t = now;
     if (t > b.t) continue;
@@ -232,7 +239,7 @@ void EventCore<Search>::consider_all(std::uint32_t i, const std::uint32_t* idx, 
     if (t == b.t && rank(k) > rank(b.partner)) continue;
     if (k == last && book_[k].last == i) {
       const double s = flight_[i].r + flight_[k].r;
-      if (gbuf_[a] < kJustCollided * s * s) continue;
+      if (gbuf[a] < kJustCollided * s * s) continue;
     }
     b = Best{t, k, kUnread};
     __builtin_prefetch(&book_[k]);
@@ -279,18 +286,19 @@ void EventCore<Search>::predict_all_once(double now) {
   for (std::uint32_t i = 0; i < n; ++i) {
     self().prefetch_candidates(i);
     const CandidateList c = self().candidates(i);
-    batch_room(c.count);
+    Batch& batch = batch_room(c.count);
+    if (higher_.size() < c.count) higher_.resize(c.count);
     std::uint32_t m = 0;
     for (std::uint32_t a = 0; a < c.count; ++a)
       if (c.index[a] > i) higher_[m++] = c.index[a];
-    predict_pairs(flight_[i], flight_.data(), higher_.data(), m, img_, now, kNever, tbuf_.data(),
-                  gbuf_.data());
+    predict_pairs(flight_[i], flight_.data(), higher_.data(), m, img_, now, kNever,
+                  batch.t.data(), batch.gap2.data());
     for (std::uint32_t a = 0; a < m; ++a) {
-      double t = tbuf_[a];
+      double t = batch.t[a];
       if (!(t < tend_)) continue;  // beyond the step, or never
       if (t < now) t = now;
-      offer(i, higher_[a], t, gbuf_[a]);
-      offer(higher_[a], i, t, gbuf_[a]);
+      offer(i, higher_[a], t, batch.gap2[a]);
+      offer(higher_[a], i, t, batch.gap2[a]);
     }
   }
   for (std::uint32_t i = 0; i < n; ++i) store_best(i, book_[i].best);
@@ -363,10 +371,9 @@ void run_events(State& s, Queue& q) {
   }
 }
 
-/// One flow step of policy State: load (predicting every sphere), run the events, finish.
+/// run_events with the queue q.kind names.
 template <class State>
-StepStats advance_with(State& s, Queues& q, particles::ParticleStore& p, double t0, double dt) {
-  s.load(p, t0, dt, true);
+void run_with(State& s, Queues& q) {
   switch (q.kind) {
     case QueueKind::tournament_tree:
       run_events(s, q.tree);
@@ -381,6 +388,13 @@ StepStats advance_with(State& s, Queues& q, particles::ParticleStore& p, double 
       run_events(s, q.calendar);
       break;
   }
+}
+
+/// One flow step of policy State: load (predicting every sphere), run the events, finish.
+template <class State>
+StepStats advance_with(State& s, Queues& q, particles::ParticleStore& p, double t0, double dt) {
+  s.load(p, t0, dt, true);
+  run_with(s, q);
   return s.finish(p);
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <iterator>
 #include <string>
 #include <utility>
 
@@ -102,6 +103,7 @@ void FlightSet::load_flights(const particles::ParticleStore& p, double t0, doubl
   t0_ = t0;
   tend_ = dt;
   stats_ = StepStats{};
+  stats1_ = StepStats{};
   flight_.resize(n);
   book_.assign(n, Book{});
   omega_.resize(n);
@@ -137,12 +139,12 @@ void FlightSet::do_pair(std::uint32_t i, std::uint32_t j, double t) {
   const Vec3 n = dist > 0.0 ? Vec3(r[0] / dist, r[1] / dist, r[2] / dist) : Vec3::UnitZ();
   const bool frozen_a = book_[i].flags & kFrozen, frozen_c = book_[j].flags & kFrozen;
   const bool elastic = (t - book_[i].tlast < params_.tc_s) || (t - book_[j].tlast < params_.tc_s);
-  if (elastic) ++stats_.elastic_events;
+  if (elastic) ++st().elastic_events;
   Body ba{to_vec(a.v), omega_[i], book_[i].mass, a.r};
   Body bc{to_vec(c.v), omega_[j], book_[j].mass, c.r};
   if (!frozen_a && !frozen_c) {
     const Impulse imp = collide_pair(ba, bc, n, params_.particle, elastic);
-    stats_.collision_virial_J -= r[0] * imp.j.x() + r[1] * imp.j.y() + r[2] * imp.j.z();
+    st().collision_virial_J -= r[0] * imp.j.x() + r[1] * imp.j.y() + r[2] * imp.j.z();
   } else if (frozen_c) {
     collide_wall(ba, n, params_.particle, elastic);  // c is an immovable sphere
   } else {
@@ -150,7 +152,7 @@ void FlightSet::do_pair(std::uint32_t i, std::uint32_t j, double t) {
   }
   book_[i].last = j;
   book_[j].last = i;
-  ++stats_.pair_events;
+  ++st().pair_events;
   if (log_) log_->push_back({t0_ + t, orig_[i], orig_[j], EventKind::pair});
   if (!frozen_a) {
     from_vec(ba.v, a.v);
@@ -177,15 +179,15 @@ void FlightSet::wall_impulse(std::uint32_t i, std::uint32_t code, double t) {
   Vec3 n = Vec3::Zero();
   n[k] = (code & 1) ? -1.0 : 1.0;
   const bool elastic = t - book_[i].tlast < params_.tc_s;
-  if (elastic) ++stats_.elastic_events;
+  if (elastic) ++st().elastic_events;
   Body b{to_vec(f.v), omega_[i], book_[i].mass, f.r};
   const Vec3 v_before = b.v;
   collide_wall(b, n, params_.wall, elastic);
-  stats_.wall_impulse_N_s += book_[i].mass * (b.v - v_before);
+  st().wall_impulse_N_s += book_[i].mass * (b.v - v_before);
   from_vec(b.v, f.v);
   omega_[i] = b.omega;
   book_[i].last = kWallBase + code;
-  ++stats_.wall_events;
+  ++st().wall_events;
   if (log_) log_->push_back({t0_ + t, orig_[i], code, EventKind::wall});
   after_collision(i, t, EventKind::wall, kWallBase + code);
 }
@@ -195,9 +197,11 @@ void FlightSet::after_collision(std::uint32_t i, double t, EventKind kind, std::
   book_[i].tlast = t;
   book_[i].touched = 1;
   const std::uint32_t events = ++book_[i].nev;
-  if (events > stats_.max_particle_events) {
-    stats_.max_particle_events = events;
-    stats_.busiest_particle = orig_[i];
+  StepStats& st = this->st();
+  if (events > st.max_particle_events ||
+      (events == st.max_particle_events && orig_[i] < st.busiest_particle)) {
+    st.max_particle_events = events;
+    st.busiest_particle = orig_[i];
   }
   if (events >= static_cast<std::uint32_t>(params_.max_events_per_particle_per_step))
     freeze(i, t, kind, partner);
@@ -210,16 +214,46 @@ void FlightSet::freeze(std::uint32_t i, double t, EventKind kind, std::uint32_t 
   book_[i].flags |= kFrozen;
   ++book_[i].ver;
   book_[i].last = kNoParticle;
-  ++stats_.cap_hits;
-  if (stats_.cap_reports.size() < StepStats::kMaxCapReports) {
+  ++st().cap_hits;
+  if (st().cap_reports.size() < StepStats::kMaxCapReports) {
     CapHit h;
     h.index = orig_[i];
     h.kind = kind;
     h.partner = partner < kWallBase ? static_cast<std::int64_t>(orig_[partner])
                                     : -1 - static_cast<std::int64_t>(partner - kWallBase);
     h.time_s = t0_ + t;
-    stats_.cap_reports.push_back(h);
+    st().cap_reports.push_back(h);
   }
+}
+
+void FlightSet::fold_lane_stats() {
+  StepStats& a = stats_;
+  StepStats& b = stats1_;
+  a.pair_events += b.pair_events;
+  a.wall_events += b.wall_events;
+  a.cell_events += b.cell_events;
+  a.cap_hits += b.cap_hits;
+  a.stale_events += b.stale_events;
+  a.elastic_events += b.elastic_events;
+  a.border_events += b.border_events;
+  if (b.max_particle_events > a.max_particle_events ||
+      (b.max_particle_events == a.max_particle_events && b.max_particle_events > 0 &&
+       b.busiest_particle < a.busiest_particle)) {
+    a.max_particle_events = b.max_particle_events;
+    a.busiest_particle = b.busiest_particle;
+  }
+  a.collision_virial_J += b.collision_virial_J;
+  a.wall_impulse_N_s += b.wall_impulse_N_s;
+  // Each lane's reports are its first, in time order: the first of both are among them.
+  std::vector<CapHit> merged;
+  std::merge(a.cap_reports.begin(), a.cap_reports.end(), b.cap_reports.begin(),
+             b.cap_reports.end(), std::back_inserter(merged),
+             [](const CapHit& x, const CapHit& y) {
+               return x.time_s < y.time_s || (x.time_s == y.time_s && x.index < y.index);
+             });
+  if (merged.size() > StepStats::kMaxCapReports) merged.resize(StepStats::kMaxCapReports);
+  a.cap_reports = std::move(merged);
+  b = StepStats{};
 }
 
 bool FlightSet::pair_overlaps(std::uint32_t i, std::uint32_t k) {

@@ -32,6 +32,11 @@ struct Best {
 };
 inline constexpr std::uint32_t kWallBase = 0xfffffff0u;
 
+/// The lane of the calling thread while a flow step runs its events on two threads (0 or 1,
+/// search_nlist.cpp's two-lane step); 0 everywhere else. It picks the lane's own statistics and
+/// batch buffers: the two lanes share the per-sphere arrays, never these.
+inline thread_local unsigned tl_lane [[gnu::tls_model("initial-exec")]] = 0;
+
 /// A sphere's bookkeeping in one cache line: everything an event reads or writes about a sphere
 /// beside its flight (and its spin). In a large bed events come in time order, scattered over
 /// the bed, so each sphere an event touches costs a cache miss per line it uses: one record
@@ -128,7 +133,17 @@ class FlightSet {
   std::vector<Vec3> saved_v_;        // velocity of a frozen sphere
   std::vector<std::uint32_t> orig_;  // store index of each internal index
 
+  /// The statistics of the calling thread's lane (tl_lane): lane 1 keeps its own until the
+  /// two-lane step folds them into stats_ (fold_lane_stats).
+  StepStats& st() { return tl_lane == 0 ? stats_ : stats1_; }
+  /// Adds lane 1's statistics to stats_ and clears them: sums (the two diagnostic sums of
+  /// impulses, collision_virial_J and wall_impulse_N_s, in another order than one lane's: equal
+  /// to round-off), the busiest sphere (ties to the lower store index, as one lane keeps them)
+  /// and the first cap hits in time order.
+  void fold_lane_stats();
+
   StepStats stats_;
+  StepStats stats1_;  // lane 1's (tl_lane)
   std::vector<EventRecord>* log_ = nullptr;
 };
 

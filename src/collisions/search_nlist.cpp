@@ -1,7 +1,11 @@
 #include "search_nlist.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <string>
 
 #include "spoutdem/core/error.hpp"
@@ -122,8 +126,255 @@ void NeighbourLists::load(const particles::ParticleStore& p, double t0, double d
   if (predict_all) predict_all_once(0.0);  // the lists are symmetric
 }
 
+// The two-lane step. A flow step's events are those of one thread in (time, rank) order; two
+// threads give the same bits when every sphere's memory sees the same events in the same order.
+// The bed is cut by a plane (two on a periodic axis: the cut and the seam) into two halves, each
+// lane owning the spheres that start the step in its half, with its own queue. An event reads
+// and writes only memory near its sphere: the sphere and its partner, their candidates and those
+// candidates' books (two list reaches, reach = d_max + 2 skin, since a centre stays within skin/2
+// of its sphere), and for a rebuild the cells around the sphere and the centres in them (two
+// cells and skin/2). With D the farthest any sphere can move in the step, an event of a sphere
+// that starts at least W = max(4 D + 2 T, 2 D + 4 cells) from every cut (T the larger of the two
+// reaches) touches nothing that an event of the other lane's spheres within W of a cut touches:
+// those run freely. The others (border events) run only when their key is below every key the
+// other lane may still run: its published bound (the key it runs or is about to, all its later
+// keys being later) and the keys this lane has mailed it since it last drained its mailbox (a
+// border event's partner may belong to the other lane; its new key is posted to the owner, which
+// takes it into its queue before its next event). So the border events of both lanes run in the
+// serial order, each after every event it depends on. D is bounded by the step's fastest start
+// speed times lane_speed_factor: an event that gives a sphere more stops both lanes, and the step
+// is run again from its start on one thread (the structures are valid after any event, and the
+// events do not depend on their history). The two diagnostic sums of impulses are summed per
+// lane (equal to round-off, not to the bit); everything else is the one-lane step's.
+
+namespace {
+// Spheres below which a step stays on one lane (the two queues and the handshakes cost more
+// than the events), and the largest share near a cut for which two lanes pay.
+constexpr std::uint32_t kMinLaneSpheres = 4096;
+constexpr double kMaxBorderShare = 0.35;
+}  // namespace
+
 StepStats NeighbourLists::advance(particles::ParticleStore& p, double t0, double dt, Queues& q) {
-  return advance_with(*this, q, p, t0, dt);
+  load(p, t0, dt, true);
+  if (plan_lanes()) {
+    if (run_lanes(q)) {
+      stats_.lanes = 2;
+      return finish(p);
+    }
+    // A lane stopped early (a sphere sped up beyond the split's bound): the step again from its
+    // start, on one lane.
+    load(p, t0, dt, true);
+    stats_.lanes_redone = true;
+  }
+  run_with(*this, q);
+  return finish(p);
+}
+
+bool NeighbourLists::plan_lanes() {
+  const std::uint32_t n = size();
+  if (params_.threads < 2 || n < kMinLaneSpheres || log_ != nullptr) return false;
+  double dmax = 0.0, v2max = 0.0;
+  for (const Flight& f : flight_) {
+    dmax = std::max(dmax, 2.0 * f.r);
+    v2max = std::max(v2max, f.v[0] * f.v[0] + f.v[1] * f.v[1] + f.v[2] * f.v[2]);
+  }
+  if (!(v2max > 0.0)) return false;  // nothing moves: no event
+  const double vlim = params_.lane_speed_factor * std::sqrt(v2max);
+  const double reach = dmax + 2.0 * skin_;
+  std::vector<double> x(n);
+  std::size_t best = n;
+  int axis = -1;
+  double plane = 0.0, width = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double len = g_.length[a];
+    const double travel = vlim * tend_;
+    const double touch = std::max(2.0 * reach, 2.0 * g_.cell[a] + 0.5 * skin_);
+    const double w = std::max(4.0 * travel + 2.0 * touch, 2.0 * travel + 4.0 * g_.cell[a]) *
+                     (1.0 + 1e-6);
+    for (std::uint32_t i = 0; i < n; ++i) x[i] = flight_[i].x[a];
+    auto mid = x.begin() + n / 2;
+    std::nth_element(x.begin(), mid, x.end());
+    const double cut = *mid;
+    std::size_t near = 0;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const double xi = flight_[i].x[a];
+      double d = xi < cut ? cut - xi : xi - cut;
+      if (g_.periodic[a]) d = std::min(d, xi < cut ? xi : len - xi);
+      if (d < w) ++near;
+    }
+    if (near < best) {
+      best = near;
+      axis = a;
+      plane = cut;
+      width = w;
+    }
+  }
+  if (axis < 0 || static_cast<double>(best) > kMaxBorderShare * n) return false;
+  owner_.resize(n);
+  border_.resize(n);
+  const double len = g_.length[axis];
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const double xi = flight_[i].x[axis];
+    owner_[i] = xi < plane ? 0 : 1;
+    double d = xi < plane ? plane - xi : xi - plane;
+    if (g_.periodic[axis]) d = std::min(d, xi < plane ? xi : len - xi);
+    border_[i] = d < width ? 1 : 0;
+  }
+  vlim2_ = vlim * vlim;
+  return true;
+}
+
+bool NeighbourLists::run_lanes(Queues& q) {
+  lane1_.kind = q.kind;
+  switch (q.kind) {
+    case QueueKind::tournament_tree:
+      return run_lanes_with(q.tree, lane1_.tree);
+    case QueueKind::indexed_heap:
+      return run_lanes_with(q.heap, lane1_.heap);
+    case QueueKind::lazy_heap:
+      return run_lanes_with(q.lazy, lane1_.lazy);
+    case QueueKind::calendar:
+      return run_lanes_with(q.calendar, lane1_.calendar);
+  }
+  return false;
+}
+
+template <class F>
+void NeighbourLists::exclusive(F&& f) {
+  if (sync_ == nullptr) {
+    f();
+    return;
+  }
+  LaneShared& me = sync_->lane[tl_lane];
+  LaneShared& other = sync_->lane[1 - tl_lane];
+  me.parked.store(1);  // waiting for the lock: this lane touches nothing
+  const std::lock_guard<std::mutex> lock(sync_->grow_mutex);
+  me.parked.store(0);
+  sync_->grow_req.store(1);
+  unsigned spins = 0;
+  while (other.parked.load() == 0) lane_pause(spins);
+  f();
+  sync_->grow_req.store(0);
+}
+
+template <class Queue>
+bool NeighbourLists::run_lanes_with(Queue& q0, Queue& q1) {
+  const std::uint32_t n = size();
+  q0.build(n, store_order(), [&](std::uint32_t i) { return owner_[i] == 0 ? key(i) : kNever; });
+  q1.build(n, store_order(), [&](std::uint32_t i) { return owner_[i] == 1 ? key(i) : kNever; });
+  LaneSync sync;
+  sync_ = &sync;
+  std::exception_ptr error[2];
+  std::atomic<int> team{0};
+#pragma omp parallel num_threads(2)
+  {
+    if (omp_get_num_threads() == 2) team.fetch_add(1);
+#pragma omp barrier
+    const auto lane = static_cast<unsigned>(omp_get_thread_num());
+    if (team.load() == 2) {
+      tl_lane = lane;
+      try {
+        run_lane(lane, lane == 0 ? q0 : q1);
+      } catch (...) {
+        error[lane] = std::current_exception();
+        sync.abort.store(1);
+      }
+      sync.lane[lane].parked.store(1);
+      tl_lane = 0;
+    }
+  }
+  sync_ = nullptr;
+  moved_ += moved1_;
+  moved1_ = 0;
+  fold_lane_stats();
+  for (const std::exception_ptr& e : error)
+    if (e) std::rethrow_exception(e);
+  return team.load() == 2 && sync.abort.load() == 0;
+}
+
+template <class Queue>
+void NeighbourLists::run_lane(unsigned lane, Queue& q) {
+  LaneShared& me = sync_->lane[lane];
+  LaneShared& other = sync_->lane[1 - lane];
+  const double end = tend_;
+  // Keys this lane has mailed the other, with the other's mail count that takes them in.
+  struct Sent {
+    std::uint64_t seq;
+    LaneKey key;
+  };
+  std::vector<Sent> sent;
+  std::size_t sent_head = 0;
+  std::uint64_t posted = 0;
+  // The other lane's bound, lowered by the keys mailed to it that it has not drained yet.
+  const auto other_bound = [&] {
+    const std::uint64_t drained = other.drained.load(std::memory_order_acquire);
+    while (sent_head < sent.size() && sent[sent_head].seq <= drained) ++sent_head;
+    if (sent_head == sent.size()) {
+      sent.clear();
+      sent_head = 0;
+    }
+    LaneKey b = other.bound.load();
+    for (std::size_t k = sent_head; k < sent.size(); ++k)
+      if (sent[k].key < b) b = sent[k].key;
+    return b;
+  };
+  unsigned spins = 0;
+  for (;;) {
+    if (sync_->abort.load(std::memory_order_relaxed) != 0) return;
+    if (sync_->grow_req.load() != 0) {  // the other lane reallocates: park
+      me.parked.store(1);
+      while (sync_->grow_req.load() != 0) lane_pause(spins);
+      me.parked.store(0);
+      continue;
+    }
+    const std::uint64_t taken = me.mail.drain([&](const Mail& m) { q.set(m.i, m.t); });
+    const double t = q.top_time();
+    const std::uint32_t i = q.top();
+    const LaneKey k{t, t < end ? orig_[i] : 0u};
+    me.bound.store(k);
+    me.drained.store(taken, std::memory_order_release);
+    if (!(t < end)) {
+      // Nothing left here unless the other lane mails more: done when it is done too.
+      const LaneKey b = other_bound();
+      if (!(b.t < end) && me.mail.empty()) return;
+      lane_pause(spins);
+      continue;
+    }
+    if (border_[i]) {
+      // Below the other lane's bound, and with every key it mailed before publishing that bound
+      // taken in (a mail posted after this lane drained would otherwise overwrite a newer key).
+      if (!(k < other_bound()) || !me.mail.empty()) {
+        lane_pause(spins);
+        continue;
+      }
+      ++st().border_events;
+    }
+    spins = 0;
+    if constexpr (requires { q.upcoming([](std::uint32_t) {}); })
+      q.upcoming([&](std::uint32_t u) { prefetch_event(u); });
+    const Rekeyed r = execute(i, t);
+    for (const std::uint32_t s : {r.a, r.b}) {
+      if (s == kNoParticle) continue;
+      const Flight& f = flight_[s];
+      if (f.v[0] * f.v[0] + f.v[1] * f.v[1] + f.v[2] * f.v[2] > vlim2_) sync_->abort.store(1);
+      const double ks = key(s);
+      if (owner_[s] == lane) {
+        q.set(s, ks);
+      } else {
+        // Only a border event reaches the other lane's spheres (see above).
+        SPOUTDEM_ASSERT(border_[i], "a free event reached the other lane's sphere");
+        other.mail.post(s, ks);
+        sent.push_back({++posted, LaneKey{ks, orig_[s]}});
+      }
+    }
+  }
+}
+
+inline void NeighbourLists::push(std::uint32_t i, std::uint32_t k) {
+  if (nn_[i] == cap_) exclusive([&] {
+      if (nn_[i] == cap_) grow_lists();
+    });
+  nbr_[static_cast<std::size_t>(i) * cap_ + nn_[i]++] = k;
 }
 
 void NeighbourLists::grow_lists() {
@@ -144,23 +395,25 @@ void NeighbourLists::link(std::uint32_t i, bool higher_only) {
              cz = static_cast<int>(c / (nx * ny));
   // Gather the candidates of the 27 cells first and ask for their centres, so that the cache
   // misses of a scattered neighbourhood overlap instead of queueing one after another.
-  scratch_.clear();
+  std::vector<std::uint32_t>& scratch = scratch_[tl_lane];
+  std::vector<std::uint32_t>& near = near_[tl_lane];
+  scratch.clear();
   for_each_neighbour_cell(g_, cx, cy, cz, [&](std::uint32_t cell) {
-    for (const std::uint32_t k : cells_.members(cell)) scratch_.push_back(k);
+    for (const std::uint32_t k : cells_.members(cell)) scratch.push_back(k);
   });
-  for (const std::uint32_t k : scratch_) __builtin_prefetch(&centre_[k]);
+  for (const std::uint32_t k : scratch) __builtin_prefetch(&centre_[k]);
   // Neighbourhoods overlap when |c_i − c_k| < R_i + R_k + skin; the 1e-9 margin covers the
   // round-off of exit times (a centre is never more than skin/2 (1 + 1e-15) from its
   // neighbourhood's centre). Centre and radius of a candidate are one 32-byte load; the
   // distances are tested several at a time (within_reach), the kept in scratch order.
   const std::array<double, 4> ci = centre_[i];
   const double reach_i = ci[3] + skin_ * (1.0 + 1e-9);
-  const auto m = static_cast<std::uint32_t>(scratch_.size());
-  near_.resize(m);
+  const auto m = static_cast<std::uint32_t>(scratch.size());
+  near.resize(m);
   const std::uint32_t kept =
-      within_reach(centre_.data(), scratch_.data(), m, ci.data(), reach_i, img_, near_.data());
+      within_reach(centre_.data(), scratch.data(), m, ci.data(), reach_i, img_, near.data());
   for (std::uint32_t a = 0; a < kept; ++a) {
-    const std::uint32_t k = near_[a];
+    const std::uint32_t k = near[a];
     if (k == i || (higher_only && k < i)) continue;
     push(i, k);
     push(k, i);
@@ -191,11 +444,14 @@ void NeighbourLists::rebuild(std::uint32_t i, double t) {
   const std::uint32_t c = cell_of_centre(i);
   if (c != cell_[i]) {
     cells_.remove(i, cell_[i]);
+    if (cells_.full(c)) exclusive([&] {
+        if (cells_.full(c)) cells_.grow();
+      });
     cells_.insert(i, c);
     cell_[i] = c;
     if (!moved_flag_[i]) {
       moved_flag_[i] = 1;
-      ++moved_;
+      ++(tl_lane == 0 ? moved_ : moved1_);
     }
   }
   link(i, false);

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "event_core.hpp"
+#include "lanes.hpp"
 #include "spoutdem/collisions/cell_list.hpp"
 
 namespace spoutdem::collisions::detail {
@@ -66,7 +67,7 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   double structure_time(std::uint32_t i) const { return book_[i].exit; }
   void structure_event(std::uint32_t i, double t) {
     rebuild(i, t);
-    ++stats_.cell_events;
+    ++st().cell_events;
     predict(i, t);
   }
   void predict_structure(std::uint32_t i, double now) { predict_exit(i, now); }
@@ -87,11 +88,24 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   /// list (with higher_only, only spheres of higher index: the initial build).
   void link(std::uint32_t i, bool higher_only);
   void unlink(std::uint32_t i);
-  void push(std::uint32_t i, std::uint32_t k) {
-    if (nn_[i] == cap_) grow_lists();
-    nbr_[static_cast<std::size_t>(i) * cap_ + nn_[i]++] = k;
-  }
+  /// Appends k to i's list (growing every list when it is full).
+  void push(std::uint32_t i, std::uint32_t k);
   void grow_lists();
+  /// Runs f (a reallocation of the lists or the cell list) while the other lane of a two-lane
+  /// step is parked at a safe point, or at once on one lane.
+  template <class F>
+  void exclusive(F&& f);
+
+  // The two-lane step.
+  /// Splits the bed for two lanes (owner_, border_, vlim2_); false when it does not pay (one
+  /// thread, a small or unsplittable bed, an event log to keep in order).
+  bool plan_lanes();
+  /// Runs the step's events on two lanes; false (nothing to keep) when a lane stopped early.
+  bool run_lanes(Queues& q);
+  template <class Queue>
+  bool run_lanes_with(Queue& q0, Queue& q1);
+  template <class Queue>
+  void run_lane(unsigned lane, Queue& q);
   std::uint32_t cell_of_centre(std::uint32_t i) const;
 
   CellList cells_;
@@ -105,8 +119,16 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   std::vector<std::uint32_t> nbr_;  // the lists, cap_ slots per sphere
   std::vector<std::uint32_t> nn_;   // list lengths
   std::uint32_t cap_ = 0;
-  std::vector<std::uint32_t> scratch_;  // link(): the candidates of the 27 cells
-  std::vector<std::uint32_t> near_;     // link(): those whose neighbourhood overlaps
+  std::vector<std::uint32_t> scratch_[2];  // link(): the candidates of the 27 cells, per lane
+  std::vector<std::uint32_t> near_[2];     // link(): those whose neighbourhood overlaps
+
+  // The two-lane step (plan_lanes).
+  std::vector<std::uint8_t> owner_;   // the lane of each sphere
+  std::vector<std::uint8_t> border_;  // whether its events wait for the other lane's
+  double vlim2_ = 0.0;                // the speed² the split holds for
+  LaneSync* sync_ = nullptr;          // while the lanes run
+  Queues lane1_;                      // lane 1's queue (lane 0 runs the engine's)
+  std::uint64_t moved1_ = 0;          // lane 1's count of spheres that changed cells
 
   // Kept from the previous load.
   bool kept_ = false;

@@ -160,9 +160,11 @@ std::int64_t Simulation::clipped_cells() const {
 
 Simulation::Simulation(const config::JobConfig& job, SimState state)
     : job_(job), vessel_(assemble::vessel(job.vessel)), state_(std::move(state)) {
-  if (job_.collisions.particle_particle)
-    engine_ = std::make_unique<collisions::EventEngine>(vessel_,
-                                                        assemble::engine_params(job_.collisions));
+  if (job_.collisions.particle_particle) {
+    collisions::EngineParams ep = assemble::engine_params(job_.collisions);
+    ep.threads = job_.numerics.threads;
+    engine_ = std::make_unique<collisions::EventEngine>(vessel_, ep);
+  }
   if (job_.gas) gas_ = std::make_unique<detail::GasCoupling>(job_, state_);
   if (job_.spray) {
     SPOUTDEM_ASSERT(gas_ != nullptr, "a spray needs the gas (config checks it)");

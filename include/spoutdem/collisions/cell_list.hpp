@@ -146,14 +146,18 @@ class CellList {
     return {base, base + count_[cell]};
   }
 
+  /// Whether an insert into the cell would grow (re-lay out) every cell's slots.
+  bool full(std::uint32_t cell) const { return count_[cell] == cap_; }
+  /// Doubles every cell's capacity (what a full cell's insert does by itself): for a caller that
+  /// must do it while nothing else reads the list (the two-lane step, search_nlist.cpp).
+  void grow();
+
   bool has_large() const { return !large_.empty(); }
   void add_large(std::uint32_t cell, std::uint32_t i) { large_[cell].push_back(i); }
   void remove_large(std::uint32_t cell, std::uint32_t i);
   const std::vector<std::uint32_t>& large(std::uint32_t cell) const { return large_[cell]; }
 
  private:
-  void grow();
-
   std::uint32_t cap_ = 0;
   std::vector<std::uint32_t> count_, slots_, slot_of_;
   std::vector<std::vector<std::uint32_t>> large_;

@@ -50,6 +50,12 @@ struct EngineParams {
   bool check_overlaps = true;  ///< count overlaps at the end of every advance()
   Search search{};
   double skin_fraction{};  ///< neighbourhood diameter / largest sphere diameter
+  /// Threads for the events (the job's /numerics/threads): from 2, the neighbour lists run a
+  /// flow step's events on two lanes (search_nlist.cpp), with the same bits as one.
+  int threads = 1;
+  /// Two-lane step: the split assumes no sphere moves faster than this factor times the step's
+  /// fastest start speed; one that does makes the step run again on one thread.
+  double lane_speed_factor = 2.0;
 };
 
 enum class EventKind : std::uint8_t { pair, wall, cell };
@@ -87,7 +93,7 @@ struct StepStats {
   std::uint64_t stale_events = 0;         ///< popped events invalidated by a partner's collision
   std::uint64_t elastic_events = 0;       ///< collisions made elastic by the TC model
   std::uint32_t max_particle_events = 0;  ///< most collisions of one sphere in this step
-  std::size_t busiest_particle = 0;       ///< its store index
+  std::size_t busiest_particle = 0;       ///< its store index (ties: the lower)
   /// Σ over pair collisions of r_ab · Δp_a (J); the collisional pressure is this / (3 V dt).
   double collision_virial_J = 0.0;
   /// Linear momentum the walls gave the spheres in this step, Σ m Δv over wall events (N s):
@@ -95,6 +101,15 @@ struct StepStats {
   Vec3 wall_impulse_N_s = Vec3::Zero();
   static constexpr std::size_t kMaxCapReports = 16;
   std::vector<CapHit> cap_reports;  ///< the first kMaxCapReports cap hits, in time order
+  /// Threads the step's events ran on: 2 for the two-lane step of the neighbour lists
+  /// (EngineParams::threads ≥ 2, a bed that splits with few spheres near the cut), else 1.
+  std::uint32_t lanes = 1;
+  /// Two-lane step: events of spheres near the cut, run in (time, rank) order with the other
+  /// lane's (the rest ran without waiting for it).
+  std::uint64_t border_events = 0;
+  /// Two-lane step: a sphere sped up beyond the bound the split was planned with, and the step
+  /// was run again on one thread (the same result; counted so that a bench can see it).
+  bool lanes_redone = false;
 
   std::uint64_t collisions() const { return pair_events + wall_events; }
 };
