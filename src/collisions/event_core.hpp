@@ -28,6 +28,8 @@
 // Policies: CellCrossings (search_cells.hpp) and NeighbourLists (search_nlist.hpp).
 #pragma once
 
+#include <omp.h>
+
 #include <concepts>
 #include <cstdint>
 #include <vector>
@@ -137,7 +139,6 @@ class EventCore : public FlightSet {
 
  private:
   Batch batch_[2];                       // consider_all(): contact times and gaps, per lane
-  std::vector<std::uint32_t> higher_;    // predict_all_once(): the candidates of higher index
   std::vector<std::uint32_t> gathered_;  // predict(): a policy's candidates, for consider_all
 
   Search& self() { return static_cast<Search&>(*this); }
@@ -180,15 +181,24 @@ Rekeyed EventCore<Search>::execute(std::uint32_t i, double t) {
 
 template <class Search>
 std::uint64_t EventCore<Search>::count_overlaps() {
-  std::uint64_t count = 0;
-  const std::uint32_t n = size();
-  for (std::uint32_t i = 0; i < n; ++i) {
-    self().for_each_candidate(i, [&](std::uint32_t k) {
-      if (k > i && pair_overlaps(i, k)) ++count;
-    });
-    count += static_cast<std::uint64_t>(wall_overlaps(i));
-  }
-  return count;
+  // Counted on every thread without the report (a sum of integers: the same on any number);
+  // when there is an overlap (never, in a sound step) counted again on one, in index order, for
+  // the deepest one's report.
+  const auto count_all = [&](bool note) {
+    std::uint64_t count = 0;
+    const std::uint32_t n = size();
+    const int nt = note ? 1 : threads();
+#pragma omp parallel for num_threads(nt) schedule(static) reduction(+ : count) if (nt > 1)
+    for (std::uint32_t i = 0; i < n; ++i) {
+      self().for_each_candidate(i, [&](std::uint32_t k) {
+        if (k > i && pair_overlaps(i, k, note)) ++count;
+      });
+      count += static_cast<std::uint64_t>(wall_overlaps(i, note));
+    }
+    return count;
+  };
+  const std::uint64_t count = count_all(false);
+  return count == 0 ? 0 : count_all(true);
 }
 
 template <class Search>
@@ -258,8 +268,15 @@ void EventCore<Search>::predict_all_once(double now) {
   // structure event (the cut) may keep none here where the loop's weaker cut kept one;
   // that side's key is its structure event either way, which predicts it afresh
   // (kRepredictsAtStructure), so no executed event differs.
+  //
+  // On several threads (threads()) each takes a range of spheres and offers a pair's contact to
+  // both sides when both are its own, else it keeps the offer to the other side (a sphere of a
+  // later range) for the owner of that range, which takes it after them all: each side's minimum
+  // over the same offers, so the same bits on any number of threads.
   const std::uint32_t n = size();
   const double margin = 1e-12 * tend_;
+  const int nt = threads();
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
   for (std::uint32_t i = 0; i < n; ++i) {
     self().predict_structure(i, now);
     Best b{kNever, kNoParticle, 0};
@@ -283,24 +300,53 @@ void EventCore<Search>::predict_all_once(double now) {
   // The pairs of higher index as one batch (predict_pairs), without a limit: a contact that
   // consider()'s limit would have cut comes after both sides' limits, and offer() drops it on
   // either side (after the cut, after the best so far or beyond the step).
-  for (std::uint32_t i = 0; i < n; ++i) {
-    self().prefetch_candidates(i);
-    const CandidateList c = self().candidates(i);
-    Batch& batch = batch_room(c.count);
-    if (higher_.size() < c.count) higher_.resize(c.count);
-    std::uint32_t m = 0;
-    for (std::uint32_t a = 0; a < c.count; ++a)
-      if (c.index[a] > i) higher_[m++] = c.index[a];
-    predict_pairs(flight_[i], flight_.data(), higher_.data(), m, img_, now, kNever,
-                  batch.t.data(), batch.gap2.data());
-    for (std::uint32_t a = 0; a < m; ++a) {
-      double t = batch.t[a];
-      if (!(t < tend_)) continue;  // beyond the step, or never
-      if (t < now) t = now;
-      offer(i, higher_[a], t, batch.gap2[a]);
-      offer(higher_[a], i, t, batch.gap2[a]);
+  struct Offer {
+    std::uint32_t to, from;
+    double t, gap2;
+  };
+  std::vector<std::vector<Offer>> later(static_cast<std::size_t>(nt));
+#pragma omp parallel num_threads(nt) if (nt > 1)
+  {
+    const auto r = static_cast<std::uint32_t>(omp_get_thread_num());
+    const auto m_threads = static_cast<std::uint32_t>(omp_get_num_threads());
+    const auto range = [&](std::uint32_t q) {
+      return static_cast<std::uint32_t>(static_cast<std::uint64_t>(n) * q / m_threads);
+    };
+    const std::uint32_t lo = range(r), hi = range(r + 1);
+    std::vector<std::uint32_t> higher;
+    std::vector<double> tb, gb;
+    std::vector<Offer>& mine = later[r];
+    for (std::uint32_t i = lo; i < hi; ++i) {
+      self().prefetch_candidates(i);
+      const CandidateList c = self().candidates(i);
+      if (higher.size() < c.count) {
+        higher.resize(c.count);
+        tb.resize(c.count);
+        gb.resize(c.count);
+      }
+      std::uint32_t m = 0;
+      for (std::uint32_t a = 0; a < c.count; ++a)
+        if (c.index[a] > i) higher[m++] = c.index[a];
+      predict_pairs(flight_[i], flight_.data(), higher.data(), m, img_, now, kNever, tb.data(),
+                    gb.data());
+      for (std::uint32_t a = 0; a < m; ++a) {
+        double t = tb[a];
+        if (!(t < tend_)) continue;  // beyond the step, or never
+        if (t < now) t = now;
+        offer(i, higher[a], t, gb[a]);
+        if (higher[a] < hi) {
+          offer(higher[a], i, t, gb[a]);
+        } else {
+          mine.push_back({higher[a], i, t, gb[a]});
+        }
+      }
     }
+#pragma omp barrier
+    for (std::uint32_t q = 0; q < r; ++q)
+      for (const Offer& o : later[q])
+        if (o.to >= lo && o.to < hi) offer(o.to, o.from, o.t, o.gap2);
   }
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
   for (std::uint32_t i = 0; i < n; ++i) store_best(i, book_[i].best);
 }
 

@@ -105,9 +105,11 @@ void FlightSet::load_flights(const particles::ParticleStore& p, double t0, doubl
   stats_ = StepStats{};
   stats1_ = StepStats{};
   flight_.resize(n);
-  book_.assign(n, Book{});
+  book_.resize(n);  // each record is reset in the loop below
   omega_.resize(n);
   saved_v_.resize(n);
+  const int nt = threads();
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
   for (std::uint32_t i = 0; i < n; ++i) {
     const std::uint32_t s = orig_[i];
     Flight& f = flight_[i];
@@ -121,6 +123,7 @@ void FlightSet::load_flights(const particles::ParticleStore& p, double t0, doubl
     f.r = 0.5 * p.diameter[s];
     omega_[i] = p.angular_velocity[s];
     Book& b = book_[i];
+    b = Book{};
     b.mass = p.mass[s];
     b.tlast = p.last_collision_time[s] - t0;
     b.rank = s;
@@ -256,7 +259,7 @@ void FlightSet::fold_lane_stats() {
   b = StepStats{};
 }
 
-bool FlightSet::pair_overlaps(std::uint32_t i, std::uint32_t k) {
+bool FlightSet::pair_overlaps(std::uint32_t i, std::uint32_t k, bool note) {
   const Flight& a = flight_[i];
   const Flight& c = flight_[k];
   double r[3], dv[3];
@@ -266,13 +269,14 @@ bool FlightSet::pair_overlaps(std::uint32_t i, std::uint32_t k) {
   const double keep = (1.0 - kOverlapDepth) * (1.0 - kOverlapDepth);
   const double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
   if (!(r2 < keep * s * s)) return false;
+  if (!note) return true;
   // Rare (an overlap must never happen): its depth for the report.
   const std::uint32_t lo = orig_[i] < orig_[k] ? i : k;
   note_overlap(lo, lo == i ? k : i, s - std::sqrt(r2), 2.0 * std::min(a.r, c.r));
   return true;
 }
 
-int FlightSet::wall_overlaps(std::uint32_t i) {
+int FlightSet::wall_overlaps(std::uint32_t i, bool note) {
   const Flight& a = flight_[i];
   int count = 0;
   for (int k = 0; k < 3; ++k) {
@@ -280,6 +284,10 @@ int FlightSet::wall_overlaps(std::uint32_t i) {
     const double x = position_at(a, k, a.t);
     const double low = a.r - x, high = x + a.r - g_.length[k];  // depth into each wall
     const double tol = kOverlapDepth * a.r;
+    if (!note) {
+      if (low > tol || high > tol) ++count;
+      continue;
+    }
     if (low > tol) note_overlap(i, kWallBase + static_cast<std::uint32_t>(2 * k), low, 2.0 * a.r);
     if (high > tol)
       note_overlap(i, kWallBase + static_cast<std::uint32_t>(2 * k + 1), high, 2.0 * a.r);
@@ -302,6 +310,8 @@ void FlightSet::note_overlap(std::uint32_t i, std::uint32_t partner, double dept
 
 void FlightSet::synchronise() {
   const std::uint32_t n = size();
+  const int nt = threads();
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
   for (std::uint32_t i = 0; i < n; ++i) {
     advance_to(i, tend_);
     if (book_[i].flags & kFrozen) from_vec(saved_v_[i], flight_[i].v);
@@ -310,6 +320,8 @@ void FlightSet::synchronise() {
 
 StepStats FlightSet::write_back(particles::ParticleStore& p) {
   const std::uint32_t n = size();
+  const int nt = threads();
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
   for (std::uint32_t i = 0; i < n; ++i) {
     const std::uint32_t s = orig_[i];
     const Flight& f = flight_[i];

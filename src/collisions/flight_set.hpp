@@ -117,8 +117,12 @@ class FlightSet {
   void note_overlap(std::uint32_t i, std::uint32_t partner, double depth, double diameter);
   /// The 1e-9-relative overlap test of a pair and of a sphere with the walls, at their times;
   /// each overlap found is offered to stats_.deepest_overlap (store indices; ids in write_back).
-  bool pair_overlaps(std::uint32_t i, std::uint32_t k);
-  int wall_overlaps(std::uint32_t i);
+  /// With note = false only the test (safe on several threads at once).
+  bool pair_overlaps(std::uint32_t i, std::uint32_t k, bool note = true);
+  int wall_overlaps(std::uint32_t i, bool note = true);
+  /// Threads for the loops over every sphere (EngineParams::threads): each sphere's result is
+  /// its own, so the bits do not depend on it.
+  int threads() const { return params_.threads > 1 ? params_.threads : 1; }
 
   geometry::Vessel vessel_;
   EngineParams params_;

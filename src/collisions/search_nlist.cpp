@@ -96,7 +96,13 @@ void NeighbourLists::reload(const particles::ParticleStore& p, double t0, double
   // Between steps only growth moves a sphere or changes its radius: those are rebuilt (in
   // internal order; each rebuild leaves the lists symmetric and valid for the spheres already
   // done). Periodic axes: the centre is taken to the image nearest the wrapped position.
+  // Whether a sphere must be rebuilt depends only on its own flight and centre (a rebuild moves
+  // only its own centre): decided on every thread, the rebuilds then in index order.
   const std::uint32_t n = size();
+  std::vector<std::uint8_t>& stale = rebuild_flag_;
+  stale.assign(n, 0);
+  const int nt = threads();
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
   for (std::uint32_t i = 0; i < n; ++i) {
     const Flight& f = flight_[i];
     double d2 = 0.0;
@@ -109,8 +115,10 @@ void NeighbourLists::reload(const particles::ParticleStore& p, double t0, double
       const double dx = f.x[k] - centre_[i][k];
       d2 += dx * dx;
     }
-    if (f.r != centre_[i][3] || !(d2 < half2_ * (1.0 - 1e-9))) rebuild(i, 0.0);
+    if (f.r != centre_[i][3] || !(d2 < half2_ * (1.0 - 1e-9))) stale[i] = 1;
   }
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (stale[i]) rebuild(i, 0.0);
 }
 
 void NeighbourLists::load(const particles::ParticleStore& p, double t0, double dt,
@@ -260,8 +268,6 @@ void NeighbourLists::exclusive(F&& f) {
 template <class Queue>
 bool NeighbourLists::run_lanes_with(Queue& q0, Queue& q1) {
   const std::uint32_t n = size();
-  q0.build(n, store_order(), [&](std::uint32_t i) { return owner_[i] == 0 ? key(i) : kNever; });
-  q1.build(n, store_order(), [&](std::uint32_t i) { return owner_[i] == 1 ? key(i) : kNever; });
   LaneSync sync;
   sync_ = &sync;
   std::exception_ptr error[2];
@@ -274,7 +280,11 @@ bool NeighbourLists::run_lanes_with(Queue& q0, Queue& q1) {
     if (team.load() == 2) {
       tl_lane = lane;
       try {
-        run_lane(lane, lane == 0 ? q0 : q1);
+        Queue& q = lane == 0 ? q0 : q1;
+        // Each lane's queue holds its own spheres (the others never come up).
+        q.build(n, store_order(),
+                [&](std::uint32_t i) { return owner_[i] == lane ? key(i) : kNever; });
+        run_lane(lane, q);
       } catch (...) {
         error[lane] = std::current_exception();
         sync.abort.store(1);

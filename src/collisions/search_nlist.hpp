@@ -135,6 +135,7 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   std::vector<std::uint64_t> ids_;        // store id of each internal index
   std::uint64_t moved_ = 0;               // spheres that changed cells since the last sort
   std::vector<std::uint8_t> moved_flag_;  // whether each has
+  std::vector<std::uint8_t> rebuild_flag_;  // reload(): which spheres to rebuild
 };
 
 extern template class EventCore<NeighbourLists>;

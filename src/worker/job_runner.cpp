@@ -457,7 +457,10 @@ void Run::write_status(const std::string& state, const std::string& error) {
                        {"stale_events", c.stale_events},
                        {"structure_events", c.cell_events},
                        {"elastic_events", c.elastic_events},
-                       {"max_particle_events", c.max_particle_events}};
+                       {"max_particle_events", c.max_particle_events},
+                       {"lanes", c.lanes},
+                       {"border_events", c.border_events},
+                       {"lanes_redone", c.lanes_redone}};
   }
   if (const gas::GasStepStats* g = sim_->last_gas_stats()) {
     j["gas"] = {{"pressure_iterations", g->pressure.iterations},
