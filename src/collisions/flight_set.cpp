@@ -249,9 +249,8 @@ void FlightSet::fold_lane_stats() {
   a.wall_impulse_N_s += b.wall_impulse_N_s;
   // Each lane's reports are its first, in time order: the first of both are among them.
   std::vector<CapHit> merged;
-  std::merge(a.cap_reports.begin(), a.cap_reports.end(), b.cap_reports.begin(),
-             b.cap_reports.end(), std::back_inserter(merged),
-             [](const CapHit& x, const CapHit& y) {
+  std::merge(a.cap_reports.begin(), a.cap_reports.end(), b.cap_reports.begin(), b.cap_reports.end(),
+             std::back_inserter(merged), [](const CapHit& x, const CapHit& y) {
                return x.time_s < y.time_s || (x.time_s == y.time_s && x.index < y.index);
              });
   if (merged.size() > StepStats::kMaxCapReports) merged.resize(StepStats::kMaxCapReports);

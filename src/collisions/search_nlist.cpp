@@ -160,19 +160,25 @@ namespace {
 // than the events), and the largest share near a cut for which two lanes pay.
 constexpr std::uint32_t kMinLaneSpheres = 4096;
 constexpr double kMaxBorderShare = 0.35;
+// A share near the cut below which the split is taken without trying the other axes.
+constexpr double kGoodBorderShare = 0.1;
 }  // namespace
 
 StepStats NeighbourLists::advance(particles::ParticleStore& p, double t0, double dt, Queues& q) {
   load(p, t0, dt, true);
   if (plan_lanes()) {
-    if (run_lanes(q)) {
-      stats_.lanes = 2;
-      return finish(p);
+    switch (run_lanes(q)) {
+      case LaneOutcome::done:
+        stats_.lanes = 2;
+        return finish(p);
+      case LaneOutcome::stopped:
+        // A sphere sped up beyond the split's bound: the step again from its start, on one lane.
+        load(p, t0, dt, true);
+        stats_.lanes_redone = true;
+        break;
+      case LaneOutcome::no_team:  // the runtime gave one thread: nothing ran yet
+        break;
     }
-    // A lane stopped early (a sphere sped up beyond the split's bound): the step again from its
-    // start, on one lane.
-    load(p, t0, dt, true);
-    stats_.lanes_redone = true;
   }
   run_with(*this, q);
   return finish(p);
@@ -189,16 +195,21 @@ bool NeighbourLists::plan_lanes() {
   if (!(v2max > 0.0)) return false;  // nothing moves: no event
   const double vlim = params_.lane_speed_factor * std::sqrt(v2max);
   const double reach = dmax + 2.0 * skin_;
-  std::vector<double> x(n);
+  std::vector<double>& x = cut_scratch_;
+  x.resize(n);
   std::size_t best = n;
   int axis = -1;
   double plane = 0.0, width = 0.0;
-  for (int a = 0; a < 3; ++a) {
+  // The axis of the last split first: when it leaves few spheres near the cut the others are not
+  // tried (which cut a step takes changes no bit, only how much runs in parallel).
+  for (int k = 0; k < 3; ++k) {
+    const int a = (last_axis_ + k) % 3;
+    if (k > 0 && static_cast<double>(best) <= kGoodBorderShare * n) break;
     const double len = g_.length[a];
     const double travel = vlim * tend_;
     const double touch = std::max(2.0 * reach, 2.0 * g_.cell[a] + 0.5 * skin_);
-    const double w = std::max(4.0 * travel + 2.0 * touch, 2.0 * travel + 4.0 * g_.cell[a]) *
-                     (1.0 + 1e-6);
+    const double w =
+        std::max(4.0 * travel + 2.0 * touch, 2.0 * travel + 4.0 * g_.cell[a]) * (1.0 + 1e-6);
     for (std::uint32_t i = 0; i < n; ++i) x[i] = flight_[i].x[a];
     auto mid = x.begin() + n / 2;
     std::nth_element(x.begin(), mid, x.end());
@@ -218,6 +229,7 @@ bool NeighbourLists::plan_lanes() {
     }
   }
   if (axis < 0 || static_cast<double>(best) > kMaxBorderShare * n) return false;
+  last_axis_ = axis;
   owner_.resize(n);
   border_.resize(n);
   const double len = g_.length[axis];
@@ -232,7 +244,7 @@ bool NeighbourLists::plan_lanes() {
   return true;
 }
 
-bool NeighbourLists::run_lanes(Queues& q) {
+NeighbourLists::LaneOutcome NeighbourLists::run_lanes(Queues& q) {
   lane1_.kind = q.kind;
   switch (q.kind) {
     case QueueKind::tournament_tree:
@@ -244,7 +256,7 @@ bool NeighbourLists::run_lanes(Queues& q) {
     case QueueKind::calendar:
       return run_lanes_with(q.calendar, lane1_.calendar);
   }
-  return false;
+  return LaneOutcome::no_team;
 }
 
 template <class F>
@@ -261,12 +273,17 @@ void NeighbourLists::exclusive(F&& f) {
   sync_->grow_req.store(1);
   unsigned spins = 0;
   while (other.parked.load() == 0) lane_pause(spins);
-  f();
+  try {
+    f();
+  } catch (...) {
+    sync_->grow_req.store(0);
+    throw;
+  }
   sync_->grow_req.store(0);
 }
 
 template <class Queue>
-bool NeighbourLists::run_lanes_with(Queue& q0, Queue& q1) {
+NeighbourLists::LaneOutcome NeighbourLists::run_lanes_with(Queue& q0, Queue& q1) {
   const std::uint32_t n = size();
   LaneSync sync;
   sync_ = &sync;
@@ -299,7 +316,8 @@ bool NeighbourLists::run_lanes_with(Queue& q0, Queue& q1) {
   fold_lane_stats();
   for (const std::exception_ptr& e : error)
     if (e) std::rethrow_exception(e);
-  return team.load() == 2 && sync.abort.load() == 0;
+  if (team.load() != 2) return LaneOutcome::no_team;
+  return sync.abort.load() == 0 ? LaneOutcome::done : LaneOutcome::stopped;
 }
 
 template <class Queue>
@@ -333,7 +351,7 @@ void NeighbourLists::run_lane(unsigned lane, Queue& q) {
     if (sync_->abort.load(std::memory_order_relaxed) != 0) return;
     if (sync_->grow_req.load() != 0) {  // the other lane reallocates: park
       me.parked.store(1);
-      while (sync_->grow_req.load() != 0) lane_pause(spins);
+      while (sync_->grow_req.load() != 0 && sync_->abort.load() == 0) lane_pause(spins);
       me.parked.store(0);
       continue;
     }
@@ -381,7 +399,8 @@ void NeighbourLists::run_lane(unsigned lane, Queue& q) {
 }
 
 inline void NeighbourLists::push(std::uint32_t i, std::uint32_t k) {
-  if (nn_[i] == cap_) exclusive([&] {
+  if (nn_[i] == cap_)
+    exclusive([&] {
       if (nn_[i] == cap_) grow_lists();
     });
   nbr_[static_cast<std::size_t>(i) * cap_ + nn_[i]++] = k;
@@ -454,7 +473,8 @@ void NeighbourLists::rebuild(std::uint32_t i, double t) {
   const std::uint32_t c = cell_of_centre(i);
   if (c != cell_[i]) {
     cells_.remove(i, cell_[i]);
-    if (cells_.full(c)) exclusive([&] {
+    if (cells_.full(c))
+      exclusive([&] {
         if (cells_.full(c)) cells_.grow();
       });
     cells_.insert(i, c);

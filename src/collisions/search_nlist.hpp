@@ -100,10 +100,15 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   /// Splits the bed for two lanes (owner_, border_, vlim2_); false when it does not pay (one
   /// thread, a small or unsplittable bed, an event log to keep in order).
   bool plan_lanes();
-  /// Runs the step's events on two lanes; false (nothing to keep) when a lane stopped early.
-  bool run_lanes(Queues& q);
+  enum class LaneOutcome {
+    done,     // every event of the step ran
+    stopped,  // a lane stopped early (a broken speed bound): the state is to be thrown away
+    no_team   // the runtime gave fewer than two threads: no event ran
+  };
+  /// Runs the step's events on two lanes.
+  LaneOutcome run_lanes(Queues& q);
   template <class Queue>
-  bool run_lanes_with(Queue& q0, Queue& q1);
+  LaneOutcome run_lanes_with(Queue& q0, Queue& q1);
   template <class Queue>
   void run_lane(unsigned lane, Queue& q);
   std::uint32_t cell_of_centre(std::uint32_t i) const;
@@ -129,12 +134,14 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   LaneSync* sync_ = nullptr;          // while the lanes run
   Queues lane1_;                      // lane 1's queue (lane 0 runs the engine's)
   std::uint64_t moved1_ = 0;          // lane 1's count of spheres that changed cells
+  int last_axis_ = 0;                 // the axis of the last split (tried first)
+  std::vector<double> cut_scratch_;   // plan_lanes(): coordinates for the median
 
   // Kept from the previous load.
   bool kept_ = false;
-  std::vector<std::uint64_t> ids_;        // store id of each internal index
-  std::uint64_t moved_ = 0;               // spheres that changed cells since the last sort
-  std::vector<std::uint8_t> moved_flag_;  // whether each has
+  std::vector<std::uint64_t> ids_;          // store id of each internal index
+  std::uint64_t moved_ = 0;                 // spheres that changed cells since the last sort
+  std::vector<std::uint8_t> moved_flag_;    // whether each has
   std::vector<std::uint8_t> rebuild_flag_;  // reload(): which spheres to rebuild
 };
 

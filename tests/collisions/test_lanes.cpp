@@ -86,10 +86,10 @@ void compare_lanes(const geometry::Vessel& v, const particles::ParticleStore& p0
               1e-12 * sa.wall_impulse_N_s.norm() + 1e-300)
         << "step " << k;
   }
-  std::printf("%d steps: %d on two lanes, %d redone on one; %llu events, %.1f %% at the cut\n",
-              steps, run.two_lane_steps, run.redone_steps,
-              static_cast<unsigned long long>(run.events),
-              run.events ? 100.0 * static_cast<double>(run.border) / static_cast<double>(run.events) : 0.0);
+  std::printf(
+      "%d steps: %d on two lanes, %d redone on one; %llu events, %.1f %% at the cut\n", steps,
+      run.two_lane_steps, run.redone_steps, static_cast<unsigned long long>(run.events),
+      run.events ? 100.0 * static_cast<double>(run.border) / static_cast<double>(run.events) : 0.0);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <thread>
@@ -228,7 +229,8 @@ namespace {
 /// checkpoint, SIGTERM after a later one, then `resume`; the final states (particles, scalars
 /// and gas arrays) and the psd_samples rows must be equal bit for bit. `sets` are --set
 /// overrides given to both runs (the run folder's manifest keeps them for the resume).
-void expect_resume_bit_for_bit(const std::string& name, const std::vector<std::string>& sets = {}) {
+void expect_resume_bit_for_bit(const std::string& name, const std::vector<std::string>& sets = {},
+                               const std::function<void(const fs::path& run)>& check = {}) {
   const fs::path manifest = service_manifest(name + ".json");
   TempDir ref("spoutdem-" + name + "-ref"), root("spoutdem-" + name);
   std::vector<std::string> ref_args = {"run", manifest.string(), "--root", ref.path().string()};
@@ -264,6 +266,7 @@ void expect_resume_bit_for_bit(const std::string& name, const std::vector<std::s
   expect_same_rows(rows(ref.path(), "liquid_balance", name, "sample_index, nozzle"),
                    rows(root.path(), "liquid_balance", name, "sample_index, nozzle"),
                    "liquid_balance");
+  if (check) check(run);
 }
 
 }  // namespace
@@ -306,6 +309,26 @@ TEST(Service, SprayedBedOnTwoThreadsKilledAndResumedIsBitForBit) {
   // partition their work by the thread count only, and the engine's kept neighbour structures
   // are rebuilt anew by the resumed process: the same bits as the uninterrupted 2-thread run.
   expect_resume_bit_for_bit("sprayed", {"/numerics/threads=2"});
+}
+
+TEST(Service, SprayedBedOnTwoLanesKilledAndResumedIsBitForBit) {
+  // The sprayed bed widened to 0.2 m with 6000 beads and the neighbour lists forced (the
+  // automatic choice takes the cell crossings in this dilute bed), so that the collisions run on
+  // two lanes (a cut across x, a seventh of the beads near it): gas, collisions on two threads,
+  // droplets and growth, killed with SIGKILL and resumed, against the uninterrupted run. The
+  // resumed process rebuilds the kept neighbour structures and plans each step's cut afresh from
+  // the state; neither changes an event.
+  expect_resume_bit_for_bit(
+      "sprayed",
+      {"/numerics/threads=2", "/vessel/width_m=0.2", "/gas/grid/nx=20", "/particles/count=6000",
+       "/particles/insertion/region/max_m=[0.2,0.02,0.08]", "/spray/nozzles/0/position_m/0=0.1",
+       "/run/end_time_s=0.05", "/collisions/neighbour_search=neighbour_lists"},
+      [](const fs::path& run) {
+        const auto status = nlohmann::json::parse(read_file(run / "status.json"));
+        EXPECT_EQ(status["collisions"]["lanes"], 2) << status.dump();
+        EXPECT_EQ(status["collisions"]["lanes_redone"], false) << status.dump();
+        EXPECT_GT(status["collisions"]["border_events"].get<long>(), 0) << status.dump();
+      });
 }
 
 namespace {

@@ -1,10 +1,11 @@
-// Event-driven hard-sphere engine throughput, one core (issue 3 figures):
+// Event-driven hard-sphere engine throughput (issue 3 figures; one core unless stated):
 //  - BM_ElasticGas/N/phi_permille: elastic smooth spheres in a fully periodic cube, started on a
 //    simple cubic lattice, equilibrated for 5 collisions per sphere, then measured over steps of
 //    ~2 collisions per sphere each (a step rebuilds queue and cell list, as in a flow step).
-//  - BM_SettlingBed/N: N = 3e4 spheres of 2.5 mm (e_n 0.9, rough, TC 1e-5 s) poured into the
-//    flat bed of docs/model.md §11 (0.154 x 0.014 m) under gravity, flow steps of 1e-4 s, measured
-//    over simulated time [0.10, 0.20] s while the bed lands and settles.
+//  - BM_SettlingBed/N/threads: N = 3e4 spheres of 2.5 mm (e_n 0.9, rough, TC 1e-5 s) poured into
+//    the flat bed of docs/model.md §11 (0.154 x 0.014 m) under gravity, flow steps of 1e-4 s,
+//    measured over simulated time [0.10, 0.20] s while the bed lands and settles; threads 2 runs
+//    the neighbour lists' two lanes (counter two_lane_steps: the share of steps that split).
 //  - BM_Queue*: the three queues on the phi = 0.3 gas (why the tournament tree is the default).
 // Counters: collisions/s (pair + wall events per wall-clock second), per-step-per-particle.
 #include <benchmark/benchmark.h>
@@ -187,6 +188,7 @@ void settling_bed(benchmark::State& st, collisions::Search search) {
   ep.search = search;
   ep.skin_fraction = 0.25;
   ep.check_overlaps = false;
+  ep.threads = static_cast<int>(st.range(1));  // 2: the neighbour lists' two lanes
   EventEngine engine(v, ep);
   const double dt = 1e-4;
   const Vec3 g(0.0, 0.0, -9.81);
@@ -196,12 +198,13 @@ void settling_bed(benchmark::State& st, collisions::Search search) {
   };
   std::uint64_t k = 0;
   for (; k < 1000; ++k) (void)step(static_cast<double>(k) * dt);  // 0.1 s: the bed lands
-  std::uint64_t events = 0, steps = 0, cap = 0;
+  std::uint64_t events = 0, steps = 0, cap = 0, two_lanes = 0;
   std::uint32_t most = 0;
   for (auto _ : st) {
     for (int j = 0; j < 1000; ++j, ++k) {  // 0.1 s of settling per iteration
       const auto s = step(static_cast<double>(k) * dt);
       events += s.collisions();
+      two_lanes += s.lanes == 2 ? 1 : 0;
       cap += s.cap_hits;
       most = std::max(most, s.max_particle_events);
       ++steps;
@@ -213,6 +216,7 @@ void settling_bed(benchmark::State& st, collisions::Search search) {
   st.counters["steps/s"] =
       benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
   st.counters["max_events_1_sphere"] = most;
+  st.counters["two_lane_steps"] = static_cast<double>(two_lanes) / static_cast<double>(steps);
   st.counters["cap_hits"] = static_cast<double>(cap);
   st.counters["overlaps"] = static_cast<double>(engine.count_overlaps(p));
 }
@@ -222,9 +226,15 @@ void BM_SettlingBed(benchmark::State& st) {
 void BM_SettlingBedCellCrossings(benchmark::State& st) {
   settling_bed(st, collisions::Search::cell_crossings);
 }
-BENCHMARK(BM_SettlingBed)->Arg(30000)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+// Arguments: spheres, threads.
+BENCHMARK(BM_SettlingBed)
+    ->Args({30000, 1})
+    ->Args({30000, 2})
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(1);
 BENCHMARK(BM_SettlingBedCellCrossings)
-    ->Arg(30000)
+    ->Args({30000, 1})
     ->Unit(benchmark::kSecond)
     ->UseRealTime()
     ->Iterations(1);
