@@ -127,8 +127,15 @@ void NeighbourLists::load(const particles::ParticleStore& p, double t0, double d
   for (double d : p.diameter) dmax = std::max(dmax, d);
   if (!(dmax > 0.0)) dmax = 1e-3 * vessel_.size.maxCoeff();
   if (can_keep(p, dmax)) {
+    // The last step's collisions of each sphere (+1), before the books are reset: where the
+    // two-lane step cuts the bed (plan_lanes; a guess of where the events will be, no result
+    // depends on it).
+    const std::uint32_t n = size();
+    weight_.resize(n);
+    for (std::uint32_t i = 0; i < n; ++i) weight_[i] = static_cast<float>(book_[i].nev) + 1.0f;
     reload(p, t0, dt);
   } else {
+    weight_.clear();
     build_all(p, t0, dt, dmax);
   }
   if (predict_all) predict_all_once(0.0);  // the lists are symmetric
@@ -157,9 +164,10 @@ void NeighbourLists::load(const particles::ParticleStore& p, double t0, double d
 
 namespace {
 // Spheres below which a step stays on one lane (the two queues and the handshakes cost more
-// than the events), and the largest share near a cut for which two lanes pay.
+// than the events), and the largest share of the events (weights) near a cut for which two
+// lanes pay.
 constexpr std::uint32_t kMinLaneSpheres = 4096;
-constexpr double kMaxBorderShare = 0.35;
+constexpr double kMaxBorderShare = 0.3;
 // A share near the cut below which the split is taken without trying the other axes.
 constexpr double kGoodBorderShare = 0.1;
 }  // namespace
@@ -195,40 +203,57 @@ bool NeighbourLists::plan_lanes() {
   if (!(v2max > 0.0)) return false;  // nothing moves: no event
   const double vlim = params_.lane_speed_factor * std::sqrt(v2max);
   const double reach = dmax + 2.0 * skin_;
-  std::vector<double>& x = cut_scratch_;
-  x.resize(n);
-  std::size_t best = n;
+  const bool weighted = weight_.size() == n;
+  const auto weight = [&](std::uint32_t i) {
+    return weighted ? static_cast<double>(weight_[i]) : 1.0;
+  };
+  double total = 0.0;
+  for (std::uint32_t i = 0; i < n; ++i) total += weight(i);
+  // Per axis: the cut that gives both lanes half of the weight (the last step's collisions of
+  // their spheres: the events, not the spheres, are to be shared), found on a histogram of
+  // kBins slabs, and the weight within W of the cut (and of the seam on a periodic axis), which
+  // runs in the serial order. The axis with the least of it is taken.
+  constexpr int kBins = 1024;
+  std::vector<double>& hist = cut_scratch_;
+  double best = total, plane = 0.0, width = 0.0;
   int axis = -1;
-  double plane = 0.0, width = 0.0;
-  // The axis of the last split first: when it leaves few spheres near the cut the others are not
-  // tried (which cut a step takes changes no bit, only how much runs in parallel).
   for (int k = 0; k < 3; ++k) {
+    // The axis of the last split first: when it leaves little near the cut the others are not
+    // tried (which cut a step takes changes no bit, only how much runs in parallel).
+    if (k > 0 && best <= kGoodBorderShare * total) break;
     const int a = (last_axis_ + k) % 3;
-    if (k > 0 && static_cast<double>(best) <= kGoodBorderShare * n) break;
     const double len = g_.length[a];
     const double travel = vlim * tend_;
     const double touch = std::max(2.0 * reach, 2.0 * g_.cell[a] + 0.5 * skin_);
     const double w =
         std::max(4.0 * travel + 2.0 * touch, 2.0 * travel + 4.0 * g_.cell[a]) * (1.0 + 1e-6);
-    for (std::uint32_t i = 0; i < n; ++i) x[i] = flight_[i].x[a];
-    auto mid = x.begin() + n / 2;
-    std::nth_element(x.begin(), mid, x.end());
-    const double cut = *mid;
-    std::size_t near = 0;
+    if (!(len > 4.0 * w)) continue;
+    const double h = len / kBins;
+    hist.assign(kBins, 0.0);
     for (std::uint32_t i = 0; i < n; ++i) {
-      const double xi = flight_[i].x[a];
-      double d = xi < cut ? cut - xi : xi - cut;
-      if (g_.periodic[a]) d = std::min(d, xi < cut ? xi : len - xi);
-      if (d < w) ++near;
+      const int b = std::clamp(static_cast<int>(flight_[i].x[a] / h), 0, kBins - 1);
+      hist[static_cast<std::size_t>(b)] += weight(i);
     }
-    if (near < best) {
+    int edge = 0;  // the cut at the lower edge of bin `edge`
+    for (double below = 0.0;
+         edge < kBins && below + hist[static_cast<std::size_t>(edge)] <= 0.5 * total; ++edge)
+      below += hist[static_cast<std::size_t>(edge)];
+    const double cut = std::max(edge, 1) * h;
+    double near = 0.0;  // bins within W (plus a bin) of a cut
+    for (int b = 0; b < kBins; ++b) {
+      const double lo = b * h, hi = lo + h;
+      double d = std::max(0.0, std::max(lo - cut, cut - hi));
+      if (g_.periodic[a]) d = std::min({d, lo, len - hi});
+      if (d < w) near += hist[static_cast<std::size_t>(b)];
+    }
+    if (near < best || axis < 0) {
       best = near;
       axis = a;
       plane = cut;
       width = w;
     }
   }
-  if (axis < 0 || static_cast<double>(best) > kMaxBorderShare * n) return false;
+  if (axis < 0 || best > kMaxBorderShare * total) return false;
   last_axis_ = axis;
   owner_.resize(n);
   border_.resize(n);

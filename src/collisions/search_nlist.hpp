@@ -135,7 +135,8 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   Queues lane1_;                      // lane 1's queue (lane 0 runs the engine's)
   std::uint64_t moved1_ = 0;          // lane 1's count of spheres that changed cells
   int last_axis_ = 0;                 // the axis of the last split (tried first)
-  std::vector<double> cut_scratch_;   // plan_lanes(): coordinates for the median
+  std::vector<double> cut_scratch_;   // plan_lanes(): a histogram along an axis
+  std::vector<float> weight_;         // the last step's collisions + 1 per sphere (or empty)
 
   // Kept from the previous load.
   bool kept_ = false;

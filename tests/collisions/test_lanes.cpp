@@ -95,10 +95,10 @@ void compare_lanes(const geometry::Vessel& v, const particles::ParticleStore& p0
 }  // namespace
 
 TEST(TwoLanes, ClosedBoxFallingBedIsBitForBitOneLanes) {
-  // 6000 spheres on a lattice of 1.3 d in a closed box 48 × 24 × 30 d, falling under gravity
+  // 6000 spheres on a lattice of 1.3 d in a closed box 64 × 24 × 30 d, falling under gravity
   // into a bed: walls, inelastic rough collisions, the TC model, rebuilds at every step. The cut
-  // is across x: a border of about 2 × 7 d of the 48.
-  const geometry::Vessel v = box(48 * kD, 24 * kD, 30 * kD, false);
+  // is across x: a border of about 2 × 7 d of the 64.
+  const geometry::Vessel v = box(64 * kD, 24 * kD, 30 * kD, false);
   const particles::ParticleStore p0 = lattice_gas(v, 6000, kD, 1.3 * kD, 1.0, 71);
   LaneRun r;
   compare_lanes(v, p0, lane_params(2), 20, 1e-4, 9.81, r);
@@ -109,10 +109,10 @@ TEST(TwoLanes, ClosedBoxFallingBedIsBitForBitOneLanes) {
 }
 
 TEST(TwoLanes, PeriodicElasticGasAtPacking03IsBitForBitOneLanes) {
-  // Elastic smooth spheres in a periodic box 84 × 14 × 14 d at packing 0.3 (the EDMD
+  // Elastic smooth spheres in a periodic box 112 × 14 × 14 d at packing 0.3 (the EDMD
   // comparison's case): the lanes meet at the cut and at the periodic seam.
-  const geometry::Vessel v = box(84 * kD, 14 * kD, 14 * kD, true);
-  const auto n = static_cast<std::size_t>(0.3 * 84 * 14 * 14 / (M_PI / 6.0));
+  const geometry::Vessel v = box(112 * kD, 14 * kD, 14 * kD, true);
+  const auto n = static_cast<std::size_t>(0.3 * 112 * 14 * 14 / (M_PI / 6.0));
   const particles::ParticleStore p0 = lattice_gas(v, n, kD, 1.15 * kD, 0.5, 72);
   EngineParams ep = engine_params([](EngineParams& e) {
     e.search = Search::neighbour_lists;
@@ -146,7 +146,7 @@ TEST(TwoLanes, ABrokenSpeedBoundRunsTheStepAgainOnOneLane) {
   // lane_speed_factor 0.5: the split holds only while no sphere moves faster than half the
   // fastest at the step's start, which the first collision of a fast sphere breaks: the step
   // runs again on one lane, with the same bits.
-  const geometry::Vessel v = box(48 * kD, 24 * kD, 30 * kD, false);
+  const geometry::Vessel v = box(64 * kD, 24 * kD, 30 * kD, false);
   const particles::ParticleStore p0 = lattice_gas(v, 6000, kD, 1.3 * kD, 1.0, 74);
   EngineParams ep = lane_params(2);
   ep.lane_speed_factor = 0.5;
