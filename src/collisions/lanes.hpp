@@ -103,7 +103,7 @@ struct LaneSync {
 
 /// A spinning wait's pause: the CPU's pause for a while, then the OS's.
 inline void lane_pause(unsigned& spins) {
-  if (++spins < 256) {
+  if (++spins < 4096) {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
 #endif

@@ -386,20 +386,28 @@ void NeighbourLists::run_lane(unsigned lane, Queue& q) {
     const LaneKey k{t, t < end ? orig_[i] : 0u};
     me.bound.store(k);
     me.drained.store(taken, std::memory_order_release);
+    // A wait reads only (the other lane's bound and this lane's mail count), with pauses between
+    // the reads, until it may go on or must return to the top (mail to take in, a lane to park
+    // for, an abort): a lane that spun on the other's lines or republished its own would take
+    // them from the running lane at every one of its events.
+    const auto wait = [&](auto&& ready) {
+      for (;;) {
+        if (ready()) return true;
+        for (int r = 0; r < 16; ++r) lane_pause(spins);
+        if (sync_->abort.load(std::memory_order_relaxed) != 0 || sync_->grow_req.load() != 0 ||
+            !me.mail.empty())
+          return false;
+      }
+    };
     if (!(t < end)) {
       // Nothing left here unless the other lane mails more: done when it is done too.
-      const LaneKey b = other_bound();
-      if (!(b.t < end) && me.mail.empty()) return;
-      lane_pause(spins);
+      if (wait([&] { return !(other_bound().t < end) && me.mail.empty(); })) return;
       continue;
     }
     if (border_[i]) {
       // Below the other lane's bound, and with every key it mailed before publishing that bound
       // taken in (a mail posted after this lane drained would otherwise overwrite a newer key).
-      if (!(k < other_bound()) || !me.mail.empty()) {
-        lane_pause(spins);
-        continue;
-      }
+      if (!wait([&] { return k < other_bound() && me.mail.empty(); })) continue;
       ++st().border_events;
     }
     spins = 0;
