@@ -183,11 +183,13 @@ template <class Search>
 std::uint64_t EventCore<Search>::count_overlaps() {
   // Counted on every thread without the report (a sum of integers: the same on any number);
   // when there is an overlap (never, in a sound step) counted again on one, in index order, for
-  // the deepest one's report.
+  // the deepest one's report. Only a policy whose candidates are an array (the neighbour
+  // lists) is read from several threads: the cell crossings' scan deduplicates large spheres
+  // with a shared stamp.
   const auto count_all = [&](bool note) {
     std::uint64_t count = 0;
     const std::uint32_t n = size();
-    const int nt = note ? 1 : threads();
+    const int nt = note || !HasCandidateList<Search> ? 1 : threads();
 #pragma omp parallel for num_threads(nt) schedule(static) reduction(+ : count) if (nt > 1)
     for (std::uint32_t i = 0; i < n; ++i) {
       self().for_each_candidate(i, [&](std::uint32_t k) {

@@ -155,3 +155,38 @@ TEST(TwoLanes, ABrokenSpeedBoundRunsTheStepAgainOnOneLane) {
   if (HasFatalFailure()) return;
   EXPECT_GE(r.redone_steps, 1);
 }
+
+TEST(TwoLanes, TheCellCrossingsOnTwoThreadsChangeNoBit) {
+  // threads = 2 with the cell crossings: no lanes, but the load, the overlap count, the
+  // synchronisation and the write-back run on both threads (the count on one: the scan of large
+  // spheres shares a stamp). Size ratio 5 (large spheres registered in several cells) in a closed
+  // box under gravity: every step equal to one thread's.
+  const geometry::Vessel v = box(30 * kD, 30 * kD, 30 * kD, false);
+  particles::ParticleStore p = lattice_gas(v, 4000, kD, 1.6 * kD, 0.5, 75);
+  for (int k = 0; k < 8; ++k)
+    add_sphere(p, Vec3((5.0 + 6.5 * (k % 4)) * kD, (8.0 + 14.0 * (k / 4)) * kD, 24.0 * kD),
+               Vec3(0.1 * (k % 3 - 1), 0.0, -0.3), 5.0 * kD);
+  EngineParams ep = lane_params(1);
+  ep.search = Search::cell_crossings;
+  EventEngine one(v, ep);
+  ep.threads = 2;
+  EventEngine two(v, ep);
+  particles::ParticleStore a = p, b = p;
+  const double dt = 2e-4;
+  std::uint64_t collisions = 0;
+  for (int k = 0; k < 10; ++k) {
+    for (auto& u : a.velocity) u.z() -= 9.81 * dt;
+    for (auto& u : b.velocity) u.z() -= 9.81 * dt;
+    const StepStats sa = one.advance(a, k * dt, dt);
+    const StepStats sb = two.advance(b, k * dt, dt);
+    collisions += sa.collisions();
+    EXPECT_EQ(sb.lanes, 1u);
+    ASSERT_EQ(a.position, b.position) << "step " << k;
+    ASSERT_EQ(a.velocity, b.velocity) << "step " << k;
+    ASSERT_EQ(a.angular_velocity, b.angular_velocity) << "step " << k;
+    EXPECT_EQ(sa.pair_events, sb.pair_events) << "step " << k;
+    EXPECT_EQ(sa.overlaps, sb.overlaps) << "step " << k;
+  }
+  EXPECT_GT(collisions, 1000u);
+  EXPECT_FALSE(one.used_neighbour_lists());
+}
