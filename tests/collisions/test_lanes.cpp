@@ -164,8 +164,9 @@ TEST(TwoLanes, TheCellCrossingsOnTwoThreadsChangeNoBit) {
   const geometry::Vessel v = box(30 * kD, 30 * kD, 30 * kD, false);
   particles::ParticleStore p = lattice_gas(v, 4000, kD, 1.6 * kD, 0.5, 75);
   for (int k = 0; k < 8; ++k)
-    add_sphere(p, Vec3((5.0 + 6.5 * (k % 4)) * kD, (8.0 + 14.0 * (k / 4)) * kD, 24.0 * kD),
-               Vec3(0.1 * (k % 3 - 1), 0.0, -0.3), 5.0 * kD);
+    add_sphere(
+        p, Vec3((5.0 + 6.5 * (k % 4)) * kD, (8.0 + 14.0 * (k >= 4 ? 1.0 : 0.0)) * kD, 24.0 * kD),
+        Vec3(0.1 * (k % 3 - 1), 0.0, -0.3), 5.0 * kD);
   EngineParams ep = lane_params(1);
   ep.search = Search::cell_crossings;
   EventEngine one(v, ep);
