@@ -5,6 +5,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <mutex>
 #include <thread>
@@ -101,14 +102,21 @@ struct LaneSync {
   std::mutex grow_mutex;
 };
 
-/// A spinning wait's pause: the CPU's pause for a while, then the OS's.
+/// A spinning wait's pause: the CPU's pause for a millisecond or two (a wait at the cut lasts a
+/// few events, microseconds, at most some hundreds of them), then a yield, then short sleeps: on
+/// a machine whose cores are busy with other work the lane waited for may not be running, and a
+/// lane that kept spinning would hold the core it needs (sleeping sooner cost the Yue bed 1.5×
+/// on an idle machine: the waits there reach a tenth of a millisecond).
 inline void lane_pause(unsigned& spins) {
-  if (++spins < 4096) {
+  ++spins;
+  if (spins < 65536) {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
 #endif
-  } else {
+  } else if (spins < 65600) {
     std::this_thread::yield();
+  } else {
+    std::this_thread::sleep_for(std::chrono::microseconds(20));
   }
 }
 
