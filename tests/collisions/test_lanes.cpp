@@ -94,7 +94,7 @@ void compare_lanes(const geometry::Vessel& v, const particles::ParticleStore& p0
 
 }  // namespace
 
-TEST(TwoLanes, ClosedBoxFallingBedIsBitForBitOneLanes) {
+TEST(TwoLanes, ClosedBoxFallingBedEqualsOneLaneBitForBit) {
   // 6000 spheres on a lattice of 1.3 d in a closed box 64 × 24 × 30 d, falling under gravity
   // into a bed: walls, inelastic rough collisions, the TC model, rebuilds at every step. The cut
   // is across x: a border of about 2 × 7 d of the 64.
@@ -108,7 +108,7 @@ TEST(TwoLanes, ClosedBoxFallingBedIsBitForBitOneLanes) {
   EXPECT_LT(r.border, r.events / 2);
 }
 
-TEST(TwoLanes, PeriodicElasticGasAtPacking03IsBitForBitOneLanes) {
+TEST(TwoLanes, PeriodicElasticGasAtPacking03EqualsOneLaneBitForBit) {
   // Elastic smooth spheres in a periodic box 112 × 14 × 14 d at packing 0.3 (the EDMD
   // comparison's case): the lanes meet at the cut and at the periodic seam.
   const geometry::Vessel v = box(112 * kD, 14 * kD, 14 * kD, true);
@@ -127,7 +127,7 @@ TEST(TwoLanes, PeriodicElasticGasAtPacking03IsBitForBitOneLanes) {
   EXPECT_LT(r.border, r.events / 2);
 }
 
-TEST(TwoLanes, SizeRatio3WithWallsIsBitForBitOneLanes) {
+TEST(TwoLanes, SizeRatio3WithWallsEqualsOneLaneBitForBit) {
   // 6000 small spheres under 30 of 3 d in a closed box 160 × 20 × 20 d: the lists of a large
   // sphere and the width of the border are set by the largest diameter.
   const geometry::Vessel v = box(160 * kD, 20 * kD, 20 * kD, false);
