@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <string>
@@ -175,18 +176,40 @@ constexpr double kGoodBorderShare = 0.1;
 StepStats NeighbourLists::advance(particles::ParticleStore& p, double t0, double dt, Queues& q) {
   load(p, t0, dt, true);
   if (plan_lanes()) {
-    switch (run_lanes(q)) {
-      case LaneOutcome::done:
-        stats_.lanes = 2;
-        return finish(p);
-      case LaneOutcome::stopped:
-        // A sphere sped up beyond the split's bound: the step again from its start, on one lane.
-        load(p, t0, dt, true);
-        stats_.lanes_redone = true;
-        break;
-      case LaneOutcome::no_team:  // the runtime gave one thread: nothing ran yet
-        break;
+    // Two lanes or one: the same bits either way, so the timed choice may go by the clock.
+    const bool timed = params_.lane_choice == LaneChoice::timed;
+    const bool two = !timed || chooser_.two_lanes();
+    const auto start = std::chrono::steady_clock::now();
+    bool ran = true;
+    if (two) {
+      switch (run_lanes(q)) {
+        case LaneOutcome::done:
+          stats_.lanes = 2;
+          break;
+        case LaneOutcome::stopped:
+          // A sphere sped up beyond the split's bound: the step again from its start, on one lane.
+          load(p, t0, dt, true);
+          stats_.lanes_redone = true;
+          run_with(*this, q);
+          break;
+        case LaneOutcome::no_team:  // the runtime gave one thread: nothing ran yet
+          ran = false;
+          run_with(*this, q);
+          break;
+      }
+    } else {
+      run_with(*this, q);
     }
+    if (timed && ran) {
+      const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
+      chooser_.record(two, took.count(),
+                      stats_.pair_events + stats_.wall_events + stats_.cell_events);
+    }
+    if (timed) {
+      stats_.seconds_per_event_one_lane = chooser_.cost(false);
+      stats_.seconds_per_event_two_lanes = chooser_.cost(true);
+    }
+    return finish(p);
   }
   run_with(*this, q);
   return finish(p);
@@ -194,7 +217,9 @@ StepStats NeighbourLists::advance(particles::ParticleStore& p, double t0, double
 
 bool NeighbourLists::plan_lanes() {
   const std::uint32_t n = size();
-  if (params_.threads < 2 || n < kMinLaneSpheres || log_ != nullptr) return false;
+  if (params_.threads < 2 || params_.lane_choice == LaneChoice::one || n < kMinLaneSpheres ||
+      log_ != nullptr)
+    return false;
   double dmax = 0.0, v2max = 0.0;
   for (const Flight& f : flight_) {
     dmax = std::max(dmax, 2.0 * f.r);

@@ -29,6 +29,7 @@
 #include "event_core.hpp"
 #include "lanes.hpp"
 #include "spoutdem/collisions/cell_list.hpp"
+#include "spoutdem/collisions/lane_choice.hpp"
 
 namespace spoutdem::collisions::detail {
 
@@ -137,6 +138,7 @@ class NeighbourLists : public EventCore<NeighbourLists> {
   int last_axis_ = 0;                 // the axis of the last split (tried first)
   std::vector<double> cut_scratch_;   // plan_lanes(): a histogram along an axis
   std::vector<float> weight_;         // the last step's collisions + 1 per sphere (or empty)
+  LaneChooser chooser_;               // LaneChoice::timed: which kind of step is faster
 
   // Kept from the previous load.
   bool kept_ = false;

@@ -279,6 +279,10 @@ NumericsConfig read_numerics(ObjectReader r) {
       r.choice("stability_checks",
                {{"warn", StabilityAction::warn}, {"refuse", StabilityAction::refuse}}, d.stability);
   c.threads = static_cast<int>(r.integer("threads", 1, 256, d.threads));
+  c.event_lanes =
+      r.choice("event_lanes",
+               {{"timed", EventLanes::timed}, {"two", EventLanes::two}, {"one", EventLanes::one}},
+               d.event_lanes);
   r.finish();
   return c;
 }

@@ -163,6 +163,17 @@ Simulation::Simulation(const config::JobConfig& job, SimState state)
   if (job_.collisions.particle_particle) {
     collisions::EngineParams ep = assemble::engine_params(job_.collisions);
     ep.threads = job_.numerics.threads;
+    switch (job_.numerics.event_lanes) {
+      case config::EventLanes::timed:
+        ep.lane_choice = collisions::LaneChoice::timed;
+        break;
+      case config::EventLanes::two:
+        ep.lane_choice = collisions::LaneChoice::two;
+        break;
+      case config::EventLanes::one:
+        ep.lane_choice = collisions::LaneChoice::one;
+        break;
+    }
     engine_ = std::make_unique<collisions::EventEngine>(vessel_, ep);
   }
   if (job_.gas) gas_ = std::make_unique<detail::GasCoupling>(job_, state_);

@@ -460,7 +460,9 @@ void Run::write_status(const std::string& state, const std::string& error) {
                        {"max_particle_events", c.max_particle_events},
                        {"lanes", c.lanes},
                        {"border_events", c.border_events},
-                       {"lanes_redone", c.lanes_redone}};
+                       {"lanes_redone", c.lanes_redone},
+                       {"seconds_per_event_one_lane", c.seconds_per_event_one_lane},
+                       {"seconds_per_event_two_lanes", c.seconds_per_event_two_lanes}};
   }
   if (const gas::GasStepStats* g = sim_->last_gas_stats()) {
     j["gas"] = {{"pressure_iterations", g->pressure.iterations},

@@ -32,6 +32,7 @@ EngineParams lane_params(int threads) {
     ep.wall = {.restitution = 0.8, .tangential_restitution = 0.2, .friction = 0.3};
     ep.tc_s = 1e-5;
     ep.threads = threads;
+    ep.lane_choice = LaneChoice::two;  // whenever the bed splits (the timed choice: below)
   });
 }
 
@@ -39,6 +40,7 @@ struct LaneRun {
   int two_lane_steps = 0;
   int redone_steps = 0;
   std::uint64_t events = 0, border = 0;
+  double per_event_one = 0.0, per_event_two = 0.0;  // the timed choice's figures at the end
 };
 
 /// `steps` flow steps of dt from p0 with one and two threads (each step after a kick of g dt),
@@ -60,6 +62,8 @@ void compare_lanes(const geometry::Vessel& v, const particles::ParticleStore& p0
     if (sb.lanes_redone) ++run.redone_steps;
     run.events += sb.pair_events + sb.wall_events + sb.cell_events + sb.stale_events;
     run.border += sb.border_events;
+    run.per_event_one = sb.seconds_per_event_one_lane;
+    run.per_event_two = sb.seconds_per_event_two_lanes;
     ASSERT_EQ(a.position, b.position) << "step " << k;
     ASSERT_EQ(a.velocity, b.velocity) << "step " << k;
     ASSERT_EQ(a.angular_velocity, b.angular_velocity) << "step " << k;
@@ -108,6 +112,68 @@ TEST(TwoLanes, ClosedBoxFallingBedEqualsOneLaneBitForBit) {
   EXPECT_LT(r.border, r.events / 2);
 }
 
+TEST(TwoLanes, TheTimedChoiceRunsBothKindsAndEqualsOneLaneBitForBit) {
+  // The falling bed of the first test (every one of its 20 steps splits) with the default
+  // choice, on wall time: its first step runs two lanes and its second one (so that both have a
+  // figure), the rest whichever measured faster. Whatever the clock said, every step equals the
+  // one-lane engine's to the bit.
+  const geometry::Vessel v = box(64 * kD, 24 * kD, 30 * kD, false);
+  const particles::ParticleStore p0 = lattice_gas(v, 6000, kD, 1.3 * kD, 1.0, 71);
+  EngineParams ep = lane_params(2);
+  ep.lane_choice = LaneChoice::timed;
+  LaneRun r;
+  compare_lanes(v, p0, ep, 20, 1e-4, 9.81, r);
+  if (HasFatalFailure()) return;
+  EXPECT_GE(r.two_lane_steps, 1);
+  EXPECT_LE(r.two_lane_steps, 19);
+  EXPECT_GT(r.per_event_one, 0.0);
+  EXPECT_GT(r.per_event_two, 0.0);
+}
+
+TEST(TwoLanes, TheChooserTakesTheFasterKindAndProbesTheOther) {
+  // Synthetic timings (seconds, events): one lane 1 µs per event, two lanes 0.6 µs.
+  LaneChooser c;
+  EXPECT_TRUE(c.two_lanes()) << "the first step measures two lanes";
+  c.record(true, 0.6, 1000000);
+  EXPECT_FALSE(c.two_lanes()) << "the second measures one";
+  c.record(false, 1.0, 1000000);
+  // Two lanes from then on, one lane on every kFirstProbe-th step (a probe that loses: the
+  // interval doubles, up to kLastProbe).
+  std::uint32_t every = LaneChooser::kFirstProbe;
+  for (int probe = 0; probe < 8; ++probe) {
+    for (std::uint32_t k = 1; k < every; ++k) {
+      ASSERT_TRUE(c.two_lanes()) << "probe " << probe << " step " << k;
+      c.record(true, 0.6, 1000000);
+    }
+    ASSERT_FALSE(c.two_lanes()) << "probe " << probe;
+    c.record(false, 1.0, 1000000);
+    every = std::min(2 * every, LaneChooser::kLastProbe);
+    EXPECT_EQ(c.probe_interval(), every);
+  }
+  EXPECT_DOUBLE_EQ(c.cost(true), 0.6e-6);
+  EXPECT_DOUBLE_EQ(c.cost(false), 1.0e-6);
+  // The machine gets loaded: a two-lane step takes 10 µs per event. One such step is enough to
+  // switch to one lane (0.75 × 0.6 + 0.25 × 10 = 2.95 µs > 1 µs).
+  EXPECT_TRUE(c.two_lanes());
+  c.record(true, 10.0, 1000000);
+  EXPECT_FALSE(c.two_lanes());
+  c.record(false, 1.0, 1000000);
+  // While it stays loaded two lanes are tried at the growing interval only; once a probe wins
+  // again (the load gone) two lanes are taken back and the interval starts again.
+  int probes = 0;
+  for (int k = 0; k < 2000 && probes < 3; ++k) {
+    const bool two = c.two_lanes();
+    if (two) ++probes;
+    c.record(two, two ? (probes < 3 ? 10.0 : 0.6) : 1.0, 1000000);
+  }
+  EXPECT_EQ(probes, 3);
+  EXPECT_EQ(c.probe_interval(), LaneChooser::kFirstProbe);
+  EXPECT_TRUE(c.two_lanes());
+  // A step with no event teaches nothing.
+  c.record(true, 5.0, 0);
+  EXPECT_DOUBLE_EQ(c.cost(true), 0.6e-6);
+}
+
 TEST(TwoLanes, PeriodicElasticGasAtPacking03EqualsOneLaneBitForBit) {
   // Elastic smooth spheres in a periodic box 112 × 14 × 14 d at packing 0.3 (the EDMD
   // comparison's case): the lanes meet at the cut and at the periodic seam.
@@ -118,6 +184,7 @@ TEST(TwoLanes, PeriodicElasticGasAtPacking03EqualsOneLaneBitForBit) {
     e.search = Search::neighbour_lists;
     e.particle = {.restitution = 1.0, .tangential_restitution = 0.0, .friction = 0.0};
     e.wall = e.particle;
+    e.lane_choice = LaneChoice::two;
   });
   LaneRun r;
   compare_lanes(v, p0, ep, 6, 1e-4, 0.0, r);

@@ -90,6 +90,7 @@ TEST(Parser, FullManifestFillsEveryMember) {
   EXPECT_EQ(c.numerics.cfl, 0.4);
   EXPECT_EQ(c.numerics.stability, StabilityAction::refuse);
   EXPECT_EQ(c.numerics.threads, 2);
+  EXPECT_EQ(c.numerics.event_lanes, EventLanes::one);
   EXPECT_EQ(c.output.checkpoint_interval_s, 0.25);
   EXPECT_EQ(c.output.checkpoint_wall_interval_s, 600.0);
   EXPECT_EQ(c.output.keep_checkpoints, 5);
@@ -115,6 +116,7 @@ TEST(Parser, MinimalManifestTakesTheDefaultsOfJobConfig) {
   EXPECT_EQ(c.collisions.wall.tangential_restitution, d.collisions.wall.tangential_restitution);
   EXPECT_EQ(c.numerics.flow_dt_s, d.numerics.flow_dt_s);
   EXPECT_EQ(c.numerics.cfl, d.numerics.cfl);
+  EXPECT_EQ(c.numerics.event_lanes, d.numerics.event_lanes);
   EXPECT_EQ(c.output.keep_checkpoints, d.output.keep_checkpoints);
 }
 

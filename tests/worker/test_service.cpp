@@ -322,7 +322,8 @@ TEST(Service, SprayedBedOnTwoLanesKilledAndResumedIsBitForBit) {
       "sprayed",
       {"/numerics/threads=2", "/vessel/width_m=0.2", "/gas/grid/nx=20", "/particles/count=6000",
        "/particles/insertion/region/max_m=[0.2,0.02,0.08]", "/spray/nozzles/0/position_m/0=0.1",
-       "/run/end_time_s=0.05", "/collisions/neighbour_search=neighbour_lists"},
+       "/run/end_time_s=0.05", "/collisions/neighbour_search=neighbour_lists",
+       "/numerics/event_lanes=two"},
       [](const fs::path& run) {
         const auto status = nlohmann::json::parse(read_file(run / "status.json"));
         EXPECT_EQ(status["collisions"]["lanes"], 2) << status.dump();

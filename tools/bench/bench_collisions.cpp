@@ -4,8 +4,10 @@
 //    ~2 collisions per sphere each (a step rebuilds queue and cell list, as in a flow step).
 //  - BM_SettlingBed/N/threads: N = 3e4 spheres of 2.5 mm (e_n 0.9, rough, TC 1e-5 s) poured into
 //    the flat bed of docs/model.md §11 (0.154 x 0.014 m) under gravity, flow steps of 1e-4 s,
-//    measured over simulated time [0.10, 0.20] s while the bed lands and settles; threads 2 runs
-//    the neighbour lists' two lanes (counter two_lane_steps: the share of steps that split).
+//    measured over simulated time [0.10, 0.20] s while the bed lands and settles; threads 2 lets
+//    the neighbour lists run two lanes where they measure faster than one (the timed choice;
+//    counter two_lane_steps: the share of steps that ran two). BM_SettlingBedTwoLanes/N/2: two
+//    lanes whenever the bed splits.
 //  - BM_Queue*: the three queues on the phi = 0.3 gas (why the tournament tree is the default).
 // Counters: collisions/s (pair + wall events per wall-clock second), per-step-per-particle.
 #include <benchmark/benchmark.h>
@@ -163,7 +165,8 @@ BENCHMARK(BM_QueueLazyHeap)
     ->UseRealTime()
     ->MinTime(2.0);
 
-void settling_bed(benchmark::State& st, collisions::Search search) {
+void settling_bed(benchmark::State& st, collisions::Search search,
+                  collisions::LaneChoice lanes = collisions::LaneChoice::timed) {
   const auto n = static_cast<std::size_t>(st.range(0));
   geometry::Vessel v;
   v.size = Vec3(0.154, 0.014, 0.6);
@@ -189,6 +192,7 @@ void settling_bed(benchmark::State& st, collisions::Search search) {
   ep.skin_fraction = 0.25;
   ep.check_overlaps = false;
   ep.threads = static_cast<int>(st.range(1));  // 2: the neighbour lists' two lanes
+  ep.lane_choice = lanes;
   EventEngine engine(v, ep);
   const double dt = 1e-4;
   const Vec3 g(0.0, 0.0, -9.81);
@@ -223,12 +227,20 @@ void settling_bed(benchmark::State& st, collisions::Search search) {
 void BM_SettlingBed(benchmark::State& st) {
   settling_bed(st, collisions::Search::automatic);
 }
+void BM_SettlingBedTwoLanes(benchmark::State& st) {
+  settling_bed(st, collisions::Search::automatic, collisions::LaneChoice::two);
+}
 void BM_SettlingBedCellCrossings(benchmark::State& st) {
   settling_bed(st, collisions::Search::cell_crossings);
 }
 // Arguments: spheres, threads.
 BENCHMARK(BM_SettlingBed)
     ->Args({30000, 1})
+    ->Args({30000, 2})
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(1);
+BENCHMARK(BM_SettlingBedTwoLanes)
     ->Args({30000, 2})
     ->Unit(benchmark::kSecond)
     ->UseRealTime()

@@ -10,12 +10,14 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <vector>
 
 #include "spoutdem/collisions/cell_list.hpp"
 #include "spoutdem/collisions/event_queue.hpp"
+#include "spoutdem/collisions/lane_choice.hpp"
 #include "spoutdem/collisions/rules.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/particles/particle_store.hpp"
@@ -56,6 +58,9 @@ struct EngineParams {
   /// Two-lane step: the split assumes no sphere moves faster than this factor times the step's
   /// fastest start speed; one that does makes the step run again on one thread.
   double lane_speed_factor = 2.0;
+  /// With threads ≥ 2: whether a step that splits runs two lanes (lane_choice.hpp; the job's
+  /// /numerics/event_lanes). The same bits whichever it takes.
+  LaneChoice lane_choice = LaneChoice::timed;
 };
 
 enum class EventKind : std::uint8_t { pair, wall, cell };
@@ -110,6 +115,11 @@ struct StepStats {
   /// Two-lane step: a sphere sped up beyond the bound the split was planned with, and the step
   /// was run again on one thread (the same result; counted so that a bench can see it).
   bool lanes_redone = false;
+  /// The timed lane choice's figures after this step: seconds per event of the steps on one
+  /// lane and on two (moving averages, LaneChooser; NaN before a kind first ran, and without
+  /// the timed choice).
+  double seconds_per_event_one_lane = std::numeric_limits<double>::quiet_NaN();
+  double seconds_per_event_two_lanes = std::numeric_limits<double>::quiet_NaN();
 
   std::uint64_t collisions() const { return pair_events + wall_events; }
 };

@@ -165,12 +165,17 @@ struct SprayConfig {
 
 enum class StabilityAction { warn, refuse };
 
+/// /numerics/event_lanes: with threads ≥ 2, whether the neighbour lists run a step's events on
+/// two lanes (collisions::LaneChoice; the same bits whichever).
+enum class EventLanes { timed, two, one };
+
 struct NumericsConfig {
   double flow_dt_s = 1e-4;   ///< flow step (the maximum when adaptive)
   bool adaptive_dt = false;  ///< gas CFL controls the step below flow_dt_s
   double cfl = 0.5;          ///< gas CFL limit
   StabilityAction stability = StabilityAction::warn;
   int threads = 1;
+  EventLanes event_lanes = EventLanes::timed;
 };
 
 struct OutputConfig {
