@@ -219,6 +219,7 @@ spray::SprayParams spray_params(const config::JobConfig& job) {
   out.seed = job.run.seed;
   out.diameter_rule = diameter_rule(job.spray->diameter_rule);
   out.substep_radii = job.spray->substep_radii;
+  out.threads = job.numerics.threads;
   for (const config::NozzleConfig& c : job.spray->nozzles) {
     const spray::Nozzle n{.position_m = c.position_m,
                           .direction = c.direction,

@@ -1,4 +1,5 @@
 spoutdem_module(spray
   SOURCES droplet_store.cpp spray.cpp
   DEPS spoutdem::growth spoutdem::collisions spoutdem::geometry spoutdem::particles
-       spoutdem::core)
+       spoutdem::core
+  PRIVATE_DEPS OpenMP::OpenMP_CXX)

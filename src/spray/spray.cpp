@@ -1,8 +1,12 @@
 #include "spoutdem/spray/spray.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -53,6 +57,36 @@ namespace {
 /// stops with the cause named.
 constexpr std::uint64_t kRetestBudget = 1'000'000'000;
 
+/// Below these counts a loop stays on one thread (a thread team's start costs more than the
+/// work): droplets in the contact search (~27 cells of particles each), particles in the bounds.
+constexpr std::size_t kThreadedDroplets = 64;
+constexpr std::size_t kThreadedParticles = 8192;
+
+/// Calls body(lo, hi, part) for the contiguous ranges [lo, hi) of [0, n) of `threads` OpenMP
+/// threads (part: the thread's rank), or for [0, n) on this thread; an exception thrown in a
+/// range is rethrown here after the team ends.
+template <class Body>
+void for_ranges(std::size_t n, int threads, Body&& body) {
+  if (threads <= 1) {
+    body(std::size_t{0}, n, 0);
+    return;
+  }
+  std::vector<std::exception_ptr> error(static_cast<std::size_t>(threads));
+#pragma omp parallel num_threads(threads)
+  {
+    const int r = omp_get_thread_num();
+    const auto m = static_cast<std::size_t>(omp_get_num_threads());
+    const auto ur = static_cast<std::size_t>(r);
+    try {
+      body(n * ur / m, n * (ur + 1) / m, r);
+    } catch (...) {
+      error[ur] = std::current_exception();
+    }
+  }
+  for (const std::exception_ptr& e : error)
+    if (e) std::rethrow_exception(e);
+}
+
 /// A unit vector uniform over the cone of half angle `half` around unit axis `a`.
 Vec3 cone_direction(const Vec3& a, double half, CounterRng& rng) {
   const double u1 = rng.uniform(), u2 = rng.uniform();
@@ -97,7 +131,7 @@ SprayStepStats Spray::advance(SprayState s, particles::ParticleStore& p, const V
 
   const StepBounds bounds = step_bounds(p, gas, dt);
   st.substeps = bounds.substeps;
-  const collisions::GridGeometry g = bin_particles(p, bounds, dt);
+  const collisions::GridGeometry g = bin_particles(p, bounds, s.droplets, t0, dt);
   for (std::uint64_t j = 0; j < bounds.substeps; ++j) {
     const double tau0 = t0 + static_cast<double>(j) * bounds.h;
     const double tau1 = j + 1 == bounds.substeps ? t1 : tau0 + bounds.h;
@@ -122,12 +156,22 @@ Spray::StepBounds Spray::step_bounds(const particles::ParticleStore& p, const Ve
     b.rd_max = std::max(b.rd_max, 0.5 * n.droplet_diameter_m);
   }
   b.vd_max = (gas.bound() + slip_abs).norm();
+  // Maxima and minima: the same on any number of threads.
   double rp_min = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    b.vp_max = std::max(b.vp_max, p.velocity[i].norm());
+  double vp_max = 0.0, rp_max = 0.0;
+  const std::size_t np = p.size();
+  const int nt = np >= kThreadedParticles ? params_.threads : 1;
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1) reduction(max               \
+                                                                                : vp_max, rp_max) \
+    reduction(min                                                                                 \
+              : rp_min)
+  for (std::size_t i = 0; i < np; ++i) {
+    vp_max = std::max(vp_max, p.velocity[i].norm());
     rp_min = std::min(rp_min, 0.5 * p.diameter[i]);
-    b.rp_max = std::max(b.rp_max, 0.5 * p.diameter[i]);
+    rp_max = std::max(rp_max, 0.5 * p.diameter[i]);
   }
+  b.vp_max = vp_max;
+  b.rp_max = rp_max;
   const bool have_particles = !p.empty();
   const double travel = have_particles ? params_.substep_radii * rp_min : 0.0;
   if (have_particles && (b.vd_max + b.vp_max) * dt > travel)
@@ -137,7 +181,8 @@ Spray::StepBounds Spray::step_bounds(const particles::ParticleStore& p, const Ve
 }
 
 collisions::GridGeometry Spray::bin_particles(const particles::ParticleStore& p,
-                                              const StepBounds& b, double dt) {
+                                              const StepBounds& b, const DropletStore& d, double t0,
+                                              double dt) {
   // Particle bins at t1 (CSR, particles in index order within a cell). The particles' paths in
   // this step are their straight lines with the velocities at its start (a merger's momentum
   // changes the velocity the next step starts with, not the path the others see in this one).
@@ -146,8 +191,38 @@ collisions::GridGeometry Spray::bin_particles(const particles::ParticleStore& p,
   if (!p.empty()) {
     const double reach = 1.02 * b.rp_max + b.rd_max + b.vp_max * dt + (b.vd_max + b.vp_max) * b.h;
     g = collisions::GridGeometry::make(vessel_, reach * (1.0 + 1e-9), 4 * p.size() + 65536);
-    bins_.build(g, p.size(), [&](std::size_t i) -> const Vec3& { return p.position[i]; });
-    path_v_ = p.velocity;
+    // Only the cells a droplet can search from are binned (a search reads the cells around the
+    // droplet's cell at a sub-step's start): around the airborne droplets and the nozzles that
+    // inject in this step, as far as a droplet moves in it (at most vd_max dt) and two cells
+    // more (the scan's one and one for rounding). The bins of those cells are those of the
+    // whole grid, particle for particle and in the same order: the same contacts and the same
+    // ties, at the cost of the droplets' neighbourhood instead of the vessel's.
+    std::array<int, 3> lo{}, hi{};
+    bool any = false;
+    const auto add = [&](const Vec3& x) {
+      for (int k = 0; k < 3; ++k) {
+        const int c = g.coord(x[k], k);
+        const auto a = static_cast<std::size_t>(k);
+        lo[a] = any ? std::min(lo[a], c) : c;
+        hi[a] = any ? std::max(hi[a], c) : c;
+      }
+      any = true;
+    };
+    for (const Vec3& x : d.position) add(x);
+    for (const Nozzle& n : params_.nozzles)
+      if (n.mass_rate_kg_s > 0.0 && n.start_time_s < t0 + dt && n.stop_time_s > t0)
+        add(n.position_m);
+    for (int k = 0; k < 3; ++k) {
+      const auto a = static_cast<std::size_t>(k);
+      const double cells = std::ceil(b.vd_max * dt / g.cell[a]);
+      const int e = 2 + static_cast<int>(std::min(cells, static_cast<double>(g.n[a])));
+      lo[a] = any ? lo[a] - e : 0;
+      hi[a] = any ? hi[a] + e : g.n[a] - 1;
+    }
+    bins_.build_window(g, lo, hi, p.size(),
+                       [&](std::size_t i) -> const Vec3& { return p.position[i]; });
+    path_v_.resize(p.size());
+    for (const std::uint32_t i : bins_.order()) path_v_[i] = p.velocity[i];
   }
   return g;
 }
@@ -186,12 +261,32 @@ void Spray::inject(const SprayState& s, const VelocityField& gas, double tau0, d
 void Spray::find_contacts(DropletStore& d, const particles::ParticleStore& p,
                           const VelocityField& gas, const collisions::GridGeometry& g, double t1,
                           double tau0, double tau1, std::size_t n_old, SprayStepStats& st) {
-  const Vec3 L = vessel_.size;
-  const bool have_particles = !p.empty();
   const std::size_t nd = d.size();
   path_.resize(nd);
   heap_.clear();
-  for (std::size_t i = 0; i < nd; ++i) {
+  // Each droplet's search reads the particles and writes only its own velocity and path: the
+  // ranges of droplets run on the threads, and their captures are joined in droplet order, the
+  // order of the loop on one thread.
+  const int nt = nd >= kThreadedDroplets ? params_.threads : 1;
+  found_.resize(static_cast<std::size_t>(std::max(nt, 1)));
+  for (std::vector<Capture>& f : found_) f.clear();
+  for_ranges(nd, nt, [&](std::size_t lo, std::size_t hi, int part) {
+    std::vector<Capture>& found = nt > 1 ? found_[static_cast<std::size_t>(part)] : heap_;
+    for (std::size_t i = lo; i < hi; ++i)
+      contacts_of(d, p, gas, g, t1, tau0, tau1, n_old, i, found);
+  });
+  if (nt > 1)
+    for (const std::vector<Capture>& f : found_) heap_.insert(heap_.end(), f.begin(), f.end());
+  st.droplet_moves += nd;
+}
+
+void Spray::contacts_of(DropletStore& d, const particles::ParticleStore& p,
+                        const VelocityField& gas, const collisions::GridGeometry& g, double t1,
+                        double tau0, double tau1, std::size_t n_old, std::size_t i,
+                        std::vector<Capture>& found) {
+  const Vec3 L = vessel_.size;
+  const bool have_particles = !p.empty();
+  {
     const Nozzle& n = params_.nozzles[static_cast<std::size_t>(d.nozzle[i])];
     const double rd = 0.5 * n.droplet_diameter_m;
     const Vec3 a = d.position[i];
@@ -205,7 +300,6 @@ void Spray::find_contacts(DropletStore& d, const particles::ParticleStore& p,
     q.span = tau1 - q.ts;
     q.version = 0;
     const Vec3 seg = q.span * d.velocity[i];
-    ++st.droplet_moves;
 
     // Earliest wall or outlet contact along the segment (moving outwards only).
     q.lw = std::numeric_limits<double>::infinity();
@@ -243,7 +337,7 @@ void Spray::find_contacts(DropletStore& d, const particles::ParticleStore& p,
         }
       });
     }
-    if (q.lc <= q.lw && q.lc <= 1.0) heap_.push_back({q.ts + q.lc * q.span, d.id[i], i, 0});
+    if (q.lc <= q.lw && q.lc <= 1.0) found.push_back({q.ts + q.lc * q.span, d.id[i], i, 0});
   }
 }
 
@@ -270,7 +364,23 @@ bool Spray::capture_in_time_order(const SprayState& s, particles::ParticleStore&
     // The droplets that can touch `hit` start in the 27 cells around its cell (the same bound as
     // the particle search, read the other way round).
     if (!droplets_binned) {
-      droplet_bins_.build(g, nd, [&](std::size_t k) -> const Vec3& { return d.position[k]; });
+      // The box of the droplets' cells: a re-test reads the cells around a particle, and the
+      // cells outside the box hold no droplet.
+      std::array<int, 3> lo{}, hi{};
+      for (int k = 0; k < 3; ++k) {
+        const auto a = static_cast<std::size_t>(k);
+        lo[a] = g.n[a] - 1;
+        hi[a] = 0;
+      }
+      for (const Vec3& x : d.position)
+        for (int k = 0; k < 3; ++k) {
+          const int cc = g.coord(x[k], k);
+          const auto a = static_cast<std::size_t>(k);
+          lo[a] = std::min(lo[a], cc);
+          hi[a] = std::max(hi[a], cc);
+        }
+      droplet_bins_.build_window(g, lo, hi, nd,
+                                 [&](std::size_t k) -> const Vec3& { return d.position[k]; });
       droplets_binned = true;
     }
     retests += retest_near(d, p, g, hit, c.t, t1);

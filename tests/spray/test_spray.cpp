@@ -327,6 +327,73 @@ TEST(SprayNozzle, ARestartFromAnyStepBoundaryGivesTheSameDropletsAndEventsBitFor
   EXPECT_EQ(a.p.diameter, c.p.diameter);
 }
 
+TEST(SprayNozzle, TwoThreadsGiveTheSameDropletsAndEventsBitForBit) {
+  // Two nozzles spraying up through 9375 beads of 1 mm on a lattice (captures, growth and the
+  // re-tests they cause) in a gas at 2 m/s: the contact search runs on two threads once 64
+  // droplets are airborne and the particle bounds from 8192 beads; every droplet, event and bead
+  // equals the one-thread run's to the bit.
+  const geometry::Vessel v = box(0.03, 0.03, 0.06);
+  spray::SprayParams params;
+  params.substep_radii = 1.0;
+  spray::Nozzle n = water_nozzle(2e-3);
+  n.position_m = Vec3(0.015, 0.015, 0.002);
+  n.cone_half_angle_rad = 0.6;
+  params.nozzles.push_back(n);
+  params.nozzles.push_back(n);
+  params.nozzles[1].position_m = Vec3(0.008, 0.020, 0.003);
+  params.seed = 5;
+  std::vector<Vec3> x;
+  std::vector<double> d;
+  for (int k = 0; k < 15; ++k)
+    for (int j = 0; j < 25; ++j)
+      for (int i = 0; i < 25; ++i) {
+        x.emplace_back((i + 0.5) * 1.2e-3, (j + 0.5) * 1.2e-3, 0.006 + k * 1.2e-3);
+        d.push_back(1e-3);
+      }
+  const particles::ParticleStore p0 = spheres(x, d);
+  ASSERT_GE(p0.size(), 8192u);
+  const spray::UniformVelocity gas(Vec3(0.05, 0.0, 2.0));
+  struct Run {
+    particles::ParticleStore p;
+    spray::DropletStore d;
+    spray::NozzleBook book;
+    std::uint64_t next_id = 0;
+    std::vector<growth::GrowthEvent> events;
+    std::size_t most_airborne = 0;
+  };
+  auto run = [&](int threads) {
+    spray::SprayParams pt = params;
+    pt.threads = threads;
+    spray::Spray sp(v, pt);
+    Run r{p0, {}, {}, 0, {}, 0};
+    r.book.resize(2);
+    for (int k = 0; k < 40; ++k) {
+      sp.advance({r.d, r.book, r.next_id}, r.p, gas, k * 1e-4, 1e-4, &r.events);
+      r.most_airborne = std::max(r.most_airborne, r.d.size());
+    }
+    return r;
+  };
+  const Run a = run(1), b = run(2);
+  EXPECT_GE(b.most_airborne, 128u) << "the threaded search needs 64 droplets airborne";
+  ASSERT_GT(a.events.size(), 100u);
+  ASSERT_EQ(a.events.size(), b.events.size());
+  for (std::size_t i = 0; i < a.events.size(); ++i) {
+    EXPECT_EQ(a.events[i].droplet_id, b.events[i].droplet_id) << i;
+    EXPECT_EQ(a.events[i].particle_id, b.events[i].particle_id) << i;
+    EXPECT_EQ(a.events[i].time_s, b.events[i].time_s) << i;
+    EXPECT_EQ(a.events[i].diameter_after_m, b.events[i].diameter_after_m) << i;
+  }
+  EXPECT_EQ(a.d.id, b.d.id);
+  EXPECT_EQ(a.d.position, b.d.position);
+  EXPECT_EQ(a.d.velocity, b.d.velocity);
+  EXPECT_EQ(a.book.merged, b.book.merged);
+  EXPECT_EQ(a.book.lost_wall, b.book.lost_wall);
+  EXPECT_EQ(a.book.lost_outlet, b.book.lost_outlet);
+  EXPECT_EQ(a.p.velocity, b.p.velocity);
+  EXPECT_EQ(a.p.diameter, b.p.diameter);
+  EXPECT_EQ(a.p.mass, b.p.mass);
+}
+
 TEST(SprayNozzle, DropletsLeaveThroughTheOutletOrOnAWallByCause) {
   // No particles: droplets blown up leave at the top (outlet); blown sideways, on the wall.
   particles::ParticleStore none;

@@ -15,9 +15,11 @@
 // of ~10³ times more with a cell sized for the big ones (measured: bench_collisions BM_Bidisperse).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -89,6 +91,7 @@ class CellBins {
   /// wrapped into the box on periodic axes.
   template <class Position>
   void build(const GridGeometry& g, std::size_t n, Position&& position) {
+    windowed_ = false;
     start_.assign(g.count() + 1, 0);
     cell_of_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -104,8 +107,71 @@ class CellBins {
     for (std::size_t c = g.count(); c > 0; --c) start_[c] = start_[c - 1];
     start_[0] = 0;
   }
-  /// The points of cell c, in index order.
+  /// As build(), for the points whose cell lies in the box of cells [lo, hi] (inclusive per axis,
+  /// clamped to the grid; the whole axis where it is periodic) only: cell() of a cell outside the
+  /// box is empty, so a search that visits only cells of the box sees exactly what build() would
+  /// give it, in the same order. The cost is the box's cells and the points (a point more than a
+  /// cell outside the box on an axis is left out without its cell being computed), not the whole
+  /// grid: the spray bins only the particles near its droplets. cell_of() and order() are those
+  /// of the box's cells (kNoParticle for a point left out).
+  template <class Position>
+  void build_window(const GridGeometry& g, std::array<int, 3> lo, std::array<int, 3> hi,
+                    std::size_t n, Position&& position) {
+    std::array<double, 3> xlo{}, xhi{};
+    for (int k = 0; k < 3; ++k) {
+      const auto a = static_cast<std::size_t>(k);
+      if (g.periodic[a]) {
+        lo[a] = 0;
+        hi[a] = g.n[a] - 1;
+      }
+      lo[a] = std::clamp(lo[a], 0, g.n[a] - 1);
+      hi[a] = std::clamp(hi[a], lo[a], g.n[a] - 1);
+      // A point in a cell of the box lies less than a cell outside its faces (rounding of
+      // x / cell included); coord() clamps points beyond the grid into its edge cells, so there
+      // is no bound at the grid's edge.
+      constexpr double kInf = std::numeric_limits<double>::infinity();
+      xlo[a] = lo[a] > 0 ? (lo[a] - 1) * g.cell[a] : -kInf;
+      xhi[a] = hi[a] < g.n[a] - 1 ? (hi[a] + 2) * g.cell[a] : kInf;
+      lo_[a] = lo[a];
+      w_[a] = hi[a] - lo[a] + 1;
+      full_[a] = g.n[a];
+    }
+    windowed_ = true;
+    const std::size_t cells = static_cast<std::size_t>(w_[0]) * static_cast<std::size_t>(w_[1]) *
+                              static_cast<std::size_t>(w_[2]);
+    start_.assign(cells + 1, 0);
+    cell_of_.assign(n, kNoParticle);
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& x = position(i);
+      if (x[0] < xlo[0] || x[0] >= xhi[0] || x[1] < xlo[1] || x[1] >= xhi[1] || x[2] < xlo[2] ||
+          x[2] >= xhi[2])
+        continue;
+      const int cx = g.coord(x[0], 0) - lo_[0], cy = g.coord(x[1], 1) - lo_[1],
+                cz = g.coord(x[2], 2) - lo_[2];
+      if (cx < 0 || cx >= w_[0] || cy < 0 || cy >= w_[1] || cz < 0 || cz >= w_[2]) continue;
+      cell_of_[i] = static_cast<std::uint32_t>((cz * w_[1] + cy) * w_[0] + cx);
+      ++start_[cell_of_[i] + 1];
+      ++m;
+    }
+    for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
+    order_.resize(m);
+    for (std::size_t i = 0; i < n; ++i)
+      if (cell_of_[i] != kNoParticle) order_[start_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+    for (std::size_t c = cells; c > 0; --c) start_[c] = start_[c - 1];
+    start_[0] = 0;
+  }
+  /// The points of cell c (the grid's linear index), in index order.
   std::span<const std::uint32_t> cell(std::uint32_t c) const {
+    if (windowed_) {
+      const auto lx = static_cast<std::uint32_t>(full_[0]);
+      const auto lxy = lx * static_cast<std::uint32_t>(full_[1]);
+      const auto z = static_cast<int>(c / lxy), y = static_cast<int>(c % lxy / lx),
+                 x = static_cast<int>(c % lx);
+      const int wx = x - lo_[0], wy = y - lo_[1], wz = z - lo_[2];
+      if (wx < 0 || wx >= w_[0] || wy < 0 || wy >= w_[1] || wz < 0 || wz >= w_[2]) return {};
+      c = static_cast<std::uint32_t>((wz * w_[1] + wy) * w_[0] + wx);
+    }
     return {order_.data() + start_[c], order_.data() + start_[c + 1]};
   }
   /// Every point, cell by cell (the sorted order).
@@ -115,6 +181,8 @@ class CellBins {
 
  private:
   std::vector<std::uint32_t> start_, order_, cell_of_;
+  bool windowed_ = false;                   // build_window(): the box of cells binned
+  std::array<int, 3> lo_{}, w_{}, full_{};  // its first cell, its size, the grid's
 };
 
 /// The largest diameter within a factor 1.6 of the median (see the header comment); 0 if empty.

@@ -97,6 +97,11 @@ struct SprayParams {
   /// Sub-step travel limit in smallest particle radii (the manifest's /spray/substep_radii,
   /// default 1 per docs/model.md §7; tests raise it to check the swept capture). Must be > 0.
   double substep_radii = 0.0;
+  /// Threads (the job's /numerics/threads) of the per-droplet contact search and the particle
+  /// bounds of a step: the same bits for any count (each droplet's search is its own and the
+  /// captures it queues are joined in droplet order; the bounds are maxima and minima). The
+  /// captures themselves, in time order, and the injection stay on one thread.
+  int threads = 1;
 };
 
 /// The spray's counters of one step.
@@ -161,10 +166,11 @@ class Spray {
   // below (the top of this file describes them as injection, motion, capture and merger).
   StepBounds step_bounds(const particles::ParticleStore& p, const VelocityField& gas,
                          double dt) const;
-  /// Bins the particles (at t1) into bins_ and keeps their velocities as their paths' (path_v_);
-  /// returns the cells' geometry (a default one without particles).
+  /// Bins the particles (at t1) near the droplets d and the injecting nozzles into bins_ and
+  /// keeps their velocities as their paths' (path_v_); returns the cells' geometry (a default one
+  /// without particles).
   collisions::GridGeometry bin_particles(const particles::ParticleStore& p, const StepBounds& b,
-                                         double dt);
+                                         const DropletStore& d, double t0, double dt);
   /// 1. The droplets the nozzles inject in [tau0, tau1].
   void inject(const SprayState& s, const VelocityField& gas, double tau0, double tau1,
               SprayStepStats& st);
@@ -174,6 +180,10 @@ class Spray {
   void find_contacts(DropletStore& d, const particles::ParticleStore& p, const VelocityField& gas,
                      const collisions::GridGeometry& g, double t1, double tau0, double tau1,
                      std::size_t n_old, SprayStepStats& st);
+  /// 2 for droplet i: its segment and contacts, a capture appended to `found`.
+  void contacts_of(DropletStore& d, const particles::ParticleStore& p, const VelocityField& gas,
+                   const collisions::GridGeometry& g, double t1, double tau0, double tau1,
+                   std::size_t n_old, std::size_t i, std::vector<Capture>& found);
   /// 3. The queued captures in time order, each merged and followed by the re-tests it causes;
   /// marks the captured droplets in keep_ (assigned here) and returns whether there were any.
   bool capture_in_time_order(const SprayState& s, particles::ParticleStore& p,
@@ -198,6 +208,7 @@ class Spray {
   collisions::CellBins bins_;          // the particles at the step's end, for the capture search
   collisions::CellBins droplet_bins_;  // the droplets at a sub-step's start, for re-tests
   std::vector<Vec3> path_v_;           // the particles' velocities at the step's start
+  std::vector<std::vector<Capture>> found_;  // find_contacts(): each thread's captures
   std::vector<Path> path_;
   std::vector<Capture> heap_;
   std::vector<std::uint8_t> keep_;
