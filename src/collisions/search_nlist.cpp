@@ -208,6 +208,8 @@ StepStats NeighbourLists::advance(particles::ParticleStore& p, double t0, double
     if (timed) {
       stats_.seconds_per_event_one_lane = chooser_.cost(false);
       stats_.seconds_per_event_two_lanes = chooser_.cost(true);
+      stats_.timed_steps_one_lane = chooser_.steps(false);
+      stats_.timed_steps_two_lanes = chooser_.steps(true);
     }
     return finish(p);
   }

@@ -462,7 +462,9 @@ void Run::write_status(const std::string& state, const std::string& error) {
                        {"border_events", c.border_events},
                        {"lanes_redone", c.lanes_redone},
                        {"seconds_per_event_one_lane", c.seconds_per_event_one_lane},
-                       {"seconds_per_event_two_lanes", c.seconds_per_event_two_lanes}};
+                       {"seconds_per_event_two_lanes", c.seconds_per_event_two_lanes},
+                       {"timed_steps_one_lane", c.timed_steps_one_lane},
+                       {"timed_steps_two_lanes", c.timed_steps_two_lanes}};
   }
   if (const gas::GasStepStats* g = sim_->last_gas_stats()) {
     j["gas"] = {{"pressure_iterations", g->pressure.iterations},

@@ -152,26 +152,42 @@ TEST(TwoLanes, TheChooserTakesTheFasterKindAndProbesTheOther) {
   }
   EXPECT_DOUBLE_EQ(c.cost(true), 0.6e-6);
   EXPECT_DOUBLE_EQ(c.cost(false), 1.0e-6);
-  // The machine gets loaded: a two-lane step takes 10 µs per event. One such step is enough to
-  // switch to one lane (0.75 × 0.6 + 0.25 × 10 = 2.95 µs > 1 µs).
+  // One two-lane step slowed by the machine (5 µs per event) switches nothing: the figure is
+  // the median of the last three.
+  EXPECT_TRUE(c.two_lanes());
+  c.record(true, 5.0, 1000000);
+  EXPECT_DOUBLE_EQ(c.cost(true), 0.6e-6);
+  for (int k = 0; k < 2; ++k) {  // two normal steps: the slow one leaves the last three
+    EXPECT_TRUE(c.two_lanes());
+    c.record(true, 0.6, 1000000);
+  }
+  // The machine gets loaded: two-lane steps take 10 µs per event. The second of them makes the
+  // median 10 µs and one lane is taken; the switch brings the probe interval back to
+  // kFirstProbe.
+  EXPECT_TRUE(c.two_lanes());
+  c.record(true, 10.0, 1000000);
   EXPECT_TRUE(c.two_lanes());
   c.record(true, 10.0, 1000000);
   EXPECT_FALSE(c.two_lanes());
   c.record(false, 1.0, 1000000);
-  // While it stays loaded two lanes are tried at the growing interval only; once a probe wins
-  // again (the load gone) two lanes are taken back and the interval starts again.
-  int probes = 0;
-  for (int k = 0; k < 2000 && probes < 3; ++k) {
+  EXPECT_EQ(c.probe_interval(), LaneChooser::kFirstProbe);
+  // While it stays loaded two lanes are tried at the growing interval only (16, then 32, then
+  // 64 steps); once a probe wins again (the load gone) two lanes are taken back and the
+  // interval starts again.
+  int probes = 0, steps = 0;
+  for (; steps < 2000 && probes < 3; ++steps) {
     const bool two = c.two_lanes();
     if (two) ++probes;
     c.record(two, two ? (probes < 3 ? 10.0 : 0.6) : 1.0, 1000000);
   }
   EXPECT_EQ(probes, 3);
+  EXPECT_EQ(steps, 16 + 32 + 64 - 1);  // the first interval began with the step above
   EXPECT_EQ(c.probe_interval(), LaneChooser::kFirstProbe);
   EXPECT_TRUE(c.two_lanes());
   // A step with no event teaches nothing.
   c.record(true, 5.0, 0);
   EXPECT_DOUBLE_EQ(c.cost(true), 0.6e-6);
+  EXPECT_GT(c.steps(false), 100u);
 }
 
 TEST(TwoLanes, PeriodicElasticGasAtPacking03EqualsOneLaneBitForBit) {

@@ -116,10 +116,13 @@ struct StepStats {
   /// was run again on one thread (the same result; counted so that a bench can see it).
   bool lanes_redone = false;
   /// The timed lane choice's figures after this step: seconds per event of the steps on one
-  /// lane and on two (moving averages, LaneChooser; NaN before a kind first ran, and without
-  /// the timed choice).
+  /// lane and on two (LaneChooser::cost: the median of the last three; NaN before a kind first
+  /// ran, and without the timed choice).
   double seconds_per_event_one_lane = std::numeric_limits<double>::quiet_NaN();
   double seconds_per_event_two_lanes = std::numeric_limits<double>::quiet_NaN();
+  /// The timed lane choice's steps so far (since the engine was made) on one lane and on two.
+  std::uint64_t timed_steps_one_lane = 0;
+  std::uint64_t timed_steps_two_lanes = 0;
 
   std::uint64_t collisions() const { return pair_events + wall_events; }
 };
