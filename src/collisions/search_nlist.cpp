@@ -175,45 +175,41 @@ constexpr double kGoodBorderShare = 0.1;
 
 StepStats NeighbourLists::advance(particles::ParticleStore& p, double t0, double dt, Queues& q) {
   load(p, t0, dt, true);
-  if (plan_lanes()) {
-    // Two lanes or one: the same bits either way, so the timed choice may go by the clock.
-    const bool timed = params_.lane_choice == LaneChoice::timed;
-    const bool two = !timed || chooser_.two_lanes();
-    const auto start = std::chrono::steady_clock::now();
-    bool ran = true;
-    if (two) {
-      switch (run_lanes(q)) {
-        case LaneOutcome::done:
-          stats_.lanes = 2;
-          break;
-        case LaneOutcome::stopped:
-          // A sphere sped up beyond the split's bound: the step again from its start, on one lane.
-          load(p, t0, dt, true);
-          stats_.lanes_redone = true;
-          run_with(*this, q);
-          break;
-        case LaneOutcome::no_team:  // the runtime gave one thread: nothing ran yet
-          ran = false;
-          run_with(*this, q);
-          break;
-      }
-    } else {
-      run_with(*this, q);
+  // Two lanes or one: the same bits either way, so the timed choice may go by the clock.
+  const bool split = plan_lanes();
+  const bool timed = split && params_.lane_choice == LaneChoice::timed;
+  const bool two = split && (!timed || chooser_.two_lanes());
+  const auto start = std::chrono::steady_clock::now();
+  bool one_lane = true;  // the step's events still to run on this thread
+  bool measured = timed;
+  if (two) {
+    switch (run_lanes(q)) {
+      case LaneOutcome::done:
+        stats_.lanes = 2;
+        one_lane = false;
+        break;
+      case LaneOutcome::stopped:
+        // A sphere sped up beyond the split's bound: the step again from its start, on one lane.
+        load(p, t0, dt, true);
+        stats_.lanes_redone = true;
+        break;
+      case LaneOutcome::no_team:  // the runtime gave one thread: nothing ran yet
+        measured = false;
+        break;
     }
-    if (timed && ran) {
-      const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
-      chooser_.record(two, took.count(),
-                      stats_.pair_events + stats_.wall_events + stats_.cell_events);
-    }
-    if (timed) {
-      stats_.seconds_per_event_one_lane = chooser_.cost(false);
-      stats_.seconds_per_event_two_lanes = chooser_.cost(true);
-      stats_.timed_steps_one_lane = chooser_.steps(false);
-      stats_.timed_steps_two_lanes = chooser_.steps(true);
-    }
-    return finish(p);
   }
-  run_with(*this, q);
+  if (one_lane) run_with(*this, q);
+  if (measured) {
+    const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
+    chooser_.record(two, took.count(),
+                    stats_.pair_events + stats_.wall_events + stats_.cell_events);
+  }
+  if (timed) {
+    stats_.seconds_per_event_one_lane = chooser_.cost(false);
+    stats_.seconds_per_event_two_lanes = chooser_.cost(true);
+    stats_.timed_steps_one_lane = chooser_.steps(false);
+    stats_.timed_steps_two_lanes = chooser_.steps(true);
+  }
   return finish(p);
 }
 

@@ -185,7 +185,21 @@ collisions::Search search(config::NeighbourSearch s) {
   return collisions::Search::automatic;
 }
 
-collisions::EngineParams engine_params(const config::CollisionsConfig& c) {
+collisions::LaneChoice lane_choice(config::EventLanes l) {
+  switch (l) {
+    case config::EventLanes::timed:
+      return collisions::LaneChoice::timed;
+    case config::EventLanes::two:
+      return collisions::LaneChoice::two;
+    case config::EventLanes::one:
+      return collisions::LaneChoice::one;
+  }
+  SPOUTDEM_ASSERT(false, "a lane choice the engine lacks");
+  return collisions::LaneChoice::timed;
+}
+
+collisions::EngineParams engine_params(const config::JobConfig& job) {
+  const config::CollisionsConfig& c = job.collisions;
   collisions::EngineParams p;
   p.particle = contact(c.particle);
   p.wall = contact(c.wall);
@@ -193,6 +207,8 @@ collisions::EngineParams engine_params(const config::CollisionsConfig& c) {
   p.max_events_per_particle_per_step = c.max_events_per_particle_per_step;
   p.search = search(c.neighbour_search);
   p.skin_fraction = c.skin_fraction;
+  p.threads = job.numerics.threads;
+  p.lane_choice = lane_choice(job.numerics.event_lanes);
   return p;
 }
 

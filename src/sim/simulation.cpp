@@ -161,19 +161,7 @@ std::int64_t Simulation::clipped_cells() const {
 Simulation::Simulation(const config::JobConfig& job, SimState state)
     : job_(job), vessel_(assemble::vessel(job.vessel)), state_(std::move(state)) {
   if (job_.collisions.particle_particle) {
-    collisions::EngineParams ep = assemble::engine_params(job_.collisions);
-    ep.threads = job_.numerics.threads;
-    switch (job_.numerics.event_lanes) {
-      case config::EventLanes::timed:
-        ep.lane_choice = collisions::LaneChoice::timed;
-        break;
-      case config::EventLanes::two:
-        ep.lane_choice = collisions::LaneChoice::two;
-        break;
-      case config::EventLanes::one:
-        ep.lane_choice = collisions::LaneChoice::one;
-        break;
-    }
+    const collisions::EngineParams ep = assemble::engine_params(job_);
     engine_ = std::make_unique<collisions::EventEngine>(vessel_, ep);
   }
   if (job_.gas) gas_ = std::make_unique<detail::GasCoupling>(job_, state_);

@@ -40,10 +40,15 @@ Spray::Spray(const geometry::Vessel& vessel, SprayParams params)
   SPOUTDEM_ASSERT(params_.substep_radii > 0.0, "spray sub-step of no length");
 }
 
+namespace {
+/// Whether nozzle n injects during [t0, t1].
+bool injects(const Nozzle& n, double t0, double t1) {
+  return n.mass_rate_kg_s > 0.0 && n.start_time_s < t1 && n.stop_time_s > t0;
+}
+}  // namespace
+
 bool Spray::injecting(double t0, double t1) const {
-  for (const Nozzle& n : params_.nozzles)
-    if (n.mass_rate_kg_s > 0.0 && n.start_time_s < t1 && n.stop_time_s > t0) return true;
-  return false;
+  return std::ranges::any_of(params_.nozzles, [&](const Nozzle& n) { return injects(n, t0, t1); });
 }
 
 namespace {
@@ -61,6 +66,21 @@ constexpr std::uint64_t kRetestBudget = 1'000'000'000;
 /// work): droplets in the contact search (~27 cells of particles each), particles in the bounds.
 constexpr std::size_t kThreadedDroplets = 64;
 constexpr std::size_t kThreadedParticles = 8192;
+
+/// The box of the cells holding the points added to it (empty until the first).
+struct CellBox {
+  std::array<int, 3> lo{}, hi{};
+  bool any = false;
+  void add(const collisions::GridGeometry& g, const Vec3& x) {
+    for (int k = 0; k < 3; ++k) {
+      const int c = g.coord(x[k], k);
+      const auto a = static_cast<std::size_t>(k);
+      lo[a] = any ? std::min(lo[a], c) : c;
+      hi[a] = any ? std::max(hi[a], c) : c;
+    }
+    any = true;
+  }
+};
 
 /// Calls body(lo, hi, part) for the contiguous ranges [lo, hi) of [0, n) of `threads` OpenMP
 /// threads (part: the thread's rank), or for [0, n) on this thread; an exception thrown in a
@@ -197,29 +217,18 @@ collisions::GridGeometry Spray::bin_particles(const particles::ParticleStore& p,
     // more (the scan's one and one for rounding). The bins of those cells are those of the
     // whole grid, particle for particle and in the same order: the same contacts and the same
     // ties, at the cost of the droplets' neighbourhood instead of the vessel's.
-    std::array<int, 3> lo{}, hi{};
-    bool any = false;
-    const auto add = [&](const Vec3& x) {
-      for (int k = 0; k < 3; ++k) {
-        const int c = g.coord(x[k], k);
-        const auto a = static_cast<std::size_t>(k);
-        lo[a] = any ? std::min(lo[a], c) : c;
-        hi[a] = any ? std::max(hi[a], c) : c;
-      }
-      any = true;
-    };
-    for (const Vec3& x : d.position) add(x);
+    CellBox box;
+    for (const Vec3& x : d.position) box.add(g, x);
     for (const Nozzle& n : params_.nozzles)
-      if (n.mass_rate_kg_s > 0.0 && n.start_time_s < t0 + dt && n.stop_time_s > t0)
-        add(n.position_m);
+      if (injects(n, t0, t0 + dt)) box.add(g, n.position_m);
     for (int k = 0; k < 3; ++k) {
       const auto a = static_cast<std::size_t>(k);
       const double cells = std::ceil(b.vd_max * dt / g.cell[a]);
       const int e = 2 + static_cast<int>(std::min(cells, static_cast<double>(g.n[a])));
-      lo[a] = any ? lo[a] - e : 0;
-      hi[a] = any ? hi[a] + e : g.n[a] - 1;
+      box.lo[a] = box.any ? box.lo[a] - e : 0;
+      box.hi[a] = box.any ? box.hi[a] + e : g.n[a] - 1;
     }
-    bins_.build_window(g, lo, hi, p.size(),
+    bins_.build_window(g, box.lo, box.hi, p.size(),
                        [&](std::size_t i) -> const Vec3& { return p.position[i]; });
     path_v_.resize(p.size());
     for (const std::uint32_t i : bins_.order()) path_v_[i] = p.velocity[i];
@@ -366,20 +375,9 @@ bool Spray::capture_in_time_order(const SprayState& s, particles::ParticleStore&
     if (!droplets_binned) {
       // The box of the droplets' cells: a re-test reads the cells around a particle, and the
       // cells outside the box hold no droplet.
-      std::array<int, 3> lo{}, hi{};
-      for (int k = 0; k < 3; ++k) {
-        const auto a = static_cast<std::size_t>(k);
-        lo[a] = g.n[a] - 1;
-        hi[a] = 0;
-      }
-      for (const Vec3& x : d.position)
-        for (int k = 0; k < 3; ++k) {
-          const int cc = g.coord(x[k], k);
-          const auto a = static_cast<std::size_t>(k);
-          lo[a] = std::min(lo[a], cc);
-          hi[a] = std::max(hi[a], cc);
-        }
-      droplet_bins_.build_window(g, lo, hi, nd,
+      CellBox box;
+      for (const Vec3& x : d.position) box.add(g, x);
+      droplet_bins_.build_window(g, box.lo, box.hi, nd,
                                  [&](std::size_t k) -> const Vec3& { return d.position[k]; });
       droplets_binned = true;
     }

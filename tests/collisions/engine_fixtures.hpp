@@ -18,11 +18,11 @@
 
 namespace spoutdem::collisions::testing {
 
-/// The engine's parameters the tests start from: the manifest's defaults of /collisions
-/// (config::CollisionsConfig{} through the assembly layer, sim/assemble.hpp; the defaults live only
-/// in config/job_config.hpp) with the TC model off (tc_s = 0).
+/// The engine's parameters the tests start from: the manifest's defaults of /collisions and
+/// /numerics (config::JobConfig{} through the assembly layer, sim/assemble.hpp; the defaults live
+/// only in config/job_config.hpp) with the TC model off (tc_s = 0).
 inline EngineParams engine_params() {
-  EngineParams p = sim::assemble::engine_params(config::CollisionsConfig{});
+  EngineParams p = sim::assemble::engine_params(config::JobConfig{});
   p.tc_s = 0.0;
   return p;
 }

@@ -5,8 +5,11 @@
 // test), not fitted to a run.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "spoutdem/core/rng.hpp"
 #include "spoutdem/growth/merger.hpp"
@@ -279,52 +282,81 @@ TEST(SprayNozzle, LiquidBalanceClosesExactlyAndTheCarryLosesNothing) {
   EXPECT_NEAR(mass1 - mass0, merged_kg, 1e-12 * mass0);
 }
 
-TEST(SprayNozzle, ARestartFromAnyStepBoundaryGivesTheSameDropletsAndEventsBitForBit) {
-  const geometry::Vessel v = box(0.03, 0.03, 0.06);
+/// Two nozzles of water_nozzle(2e-3): one at (15, 15, 2) mm, the other at `second`, upward in
+/// a cone of half angle `cone`, with the manifest's default sub-step.
+spray::SprayParams two_nozzles(double cone, const Vec3& second, std::uint64_t seed) {
   spray::SprayParams params;
   params.substep_radii = 1.0;  // the manifest's default
   spray::Nozzle n = water_nozzle(2e-3);
   n.position_m = Vec3(0.015, 0.015, 0.002);
-  n.cone_half_angle_rad = 0.3;
+  n.cone_half_angle_rad = cone;
   params.nozzles.push_back(n);
   params.nozzles.push_back(n);
-  params.nozzles[1].position_m = Vec3(0.010, 0.012, 0.003);
-  params.seed = 9;
+  params.nozzles[1].position_m = second;
+  params.seed = seed;
+  return params;
+}
+
+/// What a spray run changes: the particles, droplets, nozzle books and growth events.
+struct SprayRun {
+  particles::ParticleStore p;
+  spray::DropletStore d;
+  spray::NozzleBook book;
+  std::uint64_t next_id = 0;
+  std::vector<growth::GrowthEvent> events;
+  std::size_t most_airborne = 0;
+
+  explicit SprayRun(particles::ParticleStore p0, std::size_t nozzles) : p(std::move(p0)) {
+    book.resize(nozzles);
+  }
+  /// Flow steps [from, to) of 1e-4 s.
+  void steps(spray::Spray& sp, const spray::VelocityField& gas, int from, int to) {
+    for (int k = from; k < to; ++k) {
+      sp.advance({d, book, next_id}, p, gas, k * 1e-4, 1e-4, &events);
+      most_airborne = std::max(most_airborne, d.size());
+    }
+  }
+};
+
+/// Every event, droplet, nozzle count and particle of a equal to b's, to the bit.
+void expect_same_runs(const SprayRun& a, const SprayRun& b) {
+  ASSERT_EQ(a.events.size(), b.events.size());
+  for (std::size_t i = 0; i < a.events.size(); ++i) {
+    EXPECT_EQ(a.events[i].droplet_id, b.events[i].droplet_id) << i;
+    EXPECT_EQ(a.events[i].particle_id, b.events[i].particle_id) << i;
+    EXPECT_EQ(a.events[i].time_s, b.events[i].time_s) << i;
+    EXPECT_EQ(a.events[i].diameter_after_m, b.events[i].diameter_after_m) << i;
+  }
+  EXPECT_EQ(a.d.id, b.d.id);
+  EXPECT_EQ(a.d.position, b.d.position);
+  EXPECT_EQ(a.d.velocity, b.d.velocity);
+  EXPECT_EQ(a.book.carry, b.book.carry);
+  EXPECT_EQ(a.book.injected, b.book.injected);
+  EXPECT_EQ(a.book.merged, b.book.merged);
+  EXPECT_EQ(a.book.lost_wall, b.book.lost_wall);
+  EXPECT_EQ(a.book.lost_outlet, b.book.lost_outlet);
+  EXPECT_EQ(a.p.velocity, b.p.velocity);
+  EXPECT_EQ(a.p.diameter, b.p.diameter);
+  EXPECT_EQ(a.p.mass, b.p.mass);
+}
+
+TEST(SprayNozzle, ARestartFromAnyStepBoundaryGivesTheSameDropletsAndEventsBitForBit) {
+  const geometry::Vessel v = box(0.03, 0.03, 0.06);
+  const spray::SprayParams params = two_nozzles(0.3, Vec3(0.010, 0.012, 0.003), 9);
   const auto p0 = spheres({Vec3(0.015, 0.015, 0.01), Vec3(0.012, 0.013, 0.015)}, {3e-3, 2e-3});
   const spray::UniformVelocity gas(Vec3(0.1, 0.0, 2.0));
-  struct Run {
-    particles::ParticleStore p;
-    spray::DropletStore d;
-    spray::NozzleBook book;
-    std::uint64_t next_id = 0;
-    std::vector<growth::GrowthEvent> events;
-  };
-  auto steps = [&](Run& r, int from, int to) {
+  auto steps = [&](SprayRun& r, int from, int to) {
     spray::Spray sp(v, params);  // a fresh engine: it keeps no state between steps
-    for (int k = from; k < to; ++k)
-      sp.advance({r.d, r.book, r.next_id}, r.p, gas, k * 1e-4, 1e-4, &r.events);
+    r.steps(sp, gas, from, to);
   };
-  Run a{p0, {}, {}, 0, {}};
-  a.book.resize(2);
+  SprayRun a(p0, 2);
   steps(a, 0, 60);
-  Run b{p0, {}, {}, 0, {}};
-  b.book.resize(2);
+  SprayRun b(p0, 2);
   steps(b, 0, 23);
-  Run c = b;  // "checkpoint"
+  SprayRun c = b;  // "checkpoint"
   steps(c, 23, 60);
-  ASSERT_EQ(a.events.size(), c.events.size());
   ASSERT_GT(a.events.size(), 10u);
-  for (std::size_t i = 0; i < a.events.size(); ++i) {
-    EXPECT_EQ(a.events[i].droplet_id, c.events[i].droplet_id);
-    EXPECT_EQ(a.events[i].time_s, c.events[i].time_s);
-    EXPECT_EQ(a.events[i].diameter_after_m, c.events[i].diameter_after_m);
-  }
-  EXPECT_EQ(a.d.id, c.d.id);
-  EXPECT_EQ(a.d.position, c.d.position);
-  EXPECT_EQ(a.book.carry, c.book.carry);
-  EXPECT_EQ(a.book.injected, c.book.injected);
-  EXPECT_EQ(a.p.velocity, c.p.velocity);
-  EXPECT_EQ(a.p.diameter, c.p.diameter);
+  expect_same_runs(a, c);
 }
 
 TEST(SprayNozzle, TwoThreadsGiveTheSameDropletsAndEventsBitForBit) {
@@ -333,15 +365,7 @@ TEST(SprayNozzle, TwoThreadsGiveTheSameDropletsAndEventsBitForBit) {
   // droplets are airborne and the particle bounds from 8192 beads; every droplet, event and bead
   // equals the one-thread run's to the bit.
   const geometry::Vessel v = box(0.03, 0.03, 0.06);
-  spray::SprayParams params;
-  params.substep_radii = 1.0;
-  spray::Nozzle n = water_nozzle(2e-3);
-  n.position_m = Vec3(0.015, 0.015, 0.002);
-  n.cone_half_angle_rad = 0.6;
-  params.nozzles.push_back(n);
-  params.nozzles.push_back(n);
-  params.nozzles[1].position_m = Vec3(0.008, 0.020, 0.003);
-  params.seed = 5;
+  const spray::SprayParams params = two_nozzles(0.6, Vec3(0.008, 0.020, 0.003), 5);
   std::vector<Vec3> x;
   std::vector<double> d;
   for (int k = 0; k < 15; ++k)
@@ -353,45 +377,18 @@ TEST(SprayNozzle, TwoThreadsGiveTheSameDropletsAndEventsBitForBit) {
   const particles::ParticleStore p0 = spheres(x, d);
   ASSERT_GE(p0.size(), 8192u);
   const spray::UniformVelocity gas(Vec3(0.05, 0.0, 2.0));
-  struct Run {
-    particles::ParticleStore p;
-    spray::DropletStore d;
-    spray::NozzleBook book;
-    std::uint64_t next_id = 0;
-    std::vector<growth::GrowthEvent> events;
-    std::size_t most_airborne = 0;
-  };
   auto run = [&](int threads) {
     spray::SprayParams pt = params;
     pt.threads = threads;
     spray::Spray sp(v, pt);
-    Run r{p0, {}, {}, 0, {}, 0};
-    r.book.resize(2);
-    for (int k = 0; k < 40; ++k) {
-      sp.advance({r.d, r.book, r.next_id}, r.p, gas, k * 1e-4, 1e-4, &r.events);
-      r.most_airborne = std::max(r.most_airborne, r.d.size());
-    }
+    SprayRun r(p0, 2);
+    r.steps(sp, gas, 0, 40);
     return r;
   };
-  const Run a = run(1), b = run(2);
+  const SprayRun a = run(1), b = run(2);
   EXPECT_GE(b.most_airborne, 128u) << "the threaded search needs 64 droplets airborne";
   ASSERT_GT(a.events.size(), 100u);
-  ASSERT_EQ(a.events.size(), b.events.size());
-  for (std::size_t i = 0; i < a.events.size(); ++i) {
-    EXPECT_EQ(a.events[i].droplet_id, b.events[i].droplet_id) << i;
-    EXPECT_EQ(a.events[i].particle_id, b.events[i].particle_id) << i;
-    EXPECT_EQ(a.events[i].time_s, b.events[i].time_s) << i;
-    EXPECT_EQ(a.events[i].diameter_after_m, b.events[i].diameter_after_m) << i;
-  }
-  EXPECT_EQ(a.d.id, b.d.id);
-  EXPECT_EQ(a.d.position, b.d.position);
-  EXPECT_EQ(a.d.velocity, b.d.velocity);
-  EXPECT_EQ(a.book.merged, b.book.merged);
-  EXPECT_EQ(a.book.lost_wall, b.book.lost_wall);
-  EXPECT_EQ(a.book.lost_outlet, b.book.lost_outlet);
-  EXPECT_EQ(a.p.velocity, b.p.velocity);
-  EXPECT_EQ(a.p.diameter, b.p.diameter);
-  EXPECT_EQ(a.p.mass, b.p.mass);
+  expect_same_runs(a, b);
 }
 
 TEST(SprayNozzle, DropletsLeaveThroughTheOutletOrOnAWallByCause) {

@@ -58,8 +58,10 @@ gas::GasSolver gas_solver(const config::JobConfig& job);
 // collisions
 collisions::ContactParams contact(const config::ContactParams& c);
 collisions::Search search(config::NeighbourSearch s);
-/// The event engine of /collisions (its own choices, the queue and cell size, at their defaults).
-collisions::EngineParams engine_params(const config::CollisionsConfig& c);
+collisions::LaneChoice lane_choice(config::EventLanes l);
+/// The event engine of /collisions with the threads and lane choice of /numerics (its own
+/// choices, the queue and cell size, at their defaults).
+collisions::EngineParams engine_params(const config::JobConfig& job);
 /// The wall-only flight of a scene without pair collisions.
 collisions::WallFlightParams wall_flight_params(const config::CollisionsConfig& c);
 
