@@ -187,7 +187,7 @@ sim::SimState read_checkpoint(const fs::path& file, const std::string& expected_
                        "belongs to another manifest (sha " + out.manifest_sha256 + ", expected " +
                            expected_manifest_sha256 + "); refusing to resume");
     const std::string layout = h5::read_string_attribute(root, "state_layout");
-    if (layout != detail::state_layout())
+    if (layout != detail::state_layout() && layout != detail::state_layout_before_contacts())
       throw InputError(where, "",
                        "was written by a build with another state layout (it " +
                            layout_difference(layout, detail::state_layout()) +

@@ -79,6 +79,18 @@ inline std::string state_layout() {
   return out;
 }
 
+/// The layout of the builds before the soft-sphere contacts store (/contacts): state_layout()
+/// without its contacts/ lines. Their checkpoints (hard spheres: no springs) are read with an
+/// empty contacts store, so a run started by such a build resumes.
+inline std::string state_layout_before_contacts() {
+  const std::string all = state_layout();
+  std::string out;
+  std::size_t start = 0;
+  for (std::size_t nl; (nl = all.find('\n', start)) != std::string::npos; start = nl + 1)
+    if (all.compare(start, 9, "contacts/") != 0) out += all.substr(start, nl - start + 1);
+  return out;
+}
+
 /// Dataset access without a chunk cache: each chunk is written or read once, whole, so caching it
 /// would only add a copy.
 inline h5::Handle uncached_access(const std::string& what) {

@@ -172,8 +172,9 @@ void check_particles(const JobConfig& job, Issues& issues) {
     }
   }
   // The event engine's neighbour search needs every periodic axis to hold at least four
-  // neighbourhoods of the largest sphere (cell neighbours are then nearest images).
-  if (job.collisions.particle_particle) {
+  // neighbourhoods of the largest sphere (cell neighbours are then nearest images). The
+  // soft-sphere lists fall back to every pair on such an axis.
+  if (job.collisions.particle_particle && job.collisions.model == CollisionModel::hard_sphere) {
     const double need = 4.0 * (1.0 + job.collisions.skin_fraction) * dmax.value;
     for (int k = 0; k < 3; ++k) {
       if (v.periodic[static_cast<std::size_t>(k)] && extent[k] < need) {

@@ -196,9 +196,49 @@ ContactParams read_contact(ObjectReader r) {
   return c;
 }
 
+SoftSphereConfig read_soft_sphere(ObjectReader r) {
+  const SoftSphereConfig d{};
+  SoftSphereConfig c;
+  c.normal_law =
+      r.choice("normal_law", {{"hertz", SoftNormalLaw::hertz}, {"linear", SoftNormalLaw::linear}},
+               d.normal_law);
+  c.youngs_modulus_Pa = r.number("youngs_modulus_Pa", Range::positive(), d.youngs_modulus_Pa);
+  c.poisson_ratio = r.number("poisson_ratio", Range::closed(-1.0, 0.5), d.poisson_ratio);
+  if (r.has("wall_youngs_modulus_Pa"))
+    c.wall_youngs_modulus_Pa = r.number("wall_youngs_modulus_Pa", Range::positive());
+  if (r.has("wall_poisson_ratio"))
+    c.wall_poisson_ratio = r.number("wall_poisson_ratio", Range::closed(-1.0, 0.5));
+  if (c.normal_law == SoftNormalLaw::linear || r.has("normal_stiffness_N_m"))
+    c.normal_stiffness_N_m = r.number("normal_stiffness_N_m", Range::positive());
+  c.tangential_stiffness_ratio =
+      r.number("tangential_stiffness_ratio", Range::closed(0.0, 1.0), d.tangential_stiffness_ratio);
+  if (r.has("time_step_s")) c.time_step_s = r.number("time_step_s", Range::positive());
+  c.max_impact_speed_m_s =
+      r.number("max_impact_speed_m_s", Range::positive(), d.max_impact_speed_m_s);
+  c.rolling_resistance = r.choice(
+      "rolling_resistance",
+      {{"none", RollingResistance::none}, {"constant_torque", RollingResistance::constant_torque}},
+      d.rolling_resistance);
+  c.rolling_friction = r.number("rolling_friction", Range::non_negative(), d.rolling_friction);
+  c.skin_fraction = r.number("skin_fraction", Range::closed(1e-3, 2.0), d.skin_fraction);
+  c.max_overlap_fraction =
+      r.number("max_overlap_fraction", Range::closed(1e-3, 0.5), d.max_overlap_fraction);
+  r.finish();
+  return c;
+}
+
 CollisionsConfig read_collisions(ObjectReader r) {
   const CollisionsConfig d{};
   CollisionsConfig c;
+  // Read (and echoed into the resolved manifest) only where named: a hard-sphere manifest of an
+  // earlier build resolves to the same text, so its runs keep their SHA-256 and resume.
+  if (r.has("model"))
+    c.model = r.choice("model",
+                       {{"hard_sphere", CollisionModel::hard_sphere},
+                        {"soft_sphere", CollisionModel::soft_sphere}},
+                       d.model);
+  if (c.model == CollisionModel::soft_sphere || r.has("soft_sphere"))
+    c.soft_sphere = read_soft_sphere(r.object("soft_sphere"));
   c.particle_particle = r.boolean("particle_particle", d.particle_particle);
   c.particle = read_contact(r.object("particle"));
   c.wall = read_contact(r.object("wall"));

@@ -235,6 +235,74 @@ collisions::WallFlightParams wall_flight_params(const config::CollisionsConfig& 
           .max_events_per_particle = c.max_events_per_particle_per_step};
 }
 
+soft::NormalLaw normal_law(config::SoftNormalLaw l) {
+  switch (l) {
+    case config::SoftNormalLaw::hertz:
+      return soft::NormalLaw::hertz;
+    case config::SoftNormalLaw::linear:
+      return soft::NormalLaw::linear;
+  }
+  SPOUTDEM_ASSERT(false, "a normal law the soft-sphere engine lacks");
+  return soft::NormalLaw::hertz;
+}
+
+soft::RollingModel rolling_model(config::RollingResistance r) {
+  switch (r) {
+    case config::RollingResistance::none:
+      return soft::RollingModel::none;
+    case config::RollingResistance::constant_torque:
+      return soft::RollingModel::constant_torque;
+  }
+  SPOUTDEM_ASSERT(false, "a rolling resistance the soft-sphere engine lacks");
+  return soft::RollingModel::none;
+}
+
+namespace {
+
+soft::SoftParams soft_params_without_step(const config::JobConfig& job) {
+  const config::CollisionsConfig& c = job.collisions;
+  const config::SoftSphereConfig& q = c.soft_sphere;
+  soft::SoftParams p;
+  p.normal_law = normal_law(q.normal_law);
+  p.youngs_modulus_Pa = q.youngs_modulus_Pa;
+  p.poisson_ratio = q.poisson_ratio;
+  p.wall_youngs_modulus_Pa = q.wall_youngs_modulus_Pa.value_or(q.youngs_modulus_Pa);
+  p.wall_poisson_ratio = q.wall_poisson_ratio.value_or(q.poisson_ratio);
+  p.normal_stiffness_N_m = q.normal_stiffness_N_m;
+  p.tangential_stiffness_ratio = q.tangential_stiffness_ratio;
+  auto contact = [&](const config::ContactParams& k) {
+    return soft::SoftContact{.restitution = k.restitution,
+                             .friction = k.friction,
+                             .rolling_friction = q.rolling_friction};
+  };
+  p.particle = contact(c.particle);
+  p.wall = contact(c.wall);
+  p.rolling = rolling_model(q.rolling_resistance);
+  p.skin_fraction = q.skin_fraction;
+  p.threads = job.numerics.threads;
+  p.pair_contacts = c.particle_particle;
+  p.max_overlap_fraction = q.max_overlap_fraction;
+  return p;
+}
+
+}  // namespace
+
+double soft_contact_time(const config::JobConfig& job) {
+  const config::DiameterRange range = config::diameter_range(job.particles.size);
+  return soft::shortest_contact_time(soft_params_without_step(job), range.min_m,
+                                     job.particles.density_kg_m3,
+                                     job.collisions.soft_sphere.max_impact_speed_m_s);
+}
+
+soft::SoftParams soft_params(const config::JobConfig& job) {
+  soft::SoftParams p = soft_params_without_step(job);
+  const config::SoftSphereConfig& q = job.collisions.soft_sphere;
+  p.time_step_s = q.time_step_s
+                      ? *q.time_step_s
+                      : config::SoftSphereConfig::kDefaultStepFraction * soft_contact_time(job);
+  return p;
+}
+
 growth::DiameterRule diameter_rule(config::DiameterRule r) {
   switch (r) {
     case config::DiameterRule::constant_density:

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include <spdlog/fmt/fmt.h>
 
@@ -73,6 +74,7 @@ void check_stability(const config::JobConfig& job) {
 /// gravity (periodic along it, or no gravity: granular gases), cannot come to rest and pass.
 void check_collapse(const config::JobConfig& job) {
   if (job.collisions.tc_s > 0.0 || job.particles.count == 0) return;
+  if (job.collisions.model == config::CollisionModel::soft_sphere) return;  // contacts last
   const Vec3& g = job.gravity_m_s2;
   bool floor = false;
   for (int a = 0; a < 3; ++a)
@@ -91,6 +93,43 @@ void check_collapse(const config::JobConfig& job) {
                                e));
 }
 
+/// Set-up checks of the soft-sphere engine: a restitution it can damp to, and the DEM step
+/// against the shortest contact time at /collisions/soft_sphere/max_impact_speed_m_s (at most
+/// SoftSphereConfig::kMaxStepFraction of it; refused or warned as /numerics/stability_checks
+/// says). Logs the step the engine takes.
+void check_soft_sphere(const config::JobConfig& job) {
+  if (job.collisions.model != config::CollisionModel::soft_sphere || job.particles.count == 0)
+    return;
+  const config::CollisionsConfig& c = job.collisions;
+  for (const auto& [name, k] : {std::pair{"particle", &c.particle}, std::pair{"wall", &c.wall}})
+    if (!(k->restitution > 0.0))
+      throw InputError(std::string("/collisions/") + name + "/restitution", "0",
+                       "must be above 0 with soft spheres (the dashpot of restitution 0 is "
+                       "infinitely stiff)");
+  const config::SoftSphereConfig& q = c.soft_sphere;
+  const double tc = assemble::soft_contact_time(job);
+  const soft::SoftParams p = assemble::soft_params(job);
+  const double bound = config::SoftSphereConfig::kMaxStepFraction * tc;
+  const double h =
+      job.numerics.flow_dt_s / std::ceil(job.numerics.flow_dt_s / p.time_step_s * (1.0 - 1e-12));
+  if (p.time_step_s > bound) {
+    const std::string rule = fmt::format(
+        "exceeds {:g} x the shortest contact time t_c = {:.4g} s ({}, the smallest diameter, "
+        "impact speed {:g} m/s = /collisions/soft_sphere/max_impact_speed_m_s): at most {:.4g} s",
+        config::SoftSphereConfig::kMaxStepFraction, tc,
+        q.normal_law == config::SoftNormalLaw::hertz ? "Hertz" : "linear", q.max_impact_speed_m_s,
+        bound);
+    if (job.numerics.stability == config::StabilityAction::refuse)
+      throw InputError("/collisions/soft_sphere/time_step_s", fmt::format("{:g} s", p.time_step_s),
+                       rule + " (set /numerics/stability_checks to \"warn\" to run anyway)");
+    log().warn("/collisions/soft_sphere/time_step_s: {:g} s: {}", p.time_step_s, rule);
+  }
+  log().info(
+      "soft spheres: DEM step {:.4g} s ({:.3g} of the contact time {:.4g} s at {:g} m/s), "
+      "{:g} sub-steps per flow step",
+      h, h / tc, tc, q.max_impact_speed_m_s, std::round(job.numerics.flow_dt_s / h));
+}
+
 }  // namespace
 
 void check_supported(const config::JobConfig& job) {
@@ -101,6 +140,7 @@ void check_supported(const config::JobConfig& job) {
                      "the adaptive flow step follows the gas CFL limit and needs a gas phase");
   check_stability(job);
   check_collapse(job);
+  check_soft_sphere(job);
   if (job.spray) {
     for (int k = 0; k < 3; ++k)
       if (job.vessel.periodic[static_cast<std::size_t>(k)])
@@ -160,7 +200,10 @@ std::int64_t Simulation::clipped_cells() const {
 
 Simulation::Simulation(const config::JobConfig& job, SimState state)
     : job_(job), vessel_(assemble::vessel(job.vessel)), state_(std::move(state)) {
-  if (job_.collisions.particle_particle) {
+  if (job_.collisions.model == config::CollisionModel::soft_sphere) {
+    soft_ = std::make_unique<soft::SoftEngine>(vessel_, assemble::soft_params(job_));
+    soft_->set_history(state_.contacts);
+  } else if (job_.collisions.particle_particle) {
     const collisions::EngineParams ep = assemble::engine_params(job_);
     engine_ = std::make_unique<collisions::EventEngine>(vessel_, ep);
   }
@@ -275,7 +318,7 @@ void Simulation::inject_due_fault(Fault kind) {
 }
 
 void Simulation::inject_fault(Fault kind, std::uint64_t at_step) {
-  if (kind == Fault::overlap && !engine_)
+  if (kind == Fault::overlap && !engine_ && !soft_)
     throw RuntimeError(
         "an injected overlap needs pair collisions (/collisions/particle_particle): the overlap "
         "guard reads the event engine's overlap count");
@@ -288,6 +331,7 @@ void Simulation::inject_fault(Fault kind, std::uint64_t at_step) {
 }
 
 void Simulation::kick(double dt) {
+  if (soft_) velocity_before_kick_ = state_.particles.velocity;
   if (gas_) {
     gas_->kick(state_, dt, timings_);
     return;
@@ -299,7 +343,20 @@ void Simulation::kick(double dt) {
 void Simulation::fly(double t0, double dt) {
   auto& p = state_.particles;
   const auto t_flight = Clock::now();
-  if (engine_) {
+  if (soft_) {
+    // The kick (gravity, drag, pressure force) as a constant acceleration over the sub-steps,
+    // as CFD-DEM codes apply the coupling force between two flow steps.
+    const std::size_t n = p.size();
+    accel_.resize(n);
+    const double inv_dt = 1.0 / dt;
+    for (std::size_t i = 0; i < n; ++i) {
+      accel_[i] = (p.velocity[i] - velocity_before_kick_[i]) * inv_dt;
+      p.velocity[i] = velocity_before_kick_[i];
+    }
+    last_soft_ = soft_->advance(p, t0, dt, accel_);
+    state_.contacts = soft_->history();
+    last_stats_ = collisions::StepStats{};
+  } else if (engine_) {
     last_stats_ = engine_->advance(p, t0, dt);
   } else {
     const auto c = collisions::advance_with_walls(
@@ -315,6 +372,7 @@ void Simulation::fly(double t0, double dt) {
 
 const char* Simulation::last_search() const {
   if (!flown_) return "none";
+  if (soft_) return "soft_sphere";
   if (!engine_) return "walls_only";
   return engine_->used_neighbour_lists() ? "neighbour_lists" : "cell_crossings";
 }
@@ -339,6 +397,20 @@ void Simulation::count_collisions() {
 }
 
 void Simulation::check_overlaps(double t1) const {
+  if (soft_) {
+    const soft::SoftStats& st = last_soft_;
+    if (!st.overlap_exceeded) return;
+    const auto& p = state_.particles;
+    const Vec3& x = p.position[st.deepest_particle];
+    throw GuardError(fmt::format(
+        "particle {} overlaps a neighbour or a wall by {:.3g} of the smaller diameter in step {} "
+        "(t = {:.9g} s, at ({:g}, {:g}, {:g}) m), beyond "
+        "/collisions/soft_sphere/max_overlap_fraction = {:g}: the contacts are too soft for the "
+        "impacts, or the DEM step too long for them (now {:.4g} s); raise youngs_modulus_Pa "
+        "(normal_stiffness_N_m) or lower time_step_s; the step is not taken",
+        p.id[st.deepest_particle], st.max_overlap_fraction, state_.step + 1, t1, x.x(), x.y(),
+        x.z(), soft_->params().max_overlap_fraction, st.substep_s));
+  }
   // Hard spheres touch to round-off; an overlap deeper than kOverlapStopFraction is a broken state
   // (a missed collision, a corrupted position), and the run stops before it spreads.
   const collisions::StepStats& c = last_stats_;
@@ -435,6 +507,16 @@ void Simulation::spray_and_grow(double t0, double dt) {
 
 std::vector<collisions::GrowthResult> Simulation::grow(
     std::span<const collisions::DiameterChange> changes) {
+  if (soft_) {
+    // Soft spheres: the overlap a grown sphere makes is a slightly larger contact force.
+    std::vector<collisions::GrowthResult> out(changes.size());
+    for (std::size_t k = 0; k < changes.size(); ++k) {
+      state_.particles.diameter[changes[k].index] = changes[k].diameter_m;
+      state_.particles.mass[changes[k].index] = changes[k].mass_kg;
+      out[k].diameter_m = changes[k].diameter_m;
+    }
+    return out;
+  }
   return collisions::grow_spheres(state_.particles, changes, vessel_);
 }
 

@@ -124,6 +124,7 @@ struct SoftEngine::Impl {
   std::vector<std::uint64_t> ids;
   std::vector<double> diam;
   bool have_list = false;
+  bool pairs = true;  // SoftParams::pair_contacts
   bool pending = false;
   ContactHistory pending_h;
   double skin = 0.0;
@@ -174,6 +175,7 @@ SoftEngine::SoftEngine(const geometry::Vessel& vessel, const SoftParams& params)
   impl_->pp = make(q.particle, false);
   impl_->pw = make(q.wall, true);
   impl_->chunk.resize(static_cast<std::size_t>(q.threads));
+  impl_->pairs = q.pair_contacts;
 }
 
 SoftEngine::~SoftEngine() = default;
@@ -254,6 +256,7 @@ void build_lists(SoftEngine::Impl& s, const geometry::Vessel& vessel, const Box&
   s.start.assign(p.n + 1, 0);
   // Calls f(j) for every candidate partner j != i within reach (cell order when cells_ok).
   auto scan = [&](std::size_t i, auto&& f) {
+    if (!s.pairs) return;  // walls only: empty rows
     const double* xi = p.x + 3 * i;
     const double ri = 0.5 * p.d[i];
     auto test = [&](std::uint32_t j) {
@@ -318,9 +321,7 @@ ContactHistory export_history(const SoftEngine::Impl& s) {
   const std::size_t n = s.ids.size();
   auto push = [&](std::uint64_t a, std::uint64_t b, const double* sp) {
     if (sp[0] == 0.0 && sp[1] == 0.0 && sp[2] == 0.0) return;
-    h.id_a.push_back(a);
-    h.id_b.push_back(b);
-    h.spring.insert(h.spring.end(), sp, sp + 3);
+    h.push_back(a, b, Vec3(sp[0], sp[1], sp[2]));
   };
   for (std::size_t i = 0; i < n; ++i) {
     for (std::uint32_t k = s.start[i]; k < s.start[i + 1]; ++k)
@@ -339,7 +340,7 @@ void import_history(SoftEngine::Impl& s, const ContactHistory& h) {
   for (std::size_t e = 0; e < h.size(); ++e) {
     const auto ia = index.find(h.id_a[e]);
     if (ia == index.end()) continue;  // a particle no longer in the store
-    const double* sp = &h.spring[3 * e];
+    const double* sp = h.spring[e].data();
     if (h.id_b[e] >= ContactHistory::kWallId) {
       const std::uint64_t c = h.id_b[e] - ContactHistory::kWallId;
       std::memcpy(&s.wall_hist[18 * std::size_t{ia->second} + 3 * c], sp, 3 * sizeof(double));
@@ -447,8 +448,8 @@ void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
 
 /// One sub-step's update of the spheres of [begin, end): v += h F/m, ω += h T/I, x += h v (the
 /// symplectic Euler step), wrapped on periodic axes; their largest displacement since the build.
-void update(SoftEngine::Impl& s, const Box& box, const View& p, double h, parallel::Range r,
-            ChunkStats& cs) {
+void update(SoftEngine::Impl& s, const Box& box, const View& p, const double* accel, double h,
+            parallel::Range r, ChunkStats& cs) {
   double disp2 = 0.0;
   for (std::size_t i = r.begin; i < r.end; ++i) {
     const double hm = h / p.m[i], hi = h / (0.1 * p.m[i] * p.d[i] * p.d[i]);
@@ -457,7 +458,8 @@ void update(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
     double* w = p.w + 3 * i;
     double d2 = 0.0;
     for (int a = 0; a < 3; ++a) {
-      v[a] += hm * s.force[3 * i + a];
+      v[a] += accel != nullptr ? hm * s.force[3 * i + a] + h * accel[3 * i + a]
+                               : hm * s.force[3 * i + a];
       w[a] += hi * s.torque[3 * i + a];
       x[a] += h * v[a];
       if (box.per[a]) {
@@ -479,10 +481,13 @@ void update(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
 
 }  // namespace
 
-SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt) {
+SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
+                              std::span<const Vec3> accel) {
   (void)t0;  // the contact law does not depend on the time
   SoftStats st;
   if (p.empty() || !(dt > 0.0)) return st;
+  SPOUTDEM_ASSERT(accel.empty() || accel.size() == p.size(), "one acceleration per sphere");
+  const double* acc = accel.empty() ? nullptr : accel.data()->data();
   Impl& s = *impl_;
   const View pv = view(p);
   const Box box = make_box(vessel_);
@@ -561,7 +566,7 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt)
                                  s.chunk[static_cast<std::size_t>(c)]);
 #pragma omp barrier
         for (int c = tid; c < threads; c += team)
-          update(s, box, pv, h, parallel::chunk(pv.n, c, threads),
+          update(s, box, pv, acc, h, parallel::chunk(pv.n, c, threads),
                  s.chunk[static_cast<std::size_t>(c)]);
 #pragma omp barrier
       }
@@ -608,23 +613,26 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt)
   return st;
 }
 
-double check_time_step(const SoftParams& params, double min_diameter_m, double density_kg_m3,
-                       double impact_speed_m_s, double max_fraction) {
+double shortest_contact_time(const SoftParams& params, double min_diameter_m, double density_kg_m3,
+                             double impact_speed_m_s) {
   const double r = 0.5 * min_diameter_m;
   const double m = particles::sphere_mass(min_diameter_m, density_kg_m3);
-  double tc = 0.0;
   if (params.normal_law == NormalLaw::hertz) {
     const double e_pp = effective_youngs(params.youngs_modulus_Pa, params.poisson_ratio,
                                          params.youngs_modulus_Pa, params.poisson_ratio);
     const double e_pw = effective_youngs(params.youngs_modulus_Pa, params.poisson_ratio,
                                          params.wall_youngs_modulus_Pa, params.wall_poisson_ratio);
-    tc = std::min(hertz_contact_time(0.5 * m, 0.5 * r, e_pp, impact_speed_m_s),
-                  hertz_contact_time(m, r, e_pw, impact_speed_m_s));
-  } else {
-    tc = std::min(
-        linear_contact_time(params.normal_stiffness_N_m, 0.5 * m, params.particle.restitution),
-        linear_contact_time(params.normal_stiffness_N_m, m, params.wall.restitution));
+    return std::min(hertz_contact_time(0.5 * m, 0.5 * r, e_pp, impact_speed_m_s),
+                    hertz_contact_time(m, r, e_pw, impact_speed_m_s));
   }
+  return std::min(
+      linear_contact_time(params.normal_stiffness_N_m, 0.5 * m, params.particle.restitution),
+      linear_contact_time(params.normal_stiffness_N_m, m, params.wall.restitution));
+}
+
+double check_time_step(const SoftParams& params, double min_diameter_m, double density_kg_m3,
+                       double impact_speed_m_s, double max_fraction) {
+  const double tc = shortest_contact_time(params, min_diameter_m, density_kg_m3, impact_speed_m_s);
   if (!(params.time_step_s <= max_fraction * tc)) {
     char rule[256];
     std::snprintf(rule, sizeof rule,

@@ -461,6 +461,16 @@ void Run::write_status(const std::string& state, const std::string& error) {
                        {"timed_steps_two_lanes", c.timed_steps_two_lanes}};
     j["contacts"] = detail::contacts_json(c);
   }
+  if (const soft::SoftStats* st = sim_->last_soft_stats()) {
+    // The soft-sphere engine's last flow step.
+    j["soft_sphere"] = {{"substeps", st->substeps},
+                        {"substep_s", st->substep_s},
+                        {"list_builds", st->list_builds},
+                        {"pair_contacts", st->pair_contacts},
+                        {"wall_contacts", st->wall_contacts},
+                        {"max_overlap_fraction", st->max_overlap_fraction},
+                        {"springs", sim_->state().contacts.size()}};
+  }
   if (const gas::GasStepStats* g = sim_->last_gas_stats()) {
     j["gas"] = {{"pressure_iterations", g->pressure.iterations},
                 {"pressure_residual", g->pressure.relative_residual},

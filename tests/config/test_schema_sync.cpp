@@ -100,7 +100,11 @@ TEST(SchemaSync, ResolvedManifestsFollowTheSchemaAndItsDefaults) {
     j["particles"]["size_distribution"] =
         Json::parse(R"({"kind": "normal", "mean_m": 0.002, "sd_m": 0.0002})");
   });
-  for (const std::string& text : {minimal_text(), full_text(), with_gas_and_spray, normal}) {
+  const std::string soft = edited(minimal_text(), [](Json& j) {
+    j["id"] = "soft";
+    j["collisions"]["model"] = "soft_sphere";
+  });
+  for (const std::string& text : {minimal_text(), full_text(), with_gas_and_spray, normal, soft}) {
     const Json input = Json::parse(text);
     SCOPED_TRACE(input.at("id").get<std::string>());
     const Json resolved = Json::parse(parse_manifest(text, "t").resolved_json);

@@ -1,6 +1,8 @@
 // Crash recovery where it matters (issue 13): the sprayed, gas-coupled bed of
 // tests/data/service/sprayed.json (1500 beads, gas, pair collisions, a nozzle spraying from the
-// start: growth events at every step) killed with SIGKILL at random moments (several seeds),
+// start: growth events at every step), and the same bed with soft spheres
+// (sprayed-soft.json: springs with history in the checkpoint), killed with SIGKILL at random
+// moments (several seeds),
 // inside a checkpoint write and inside a catalogue commit (the crash points of
 // include/spoutdem/core/fault.hpp), and resumed after its newest checkpoint is found corrupt with
 // growth rows past the older one. Each must end bit for bit as the uninterrupted run, with every
@@ -8,6 +10,8 @@
 #include <signal.h>
 
 #include <chrono>
+#include <map>
+#include <memory>
 #include <random>
 #include <thread>
 
@@ -19,7 +23,9 @@ using namespace spoutdem::testutil;
 
 namespace {
 
-constexpr const char* kJob = "sprayed";
+/// The job under test: "sprayed" (hard spheres) or "sprayed-soft" (soft spheres); its manifest
+/// is tests/data/service/<job>.json.
+std::string g_job = "sprayed";
 
 struct Reference {
   TempDir root{"spoutdem-crash-ref"};
@@ -27,29 +33,29 @@ struct Reference {
   double wall_s = 0.0;
 };
 
-/// The uninterrupted run, once per test process (its folder removed at exit).
+/// The uninterrupted run of each job, once per test process (its folder removed at exit).
 const Reference& reference() {
-  static Reference ref;
-  static const bool ran = [](Reference& r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto out =
-        cli({"run", service_manifest("sprayed.json").string(), "--root", r.root.path().string()});
-    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    EXPECT_EQ(out.exit_code, 0) << out.output;
-    r.final_state =
-        checkpoint::read_checkpoint(newest_checkpoint(r.root.path() / "runs" / kJob), "");
-    return true;
-  }(ref);
-  (void)ran;
-  return ref;
+  static std::map<std::string, std::unique_ptr<Reference>> refs;
+  std::unique_ptr<Reference>& ref = refs[g_job];
+  if (ref) return *ref;
+  ref = std::make_unique<Reference>();
+  Reference& r = *ref;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto out =
+      cli({"run", service_manifest(g_job + ".json").string(), "--root", r.root.path().string()});
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(out.exit_code, 0) << out.output;
+  r.final_state =
+      checkpoint::read_checkpoint(newest_checkpoint(r.root.path() / "runs" / g_job), "");
+  return r;
 }
 
 fs::path run_dir(const fs::path& root) {
-  return root / "runs" / kJob;
+  return root / "runs" / g_job;
 }
 
 std::vector<std::string> run_args(const fs::path& root) {
-  return {spoutdem_binary().string(), "run", service_manifest("sprayed.json").string(), "--root",
+  return {spoutdem_binary().string(), "run", service_manifest(g_job + ".json").string(), "--root",
           root.string()};
 }
 
@@ -75,7 +81,8 @@ void finish_and_compare(const fs::path& root) {
                                                         {"psd_samples", "sample_index"},
                                                         {"growth_events", "event_id"},
                                                         {"liquid_balance", "sample_index, nozzle"}})
-    expect_same_rows(rows(ref.root.path(), table, kJob, key), rows(root, table, kJob, key), table);
+    expect_same_rows(rows(ref.root.path(), table, g_job, key), rows(root, table, g_job, key),
+                     table);
 }
 
 std::vector<fs::path> temporaries(const fs::path& dir) {
@@ -89,13 +96,12 @@ std::vector<fs::path> temporaries(const fs::path& dir) {
 std::uint64_t growth_rows(const fs::path& root) {
   const auto r = catalog::query_readonly(
       catalog::Catalog::default_path(root),
-      std::string("SELECT count(*) FROM growth_events WHERE job_id = '") + kJob + "'");
+      std::string("SELECT count(*) FROM growth_events WHERE job_id = '") + g_job + "'");
   return static_cast<std::uint64_t>(std::get<std::int64_t>(r.rows.at(0).at(0)));
 }
 
-}  // namespace
-
-TEST(CrashRecovery, SprayedGasBedKilledAtRandomMomentsEndsBitForBit) {
+/// Kills the run at random moments, then finishes it and compares it with the uninterrupted one.
+void kill_at_random_moments_and_finish() {
   const auto& ref = reference();
   ASSERT_GT(ref.wall_s, 0.0);
   // Three seeds, three kills each, at moments uniform over 5–90 % of what is left to run (a
@@ -121,6 +127,21 @@ TEST(CrashRecovery, SprayedGasBedKilledAtRandomMomentsEndsBitForBit) {
     EXPECT_GE(kills, 2) << "the runs ended before they could be killed";
     finish_and_compare(root.path());
   }
+}
+
+}  // namespace
+
+TEST(CrashRecovery, SprayedGasBedKilledAtRandomMomentsEndsBitForBit) {
+  g_job = "sprayed";
+  kill_at_random_moments_and_finish();
+}
+
+TEST(CrashRecovery, SoftSphereSprayedGasBedKilledAtRandomMomentsEndsBitForBit) {
+  g_job = "sprayed-soft";
+  kill_at_random_moments_and_finish();
+  // The springs were in the checkpoints: the comparison covered them.
+  EXPECT_GT(reference().final_state.contacts.size(), 20u);
+  g_job = "sprayed";
 }
 
 TEST(CrashRecovery, KilledInsideACheckpointWriteResumesBitForBit) {

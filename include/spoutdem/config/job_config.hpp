@@ -135,7 +135,42 @@ enum class NeighbourSearch { automatic, cell_crossings, neighbour_lists };
 /// (collisions::TcRule; docs/model.md §3.4).
 enum class TcRule { smooth, rough_walls, rough, rough_elastic };
 
+/// /collisions/model: event-driven hard spheres or time-driven soft spheres (docs/soft-sphere.md).
+enum class CollisionModel { hard_sphere, soft_sphere };
+/// /collisions/soft_sphere/normal_law (soft::NormalLaw).
+enum class SoftNormalLaw { hertz, linear };
+/// /collisions/soft_sphere/rolling_resistance (soft::RollingModel).
+enum class RollingResistance { none, constant_torque };
+
+/// /collisions/soft_sphere: the soft-sphere engine's parameters. Restitution and friction come
+/// from /collisions/particle and /collisions/wall, as for hard spheres.
+struct SoftSphereConfig {
+  SoftNormalLaw normal_law = SoftNormalLaw::hertz;
+  double youngs_modulus_Pa = 1e7;  ///< E of the particles (hertz)
+  double poisson_ratio = 0.25;     ///< ν of the particles (hertz)
+  /// E and ν of the walls (hertz); absent: the particles' own.
+  std::optional<double> wall_youngs_modulus_Pa;
+  std::optional<double> wall_poisson_ratio;
+  double normal_stiffness_N_m = 0.0;              ///< k_n (linear; required there)
+  double tangential_stiffness_ratio = 2.0 / 7.0;  ///< k_t / k_n (linear)
+  /// The DEM step (an upper bound: the sub-step divides the flow step evenly); absent:
+  /// kDefaultStepFraction of the shortest contact time at max_impact_speed_m_s.
+  std::optional<double> time_step_s;
+  double max_impact_speed_m_s = 5.0;  ///< the impact speed of the step check (m/s)
+  RollingResistance rolling_resistance = RollingResistance::none;
+  double rolling_friction = 0.0;      ///< μ_r (constant_torque), particles and walls
+  double skin_fraction = 0.1;         ///< neighbour-list skin / largest diameter
+  double max_overlap_fraction = 0.2;  ///< guard: deeper overlaps (/ smaller diameter) stop the run
+
+  /// The step check's bound: time_step_s at most this fraction of the contact time.
+  static constexpr double kMaxStepFraction = 0.1;
+  /// The derived step's fraction of the contact time.
+  static constexpr double kDefaultStepFraction = 0.05;
+};
+
 struct CollisionsConfig {
+  CollisionModel model = CollisionModel::hard_sphere;
+  SoftSphereConfig soft_sphere;
   bool particle_particle = true;  ///< pair collisions (the hard-sphere event loop)
   ContactParams particle;
   ContactParams wall;

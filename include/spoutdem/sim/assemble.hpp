@@ -22,6 +22,7 @@
 #include "spoutdem/growth/merger.hpp"
 #include "spoutdem/particles/insertion.hpp"
 #include "spoutdem/particles/size_distribution.hpp"
+#include "spoutdem/soft/soft_engine.hpp"
 #include "spoutdem/spray/spray.hpp"
 
 namespace spoutdem::sim::assemble {
@@ -64,6 +65,17 @@ collisions::LaneChoice lane_choice(config::EventLanes l);
 collisions::EngineParams engine_params(const config::JobConfig& job);
 /// The wall-only flight of a scene without pair collisions.
 collisions::WallFlightParams wall_flight_params(const config::CollisionsConfig& c);
+
+// soft spheres
+soft::NormalLaw normal_law(config::SoftNormalLaw l);
+soft::RollingModel rolling_model(config::RollingResistance r);
+/// The shortest soft-sphere contact time of a scene (soft::shortest_contact_time): two spheres of
+/// the smallest diameter, or one and a wall, at /collisions/soft_sphere/max_impact_speed_m_s.
+double soft_contact_time(const config::JobConfig& job);
+/// The soft-sphere engine of /collisions/soft_sphere, with restitution and friction of
+/// /collisions/particle and /collisions/wall, the threads of /numerics; the DEM step as given,
+/// or SoftSphereConfig::kDefaultStepFraction × soft_contact_time(job).
+soft::SoftParams soft_params(const config::JobConfig& job);
 
 // growth and spray
 growth::DiameterRule diameter_rule(config::DiameterRule r);

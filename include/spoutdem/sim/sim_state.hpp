@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "spoutdem/particles/particle_store.hpp"
+#include "spoutdem/soft/contact_history.hpp"
 #include "spoutdem/spray/droplet_store.hpp"
 
 namespace spoutdem::sim {
@@ -53,6 +54,8 @@ struct SimState {
   /// a scene without spray.
   spray::DropletStore droplets;
   spray::NozzleBook nozzles;
+  /// The soft-sphere contacts' tangential springs (/contacts/...); empty with hard spheres.
+  soft::ContactHistory contacts;
 
   /// Calls f(group, store&) for every struct-of-arrays store, each a group of the checkpoint with
   /// one dataset per field (all of one store's fields have its row count).
@@ -61,12 +64,14 @@ struct SimState {
     f("particles", particles);
     f("droplets", droplets);
     f("spray", nozzles);
+    f("contacts", contacts);
   }
   template <class F>
   void for_each_store(F&& f) const {
     f("particles", particles);
     f("droplets", droplets);
     f("spray", nozzles);
+    f("contacts", contacts);
   }
 
   /// Calls f(h5_name, std::vector<double>&) for every grid array, in declaration order.

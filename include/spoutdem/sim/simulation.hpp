@@ -22,6 +22,7 @@
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/sim/sim_state.hpp"
+#include "spoutdem/soft/soft_engine.hpp"
 #include "spoutdem/spray/spray.hpp"
 
 namespace spoutdem::sim {
@@ -34,7 +35,7 @@ class GasCoupling;
 struct StepTimings {
   double gas_s = 0.0;         ///< gas momentum + pressure solve
   double mapping_s = 0.0;     ///< particle–grid mapping, exchange set-up and relaxation
-  double collisions_s = 0.0;  ///< event-driven free flight
+  double collisions_s = 0.0;  ///< event-driven free flight, or the soft-sphere sub-steps
   double spray_s = 0.0;       ///< droplet injection, motion, capture, mergers, growth overlaps
   double other_s = 0.0;       ///< the rest of step()
 };
@@ -167,9 +168,12 @@ class Simulation {
   /// except wall_events and cap_hits).
   const collisions::StepStats& last_step_stats() const { return last_stats_; }
   /// The neighbour search of the last step's event engine: "neighbour_lists" or
-  /// "cell_crossings"; "walls_only" in a scene without pair collisions; "none" before this
-  /// process's first step.
+  /// "cell_crossings"; "walls_only" in a scene without pair collisions; "soft_sphere" with the
+  /// soft-sphere engine (its own neighbour lists); "none" before this process's first step.
   const char* last_search() const;
+  /// The soft-sphere engine's figures of the last step (sub-steps, list builds, contacts, the
+  /// deepest overlap); null with hard spheres.
+  const soft::SoftStats* last_soft_stats() const { return soft_ ? &last_soft_ : nullptr; }
   const StepTimings& timings() const { return timings_; }
   /// Gas diagnostics of the last step (pressure iterations and residual, CFL, mass balance);
   /// null in a scene without gas.
@@ -238,8 +242,13 @@ class Simulation {
       false;  ///< flow step min(flow_dt_s, gas CFL/viscous limit), a function of the state
   double last_dt_ = 0.0;
   std::unique_ptr<collisions::EventEngine> engine_;  ///< null without pair collisions
-  std::unique_ptr<detail::GasCoupling> gas_;         ///< null without a gas phase
-  std::unique_ptr<spray::Spray> spray_;              ///< null without a spray
+  /// The soft-sphere engine (/collisions/model soft_sphere; then engine_ is null).
+  std::unique_ptr<soft::SoftEngine> soft_;
+  soft::SoftStats last_soft_;
+  std::vector<Vec3> velocity_before_kick_;    ///< soft spheres: the kick is spread over the flight
+  std::vector<Vec3> accel_;                   ///< soft spheres: the kick / dt of each particle
+  std::unique_ptr<detail::GasCoupling> gas_;  ///< null without a gas phase
+  std::unique_ptr<spray::Spray> spray_;       ///< null without a spray
   spray::SprayStepStats last_spray_;
   std::vector<growth::GrowthEvent> events_;
   std::vector<std::uint8_t> grown_;  ///< scratch: particles grown in this step

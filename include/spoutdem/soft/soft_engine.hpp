@@ -5,12 +5,14 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <limits>
 #include <memory>
+#include <span>
 #include <vector>
 
+#include "spoutdem/core/vec3.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/particles/particle_store.hpp"
+#include "spoutdem/soft/contact_history.hpp"
 #include "spoutdem/soft/contact_law.hpp"
 
 namespace spoutdem::soft {
@@ -28,23 +30,12 @@ struct SoftParams {
   SoftContact particle{};               ///< particle–particle e, μ, μ_r
   SoftContact wall{};                   ///< particle–wall e, μ, μ_r
   RollingModel rolling{};
-  double time_step_s{};    ///< the DEM step (an upper bound: the sub-step divides dt evenly)
-  double skin_fraction{};  ///< neighbour-list skin / largest diameter
-  int threads = 1;         ///< OpenMP threads of the force and update loops (same bits for any)
+  double time_step_s{};       ///< the DEM step (an upper bound: the sub-step divides dt evenly)
+  double skin_fraction{};     ///< neighbour-list skin / largest diameter
+  int threads = 1;            ///< OpenMP threads of the force and update loops (same bits for any)
+  bool pair_contacts = true;  ///< false: the spheres pass through each other, walls only
   /// The guard: an overlap beyond this fraction of the smaller diameter is reported.
   double max_overlap_fraction = 0.05;
-};
-
-/// The tangential springs of the contacts, as plain arrays (for the checkpoint). Entry k: the
-/// contact of particle id_a[k] with particle id_b[k] (id_a < id_b), or with wall
-/// kWallId + (2 axis + side) (side 1: the wall at x_axis = L); spring[3k..3k+2] is the tangential
-/// displacement of a's contact point relative to b's (m), in the contact plane. Contacts with a
-/// zero spring are left out (a missing entry is a zero spring).
-struct ContactHistory {
-  static constexpr std::uint64_t kWallId = std::numeric_limits<std::uint64_t>::max() - 7;
-  std::vector<std::uint64_t> id_a, id_b;
-  std::vector<double> spring;
-  std::size_t size() const { return id_a.size(); }
 };
 
 /// What one advance() did, and the guards (the caller stops the run when !ok()).
@@ -70,10 +61,14 @@ class SoftEngine {
   SoftEngine(const SoftEngine&) = delete;
   SoftEngine& operator=(const SoftEngine&) = delete;
 
-  /// Advances the particles from t0 to t0 + dt. The velocities already carry the flow step's
-  /// kick. Positions end wrapped into [0, L) on periodic axes. The result is a function of the
-  /// store and the contact history alone (not of the neighbour list kept from the last call).
-  SoftStats advance(particles::ParticleStore& p, double t0, double dt);
+  /// Advances the particles from t0 to t0 + dt. `accel` (empty, or one per sphere, m/s²) is a
+  /// constant acceleration over the call, applied at every sub-step with the contact forces
+  /// (v += h (F/m + a)): the flow step's gravity, drag and pressure force spread over its
+  /// sub-steps. Without it the velocities are taken to carry the flow step's kick already.
+  /// Positions end wrapped into [0, L) on periodic axes. The result is a function of the store,
+  /// `accel` and the contact history alone (not of the neighbour list kept from the last call).
+  SoftStats advance(particles::ParticleStore& p, double t0, double dt,
+                    std::span<const Vec3> accel = {});
 
   /// The contact history after the last advance() (or the one set since).
   ContactHistory history() const;
@@ -89,6 +84,11 @@ class SoftEngine {
   geometry::Vessel vessel_;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The shortest contact time of a scene: two spheres of the smallest diameter, or one with a
+/// wall, at normal speed impact_speed (hertz: Johnson's t_c(v); linear: π/ω, independent of v).
+double shortest_contact_time(const SoftParams& params, double min_diameter_m, double density_kg_m3,
+                             double impact_speed_m_s);
 
 /// The DEM step check at set-up: time_step_s must be at most `max_fraction` of the contact time
 /// of the shortest contact (two spheres of the smallest diameter, or one with a wall) at

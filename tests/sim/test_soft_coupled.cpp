@@ -1,0 +1,208 @@
+// The soft-sphere engine inside the coupled step (issue 32): a manifest switches the contact
+// model by one key and every job of jobs/ passes the set-up checks with either model; the DEM
+// step check refuses a step above its bound naming the key and the bound; a coupled soft-sphere
+// run with gas and spray gives the same bits on 1 and 2 threads and when continued from a
+// mid-run state (its springs included, as a checkpoint holds them); the overlap guard stops a
+// broken state; and a fluidized bed's time-averaged pressure drop carries its buoyant weight, as
+// with hard spheres (tests/sim/test_momentum.cpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <numbers>
+#include <string>
+
+#include "spoutdem/config/manifest.hpp"
+#include "spoutdem/core/error.hpp"
+#include "spoutdem/grid/field.hpp"
+#include "spoutdem/sim/assemble.hpp"
+#include "spoutdem/sim/simulation.hpp"
+#include "testutil/same_state.hpp"
+#include "testutil/testutil.hpp"
+
+using namespace spoutdem;
+
+namespace {
+
+const std::vector<config::Override> kSoft = {{"/collisions/model", "\"soft_sphere\""}};
+
+config::ParsedManifest sprayed_soft(double end_time_s, int threads) {
+  auto m = config::load_manifest(testutil::source_dir() / "tests/data/service/sprayed-soft.json");
+  m.config.run.end_time_s = end_time_s;
+  m.config.numerics.threads = threads;
+  return m;
+}
+
+sim::SimState run_to_end(const config::JobConfig& job) {
+  sim::Simulation s(job, sim::initial_state(job));
+  while (!s.finished()) s.step();
+  return s.state();
+}
+
+}  // namespace
+
+TEST(SoftSphere, EveryJobPassesTheSetUpChecksWithEitherModel) {
+  std::size_t jobs = 0;
+  for (const auto& e : std::filesystem::directory_iterator(testutil::source_dir() / "jobs")) {
+    if (e.path().extension() != ".json") continue;
+    SCOPED_TRACE(e.path().filename().string());
+    for (const bool soft : {false, true}) {
+      const auto m =
+          soft ? config::load_manifest(e.path(), kSoft) : config::load_manifest(e.path());
+      EXPECT_EQ(m.config.collisions.model == config::CollisionModel::soft_sphere,
+                soft || m.config.collisions.model == config::CollisionModel::soft_sphere);
+      EXPECT_NO_THROW(sim::check_supported(m.config));
+    }
+    ++jobs;
+  }
+  EXPECT_GE(jobs, 15u);
+}
+
+TEST(SoftSphere, TheStepCheckRefusesAStepAboveItsBoundNamingTheKeyAndTheBound) {
+  auto m = sprayed_soft(0.01, 1);
+  const double tc = sim::assemble::soft_contact_time(m.config);
+  // The derived step: kDefaultStepFraction of the contact time, which passes.
+  EXPECT_NEAR(sim::assemble::soft_params(m.config).time_step_s,
+              config::SoftSphereConfig::kDefaultStepFraction * tc, 1e-15);
+  m.config.numerics.stability = config::StabilityAction::refuse;
+  m.config.collisions.soft_sphere.time_step_s = 0.099 * tc;
+  EXPECT_NO_THROW(sim::check_supported(m.config));
+  m.config.collisions.soft_sphere.time_step_s = 0.101 * tc;
+  try {
+    sim::check_supported(m.config);
+    ADD_FAILURE() << "a step of 0.101 t_c passed";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("/collisions/soft_sphere/time_step_s"), std::string::npos) << what;
+    EXPECT_NE(what.find("exceeds 0.1 x the shortest contact time"), std::string::npos) << what;
+    char bound[64];
+    std::snprintf(bound, sizeof bound, "at most %.4g s", 0.1 * tc);
+    EXPECT_NE(what.find(bound), std::string::npos) << what << " (bound " << bound << ")";
+  }
+  // "warn" runs anyway.
+  m.config.numerics.stability = config::StabilityAction::warn;
+  EXPECT_NO_THROW(sim::check_supported(m.config));
+}
+
+TEST(SoftSphere, ABedWithoutGasGivesTheSameBitsOnOneAndTwoThreads) {
+  // The soft-sphere engine sums each sphere's contacts in a fixed order, so its thread count does
+  // not change the bits; the gas and mapping sums are split by thread (docs/manifest.md,
+  // /numerics/threads), so the check is made on the bed of sprayed-soft.json without its gas and
+  // spray: 1500 beads settling from their lattice into lasting contacts.
+  auto one = sprayed_soft(0.06, 1);
+  one.config.gas.reset();
+  one.config.spray.reset();
+  auto two = one;
+  two.config.numerics.threads = 2;
+  const sim::SimState a = run_to_end(one.config);
+  const sim::SimState b = run_to_end(two.config);
+  EXPECT_GT(a.contacts.size(), 1000u) << "the bed has not settled into lasting contacts";
+  std::printf("%zu springs\n", a.contacts.size());
+  testutil::expect_same_state(a, b);
+}
+
+TEST(SoftSphere, AGasAndSprayRunIsTheSameBitsWhenRepeated) {
+  const auto m = sprayed_soft(0.01, 2);
+  const sim::SimState a = run_to_end(m.config);
+  const sim::SimState b = run_to_end(m.config);
+  EXPECT_GT(a.next_growth_event_id, 10u) << "the spray has not grown any particle";
+  testutil::expect_same_state(a, b);
+}
+
+TEST(SoftSphere, ContinuingFromAMidRunStateIsBitForBit) {
+  // What a checkpoint holds (the springs in SimState::contacts) is enough to continue: a fresh
+  // Simulation from the state at step 80 ends with the bits of the uninterrupted run.
+  const auto m = sprayed_soft(0.015, 1);
+  const sim::SimState whole = run_to_end(m.config);
+  sim::Simulation first(m.config, sim::initial_state(m.config));
+  while (first.state().step < 80) first.step();
+  const sim::SimState half = first.state();
+  ASSERT_GT(half.contacts.size(), 20u);  // the bed is fluidized: few lasting contacts
+  sim::Simulation rest(m.config, half);
+  while (!rest.finished()) rest.step();
+  testutil::expect_same_state(whole, rest.state());
+  // Without the springs the run differs: the test can fail.
+  sim::SimState forgetful = half;
+  forgetful.contacts.clear();
+  sim::Simulation lost(m.config, forgetful);
+  while (!lost.finished()) lost.step();
+  EXPECT_NE(std::memcmp(lost.state().particles.position.data(), whole.particles.position.data(),
+                        whole.particles.size() * sizeof(Vec3)),
+            0);
+}
+
+TEST(SoftSphere, AnOverlapBeyondTheGuardStopsTheStepWithTheStateAtItsStart) {
+  auto m = sprayed_soft(0.01, 1);
+  sim::Simulation s(m.config, sim::initial_state(m.config));
+  const sim::SimState start = s.state();
+  s.inject_fault(sim::Fault::overlap, 1);  // particle 1 moved onto particle 0
+  try {
+    s.step();
+    ADD_FAILURE() << "the overlap passed";
+  } catch (const sim::GuardError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("beyond /collisions/soft_sphere/max_overlap_fraction = 0.2"),
+              std::string::npos)
+        << what;
+    EXPECT_TRUE(s.failed());
+    testutil::expect_same_state(s.state(), start);
+  }
+}
+
+TEST(SoftSphere, FluidizedBedPressureDropIsItsBuoyantWeightPerArea) {
+  // tests/sim/test_momentum.cpp's bed (4000 beads of 2 mm at 2 m/s, U_mf ~ 1.1 m/s) with soft
+  // spheres (Hertz, E = 1e7 Pa): (p(floor) − p_out − ρ_f g H) A = (ρ_p − ρ_f) V_p g averaged over
+  // 0.2–0.5 s in six blocks of 0.05 s; tolerance 3 standard errors of the block means plus 3 %
+  // for the walls' share (friction 0.1 on the walls).
+  auto m =
+      config::load_manifest(testutil::source_dir() / "tests/data/sim/fluidized_deep.json", kSoft);
+  sim::check_supported(m.config);
+  sim::Simulation sim(m.config, sim::initial_state(m.config));
+  const auto& vc = m.config.vessel;
+  const auto& gc = *m.config.gas;
+  const double area = vc.width_m * vc.depth_m;
+  const double g = std::abs(m.config.gravity_m_s2.z());
+  double buoyant = 0.0;
+  for (std::size_t i = 0; i < sim.state().particles.size(); ++i) {
+    const double d = sim.state().particles.diameter[i];
+    buoyant += (m.config.particles.density_kg_m3 - gc.density_kg_m3) * std::numbers::pi / 6.0 * d *
+               d * d * g;
+  }
+  const double expected = buoyant / area;
+  const std::array<int, 3> n = {gc.grid.nx, gc.grid.ny, gc.grid.nz};
+  grid::Field p(n);
+  const double h = vc.height_m / n[2];
+  std::vector<double> blocks;
+  double block = 0.0;
+  int in_block = 0;
+  while (!sim.finished()) {
+    sim.step();
+    if (sim.state().time_s < 0.2 + 1e-9) continue;
+    p.data() = sim.state().gas_p;
+    double floor = 0.0;
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) floor += p(i, j, 0);
+    floor /= n[0] * n[1];
+    const double dp =
+        floor - gc.outlet_pressure_Pa - gc.density_kg_m3 * g * (vc.height_m - 0.5 * h);
+    block += dp;
+    if (++in_block == 500) {
+      blocks.push_back(block / in_block);
+      block = 0.0;
+      in_block = 0;
+    }
+  }
+  ASSERT_EQ(blocks.size(), 6u);
+  double mean = 0.0, var = 0.0;
+  for (double b : blocks) mean += b / static_cast<double>(blocks.size());
+  for (double b : blocks) var += (b - mean) * (b - mean) / static_cast<double>(blocks.size() - 1);
+  const double se = std::sqrt(var / static_cast<double>(blocks.size()));
+  std::printf(
+      "soft-sphere fluidized bed: dp = %.2f +- %.2f Pa (%zu blocks), buoyant weight / "
+      "area %.2f Pa\n",
+      mean, se, blocks.size(), expected);
+  RecordProperty("dp_over_buoyant_weight", std::to_string(mean / expected));
+  EXPECT_NEAR(mean, expected, 3.0 * se + 0.03 * expected);
+}
