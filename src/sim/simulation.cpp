@@ -355,7 +355,14 @@ void Simulation::fly(double t0, double dt) {
     }
     last_soft_ = soft_->advance(p, t0, dt, accel_);
     state_.contacts = soft_->history();
+    // The walls' loads in the hard-sphere diagnostics' form (status.json, contact_samples); the
+    // pair sums by region are the event engine's alone.
     last_stats_ = collisions::StepStats{};
+    last_stats_.step_s = dt;
+    last_stats_.walls = last_soft_.walls;
+    for (const collisions::ContactSite& w : last_soft_.walls)
+      for (int k = 0; k < 3; ++k)
+        last_stats_.wall_impulse_N_s[k] += w.impulse_N_s[static_cast<std::size_t>(k)].value();
   } else if (engine_) {
     last_stats_ = engine_->advance(p, t0, dt);
   } else {

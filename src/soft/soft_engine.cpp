@@ -103,8 +103,9 @@ inline double contact(const Law& c, const double* n, double delta, double r_eff,
 struct alignas(64) ChunkStats {
   double max_overlap = 0.0;  // δ / smaller diameter
   std::size_t deepest = 0;
-  std::uint64_t pairs = 0, walls = 0;  // contacts of the chunk's spheres at the last sub-step
+  std::uint64_t pairs = 0, wall_contacts = 0;  // the chunk's spheres' at the last sub-step
   double max_disp2 = 0.0;              // squared displacement since the list was built
+  std::array<collisions::ContactSite, 6> walls{};  // sums over the call, counts of the last
 };
 
 [[noreturn]] void refuse(const std::string& key, double value, const std::string& rule) {
@@ -378,6 +379,7 @@ template <NormalLaw L, bool Rolling>
 void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parallel::Range r,
             ChunkStats& cs) {
   std::uint64_t pairs = 0, walls = 0;
+  std::uint64_t wall_count[6] = {0, 0, 0, 0, 0, 0};
   for (std::size_t i = r.begin; i < r.end; ++i) {
     const double* xi = p.x + 3 * i;
     const double* vi = p.v + 3 * i;
@@ -430,8 +432,21 @@ void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
         double n[3] = {0.0, 0.0, 0.0};
         n[a] = side == 0 ? 1.0 : -1.0;
         const double wsum[3] = {ri * wi[0], ri * wi[1], ri * wi[2]};
-        contact<L, Rolling>(s.pw, n, delta, ri, mi, vi, wsum, wi, ri, h, sp, f, t);
+        const double f0[3] = {f[0], f[1], f[2]};
+        const double fn = contact<L, Rolling>(s.pw, n, delta, ri, mi, vi, wsum, wi, ri, h, sp, f, t);
         ++walls;
+        // The wall's force on the sphere in this sub-step, for the load diagnostics.
+        collisions::ContactSite& site = cs.walls[static_cast<std::size_t>(2 * a + side)];
+        ++wall_count[2 * a + side];
+        double ft2 = 0.0;
+        for (int k = 0; k < 3; ++k) {
+          const double fk = f[k] - f0[k];
+          site.impulse_N_s[static_cast<std::size_t>(k)].add(fk * h);
+          const double tk = fk - (k == a ? fn * n[k] : 0.0);
+          ft2 += tk * tk;
+        }
+        site.normal_impulse_N_s.add(std::fabs(fn) * h);
+        site.tangential_impulse_N_s.add(std::sqrt(ft2) * h);
         const double ov = delta / p.d[i];
         if (ov > cs.max_overlap) {
           cs.max_overlap = ov;
@@ -443,7 +458,8 @@ void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
     std::memcpy(&s.torque[3 * i], t, sizeof t);
   }
   cs.pairs = pairs;
-  cs.walls = walls;
+  cs.wall_contacts = walls;
+  for (std::size_t w = 0; w < 6; ++w) cs.walls[w].collisions = wall_count[w];
 }
 
 /// One sub-step's update of the spheres of [begin, end): v += h F/m, ω += h T/I, x += h v (the
@@ -597,7 +613,8 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
   st.list_builds += builds;
   for (const auto& c : s.chunk) {
     st.pair_contacts += c.pairs;
-    st.wall_contacts += c.walls;
+    st.wall_contacts += c.wall_contacts;
+    for (std::size_t w = 0; w < 6; ++w) st.walls[w] += c.walls[w];
     if (c.max_overlap > st.max_overlap_fraction) {
       st.max_overlap_fraction = c.max_overlap;
       st.deepest_particle = c.deepest;

@@ -206,3 +206,45 @@ TEST(SoftSphere, FluidizedBedPressureDropIsItsBuoyantWeightPerArea) {
   RecordProperty("dp_over_buoyant_weight", std::to_string(mean / expected));
   EXPECT_NEAR(mean, expected, 3.0 * se + 0.03 * expected);
 }
+
+TEST(SoftSphere, ParticlesPlusWallsCloseTheMomentumBalanceEveryStep) {
+  // 800 spheres falling into a box (walls in y and z, periodic in x) with soft contacts: every
+  // flow step Δ Σ m v = M g dt + Σ over sub-steps of the walls' forces × h (the engine's exact
+  // sums, StepStats::walls / wall_impulse_N_s): the pair forces of a contact are exact negations,
+  // so they cancel to the round-off of summing them. Tolerance: 1e-12 of the largest momentum
+  // sum (Σ m |v|) and the wall impulse, the round-off of ~10⁴ contacts × ~10 sub-steps.
+  auto m = config::load_manifest(testutil::source_dir() / "tests/data/service/collide.json", kSoft);
+  double mass = 0.0;
+  sim::Simulation sim(m.config, sim::initial_state(m.config));
+  for (double x : sim.state().particles.mass) mass += x;
+  double floor_load = 0.0, weight = 0.0;
+  int steps = 0;
+  while (!sim.finished()) {
+    double s0 = 0.0, s1 = 0.0;
+    Vec3 p0 = Vec3::Zero(), p1 = Vec3::Zero();
+    for (std::size_t i = 0; i < sim.state().particles.size(); ++i) {
+      p0 += sim.state().particles.mass[i] * sim.state().particles.velocity[i];
+      s0 += sim.state().particles.mass[i] * sim.state().particles.velocity[i].norm();
+    }
+    const double t0 = sim.state().time_s;
+    sim.step();
+    ++steps;
+    const double dt = sim.state().time_s - t0;
+    for (std::size_t i = 0; i < sim.state().particles.size(); ++i) {
+      p1 += sim.state().particles.mass[i] * sim.state().particles.velocity[i];
+      s1 += sim.state().particles.mass[i] * sim.state().particles.velocity[i].norm();
+    }
+    const auto& st = sim.last_step_stats();
+    const Vec3 expected = mass * dt * m.config.gravity_m_s2 + st.wall_impulse_N_s;
+    const double scale = std::max(s0, s1) + st.wall_impulse_N_s.norm();
+    ASSERT_LT((p1 - p0 - expected).norm(), 1e-12 * scale) << "step " << steps;
+    if (sim.state().time_s > 0.5 * m.config.run.end_time_s) {
+      floor_load += st.walls[4].impulse_N_s[2].value();
+      weight += mass * dt * std::abs(m.config.gravity_m_s2.z());
+    }
+  }
+  // Nearly settled, the floor carries the weight, less the front and back walls' friction share,
+  // plus the deceleration of the last settling: within 20 % (1.05 in this build).
+  std::printf("soft spheres: floor load / weight over the second half %.4f\n", floor_load / weight);
+  EXPECT_NEAR(floor_load / weight, 1.0, 0.2);
+}

@@ -3,12 +3,14 @@
 // (semi-implicit) Euler update v += h F/m, ω += h T/I, x += h v. Units: SI (m, s, kg, N, Pa).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <span>
 #include <vector>
 
+#include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/core/vec3.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/particles/particle_store.hpp"
@@ -49,6 +51,10 @@ struct SoftStats {
   std::size_t deepest_particle = 0;   ///< store index of a sphere of that contact
   bool overlap_exceeded = false;      ///< max_overlap_fraction > SoftParams::max_overlap_fraction
   std::uint64_t non_finite = 0;       ///< spheres with a non-finite x, v or ω at the end
+  /// Per wall (2 axis + side, as collisions::StepStats::walls): the contacts touching it at the
+  /// last sub-step (`collisions`), and over the call's sub-steps the sums of |F_n| h, |F_t| h and
+  /// F h on the spheres (N s), exact (collisions::ExactSum): the same bits for any thread count.
+  std::array<collisions::ContactSite, 6> walls{};
   bool ok() const { return !overlap_exceeded && non_finite == 0; }
 };
 
