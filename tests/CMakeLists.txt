@@ -52,14 +52,17 @@ endif()
 # checkpoints of two tiny settling slices) and spout_bed_report (its standard error of a
 # correlated mean against AR(1) series) and regime (issue 31: every class of its rule tree on
 # synthetic run folders, and a short real run); they need python3-h5py, python3-numpy and
-# python3-matplotlib.
+# python3-matplotlib. They import the tools and their package (tools/spoutdem_analysis) from
+# tools/, on PYTHONPATH (by hand: PYTHONPATH=tools /usr/bin/python3 tests/tools/test_<tool>.py
+# BIN .).
 if(DEBIAN_PYTHON3)
   foreach(tool yue2020_profiles growth_analysis work_precision study_findings
               study_report packed_bed_collisions spout_bed_report contacts regime)
     add_test(NAME tools.${tool}
              COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_${tool}.py
                      $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
-    set_tests_properties(tools.${tool} PROPERTIES LABELS "tools")
+    set_tests_properties(tools.${tool} PROPERTIES LABELS "tools"
+                         ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/tools")
   endforeach()
 endif()
 

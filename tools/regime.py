@@ -164,16 +164,15 @@ small runs of docs/regime.md) and what a bed at the study's width and flows thro
 docs/regime.md gives the reasons at length and what the tool names for real runs.
 Needs Debian's python3-h5py and python3-numpy (python3-matplotlib for --plot)."""
 import argparse
-import glob
 import json
 import math
 import os
-import re
 import sqlite3
 import sys
 
-import h5py
 import numpy as np
+
+from spoutdem_analysis import RunError, RunFolder, datasets
 
 REGIMES = ("fixed_bed", "spouting", "spout_fluidization", "jet_in_fluidized_bed", "bubbling",
            "slugging", "not_enough_data")
@@ -210,20 +209,14 @@ G = 9.81
 R_GAS = 8.314462618
 
 
-class RunError(Exception):
-    pass
-
-
 # ---------------------------------------------------------------------------------------------
-# Reading the run folder.
+# Reading the run folder (spoutdem_analysis: each HDF5 file opened once).
 
 def read_manifest(run):
-    path = os.path.join(run, "manifest.json")
     try:
-        with open(path) as fh:
-            return json.load(fh)
+        return run.manifest
     except (OSError, ValueError) as e:
-        raise RunError(f"{path}: {e}") from e
+        raise RunError(f"{run.file('manifest.json')}: {e}") from e
 
 
 def geometry(m):
@@ -253,43 +246,11 @@ def geometry(m):
     return geo
 
 
-def snapshot_files(run):
-    """[(time_s, path)] of the particle snapshots, in time order: the files the particles.xdmf
-    names (its order), else every snapshots/particles_<k>.h5; the time from each file's
-    time_s attribute."""
-    snap = os.path.join(run, "snapshots")
-    names = []
-    xdmf = os.path.join(snap, "particles.xdmf")
-    if os.path.exists(xdmf):
-        with open(xdmf, errors="replace") as fh:
-            for n in re.findall(r"(particles_\d+\.h5):/position_m", fh.read()):
-                if n not in names:
-                    names.append(n)
-    paths = [os.path.join(snap, n) for n in names if os.path.exists(os.path.join(snap, n))]
-    if not paths:
-        paths = sorted(glob.glob(os.path.join(snap, "particles_*.h5")))
-    out = []
-    for p in paths:
-        try:
-            with h5py.File(p, "r") as h:
-                out.append((float(h.attrs["time_s"]), p))
-        except (OSError, KeyError):
-            continue
-    out.sort()
-    return out
-
-
-def read_snapshot(path):
-    with h5py.File(path, "r") as h:
-        return h["position_m"][:], h["velocity_m_s"][:], h["diameter_m"][:]
-
-
 def catalogue_trace(run, job_id):
     """[(t, bed_pressure_drop_Pa, total_mass_kg)] from ROOT/catalog.sqlite, or []."""
-    cat = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(run))), "catalog.sqlite")
-    if not os.path.exists(cat):
+    if not os.path.exists(run.catalogue_path):
         return [], None
-    db = sqlite3.connect(f"file:{cat}?mode=ro", uri=True)
+    db = run.catalogue()
     try:
         rows = db.execute("SELECT time_s, bed_pressure_drop_Pa, total_mass_kg FROM psd_samples "
                           "WHERE job_id = ? AND bed_pressure_drop_Pa IS NOT NULL ORDER BY sample_index",
@@ -298,43 +259,30 @@ def catalogue_trace(run, job_id):
         rows = []
     finally:
         db.close()
-    return [(float(t), float(p), float(mk)) for t, p, mk in rows], cat
+    return [(float(t), float(p), float(mk)) for t, p, mk in rows], run.catalogue_path
 
 
 def gas_snapshot_trace(run):
-    out = []
-    for p in sorted(glob.glob(os.path.join(run, "snapshots", "gas_*.h5"))):
-        try:
-            with h5py.File(p, "r") as h:
-                out.append((float(h.attrs["time_s"]),
-                            float(np.mean(h["pressure_Pa"][0]) - float(h.attrs["outlet_pressure_Pa"]))))
-        except (OSError, KeyError):
-            continue
-    out.sort()
-    return out
+    def bottom_dp(h):
+        return float(np.mean(h["pressure_Pa"][0]) - float(h.attrs["outlet_pressure_Pa"]))
+    return sorted((r.time_s, r.value) for r in run.read(run.gas_files(), bottom_dp, errors=(OSError, KeyError)))
 
 
 def checkpoint_trace(run, geo):
     """[(t, dp, total_mass_kg)] from the checkpoints (bottom interior layer mean minus the outlet
     pressure), and the newest total mass."""
-    out = []
-    for p in sorted(glob.glob(os.path.join(run, "checkpoints", "ckpt_*.h5"))):
-        try:
-            with h5py.File(p, "r") as h:
-                t = float(h.attrs["time_s"])
-                mass = float(np.sum(h["particles/mass_kg"][:]))
-                dp = float("nan")
-                if geo["gas"] and "gas/p_Pa" in h:
-                    pp = h["gas/p_Pa"][:]
-                    shape = (geo["nz"] + 4, geo["ny"] + 4, geo["nx"] + 4)
-                    if pp.size == shape[0] * shape[1] * shape[2]:
-                        pp = pp.reshape(shape)[2:-2, 2:-2, 2:-2]
-                        dp = float(pp[0].mean() - geo["p_out"])
-                out.append((t, dp, mass))
-        except (OSError, KeyError):
-            continue
-    out.sort()
-    return out
+    def dp_and_mass(h):
+        mass = float(np.sum(h["particles/mass_kg"][:]))
+        dp = float("nan")
+        if geo["gas"] and "gas/p_Pa" in h:
+            pp = h["gas/p_Pa"][:]
+            shape = (geo["nz"] + 4, geo["ny"] + 4, geo["nx"] + 4)
+            if pp.size == shape[0] * shape[1] * shape[2]:
+                pp = pp.reshape(shape)[2:-2, 2:-2, 2:-2]
+                dp = float(pp[0].mean() - geo["p_out"])
+        return dp, mass
+    return sorted((r.time_s,) + r.value
+                  for r in run.read(run.checkpoint_files(), dp_and_mass, errors=(OSError, KeyError)))
 
 
 def median_interval(times):
@@ -475,19 +423,61 @@ def snapshot_measures(x, v, d, geo, rules, phi_static):
     return out
 
 
-def static_height(snaps, geo, rules, t_from, option):
-    """(static height m, source, packing estimate m)."""
-    _, _, d0 = read_snapshot(snaps[0][1])
-    packing = float(np.sum(np.pi / 6.0 * d0 ** 3)) / (rules["packing_fraction"] * geo["lx"] * geo["ly"])
-    if option is not None:
-        return float(option), "option", packing
-    for t, p in snaps:
-        if t >= t_from:
-            break
-        x, v, _ = read_snapshot(p)
-        if len(x) and float(np.percentile(np.linalg.norm(v, axis=1), 95)) < rules["settled_speed_m_s"]:
-            return bed_height(x, geo, rules) / 0.95, f"first settled snapshot (t = {t:g} s)", packing
-    return packing, "packing estimate", packing
+def settled_height(x, v, geo, rules):
+    """The static height a settled snapshot gives (its bed height / 0.95), else None."""
+    if len(x) and float(np.percentile(np.linalg.norm(v, axis=1), 95)) < rules["settled_speed_m_s"]:
+        return bed_height(x, geo, rules) / 0.95
+    return None
+
+
+def particle_pass(run, snaps, geo, rules, t_from, inwin, option, need_last):
+    """One pass over the particle snapshots in time order, each file opened once, those only
+    that the analysis reads: the first (the solids volume), those before t_from while no settled
+    one has been found (the static height: option, else the first settled snapshot's, else the
+    packing estimate), those of the window (their measures), and the last where need_last (its
+    diameters, for the weight). Returns (measures, (static height m, source, packing estimate
+    m), static solids fraction, the last snapshot's diameters or None)."""
+    first, last = snaps[0][1], snaps[-1][1]
+    s = {"d0": None, "h0": None if option is None else (float(option), "option"), "d_last": None}
+    pending, ms = [], []
+
+    def searching(t):
+        return s["h0"] is None and t < t_from
+
+    def keep(t, path):
+        return path == first or searching(t) or inwin(t) or (need_last and path == last)
+
+    def packing():
+        return float(np.sum(np.pi / 6.0 * s["d0"] ** 3)) / (rules["packing_fraction"] * geo["lx"] * geo["ly"])
+
+    def phi_static():
+        return float(np.sum(np.pi / 6.0 * s["d0"] ** 3)) / (geo["lx"] * geo["ly"] * s["h0"][0])
+
+    reader = datasets("position_m", "velocity_m_s", "diameter_m")
+    for rec in run.read([p for _, p in snaps], reader, keep, errors=(OSError, KeyError)):
+        t, x, v, d = rec.time_s, rec.value["position_m"], rec.value["velocity_m_s"], rec.value["diameter_m"]
+        if s["d0"] is None:
+            s["d0"] = d
+        if rec.path == last:
+            s["d_last"] = d
+        if searching(t):
+            h = settled_height(x, v, geo, rules)
+            if h is not None:
+                s["h0"] = (h, f"first settled snapshot (t = {t:g} s)")
+        elif s["h0"] is None:
+            s["h0"] = (packing(), "packing estimate")
+        if inwin(t) and len(x):
+            pending.append((t, x, v, d))
+        while pending and s["h0"] is not None:
+            t_, x_, v_, d_ = pending.pop(0)
+            ms.append(dict(snapshot_measures(x_, v_, d_, geo, rules, phi_static()), t=t_))
+    if s["d0"] is None:
+        raise RunError(f"{run.path}: no readable particle snapshot")
+    if s["h0"] is None:
+        s["h0"] = (packing(), "packing estimate")
+    for t_, x_, v_, d_ in pending:
+        ms.append(dict(snapshot_measures(x_, v_, d_, geo, rules, phi_static()), t=t_))
+    return ms, s["h0"] + (packing(),), phi_static(), s["d_last"]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -553,42 +543,36 @@ def finite(x):
     return x if math.isfinite(x) else None
 
 
-def analyse(run, t_from=None, t_to=None, static_height_m=None, rules=RULES):
-    m = read_manifest(run)
-    geo = geometry(m)
-    snaps = snapshot_files(run)
-    if not snaps:
-        raise RunError(f"{run}: no particle snapshots")
-    cat, cat_path = catalogue_trace(run, m.get("id"))
-    gsn = gas_snapshot_trace(run)
-    ck = checkpoint_trace(run, geo)
+def data_window(snaps, cat, gsn, geo, rules, t_from, t_to):
+    """The window reported: the part of [from, to] that the run's data cover (from: the end of the
+    gas ramp plus settle_after_ramp_s, 0 without gas; to: the last datum)."""
     t_first = min([snaps[0][0]] + [r[0] for r in cat] + [r[0] for r in gsn])
     t_last = max([snaps[-1][0]] + [r[0] for r in cat] + [r[0] for r in gsn])
     if t_from is None:
         t_from = geo["ramp_end"] + rules["settle_after_ramp_s"] if geo["gas"] else 0.0
     if t_to is None:
         t_to = t_last
-    # The window reported is the part of [from, to] that the run's data cover.
-    t_from, t_to = round(max(t_from, t_first), 9), round(min(t_to, t_last), 9)
-    notes = []
+    return round(max(t_from, t_first), 9), round(min(t_to, t_last), 9)
 
-    def inwin(t):
-        return t_from - 1e-12 <= t <= t_to + 1e-12
 
-    # W/A.
-    ev = {}
+def weight_evidence(ev, cat, ck, d_last, geo, inwin):
+    """W/A, the bed's buoyant weight per area: from the catalogue's total mass over the window,
+    else the newest checkpoint's, else the last snapshot's diameters x rho_p."""
     sw = [r for r in cat if inwin(r[0])]
     if sw:
         mass, wsrc = float(np.mean([r[2] for r in sw])), "catalogue psd_samples.total_mass_kg"
     elif ck:
         mass, wsrc = ck[-1][2], "newest checkpoint particles/mass_kg"
     else:
-        _, _, dd = read_snapshot(snaps[-1][1])
-        mass, wsrc = float(np.sum(geo["rho_p"] * np.pi / 6.0 * dd ** 3)), "snapshot diameters x rho_p"
+        mass, wsrc = float(np.sum(geo["rho_p"] * np.pi / 6.0 * d_last ** 3)), "snapshot diameters x rho_p"
     wa = mass * G * (1.0 - geo["rho_g"] / geo["rho_p"]) / (geo["lx"] * geo["ly"])
     ev.update(buoyant_weight_per_area_Pa=wa, weight_source=wsrc, gas_head_Pa=geo["head"])
+    return wa
 
-    # Delta p trace: the source with the most samples in the window.
+
+def dp_trace(ev, cat, gsn, ck, geo, inwin):
+    """The Delta p trace over the window, less the gas head: the source with the most samples in
+    the window (and each source's cadence, in ev)."""
     sources = [("catalogue psd_samples", [(r[0], r[1]) for r in cat]),
                ("gas snapshots", gsn),
                ("checkpoints", [(r[0], r[1]) for r in ck if math.isfinite(r[1])])]
@@ -602,92 +586,79 @@ def analyse(run, t_from=None, t_to=None, static_height_m=None, rules=RULES):
     trace = [(t, p - geo["head"]) for t, p in best[1] if inwin(t)]
     ev.update(dp_source=best[0] if trace else None, dp_samples=len(trace))
     ev["dp_cadence_by_source"] = dict(cadence, status_json="the last step's value only, not a trace")
-    if not geo["gas"]:
-        notes.append("the scene has no gas: no bed pressure drop")
-    spec = None
-    if len(trace) >= 2:
-        tt = np.array([r[0] for r in trace])
-        dp = np.array([r[1] for r in trace])
-        dt = median_interval(tt)
-        length = float(tt[-1] - tt[0]) + dt
-        ev.update(dp_sample_interval_s=dt, dp_nyquist_Hz=0.5 / dt, dp_frequency_resolution_Hz=1.0 / length,
-                  dp_mean_Pa=float(dp.mean()), dp_mean_over_weight=float(dp.mean()) / wa,
-                  dp_sd_Pa=float(dp.std()),
-                  dp_sd_over_mean=float(dp.std() / abs(dp.mean())) if dp.mean() else float("inf"),
-                  dp_sd_over_weight=float(dp.std()) / wa,
-                  dp_p05_over_weight=float(np.percentile(dp, 5)) / wa,
-                  dp_p95_over_weight=float(np.percentile(dp, 95)) / wa)
-        spec = spectrum(tt, dp)
-        if spec is not None:
-            resolved = bool(spec["f_dom"] * length >= 2.0 - 1e-9 and spec["f_dom"] <= 0.8 * 0.5 / dt)
-            ev.update(dp_oscillation_cycles=oscillation_cycles(dp), dp_dominant_frequency_Hz=spec["f_dom"],
-                      dp_peak_power_share=spec["share"],
-                      dp_peak_amplitude_over_weight=spec["amplitude"] / wa,
-                      dp_dominant_frequency_resolved=resolved)
-            if not resolved:
-                notes.append(f"the dominant frequency {spec['f_dom']:.3g} Hz is not resolved: fewer than 2 "
-                             f"periods in {length:.3g} s, or above 0.8 x the Nyquist frequency "
-                             f"{0.5 / dt:.3g} Hz of the {best[0]} (every {dt:.3g} s)")
-        covers = 0.5 / dt >= rules["slug_max_frequency_Hz"] * (1 - 1e-6)
-        ev["dp_nyquist_covers_slug_band"] = bool(covers)
-        if not covers:
-            notes.append(f"the {best[0]} trace (every {dt:.3g} s) allows frequencies up to its Nyquist "
-                         f"{0.5 / dt:.3g} Hz only, below the slug limit {rules['slug_max_frequency_Hz']} Hz: "
-                         "a faster oscillation shows aliased; a finer output.psd_sample_interval_s or "
-                         "snapshot_interval_s gives a finer trace")
     coarse = [n for n, tr in sources if n != best[0] and
               0 < len([1 for t, _ in tr if inwin(t)]) < len(trace)]
-    if coarse:
-        notes.append("coarser traces not used: " + ", ".join(coarse) + "; status.json holds one value")
+    return trace, best[0], coarse
 
-    # Snapshots in the window.
-    win = [(t, p) for t, p in snaps if inwin(t)]
-    h0, h0src, hpack = static_height(snaps, geo, rules, t_from, static_height_m)
-    _, _, d0 = read_snapshot(snaps[0][1])
-    phi_static = float(np.sum(np.pi / 6.0 * d0 ** 3)) / (geo["lx"] * geo["ly"] * h0)
-    ms = []
-    for t, p in win:
-        x, v, d = read_snapshot(p)
-        if len(x) == 0:
-            continue
-        r = snapshot_measures(x, v, d, geo, rules, phi_static)
-        r["t"] = t
-        ms.append(r)
-    ev.update(snapshots=len(ms), static_height_m=h0, static_height_source=h0src,
-              static_height_packing_estimate_m=hpack, static_solids_fraction=phi_static)
-    ev["window_length_s"] = ev.get("dp_frequency_resolution_Hz", float("inf")) ** -1 if len(trace) >= 2 else 0.0
-    if ms:
-        hb = np.array([r["bed_height_m"] for r in ms])
-        pen = np.array([r["penetration"] for r in ms])
-        avz = np.concatenate([r["annulus_vz"] for r in ms])
-        cvz = np.concatenate([r["column_vz"] for r in ms])
-        ev.update(bed_height_m=float(np.nanmean(hb)), bed_height_sd_m=float(np.nanstd(hb)),
-                  expansion_ratio=float(np.nanmean(hb)) / (0.95 * h0),
-                  dense_bed_height_m=float(np.mean([r["dense_bed_height_m"] for r in ms])),
-                  solids_above_dense_bed_share=float(np.nanmean([r["above_dense_share"] for r in ms]))
-                  if any(r["dense_bed_height_m"] > 0 for r in ms) else None,
-                  annulus_solids_fraction_over_static=float(np.nanmean([r["annulus_phi"] for r in ms])) / phi_static,
-                  spout_channel_share=float(np.mean(pen >= rules["spanning_penetration"] - 1e-9)),
-                  jet_or_spout_channel_share=float(np.mean(pen >= rules["jet_penetration"] - 1e-9)),
-                  channel_penetration_mean=float(pen.mean()),
-                  column_mean_vz_m_s=float(cvz.mean()) if len(cvz) else 0.0,
-                  annulus_mean_vz_m_s=float(avz.mean()) if len(avz) else 0.0,
-                  annulus_vz_sd_m_s=float(avz.std()) if len(avz) else 0.0,
-                  full_width_void_share=float(np.mean([r["void"] for r in ms])),
-                  floor_void_share=float(np.mean([r["floor_void"] for r in ms])),
-                  lowest_particles_height_m=float(np.mean([r["lowest_z_m"] for r in ms])))
-        if ms[0]["phi_col"] is not None:
-            ev["column_solids_fraction_by_band"] = [float(a) for a in np.mean([r["phi_col"] for r in ms], axis=0)]
-            ev["annulus_solids_fraction_by_band"] = [float(a) for a in np.mean([r["phi_ann"] for r in ms], axis=0)]
-        else:
-            notes.append("no spout slot: no channel over the slot to look for")
-    regime, path = classify(ev, rules)
-    if regime in ("fixed_bed", "spouting") and ev.get("expansion_ratio", 1.0) >= 1.10:
-        notes.append(f"the bed stands {ev['expansion_ratio']:.3g} x its static height with its annulus at "
-                     f"{ev['annulus_solids_fraction_over_static']:.3g} of the static solids fraction: beads "
-                     "displaced by the channel and the fountain's deposits, not fluidization")
-    # "evidence" holds numbers (and true/false) only; where they came from, and the band profiles,
-    # go beside it.
+
+def dp_evidence(ev, notes, trace, source, wa, rules):
+    """The trace's mean, spread, percentiles and spectrum (over W/A), with the notes on what its
+    cadence resolves; returns the spectrum (None without one)."""
+    if len(trace) < 2:
+        return None
+    tt = np.array([r[0] for r in trace])
+    dp = np.array([r[1] for r in trace])
+    dt = median_interval(tt)
+    length = float(tt[-1] - tt[0]) + dt
+    ev.update(dp_sample_interval_s=dt, dp_nyquist_Hz=0.5 / dt, dp_frequency_resolution_Hz=1.0 / length,
+              dp_mean_Pa=float(dp.mean()), dp_mean_over_weight=float(dp.mean()) / wa,
+              dp_sd_Pa=float(dp.std()),
+              dp_sd_over_mean=float(dp.std() / abs(dp.mean())) if dp.mean() else float("inf"),
+              dp_sd_over_weight=float(dp.std()) / wa,
+              dp_p05_over_weight=float(np.percentile(dp, 5)) / wa,
+              dp_p95_over_weight=float(np.percentile(dp, 95)) / wa)
+    spec = spectrum(tt, dp)
+    if spec is not None:
+        resolved = bool(spec["f_dom"] * length >= 2.0 - 1e-9 and spec["f_dom"] <= 0.8 * 0.5 / dt)
+        ev.update(dp_oscillation_cycles=oscillation_cycles(dp), dp_dominant_frequency_Hz=spec["f_dom"],
+                  dp_peak_power_share=spec["share"],
+                  dp_peak_amplitude_over_weight=spec["amplitude"] / wa,
+                  dp_dominant_frequency_resolved=resolved)
+        if not resolved:
+            notes.append(f"the dominant frequency {spec['f_dom']:.3g} Hz is not resolved: fewer than 2 "
+                         f"periods in {length:.3g} s, or above 0.8 x the Nyquist frequency "
+                         f"{0.5 / dt:.3g} Hz of the {source} (every {dt:.3g} s)")
+    covers = 0.5 / dt >= rules["slug_max_frequency_Hz"] * (1 - 1e-6)
+    ev["dp_nyquist_covers_slug_band"] = bool(covers)
+    if not covers:
+        notes.append(f"the {source} trace (every {dt:.3g} s) allows frequencies up to its Nyquist "
+                     f"{0.5 / dt:.3g} Hz only, below the slug limit {rules['slug_max_frequency_Hz']} Hz: "
+                     "a faster oscillation shows aliased; a finer output.psd_sample_interval_s or "
+                     "snapshot_interval_s gives a finer trace")
+    return spec
+
+
+def snapshot_evidence(ev, notes, ms, phi_static, h0, rules):
+    """The time means of the window's snapshot measures."""
+    hb = np.array([r["bed_height_m"] for r in ms])
+    pen = np.array([r["penetration"] for r in ms])
+    avz = np.concatenate([r["annulus_vz"] for r in ms])
+    cvz = np.concatenate([r["column_vz"] for r in ms])
+    ev.update(bed_height_m=float(np.nanmean(hb)), bed_height_sd_m=float(np.nanstd(hb)),
+              expansion_ratio=float(np.nanmean(hb)) / (0.95 * h0),
+              dense_bed_height_m=float(np.mean([r["dense_bed_height_m"] for r in ms])),
+              solids_above_dense_bed_share=float(np.nanmean([r["above_dense_share"] for r in ms]))
+              if any(r["dense_bed_height_m"] > 0 for r in ms) else None,
+              annulus_solids_fraction_over_static=float(np.nanmean([r["annulus_phi"] for r in ms])) / phi_static,
+              spout_channel_share=float(np.mean(pen >= rules["spanning_penetration"] - 1e-9)),
+              jet_or_spout_channel_share=float(np.mean(pen >= rules["jet_penetration"] - 1e-9)),
+              channel_penetration_mean=float(pen.mean()),
+              column_mean_vz_m_s=float(cvz.mean()) if len(cvz) else 0.0,
+              annulus_mean_vz_m_s=float(avz.mean()) if len(avz) else 0.0,
+              annulus_vz_sd_m_s=float(avz.std()) if len(avz) else 0.0,
+              full_width_void_share=float(np.mean([r["void"] for r in ms])),
+              floor_void_share=float(np.mean([r["floor_void"] for r in ms])),
+              lowest_particles_height_m=float(np.mean([r["lowest_z_m"] for r in ms])))
+    if ms[0]["phi_col"] is not None:
+        ev["column_solids_fraction_by_band"] = [float(a) for a in np.mean([r["phi_col"] for r in ms], axis=0)]
+        ev["annulus_solids_fraction_by_band"] = [float(a) for a in np.mean([r["phi_ann"] for r in ms], axis=0)]
+    else:
+        notes.append("no spout slot: no channel over the slot to look for")
+
+
+def result_of(run, m, ev, regime, path, notes, rules, window):
+    """The answer: "evidence" holds numbers (and true/false) only; where they came from, and the
+    band profiles, go beside it."""
     renamed = (("dp_source", "dp"), ("weight_source", "weight"), ("static_height_source", "static_height"),
                ("dp_cadence_by_source", "dp_cadence"))
     sources = {new: ev.pop(old) for old, new in renamed if old in ev}
@@ -697,9 +668,49 @@ def analyse(run, t_from=None, t_to=None, static_height_m=None, rules=RULES):
         profiles = {"band_tops_over_bed_height": [(b + 1) / nb for b in range(nb)],
                     "column_solids_fraction": ev.pop("column_solids_fraction_by_band"),
                     "annulus_solids_fraction": ev.pop("annulus_solids_fraction_by_band")}
-    result = {"regime": regime, "evidence": ev, "rules": dict(rules), "window_s": [t_from, t_to],
-              "decision": path, "notes": notes, "sources": sources, "profiles": profiles,
-              "run": os.path.abspath(run), "job_id": m.get("id")}
+    return {"regime": regime, "evidence": ev, "rules": dict(rules), "window_s": list(window),
+            "decision": path, "notes": notes, "sources": sources, "profiles": profiles,
+            "run": run.path, "job_id": m.get("id")}
+
+
+def analyse(run, t_from=None, t_to=None, static_height_m=None, rules=RULES):
+    run = RunFolder(run)
+    m = read_manifest(run)
+    geo = geometry(m)
+    snaps = run.particle_index()
+    if not snaps:
+        raise RunError(f"{run.path}: no particle snapshots")
+    cat, cat_path = catalogue_trace(run, m.get("id"))
+    gsn = gas_snapshot_trace(run)
+    ck = checkpoint_trace(run, geo)
+    t_from, t_to = data_window(snaps, cat, gsn, geo, rules, t_from, t_to)
+    notes = []
+
+    def inwin(t):
+        return t_from - 1e-12 <= t <= t_to + 1e-12
+
+    need_last = not any(inwin(r[0]) for r in cat) and not ck
+    ms, (h0, h0src, hpack), phi_static, d_last = particle_pass(run, snaps, geo, rules, t_from, inwin,
+                                                               static_height_m, need_last)
+    ev = {}
+    wa = weight_evidence(ev, cat, ck, d_last, geo, inwin)
+    trace, source, coarse = dp_trace(ev, cat, gsn, ck, geo, inwin)
+    if not geo["gas"]:
+        notes.append("the scene has no gas: no bed pressure drop")
+    spec = dp_evidence(ev, notes, trace, source, wa, rules)
+    if coarse:
+        notes.append("coarser traces not used: " + ", ".join(coarse) + "; status.json holds one value")
+    ev.update(snapshots=len(ms), static_height_m=h0, static_height_source=h0src,
+              static_height_packing_estimate_m=hpack, static_solids_fraction=phi_static)
+    ev["window_length_s"] = ev.get("dp_frequency_resolution_Hz", float("inf")) ** -1 if len(trace) >= 2 else 0.0
+    if ms:
+        snapshot_evidence(ev, notes, ms, phi_static, h0, rules)
+    regime, path = classify(ev, rules)
+    if regime in ("fixed_bed", "spouting") and ev.get("expansion_ratio", 1.0) >= 1.10:
+        notes.append(f"the bed stands {ev['expansion_ratio']:.3g} x its static height with its annulus at "
+                     f"{ev['annulus_solids_fraction_over_static']:.3g} of the static solids fraction: beads "
+                     "displaced by the channel and the fountain's deposits, not fluidization")
+    result = result_of(run, m, ev, regime, path, notes, rules, (t_from, t_to))
     return result, {"trace": trace, "spec": spec, "ms": ms}
 
 

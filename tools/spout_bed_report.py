@@ -25,35 +25,14 @@ samples, 1 + 2 sum rho(lag) summed up to the first negative rho (a slugging or s
 series are correlated over many snapshots, so sd / sqrt(n) would understate it).
 Needs Debian's python3-h5py and python3-numpy (python3-matplotlib for --plot)."""
 import argparse
-import glob
-import json
 import os
 import re
 import sqlite3
 import sys
 
-import h5py
 import numpy as np
 
-
-def mean_standard_error(series):
-    """Standard error of the mean of a correlated series, and its integrated autocorrelation
-    time in samples (the module's header states the estimator); nan for fewer than 4 values."""
-    x = np.asarray(series, dtype=float)
-    n = len(x)
-    if n < 4:
-        return float("nan"), float("nan")
-    d = x - x.mean()
-    var = float(np.dot(d, d))
-    if var == 0.0:
-        return 0.0, 1.0
-    tau = 1.0
-    for lag in range(1, n // 2):
-        rho = float(np.dot(d[:-lag], d[lag:])) / var
-        if rho < 0.0:
-            break
-        tau += 2.0 * rho
-    return float(x.std() * np.sqrt(tau / n)), tau
+from spoutdem_analysis import RunFolder, mean_standard_error
 
 
 _WALL = re.compile(r"\bwall ([0-9.]+) (s|min|h)\b")
@@ -84,103 +63,102 @@ def wall_over_processes(log_lines):
     return total + (last or 0.0), segments, (t_first or 0.0)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("run_dir")
-    ap.add_argument("--from", dest="t_from", type=float, default=0.5)
-    ap.add_argument("--to", dest="t_to", type=float, default=float("inf"))
-    ap.add_argument("--plot")
-    a = ap.parse_args()
-    run = a.run_dir.rstrip("/")
-    m = json.load(open(os.path.join(run, "manifest.json")))
+def scene(m):
+    """The vessel, spout and gas numbers of the manifest that the report uses."""
     v = m["vessel"]
-    lx, ly, lz = v["width_m"], v["depth_m"], v["height_m"]
     sp = v.get("spout", {})
-    ws = sp.get("width_m", 0.0)
-    xc = sp.get("center_x_m", 0.5 * lx)
-    yc = 0.5 * ly
-    g = 9.81
-    rho_g = m["gas"]["density_kg_m3"]
-    rho_p = m["particles"]["density_kg_m3"]
     grid = m["gas"]["grid"]
-    nx, ny, nz = grid["nx"], grid["ny"], grid["nz"]
-    dz = lz / nz
+    geo = {"lx": v["width_m"], "ly": v["depth_m"], "lz": v["height_m"], "ws": sp.get("width_m", 0.0),
+           "rho_g": m["gas"]["density_kg_m3"], "rho_p": m["particles"]["density_kg_m3"],
+           "nx": grid["nx"], "ny": grid["ny"], "nz": grid["nz"], "g": 9.81}
+    geo.update(xc=sp.get("center_x_m", 0.5 * geo["lx"]), yc=0.5 * geo["ly"], dz=geo["lz"] / geo["nz"])
+    return geo
 
-    # Particles from the snapshots.
-    rows = []
-    for f in sorted(glob.glob(os.path.join(run, "snapshots", "particles_*.h5"))):
-        with h5py.File(f, "r") as h:
-            t = float(h.attrs["time_s"])
-            x = h["position_m"][:]
+
+def particle_rows(run, geo):
+    """Per particle snapshot (each opened once): (t, bed height, fountain top, particles, all
+    positions finite)."""
+    xc, ws = geo["xc"], geo["ws"]
+
+    def heights(h):
+        x = h["position_m"][:]
         ann = x[np.abs(x[:, 0] - xc) > 2 * ws]
         col = x[np.abs(x[:, 0] - xc) < 0.5 * ws]
         bed = float(np.percentile(ann[:, 2], 95)) if len(ann) else float("nan")
         top = float(np.percentile(col[:, 2], 99)) if len(col) else float("nan")
-        rows.append((t, bed, top, len(x), bool(np.isfinite(x).all())))
-    rows = np.array(rows, dtype=float) if rows else np.zeros((0, 5))
+        return bed, top, len(x), bool(np.isfinite(x).all())
+    rows = [(r.time_s,) + r.value for r in run.read(run.particle_files(), heights)]
+    return np.array(rows, dtype=float) if rows else np.zeros((0, 5))
 
-    # Gas pressure and masses from the checkpoints.
-    ck = sorted(glob.glob(os.path.join(run, "checkpoints", "ckpt_*.h5")))
-    dps, masses = [], []
-    weight_per_area = None
-    for f in ck:
-        with h5py.File(f, "r") as h:
-            t = float(h.attrs["time_s"])
-            mass = h["particles/mass_kg"][:]
-            masses.append((t, float(mass.sum()), len(mass)))
-            p = h["gas/p_Pa"][:].reshape(nz + 4, ny + 4, nx + 4)[2:-2, 2:-2, 2:-2]
-            dp = p[0].mean() - p[-1].mean() - rho_g * g * (nz - 1) * dz
-            weight_per_area = mass.sum() * g * (1 - rho_g / rho_p) / (lx * ly)
-            dps.append((t, dp, dp / weight_per_area))
-    dps = np.array(dps)
-    source = "checkpoints"
-    cat = os.path.join(os.path.dirname(os.path.dirname(run)), "catalog.sqlite")
-    if os.path.exists(cat) and weight_per_area:
-        db = sqlite3.connect(f"file:{cat}?mode=ro", uri=True)
-        try:
-            series = db.execute("SELECT time_s, bed_pressure_drop_Pa FROM psd_samples WHERE job_id=? "
-                                "AND bed_pressure_drop_Pa IS NOT NULL ORDER BY sample_index",
-                                (m["id"],)).fetchall()
-        except sqlite3.OperationalError:  # a catalogue older than the column
-            series = []
-        if series:
-            head = rho_g * g * (lz - 0.5 * dz)
-            dps = np.array([(t, p - head, (p - head) / weight_per_area) for t, p in series])
-            source = "catalogue psd samples"
 
-    # the run as ROOT_NAME/runs/ID, not the machine's path to it (the text goes into docs/)
-    shown = os.path.join(*os.path.normpath(os.path.abspath(run)).split(os.sep)[-3:])
-    print(f"run {shown}: {m['id']}, {masses[-1][2] if masses else 0} particles, "
-          f"{len(rows)} snapshots, {len(ck)} checkpoints, t_end {rows[-1, 0] if len(rows) else 0:.3f} s")
+def checkpoint_series(run, geo):
+    """From the checkpoints (each opened once): [(t, dp, dp / (W/A))], [(t, mass, particles)],
+    the newest W/A."""
+    g, rho_g, nx, ny, nz = geo["g"], geo["rho_g"], geo["nx"], geo["ny"], geo["nz"]
+
+    def dp_and_mass(h):
+        mass = h["particles/mass_kg"][:]
+        p = h["gas/p_Pa"][:].reshape(nz + 4, ny + 4, nx + 4)[2:-2, 2:-2, 2:-2]
+        dp = p[0].mean() - p[-1].mean() - rho_g * g * (nz - 1) * geo["dz"]
+        wpa = mass.sum() * g * (1 - rho_g / geo["rho_p"]) / (geo["lx"] * geo["ly"])
+        return float(mass.sum()), len(mass), dp, wpa
+    dps, masses, weight_per_area = [], [], None
+    for r in run.read(run.checkpoint_files(), dp_and_mass):
+        total, n, dp, weight_per_area = r.value
+        masses.append((r.time_s, total, n))
+        dps.append((r.time_s, dp, dp / weight_per_area))
+    return np.array(dps), masses, weight_per_area
+
+
+def catalogue_dp(cat, m, geo, weight_per_area):
+    """[(t, dp, dp / (W/A))] from the catalogue's psd samples, less the gas column's head; [] for
+    a catalogue older than the column."""
+    try:
+        series = cat.execute("SELECT time_s, bed_pressure_drop_Pa FROM psd_samples WHERE job_id=? "
+                             "AND bed_pressure_drop_Pa IS NOT NULL ORDER BY sample_index",
+                             (m["id"],)).fetchall()
+    except sqlite3.OperationalError:  # a catalogue older than the column
+        series = []
+    head = geo["rho_g"] * geo["g"] * (geo["lz"] - 0.5 * geo["dz"])
+    return [(t, p - head, (p - head) / weight_per_area) for t, p in series]
+
+
+def print_heights(rows, a):
     sel = (rows[:, 0] >= a.t_from) & (rows[:, 0] <= a.t_to)
-    if sel.any():
-        bed, top = rows[sel, 1], rows[sel, 2]
-        print(f"bed height (95th pct, annulus), t >= {a.t_from} s: {bed.mean()*100:.2f} +- {bed.std()*100:.2f} cm")
-        print(f"fountain top (99th pct, spout column):    {top.mean()*100:.2f} +- {top.std()*100:.2f} cm "
-              f"(max {top.max()*100:.2f} cm); fountain height above the bed {100*(top.mean()-bed.mean()):.2f} cm")
-        se_bed, tau_bed = mean_standard_error(bed)
-        se_top, tau_top = mean_standard_error(top)
-        print(f"standard error of the means: bed height {se_bed*100:.2f} cm (tau {tau_bed:.1f} "
-              f"snapshots), fountain top {se_top*100:.2f} cm (tau {tau_top:.1f}), {sel.sum()} snapshots")
-    if len(dps):
-        s = (dps[:, 0] >= a.t_from) & (dps[:, 0] <= a.t_to)
-        if s.any():
-            print(f"bed pressure drop, {a.t_from} <= t <= {a.t_to} s: {dps[s,1].mean():.1f} +- "
-                  f"{dps[s,1].std():.1f} Pa = {dps[s,2].mean():.3f} W/A (W/A = {weight_per_area:.1f} Pa), "
-                  f"{s.sum()} values from the {source}")
-        if source == "checkpoints":
-            for t, dp, r in dps:
-                print(f"  t = {t:6.3f} s  dp = {dp:8.1f} Pa  dp/(W/A) = {r:.3f}")
-    print(f"all particle positions finite in every snapshot: {bool(rows[:, 4].all()) if len(rows) else 'n/a'}")
-    st = json.load(open(os.path.join(run, "status.json")))
+    if not sel.any():
+        return
+    bed, top = rows[sel, 1], rows[sel, 2]
+    print(f"bed height (95th pct, annulus), t >= {a.t_from} s: {bed.mean()*100:.2f} +- {bed.std()*100:.2f} cm")
+    print(f"fountain top (99th pct, spout column):    {top.mean()*100:.2f} +- {top.std()*100:.2f} cm "
+          f"(max {top.max()*100:.2f} cm); fountain height above the bed {100*(top.mean()-bed.mean()):.2f} cm")
+    se_bed, tau_bed = mean_standard_error(bed)
+    se_top, tau_top = mean_standard_error(top)
+    print(f"standard error of the means: bed height {se_bed*100:.2f} cm (tau {tau_bed:.1f} "
+          f"snapshots), fountain top {se_top*100:.2f} cm (tau {tau_top:.1f}), {sel.sum()} snapshots")
+
+
+def print_dp(dps, source, weight_per_area, a):
+    if not len(dps):
+        return
+    s = (dps[:, 0] >= a.t_from) & (dps[:, 0] <= a.t_to)
+    if s.any():
+        print(f"bed pressure drop, {a.t_from} <= t <= {a.t_to} s: {dps[s,1].mean():.1f} +- "
+              f"{dps[s,1].std():.1f} Pa = {dps[s,2].mean():.3f} W/A (W/A = {weight_per_area:.1f} Pa), "
+              f"{s.sum()} values from the {source}")
+    if source == "checkpoints":
+        for t, dp, r in dps:
+            print(f"  t = {t:6.3f} s  dp = {dp:8.1f} Pa  dp/(W/A) = {r:.3f}")
+
+
+def print_status(run):
+    st = run.status
     c = st.get("counters", {})
     print(f"overlaps detected {c.get('overlaps_detected')}, event-cap hits {c.get('event_cap_hits')}, "
           f"pair collisions {c.get('pair_collisions')}, state {st.get('state')}, t = {st.get('time_s')} s; "
           f"wall of the last process {st.get('wall_s', 0)/60:.1f} min")
-    log = os.path.join(run, "log.txt")
-    if os.path.exists(log):
-        with open(log, errors="replace") as fh:
-            wall, procs, t_first = wall_over_processes(fh)
+    log = run.log_lines()
+    if log is not None:
+        wall, procs, t_first = wall_over_processes(log)
         span = (st.get("time_s") or 0.0) - t_first
         print(f"wall over all processes that ran it (log.txt): {wall/3600:.2f} h in {procs} "
               f"process(es) for t = {t_first:g}-{st.get('time_s')} s, "
@@ -189,55 +167,91 @@ def main():
     tot = sum(tm.values()) or 1.0
     print("time shares: " + ", ".join(f"{k} {100*v/tot:.1f} %" for k, v in tm.items()))
 
-    # Spray and growth from the catalogue.
-    merged_kg = 0.0
-    if "spray" in m and os.path.exists(cat):
-        db = sqlite3.connect(f"file:{cat}?mode=ro", uri=True)
-        job = m["id"]
-        n = db.execute("SELECT count(*), count(distinct particle_id), coalesce(sum(droplet_mass_kg),0) "
-                       "FROM growth_events WHERE job_id=?", (job,)).fetchone()
-        merged_kg = n[2]
-        noz = m["spray"]["nozzles"][0]["position_m"]
-        near = db.execute(
-            "SELECT avg((x_m-?)*(x_m-?)+(y_m-?)*(y_m-?)+z_m*z_m < 0.03*0.03), "
-            "avg((x_m-?)*(x_m-?)+(y_m-?)*(y_m-?)+(z_m-?)*(z_m-?) < 0.03*0.03), avg(z_m) "
-            "FROM growth_events WHERE job_id=?",
-            (xc, xc, yc, yc, noz[0], noz[0], noz[1], noz[1], noz[2], noz[2], job)).fetchone()
-        print(f"growth events {n[0]} on {n[1]} particles, {n[2]:.4g} kg merged; within 3 cm of the spout "
-              f"mouth {100*(near[0] or 0):.1f} %, of the nozzle {100*(near[1] or 0):.1f} %; mean height "
-              f"{100*(near[2] or 0):.2f} cm")
-        hist = db.execute("SELECT CAST(z_m/0.02 AS INTEGER), count(*) FROM growth_events WHERE job_id=? "
-                          "GROUP BY 1 ORDER BY 1", (job,)).fetchall()
-        print("  events by height: " + ", ".join(f"{2*k}-{2*k+2} cm: {c}" for k, c in hist[:12]))
-        lb = db.execute("SELECT time_s, droplets_injected, droplets_merged, droplets_airborne, "
-                        "droplets_lost_outlet, droplets_lost_wall FROM liquid_balance WHERE job_id=? "
-                        "ORDER BY sample_index DESC LIMIT 1", (job,)).fetchone()
-        if lb:
-            closes = lb[1] == lb[2] + lb[3] + lb[4] + lb[5]
-            print(f"liquid balance at t = {lb[0]:.3f} s: injected {lb[1]} = merged {lb[2]} + airborne {lb[3]} "
-                  f"+ outlet {lb[4]} + wall {lb[5]}: {'closes' if closes else 'DOES NOT CLOSE'}")
+
+def print_spray(cat, m, geo):
+    """The growth events and the liquid balance from the catalogue; returns the mass merged."""
+    job = m["id"]
+    xc, yc = geo["xc"], geo["yc"]
+    n = cat.execute("SELECT count(*), count(distinct particle_id), coalesce(sum(droplet_mass_kg),0) "
+                    "FROM growth_events WHERE job_id=?", (job,)).fetchone()
+    noz = m["spray"]["nozzles"][0]["position_m"]
+    near = cat.execute(
+        "SELECT avg((x_m-?)*(x_m-?)+(y_m-?)*(y_m-?)+z_m*z_m < 0.03*0.03), "
+        "avg((x_m-?)*(x_m-?)+(y_m-?)*(y_m-?)+(z_m-?)*(z_m-?) < 0.03*0.03), avg(z_m) "
+        "FROM growth_events WHERE job_id=?",
+        (xc, xc, yc, yc, noz[0], noz[0], noz[1], noz[1], noz[2], noz[2], job)).fetchone()
+    print(f"growth events {n[0]} on {n[1]} particles, {n[2]:.4g} kg merged; within 3 cm of the spout "
+          f"mouth {100*(near[0] or 0):.1f} %, of the nozzle {100*(near[1] or 0):.1f} %; mean height "
+          f"{100*(near[2] or 0):.2f} cm")
+    hist = cat.execute("SELECT CAST(z_m/0.02 AS INTEGER), count(*) FROM growth_events WHERE job_id=? "
+                       "GROUP BY 1 ORDER BY 1", (job,)).fetchall()
+    print("  events by height: " + ", ".join(f"{2*k}-{2*k+2} cm: {c}" for k, c in hist[:12]))
+    lb = cat.execute("SELECT time_s, droplets_injected, droplets_merged, droplets_airborne, "
+                     "droplets_lost_outlet, droplets_lost_wall FROM liquid_balance WHERE job_id=? "
+                     "ORDER BY sample_index DESC LIMIT 1", (job,)).fetchone()
+    if lb:
+        closes = lb[1] == lb[2] + lb[3] + lb[4] + lb[5]
+        print(f"liquid balance at t = {lb[0]:.3f} s: injected {lb[1]} = merged {lb[2]} + airborne {lb[3]} "
+              f"+ outlet {lb[4]} + wall {lb[5]}: {'closes' if closes else 'DOES NOT CLOSE'}")
+    return n[2]
+
+
+def plot(path, m, rows, dps, source):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    ax[0].plot(rows[:, 0], 100 * rows[:, 1], label="bed height")
+    ax[0].plot(rows[:, 0], 100 * rows[:, 2], label="fountain top")
+    ax[0].set_ylabel("height (cm)")
+    ax[0].legend()
+    if len(dps):
+        ax[1].plot(dps[:, 0], dps[:, 2], "-" if source != "checkpoints" else "o-")
+    ax[1].axhline(1.0, color="k", lw=0.5)
+    ax[1].set_ylabel("dp / (W/A)")
+    ax[0].set_title(f"{m['id']}: background {m['gas'].get('background_velocity_m_s', 0)} m/s, "
+                    f"spout {m['gas'].get('spout_velocity_m_s', 0)} m/s")
+    ax[1].set_xlabel("t (s)")
+    fig.savefig(path, dpi=120)
+    print(f"plot: {path}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run_dir")
+    ap.add_argument("--from", dest="t_from", type=float, default=0.5)
+    ap.add_argument("--to", dest="t_to", type=float, default=float("inf"))
+    ap.add_argument("--plot")
+    a = ap.parse_args()
+    run = RunFolder(a.run_dir.rstrip("/"))
+    m = run.manifest
+    geo = scene(m)
+    rows = particle_rows(run, geo)
+    dps, masses, weight_per_area = checkpoint_series(run, geo)
+    cat = run.catalogue()
+    source = "checkpoints"
+    if cat is not None and weight_per_area:
+        series = catalogue_dp(cat, m, geo, weight_per_area)
+        if series:
+            dps, source = np.array(series), "catalogue psd samples"
+
+    # the run as ROOT_NAME/runs/ID, not the machine's path to it (the text goes into docs/)
+    shown = os.path.join(*os.path.normpath(run.path).split(os.sep)[-3:])
+    print(f"run {shown}: {m['id']}, {masses[-1][2] if masses else 0} particles, "
+          f"{len(rows)} snapshots, {len(masses)} checkpoints, t_end {rows[-1, 0] if len(rows) else 0:.3f} s")
+    print_heights(rows, a)
+    print_dp(dps, source, weight_per_area, a)
+    print(f"all particle positions finite in every snapshot: {bool(rows[:, 4].all()) if len(rows) else 'n/a'}")
+    print_status(run)
+    merged_kg = print_spray(cat, m, geo) if "spray" in m and cat is not None else 0.0
     if len(masses) >= 2:
         d = masses[-1][1] - masses[0][1]
         print(f"particle mass: {masses[0][1]:.9g} kg at t = {masses[0][0]:.3f} s -> {masses[-1][1]:.9g} kg "
               f"at t = {masses[-1][0]:.3f} s; change {d:.4g} kg (merged liquid in the catalogue {merged_kg:.4g} kg)")
+    if cat is not None:
+        cat.close()
     if a.plot:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-        ax[0].plot(rows[:, 0], 100 * rows[:, 1], label="bed height")
-        ax[0].plot(rows[:, 0], 100 * rows[:, 2], label="fountain top")
-        ax[0].set_ylabel("height (cm)")
-        ax[0].legend()
-        if len(dps):
-            ax[1].plot(dps[:, 0], dps[:, 2], "-" if source != "checkpoints" else "o-")
-        ax[1].axhline(1.0, color="k", lw=0.5)
-        ax[1].set_ylabel("dp / (W/A)")
-        ax[0].set_title(f"{m['id']}: background {m['gas'].get('background_velocity_m_s', 0)} m/s, "
-                        f"spout {m['gas'].get('spout_velocity_m_s', 0)} m/s")
-        ax[1].set_xlabel("t (s)")
-        fig.savefig(a.plot, dpi=120)
-        print(f"plot: {a.plot}")
+        plot(a.plot, m, rows, dps, source)
     return 0
 
 

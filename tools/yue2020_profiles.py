@@ -22,8 +22,8 @@ interpolation weights at x = 0, or 1/count over the annulus bins), so their stan
 from the linearised ratio estimator: per snapshot k, r_k = sum_b c_b (S_bk - m_b N_bk) / Nbar_b
 (S_bk, N_bk: that snapshot's speed sum and sample count in bin b, m_b the time-averaged bin mean,
 Nbar_b the mean count), and the standard error of the mean of r_k from its integrated
-autocorrelation time (tools/spout_bed_report.py's mean_standard_error): the bed's own fluctuation,
-to weigh a difference from the measurement against. The same metrics of each snapshot's own
+autocorrelation time (spoutdem_analysis.mean_standard_error, tools/spout_bed_report.py's too):
+the bed's own fluctuation, to weigh a difference from the measurement against. The same metrics of each snapshot's own
 profile are written as a time series.
 Outputs in --out (default docs/validation/yue2020): yue2020_<closure>.csv (every 0.05 H0 from 0.05
 to 1.0 H0 at the x stations of the first data file: H/H0, x_mm, speed mean, sd, samples), one PNG
@@ -40,17 +40,14 @@ usage: tools/yue2020_profiles.py ROOT [--job yue2020] [--from 0.6] [--to T] [--h
 import argparse
 import csv
 import glob
-import json
 import os
 import sys
 
-import h5py
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(HERE)
-sys.path.insert(0, HERE)
-from spout_bed_report import mean_standard_error  # noqa: E402
+from spoutdem_analysis import RunFolder, datasets, mean_standard_error
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def read_data(folder):
@@ -74,16 +71,6 @@ def bin_edges(stations, half_width_mm):
     s = np.asarray(stations, dtype=float)
     mid = 0.5 * (s[1:] + s[:-1])
     return np.concatenate(([-half_width_mm], mid, [half_width_mm]))
-
-
-def snapshot_files(run, t_from, t_to):
-    files = []
-    for f in sorted(glob.glob(os.path.join(run, "snapshots", "particles_*.h5"))):
-        with h5py.File(f, "r") as h:
-            t = float(h.attrs["time_s"])
-        if t >= t_from - 1e-12 and (t_to is None or t <= t_to + 1e-12):
-            files.append((t, f))
-    return files
 
 
 class Accumulator:
@@ -144,7 +131,7 @@ def metrics(x, v, annulus_mm):
     return {"axis": axis, "peak": peak, "width_mm": float(right - left), "annulus": annulus}
 
 
-def main(argv):
+def parse(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("root")
     ap.add_argument("--job", default="yue2020")
@@ -162,43 +149,38 @@ def main(argv):
     ap.add_argument("--data", default=os.path.join(REPO, "docs", "validation", "yue2020", "data"))
     ap.add_argument("--out", default=os.path.join(REPO, "docs", "validation", "yue2020"))
     ap.add_argument("--label", default=None)
-    a = ap.parse_args(argv)
+    return ap.parse_args(argv)
 
-    run = os.path.join(a.root, "runs", a.job)
-    try:
-        manifest = json.load(open(os.path.join(run, "manifest.json")))
-    except OSError as e:
-        sys.exit(f"yue2020_profiles: {run}: no run folder with a manifest ({e.strerror})")
-    label = a.label or manifest.get("gas", {}).get("drag_model", "koch_hill")
-    width_m = manifest["vessel"]["width_m"]
-    axis_m = manifest["vessel"].get("spout", {}).get("center_x_m", 0.5 * width_m)
-    data = read_data(a.data)
-    if not data:
-        sys.exit(f"yue2020_profiles: no particle_speed_H*.csv in {a.data}")
+
+def station_sets(a, data):
+    """{("plot" | "csv", H/H0): x stations}: the plot/table heights use their data file's
+    stations (the first file's where none), the CSV's every 0.05 H0 the first file's."""
     measured = sorted(data)
     heights = a.heights if a.heights else measured
-    csv_heights = [round(0.05 * k, 2) for k in range(1, 21)]
     first = data[measured[0]][0]
-    half_mm = 500.0 * width_m
-    # Plot/table heights use their data file's stations (the first file's where none).
     sets = {}
     for h in heights:
         sets[("plot", h)] = data[h][0] if h in data else first
-    for h in csv_heights:
+    for h in [round(0.05 * k, 2) for k in range(1, 21)]:
         sets[("csv", h)] = first
+    return sets
+
+
+def accumulate(run, a, sets, axis_m, half_mm):
+    """One pass over the snapshots of the window (each file opened once): the time-averaged bins
+    of every height, and per plotted height each snapshot's metrics and bin sums and counts."""
     keys = list(sets)
     acc = Accumulator([k[1] for k in keys], [bin_edges(sets[k], half_mm) for k in keys])
-
-    files = snapshot_files(run, a.t_from, a.t_to)
-    if not files:
-        sys.exit(f"yue2020_profiles: no particle snapshot at t >= {a.t_from} s in {run}/snapshots")
     plot_keys = [k for k in keys if k[0] == "plot"]
     series = {k[1]: [] for k in plot_keys}  # per plotted height: (t, metrics of that snapshot)
     per_snap = {k[1]: ([], []) for k in plot_keys}  # per plotted height: bin sums, bin counts
-    for t, f in files:
-        with h5py.File(f, "r") as hf:
-            x = hf["position_m"][:]
-            v = hf["velocity_m_s"][:]
+    times = []
+
+    def in_window(t, path):
+        return t >= a.t_from - 1e-12 and (a.t_to is None or t <= a.t_to + 1e-12)
+    for rec in run.read(run.particle_files(), datasets("position_m", "velocity_m_s"), in_window):
+        t, x, v = rec.time_s, rec.value["position_m"], rec.value["velocity_m_s"]
+        times.append(t)
         if a.front_mm > 0.0:
             keep = x[:, 1] <= 1e-3 * a.front_mm
             x, v = x[keep], v[keep]
@@ -212,13 +194,16 @@ def main(argv):
             series[key[1]].append((t, metrics(sets[key], one.profile(j)[0], a.annulus_mm)))
             per_snap[key[1]][0].append(one.s1[j].copy())
             per_snap[key[1]][1].append(one.n[j].copy())
+    return acc, series, per_snap, times
 
+
+def write_csvs(a, label, sets, acc, series):
     os.makedirs(a.out, exist_ok=True)
     csv_path = os.path.join(a.out, f"yue2020_{label}.csv")
     with open(csv_path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["H_over_H0", "x_mm", "speed_mean_m_s", "speed_sd_m_s", "samples"])
-        for k, key in enumerate(keys):
+        for k, key in enumerate(sets):
             if key[0] != "csv":
                 continue
             mean, sd, n = acc.profile(k)
@@ -234,46 +219,53 @@ def main(argv):
         for h, ser in series.items():
             for t, m_ in ser:
                 w.writerow([f"{t:.6g}", f"{h:.2f}"] + [f"{m_[n]:.6g}" for n in names])
+    return csv_path, series_path
 
-    def standard_errors(h, xs, mean):
-        """Standard errors of the axis speed and the annulus mean of the time-averaged profile
-        `mean` at stations xs (the header's linearised ratio estimator)."""
-        S, N = np.array(per_snap[h][0]), np.array(per_snap[h][1], dtype=float)
-        xs = np.asarray(xs, dtype=float)
-        good = np.isfinite(mean)
-        out = {}
-        c = np.zeros(len(xs))  # axis: np.interp's weights over the finite bins
-        gx = xs[good]
-        idx = np.flatnonzero(good)
-        if len(gx) >= 1:
-            if 0.0 <= gx[0] or len(gx) == 1:
-                c[idx[0]] = 1.0
-            elif 0.0 >= gx[-1]:
-                c[idx[-1]] = 1.0
-            else:
-                j = int(np.searchsorted(gx, 0.0, side="right"))
-                w = (0.0 - gx[j - 1]) / (gx[j] - gx[j - 1])
-                c[idx[j - 1]] += 1.0 - w
-                c[idx[j]] += w
-        out["axis"] = c
-        ann = good & (np.abs(xs) >= a.annulus_mm)
-        out["annulus"] = np.where(ann, 1.0 / max(int(ann.sum()), 1), 0.0)
-        nbar = N.mean(axis=0)
-        m_ = np.where(good, mean, 0.0)
-        res = {}
-        for name, coef in out.items():
-            use = coef != 0.0
-            r = ((S[:, use] - m_[use] * N[:, use]) / nbar[use]) @ coef[use]
-            res[name] = mean_standard_error(r)[0] if use.any() else float("nan")
-        return res
 
-    rows = []
+def standard_errors(snap_sums, xs, mean, annulus_mm):
+    """Standard errors of the axis speed and the annulus mean of the time-averaged profile `mean`
+    at stations xs (the header's linearised ratio estimator), from one height's per-snapshot bin
+    sums and counts."""
+    S, N = np.array(snap_sums[0]), np.array(snap_sums[1], dtype=float)
+    xs = np.asarray(xs, dtype=float)
+    good = np.isfinite(mean)
+    out = {}
+    c = np.zeros(len(xs))  # axis: np.interp's weights over the finite bins
+    gx = xs[good]
+    idx = np.flatnonzero(good)
+    if len(gx) >= 1:
+        if 0.0 <= gx[0] or len(gx) == 1:
+            c[idx[0]] = 1.0
+        elif 0.0 >= gx[-1]:
+            c[idx[-1]] = 1.0
+        else:
+            j = int(np.searchsorted(gx, 0.0, side="right"))
+            w = (0.0 - gx[j - 1]) / (gx[j] - gx[j - 1])
+            c[idx[j - 1]] += 1.0 - w
+            c[idx[j]] += w
+    out["axis"] = c
+    ann = good & (np.abs(xs) >= annulus_mm)
+    out["annulus"] = np.where(ann, 1.0 / max(int(ann.sum()), 1), 0.0)
+    nbar = N.mean(axis=0)
+    m_ = np.where(good, mean, 0.0)
+    res = {}
+    for name, coef in out.items():
+        use = coef != 0.0
+        r = ((S[:, use] - m_[use] * N[:, use]) / nbar[use]) @ coef[use]
+        res[name] = mean_standard_error(r)[0] if use.any() else float("nan")
+    return res
+
+
+def plot_heights(a, label, data, sets, acc, per_snap, times):
+    """One PNG per plotted height; returns the table rows (H/H0, simulated metrics, measured
+    metrics or None, samples, standard errors)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    for k, key in enumerate(keys):
+    rows = []
+    for k, key in enumerate(sets):
         if key[0] != "plot":
             continue
         h = key[1]
@@ -286,8 +278,8 @@ def main(argv):
             ax.plot(data[h][0], data[h][1], "ko", ms=3, label="Yue et al. 2020 (PIV)")
         ax.set_xlabel("x from the spout axis (mm)")
         ax.set_ylabel("|v_p| (m/s)")
-        ax.set_title(f"H = {h:.2f} H0 = {1e3 * h * a.h0:.0f} mm; t = {files[0][0]:.2f}–"
-                     f"{files[-1][0]:.2f} s, {len(files)} snapshots")
+        ax.set_title(f"H = {h:.2f} H0 = {1e3 * h * a.h0:.0f} mm; t = {times[0]:.2f}–"
+                     f"{times[-1]:.2f} s, {len(times)} snapshots")
         ax.legend(fontsize=8)
         fig.tight_layout()
         png = os.path.join(a.out, f"yue2020_{label}_H{int(round(100 * h)):03d}.png")
@@ -295,21 +287,24 @@ def main(argv):
         plt.close(fig)
         sim = metrics(xs, mean, a.annulus_mm)
         exp = metrics(data[h][0], data[h][1], a.annulus_mm) if h in data else None
-        rows.append((h, sim, exp, int(n.sum()), standard_errors(h, xs, mean)))
+        rows.append((h, sim, exp, int(n.sum()), standard_errors(per_snap[h], xs, mean, a.annulus_mm)))
+    return rows
 
+
+def report(a, argv, run, label, times, rows):
     # an absolute path in the command line is shown by its last part (no path of the machine in docs/)
     shown_args = " ".join(os.path.basename(os.path.normpath(x)) if os.path.isabs(x) else x for x in argv)
     md = ["<!-- generated by tools/yue2020_profiles.py from the run's snapshots and data/; do not edit -->",
           f"# Yue et al. (2020) spouted bed: spoutdem with {label}", "",
-          f"Run `{os.path.join(*os.path.normpath(os.path.abspath(run)).split(os.sep)[-3:])}`; "
-          f"{len(files)} particle snapshots, t = {files[0][0]:.3f}–{files[-1][0]:.3f} "
+          f"Run `{os.path.join(*os.path.normpath(run.path).split(os.sep)[-3:])}`; "
+          f"{len(times)} particle snapshots, t = {times[0]:.3f}–{times[-1]:.3f} "
           f"s; band ±{0.5 * a.band_mm:g} mm around each height; "
           + (f"particles within {a.front_mm:g} mm of the front wall" if a.front_mm > 0 else
              "particles over the full depth")
           + ("; in-plane speed sqrt(v_x² + v_z²)" if a.in_plane else "; speed |v_p| in 3D")
           + f"; annulus: |x| ≥ {a.annulus_mm:g} mm; H0 = {a.h0:g} m. Produced by "
           f"`tools/yue2020_profiles.py {shown_args}`.", "",
-          f"Simulated: the metrics of the time-averaged profile over {len(files)} snapshots; axis "
+          f"Simulated: the metrics of the time-averaged profile over {len(times)} snapshots; axis "
           "speed and annulus mean ± their standard errors (the tool's header: the linearised ratio "
           "estimator with the integrated autocorrelation time), the bed's own fluctuation to weigh "
           "a difference from the measurement against.",
@@ -323,6 +318,31 @@ def main(argv):
         if exp:
             md.append(f"| | measured | {exp['axis']:.3f} | {exp['peak']:.3f} | "
                       f"{exp['width_mm']:.1f} | {exp['annulus']:.4f} | |")
+    return md
+
+
+def main(argv):
+    a = parse(argv)
+    run = RunFolder.of(a.root, a.job)
+    try:
+        manifest = run.manifest
+    except OSError as e:
+        sys.exit(f"yue2020_profiles: {os.path.join(a.root, 'runs', a.job)}: no run folder with a manifest "
+                 f"({e.strerror})")
+    label = a.label or manifest.get("gas", {}).get("drag_model", "koch_hill")
+    width_m = manifest["vessel"]["width_m"]
+    axis_m = manifest["vessel"].get("spout", {}).get("center_x_m", 0.5 * width_m)
+    data = read_data(a.data)
+    if not data:
+        sys.exit(f"yue2020_profiles: no particle_speed_H*.csv in {a.data}")
+    sets = station_sets(a, data)
+    acc, series, per_snap, times = accumulate(run, a, sets, axis_m, 500.0 * width_m)
+    if not times:
+        sys.exit(f"yue2020_profiles: no particle snapshot at t >= {a.t_from} s in "
+                 f"{os.path.join(a.root, 'runs', a.job)}/snapshots")
+    csv_path, series_path = write_csvs(a, label, sets, acc, series)
+    rows = plot_heights(a, label, data, sets, acc, per_snap, times)
+    md = report(a, argv, run, label, times, rows)
     md_path = os.path.join(a.out, f"report_{label}.md")
     with open(md_path, "w") as fh:
         fh.write("\n".join(md) + "\n")

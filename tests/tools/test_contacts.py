@@ -12,7 +12,6 @@ a standard error under 1 %), the smooth rule's front and back walls carry none o
 collisions of a bed at rest fall inside the window. statics.py's floor share equals contacts.py's.
 
 usage: test_contacts.py SPOUTDEM_BINARY REPO_DIR"""
-import importlib.util
 import os
 import shutil
 import sqlite3
@@ -23,19 +22,12 @@ import tempfile
 import h5py
 import numpy as np
 
+import tools_path  # beside this script
+
 binary, repo = sys.argv[1], sys.argv[2]
 
 
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, os.path.join(repo, "tools", f"{name}.py"))
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod  # statics.py imports contacts.py by name, as when run as a script
-    spec.loader.exec_module(mod)
-    return mod
-
-
-contacts = load("contacts")
-statics = load("statics")
+contacts, statics = tools_path.tools(repo, "contacts", "statics")
 failures = []
 
 

@@ -27,7 +27,6 @@
 usage: test_growth_analysis.py SPOUTDEM_BINARY REPO_DIR"""
 import csv
 import glob
-import importlib.util
 import json
 import math
 import os
@@ -42,11 +41,11 @@ import time
 import h5py
 import numpy as np
 
+import tools_path  # beside this script
+
 binary, repo = sys.argv[1], sys.argv[2]
 tool = os.path.join(repo, "tools", "growth_analysis.py")
-spec = importlib.util.spec_from_file_location("ga", tool)
-ga = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(ga)
+ga = tools_path.tools(repo, "growth_analysis")
 failures = []
 REL = 1e-9
 

@@ -29,7 +29,6 @@ here with known evidence, and names a regime for a short real run.
     not_enough_data.
 
 usage: test_regime.py SPOUTDEM_BINARY REPO_DIR"""
-import importlib.util
 import json
 import math
 import os
@@ -41,11 +40,11 @@ import tempfile
 import h5py
 import numpy as np
 
+import tools_path  # beside this script
+
 binary, repo = sys.argv[1], sys.argv[2]
 tool = os.path.join(repo, "tools", "regime.py")
-spec = importlib.util.spec_from_file_location("regime", tool)
-rg = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(rg)
+rg = tools_path.tools(repo, "regime")
 failures = []
 
 

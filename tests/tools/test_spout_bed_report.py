@@ -5,17 +5,14 @@ and the variance of its n-sample mean sd^2 tau / n; independent samples have tau
 wall time over all the processes of a run, read from a synthetic log.
 
 usage: test_spout_bed_report.py SPOUTDEM_BINARY REPO_DIR (the binary is not used)"""
-import importlib.util
-import os
 import sys
 
 import numpy as np
 
+import tools_path  # beside this script
+
 repo = sys.argv[2]
-spec = importlib.util.spec_from_file_location(
-    "sbr", os.path.join(repo, "tools", "spout_bed_report.py"))
-sbr = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(sbr)
+sbr = tools_path.tools(repo, "spout_bed_report")
 failures = []
 
 

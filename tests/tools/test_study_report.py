@@ -14,9 +14,10 @@ import subprocess
 import sys
 import tempfile
 
+import tools_path  # beside this script
+
 binary, repo = sys.argv[1], sys.argv[2]
-sys.path.insert(0, os.path.join(repo, "tools"))
-import study_findings as sf  # noqa: E402
+sf = tools_path.tools(repo, "study_findings")
 
 failures = []
 
