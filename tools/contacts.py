@@ -24,31 +24,19 @@ Needs Debian's python3 (sqlite3); no plotting."""
 import argparse
 import json
 import math
-import os
-import sqlite3
 import sys
+
+from spoutdem_analysis import Catalogue, RunFolder, mean_se
 
 G = 9.81
 SITES = {0: "spout_column", 1: "annulus", 2: "freeboard", 10: "side_x0", 11: "side_x1",
          12: "front_y0", 13: "back_y1", 14: "floor", 15: "top"}
 
 
-def mean_se(values):
-    n = len(values)
-    if n == 0:
-        return float("nan"), float("nan")
-    m = sum(values) / n
-    if n < 2:
-        return m, float("nan")
-    var = sum((v - m) ** 2 for v in values) / (n - 1)
-    return m, math.sqrt(var / n)
-
-
 def analyse(run_dir, t_from, t_to):
-    run_dir = os.path.abspath(run_dir)
-    job_id = os.path.basename(run_dir)
-    root = os.path.dirname(os.path.dirname(run_dir))
-    con = sqlite3.connect(f"file:{os.path.join(root, 'catalog.sqlite')}?mode=ro", uri=True)
+    run = RunFolder(run_dir)
+    job_id = run.folder_name
+    con = Catalogue(run.root)
     samples = [r[0] for r in con.execute(
         "SELECT sample_index FROM psd_samples WHERE job_id = ? AND time_s >= ? AND time_s <= ? "
         "ORDER BY sample_index", (job_id, t_from, t_to))]

@@ -91,8 +91,11 @@ import os
 import re
 import sqlite3
 import sys
+from types import SimpleNamespace
 
 import numpy as np
+
+from spoutdem_analysis import Catalogue, RunFolder
 
 FIG_W_IN, FIG_H_IN, FIG_DPI = 8.0, 5.0, 100
 FIG_PX = (int(FIG_W_IN * FIG_DPI), int(FIG_H_IN * FIG_DPI))  # (800, 500)
@@ -185,35 +188,6 @@ bursts AS (
           AND max(time_s) - min(time_s) < {lit(peak_max_s)}) AS is_peak
   FROM eb
   GROUP BY particle_id, burst)"""
-
-
-class Catalog:
-    """Read-only catalogue of one root; every query recorded with its text."""
-
-    def __init__(self, root):
-        path = os.path.join(root, "catalog.sqlite")
-        if not os.path.exists(path):
-            raise FileNotFoundError(f"{path}: no catalogue")
-        uri = "file:" + os.path.abspath(path).replace("?", "%3f").replace("#", "%23") + "?mode=ro"
-        self.con = sqlite3.connect(uri, uri=True, isolation_level=None)
-        self.con.execute("BEGIN")  # one read snapshot for the whole report
-
-    def run(self, sql):
-        cur = self.con.execute(sql)
-        cols = [d[0] for d in cur.description]
-        return cols, cur.fetchall()
-
-    def dicts(self, sql):
-        cols, rows = self.run(sql)
-        return [dict(zip(cols, r)) for r in rows]
-
-    def one(self, sql):
-        r = self.dicts(sql)
-        return r[0] if r else None
-
-    def close(self):
-        self.con.execute("COMMIT")
-        self.con.close()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -309,15 +283,41 @@ def root_name(root):
 
 
 def analyse_job(cat, root, job, a, outdir, md):
-    J = q(job)
+    """Sections 1 to 5 of one job into md (and their figures and CSV into outdir); returns the
+    job's numbers (the keys starting with _ are for the mixture section, not the JSON)."""
+    ctx = SimpleNamespace(cat=cat, root=root, job=job, a=a, outdir=outdir, md=md, J=q(job), tag=safe(job),
+                          figs={})
     res = {"job_id": job}
-    tag = safe(job)
-    figs = {}
-    manifest = json.loads(cat.one(f"SELECT manifest_json FROM jobs WHERE job_id = {J}")
-                          ["manifest_json"])
+    ctx.manifest = json.loads(cat.one(f"SELECT manifest_json FROM jobs WHERE job_id = {ctx.J}")
+                              ["manifest_json"])
     md += [f"## Job `{job}`", ""]
+    st = job_totals(ctx)
+    res.update(st)
+    res["psd"] = psd_section(ctx)
+    res["spout_distance"] = spout_distance_section(ctx)
+    res["growth_map"] = growth_map_section(ctx, st)
+    res["growth_exponent"] = growth_exponent_section(ctx)
+    events, pj, byq = peak_table(ctx)
+    qmap = quartile_map(ctx)
+    pp = per_particle(*events[1:])
+    cross_check(ctx, events, qmap, pp, pj, byq)
+    res["peak_constant"] = pj
+    peak_csv_and_figure(ctx, qmap, pp, pj, byq)
+    resi = residence_section(ctx, qmap)
+    res["residence"] = resi
+    ev_sql, t_ev, m_ev, p_ev, cls = events
+    sql_qmap, ids_sorted, quart, d0s = qmap
+    res["figures"] = ctx.figs
+    res["_events"] = (p_ev, m_ev, cls["peak"])  # for the mixture section; dropped from JSON
+    res["_manifest"] = ctx.manifest
+    res["_pmap"] = (ids_sorted, d0s)
+    res["_counts"] = resi.pop("_counts", None)
+    return res
 
-    # -- state and totals
+
+def job_totals(ctx):
+    """State of the job and its totals: the first table of its section."""
+    cat, J, md = ctx.cat, ctx.J, ctx.md
     sql = (f"SELECT state, time_s, end_time_s, step,\n"
            f"       (SELECT count(*) FROM particles WHERE job_id = {J}) AS particles,\n"
            f"       (SELECT count(*) FROM growth_events WHERE job_id = {J}) AS growth_events,\n"
@@ -327,10 +327,13 @@ def analyse_job(cat, root, job, a, outdir, md):
            f" AS growth_mass_kg\nFROM jobs WHERE job_id = {J}")
     cols, rows = cat.run(sql)
     st = dict(zip(cols, rows[0]))
-    res.update(st)
     md += ["State of the job and its totals:", ""] + sql_block(sql) + md_table(cols, rows)
+    return st
 
-    # -- 1. size distribution against time
+
+def psd_section(ctx):
+    """1. Size distribution against time (psd_samples); the figure psd_<job>.png."""
+    cat, job, J, md, tag, figs, outdir = ctx.cat, ctx.job, ctx.J, ctx.md, ctx.tag, ctx.figs, ctx.outdir
     md += ["### 1. Size distribution against time", ""]
     sql_series = (f"SELECT sample_index, time_s, particle_count, mean_diameter_m, sd_diameter_m,"
                   f" d10_m, d50_m, d90_m\nFROM psd_samples WHERE job_id = {J}"
@@ -400,9 +403,12 @@ WHERE f.job_id = {J}
         save_fig(plt, fig, os.path.join(outdir, figs["psd"]))
     else:
         md += ["No psd_samples for this job yet.", ""]
-    res["psd"] = psd
+    return psd
 
-    # -- 2. growth against the distance from the spout mouth
+
+def spout_distance_section(ctx):
+    """2. Growth against the distance from the spout mouth (1 cm bands); spout_distance_<job>.png."""
+    cat, job, J, md, tag, figs, outdir = ctx.cat, ctx.job, ctx.J, ctx.md, ctx.tag, ctx.figs, ctx.outdir
     md += ["### 2. Growth against the distance from the spout mouth", ""]
     sql = f"""WITH g AS MATERIALIZED (
   SELECT coalesce(json_extract(manifest_json, '$.vessel.spout.center_x_m'),
@@ -426,7 +432,6 @@ SELECT distance_band, band_inner_m, events, particles, mass_gained_kg,
 FROM b ORDER BY distance_band"""
     cols, rows = cat.run(sql)
     bands = [dict(zip(cols, r)) for r in rows]
-    res["spout_distance"] = bands
     if bands:
         md += ["1 cm bands of the distance of the event's particle centre from the spout mouth "
                "centre (x_spout, depth/2, 0); per hit = per droplet merger. The query is the "
@@ -457,8 +462,13 @@ FROM b ORDER BY distance_band"""
         save_fig(plt, fig, os.path.join(outdir, figs["spout_distance"]))
     else:
         md += ["No located growth events (no events yet, or no spout in the manifest).", ""]
+    return bands
 
-    # -- 2b. growth map over the bed (x-z plane; the depth y is summed over)
+
+def growth_map_section(ctx, st):
+    """2b. Growth map over the bed (x-z plane; the depth y is summed over); growth_map_<job>.png."""
+    cat, job, J, md, tag, figs, outdir, manifest = (ctx.cat, ctx.job, ctx.J, ctx.md, ctx.tag, ctx.figs,
+                                                    ctx.outdir, ctx.manifest)
     md += ["### 2b. Growth map over the bed", ""]
     sql_map = (f"SELECT CAST(floor(x_m / {lit(MAP_BIN_X_M)}) AS INTEGER) AS ix,\n"
                f"       CAST(floor(z_m / {lit(MAP_BIN_Z_M)}) AS INTEGER) AS iz,\n"
@@ -466,7 +476,7 @@ FROM b ORDER BY distance_band"""
                f"FROM growth_events WHERE job_id = {J}\nGROUP BY ix, iz ORDER BY iz, ix")
     cols_m, rows_m = cat.run(sql_map)
     cells = [dict(zip(cols_m, r)) for r in rows_m]
-    res["growth_map"] = {"bin_x_m": MAP_BIN_X_M, "bin_z_m": MAP_BIN_Z_M, "cells": cells}
+    gmap = {"bin_x_m": MAP_BIN_X_M, "bin_z_m": MAP_BIN_Z_M, "cells": cells}
     if cells:
         sql_top = (f"SELECT ix, iz, events, mass_gained_kg,\n"
                    f"       mass_gained_kg / (SELECT total(droplet_mass_kg) FROM growth_events"
@@ -505,8 +515,12 @@ FROM b ORDER BY distance_band"""
         save_fig(plt, fig, os.path.join(outdir, figs["growth_map"]))
     else:
         md += ["No growth events yet.", ""]
+    return gmap
 
-    # -- 3. growth against initial size
+
+def growth_exponent_section(ctx):
+    """3. Growth against initial size: the exponent k of mass ~ d0^k; growth_vs_d0_<job>.png."""
+    cat, job, J, a, md, tag, figs, outdir = ctx.cat, ctx.job, ctx.J, ctx.a, ctx.md, ctx.tag, ctx.figs, ctx.outdir
     md += ["### 3. Growth against initial size (projected area)", ""]
     sql_pts = (f"SELECT particle_id, initial_diameter_m, mass_gained_kg FROM growth_per_particle\n"
                f"WHERE job_id = {J} AND events > 0 ORDER BY particle_id")
@@ -538,7 +552,6 @@ FROM k"""
     else:
         fit["resolvable"] = True
         fit["reason"] = ""
-    res["growth_exponent"] = fit
     md += ["Least squares of ln(mass_gained_kg) on ln(initial_diameter_m) over the particles "
            "with events (mass ∝ d0^k; growth ∝ d² is k = 2):", ""]
     md += sql_block(sql_fit) + md_table(cols, rows)
@@ -575,8 +588,13 @@ FROM k"""
         ax.legend(fontsize=8)
         figs["growth_vs_d0"] = f"growth_vs_d0_{tag}.png"
         save_fig(plt, fig, os.path.join(outdir, figs["growth_vs_d0"]))
+    return fit
 
-    # -- 4. peak vs constant growth
+
+def peak_table(ctx):
+    """4. Peak against constant growth, the SQL table: returns the events and their classify_bursts()
+    ((sql, time, mass, particle, classification)), the job's row and the rows per quartile."""
+    cat, job, J, a, md = ctx.cat, ctx.job, ctx.J, ctx.a, ctx.md
     md += ["### 4. Peak against constant growth", ""]
     gap_s, pmax_s = a.burst_gap_ms * 1e-3, a.peak_max_ms * 1e-3
     md += [f"Rule: a particle's events in time order (ties by event_id) are cut into bursts where "
@@ -633,8 +651,13 @@ ORDER BY quartile"""
         md += [f"The initial diameters span less than {a.min_d0_span:g} (d0_min_m, d0_max_m of "
                "the `all` row): the quartiles split (nearly) equal sizes in particle id order, so "
                "differences between them are not size effects.", ""]
+    return (ev_sql, t_ev, m_ev, p_ev, cls), pj, byq
 
-    # The quartile map (the view's definition on the particles table alone: no events joined).
+
+def quartile_map(ctx):
+    """The quartile map (the view's definition on the particles table alone: no events joined):
+    (sql, particle ids in order, their quartiles, their initial diameters)."""
+    cat, J = ctx.cat, ctx.J
     sql_qmap = (f"SELECT particle_id, NTILE(4) OVER (ORDER BY initial_diameter_m, particle_id)"
                 f" AS initial_size_quartile, initial_diameter_m\nFROM particles"
                 f" WHERE job_id = {J} ORDER BY particle_id")
@@ -642,14 +665,20 @@ ORDER BY quartile"""
     ids_sorted = np.array([r[0] for r in qrows], dtype=np.int64)
     quart = np.array([r[1] for r in qrows], dtype=np.int64)
     d0s = np.array([r[2] for r in qrows], dtype=float)
+    return sql_qmap, ids_sorted, quart, d0s
 
-    def index_of(ids):
-        k = np.searchsorted(ids_sorted, ids)
-        k = np.minimum(k, max(len(ids_sorted) - 1, 0))
-        ok = (ids_sorted[k] == ids) if len(ids_sorted) else np.zeros(len(ids), dtype=bool)
-        return k, ok
 
-    # Per particle, from classify_bursts().
+def index_of(ids_sorted, ids):
+    """Where ids lie in ids_sorted (clipped), and whether they are there."""
+    k = np.searchsorted(ids_sorted, ids)
+    k = np.minimum(k, max(len(ids_sorted) - 1, 0))
+    ok = (ids_sorted[k] == ids) if len(ids_sorted) else np.zeros(len(ids), dtype=bool)
+    return k, ok
+
+
+def per_particle(t_ev, m_ev, p_ev, cls):
+    """Per particle hit, from classify_bursts(): events, mass, bursts, peak bursts, peak events, peak
+    and constant mass, classification; and the count of each classification."""
     uniq = np.unique(p_ev)
     inv = np.searchsorted(uniq, p_ev)
     nu = len(uniq)
@@ -664,9 +693,18 @@ ORDER BY quartile"""
     npb_pp = np.bincount(inv[first], weights=pk[first].astype(float), minlength=nu).astype(np.int64)
     lab = np.where(pk_ev == n_ev, "peak", np.where(pk_ev == 0, "constant", "mixed"))
     labels = {k: int((lab == k).sum()) for k in ("peak", "constant", "mixed")}
+    return SimpleNamespace(uniq=uniq, n_ev=n_ev, m_pp=m_pp, pk_ev=pk_ev, pk_m=pk_m, c_m=c_m, nb_pp=nb_pp,
+                           npb_pp=npb_pp, lab=lab, labels=labels)
 
-    # Cross-check: classify_bursts() on the same events against the SQL table.
-    kq, okq = index_of(p_ev)
+
+def cross_check(ctx, events, qmap, pp, pj, byq):
+    """classify_bursts() on the same events against the SQL table: stops the tool where they differ;
+    the largest difference, the rows per quartile and the classification counts into pj."""
+    job, md = ctx.job, ctx.md
+    ev_sql, t_ev, m_ev, p_ev, cls = events
+    sql_qmap, ids_sorted, quart, d0s = qmap
+    pk, labels = cls["peak"], pp.labels
+    kq, okq = index_of(ids_sorted, p_ev)
     qev = np.where(okq, quart[kq] if len(quart) else 0, 0)
     worst = max(rel_diff(float(m_ev[okq & pk].sum()), pj["peak_mass_kg"]),
                 rel_diff(float(m_ev[okq].sum()), pj["growth_mass_kg"]))
@@ -687,11 +725,14 @@ ORDER BY quartile"""
            f"{CROSS_CHECK_REL:g}).", ""]
     pj["by_quartile"] = byq
     pj["particles_by_classification"] = labels
-    res["peak_constant"] = pj
 
-    # Per particle CSV (every particle of the particles table).
+
+def peak_csv_and_figure(ctx, qmap, pp, pj, byq):
+    """The per-particle CSV peak_constant_<job>.csv and the figure peak_constant_<job>.png."""
+    job, a, md, tag, figs, outdir = ctx.job, ctx.a, ctx.md, ctx.tag, ctx.figs, ctx.outdir
+    sql_qmap, ids_sorted, quart, d0s = qmap
     csv_name = f"peak_constant_{tag}.csv"
-    pos = {int(pid): i for i, pid in enumerate(uniq)}
+    pos = {int(pid): i for i, pid in enumerate(pp.uniq)}
     with open(os.path.join(outdir, csv_name), "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["particle_id", "initial_diameter_m", "initial_size_quartile", "events",
@@ -702,10 +743,10 @@ ORDER BY quartile"""
             if i is None:
                 w.writerow([pid, repr(d0), qq, 0, "0.0", 0, 0, 0, "0.0", "0.0", "", "none"])
             else:
-                w.writerow([pid, repr(d0), qq, int(n_ev[i]), repr(float(m_pp[i])), int(nb_pp[i]),
-                            int(npb_pp[i]), int(pk_ev[i]), repr(float(pk_m[i])),
-                            repr(float(c_m[i])),
-                            repr(float(pk_m[i] / m_pp[i])) if m_pp[i] > 0 else "", str(lab[i])])
+                w.writerow([pid, repr(d0), qq, int(pp.n_ev[i]), repr(float(pp.m_pp[i])), int(pp.nb_pp[i]),
+                            int(pp.npb_pp[i]), int(pp.pk_ev[i]), repr(float(pp.pk_m[i])),
+                            repr(float(pp.c_m[i])),
+                            repr(float(pp.pk_m[i] / pp.m_pp[i])) if pp.m_pp[i] > 0 else "", str(pp.lab[i])])
     pj["csv"] = csv_name
     md += [f"Per particle: `{csv_name}` (by `classify_bursts()`, every particle of "
            f"`{sql_qmap.splitlines()[0]} ...` below; classification peak / constant / mixed as "
@@ -725,10 +766,14 @@ ORDER BY quartile"""
         figs["peak_constant"] = f"peak_constant_{tag}.png"
         save_fig(plt, fig, os.path.join(outdir, figs["peak_constant"]))
 
-    # -- 5. residence in the spout column
+
+def residence_section(ctx, qmap):
+    """5. Residence time in the spout column (from the snapshots); residence_<job>.png."""
+    cat, root, job, a, md, tag, figs, outdir, manifest = (ctx.cat, ctx.root, ctx.job, ctx.a, ctx.md, ctx.tag,
+                                                          ctx.figs, ctx.outdir, ctx.manifest)
+    sql_qmap, ids_sorted, quart, d0s = qmap
     md += ["### 5. Residence time in the spout column", ""]
     resi = residence(cat, root, job, manifest, a, md, sql_qmap, ids_sorted, quart)
-    res["residence"] = resi
     if resi.get("by_quartile"):
         plt, fig, (ax,) = new_fig(1)
         qs = sorted(resi["by_quartile"], key=int)
@@ -739,16 +784,11 @@ ORDER BY quartile"""
                      f"z < {a.spout_zone_m:g} m")
         figs["residence"] = f"residence_{tag}.png"
         save_fig(plt, fig, os.path.join(outdir, figs["residence"]))
-
-    res["figures"] = figs
-    res["_events"] = (p_ev, m_ev, cls["peak"])  # for the mixture section; dropped from JSON
-    res["_manifest"] = manifest
-    res["_pmap"] = (ids_sorted, d0s)
-    res["_counts"] = resi.pop("_counts", None)
-    return res
+    return resi
 
 
 def residence(cat, root, job, manifest, a, md, sql_qmap, ids_sorted, quart):
+    """Rule 5: the residence in the spout column per initial size quartile, from the snapshots."""
     J = q(job)
     sql_geo = f"""SELECT json_extract(manifest_json, '$.vessel.width_m') AS width_m,
        json_extract(manifest_json, '$.vessel.depth_m') AS depth_m,
@@ -770,24 +810,29 @@ FROM jobs WHERE job_id = {J}"""
         return out
     t_from = a.residence_from if a.residence_from is not None else (geo["spray_start_s"] or 0.0)
     out["t_from_s"] = t_from
-    snapdir = os.path.join(root, "runs", job, "snapshots")
+    counts, times, skipped, unknown = column_counts(RunFolder.of(root, job), geo, a, t_from, ids_sorted)
+    dt, dt_src, med = snapshot_interval(geo, times)
+    out.update(snapshots=len(times), skipped_files=skipped, unknown_ids=unknown,
+               first_time_s=times[0] if times else None, last_time_s=times[-1] if times else None,
+               interval_s=dt, interval_source=dt_src, median_spacing_s=med)
+    residence_table(cat, job, a, md, sql_qmap, quart, out, counts)
+    out["_counts"] = (ids_sorted, counts, dt)
+    return out
+
+
+def column_counts(run, geo, a, t_from, ids_sorted):
+    """Per particle of ids_sorted, the snapshots at time_s >= t_from (each file opened once) in which
+    it lies in the spout column; the snapshot times (sorted), the unreadable files skipped, the
+    particle samples with ids unknown to the catalogue."""
     counts = np.zeros(len(ids_sorted), dtype=np.int64)
-    times, skipped, unknown = [], 0, 0
+    times, unknown = [], 0
     half = 0.5 * geo["spout_width_m"]
     xs = geo["spout_center_x_m"]
-    import h5py
-    for f in sorted(glob.glob(os.path.join(snapdir, "particles_*.h5"))):
-        try:
-            with h5py.File(f, "r") as h:
-                t = float(h.attrs["time_s"])
-                if t < t_from - 1e-12:
-                    continue
-                ids = h["id"][:].astype(np.int64)
-                pos = h["position_m"][:]
-        except (OSError, KeyError, ValueError):
-            skipped += 1
-            continue
-        times.append(t)
+    snaps = run.read(run.particle_files(), lambda h: (h["id"][:].astype(np.int64), h["position_m"][:]),
+                     keep=lambda t, path: not t < t_from - 1e-12, errors=(OSError, KeyError, ValueError))
+    for rec in snaps:
+        ids, pos = rec.value
+        times.append(rec.time_s)
         inside = (np.abs(pos[:, 0] - xs) < half) & (pos[:, 2] < a.spout_zone_m)
         sel = ids[inside]
         k = np.searchsorted(ids_sorted, sel)
@@ -795,6 +840,11 @@ FROM jobs WHERE job_id = {J}"""
         unknown += int((~ok).sum())
         np.add.at(counts, k[ok], 1)
     times.sort()
+    return counts, times, snaps.skipped, unknown
+
+
+def snapshot_interval(geo, times):
+    """(interval, its source, the median spacing of the times read or None)."""
     if geo["snapshot_interval_s"] is not None:
         dt = float(geo["snapshot_interval_s"])
         dt_src = "output.snapshot_interval_s"
@@ -804,17 +854,21 @@ FROM jobs WHERE job_id = {J}"""
     else:
         dt, dt_src = float("nan"), "unknown"
     med = float(np.median(np.diff(times))) if len(times) > 1 else None
-    out.update(snapshots=len(times), skipped_files=skipped, unknown_ids=unknown,
-               first_time_s=times[0] if times else None, last_time_s=times[-1] if times else None,
-               interval_s=dt, interval_source=dt_src, median_spacing_s=med)
+    return dt, dt_src, med
+
+
+def residence_table(cat, job, a, md, sql_qmap, quart, out, counts):
+    """The residence's text and its table per quartile (into md, and out["by_quartile"])."""
+    geo, t_from, dt, med = out["geometry"], out["t_from_s"], out["interval_s"], out["median_spacing_s"]
+    half, xs = 0.5 * geo["spout_width_m"], geo["spout_center_x_m"]
     md += [f"From the particle snapshots `runs/{job}/snapshots/particles_*.h5` at time_s >= "
            f"{t_from:g} s (" + ("--residence-from" if a.residence_from is not None else
                                 "spray_start_s above, 0 without a spray") + f"): "
-           f"**{len(times)} snapshots**" +
-           (f", t = {times[0]:g} to {times[-1]:g} s" if times else "") +
-           f", interval **{dt:g} s** ({dt_src}"
+           f"**{out['snapshots']} snapshots**" +
+           (f", t = {out['first_time_s']:g} to {out['last_time_s']:g} s" if out["snapshots"] else "") +
+           f", interval **{dt:g} s** ({out['interval_source']}"
            + (f"; median spacing of the times read {med:g} s" if med is not None else "")
-           + f"); {skipped} unreadable file(s) skipped, {unknown} particle sample(s) with ids "
+           + f"); {out['skipped_files']} unreadable file(s) skipped, {out['unknown_ids']} particle sample(s) with ids "
            f"unknown to the catalogue left out. In the column: |x − {fmt(xs)}| < "
            f"{fmt(half)} m and z < {a.spout_zone_m:g} m (`--spout-zone-m`). "
            f"Residence = snapshots inside × interval; mean over all the quartile's particles. "
@@ -843,8 +897,6 @@ FROM jobs WHERE job_id = {J}"""
     out["by_quartile"] = byq
     md += md_table(cols + ["snapshots_inside (HDF5)", "particles_ever_inside (HDF5)",
                            "mean_residence_s (HDF5)"], trows)
-    out["_counts"] = (ids_sorted, counts, dt)
-    return out
 
 
 def mixture_section(cat, job, res, a, md, outdir):
@@ -933,7 +985,7 @@ def comparison_rows(cat, root, jobs):
 
 # ----------------------------------------------------------------------------------------------
 
-def main(argv):
+def parse(argv):
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("roots", nargs="+", metavar="ROOT")
@@ -947,9 +999,11 @@ def main(argv):
     ap.add_argument("--residence-from", type=float, default=None,
                     help="first snapshot time of rule 5 (s); default the spray start")
     ap.add_argument("--min-d0-span", type=float, default=0.05)
-    a = ap.parse_args(argv)
+    return ap.parse_args(argv)
 
-    roots = [os.path.abspath(r) for r in a.roots]
+
+def out_dirs(a, roots):
+    """The output folder of each root (the module's header)."""
     outs = []
     for k, r in enumerate(roots):
         if a.out is None:
@@ -959,57 +1013,167 @@ def main(argv):
         else:
             outs.append(os.path.join(os.path.abspath(a.out),
                                      f"root{k + 1}_{safe(os.path.basename(r.rstrip('/')))}"))
-    params = {"burst_gap_ms": a.burst_gap_ms, "peak_max_ms": a.peak_max_ms,
-              "peak_min_events": a.peak_min_events, "spout_zone_m": a.spout_zone_m,
-              "residence_from_s": a.residence_from, "min_d0_span": a.min_d0_span,
-              "mean_shift_tol_m": SHIFT_TOL_M, "figure_size_in": [FIG_W_IN, FIG_H_IN],
-              "figure_dpi": FIG_DPI, "figure_size_px": list(FIG_PX)}
+    return outs
 
+
+def parameters(a):
+    """The parameters summary.json records."""
+    return {"burst_gap_ms": a.burst_gap_ms, "peak_max_ms": a.peak_max_ms,
+            "peak_min_events": a.peak_min_events, "spout_zone_m": a.spout_zone_m,
+            "residence_from_s": a.residence_from, "min_d0_span": a.min_d0_span,
+            "mean_shift_tol_m": SHIFT_TOL_M, "figure_size_in": [FIG_W_IN, FIG_H_IN],
+            "figure_dpi": FIG_DPI, "figure_size_px": list(FIG_PX)}
+
+
+def analyse_root(root, outdir, a):
+    """Sections 1 to 5 of every job of one root (its catalogue read in one transaction); returns
+    the root's entry of the report and its rows of the comparison."""
+    try:
+        cat = Catalogue(root)
+    except (FileNotFoundError, sqlite3.Error) as e:
+        sys.exit(f"growth_analysis: {root}: {e}")
+    os.makedirs(outdir, exist_ok=True)
+    sql_jobs = "SELECT job_id, state FROM jobs ORDER BY job_id"
+    all_jobs = cat.run(sql_jobs)[1]
+    jobs = [j for j, _ in all_jobs if a.job is None or j in a.job]
+    name = root_name(root)
+    md = [f"<!-- generated by tools/growth_analysis.py from {name}/catalog.sqlite and {name}/runs/*/snapshots;"
+          " do not edit -->",
+          f"# Growth analysis of `{name}`", "",
+          "Produced by `tools/growth_analysis.py` (rules and thresholds in its docstring, "
+          "restated in each section). Every number is printed next to the SQL that produced "
+          "it, run on this root's `catalog.sqlite` in one read transaction; paste any block "
+          f"into `spoutdem query --root {name} \"...\"`. Item 5 (residence) is read from the "
+          f"HDF5 snapshots and says so. Figures: {FIG_PX[0]} x {FIG_PX[1]} px "
+          f"({FIG_W_IN:g} x {FIG_H_IN:g} in at {FIG_DPI} dpi).", "",
+          "Jobs of the catalogue:", ""]
+    cols, rows = cat.run(sql_jobs)
+    md += sql_block(sql_jobs) + md_table(cols, rows)
+    results = {}
+    for job in jobs:
+        r = analyse_job(cat, root, job, a, outdir, md)
+        r["mixture"] = mixture_section(cat, job, r, a, md, outdir)
+        results[job] = r
+    if jobs:
+        sql_c, cols_c, rows_c = comparison_rows(cat, root, jobs)
+    else:
+        sql_c, cols_c, rows_c = None, [], []
+    cat.close()
+    pr = {"root": root, "name": name, "out": outdir, "md": md, "results": results,
+          "comparison_sql": sql_c, "comparison_cols": cols_c, "comparison_rows": rows_c}
+    comparison = []
+    for row in rows_c:
+        d = dict(zip(cols_c, row))
+        d["root"] = name
+        mix = results[d["job_id"]].get("mixture")
+        d["mixture"] = None if mix is None else {
+            c: {"mean_growth_per_area_kg_m2": v["mean_growth_per_area_kg_m2"],
+                "peak_share": v["peak_share"]} for c, v in mix["classes"].items()}
+        comparison.append(d)
+    return pr, comparison
+
+
+def section6(pr, per_root, comparison):
+    """Section 6 into pr's report, and its figures into pr's folder (the same in every root's)."""
+    md = pr["md"]
+    md += ["## 6. Across the jobs of all the roots given", "",
+           "Mean of growth_per_projected_area_kg_m2 over all the job's particles (hit or not) "
+           "against the mean initial diameter; per root, on that root's catalogue:", ""]
+    for other in per_root:
+        if other["comparison_sql"] is None:
+            continue
+        md += [f"Root `{other['name']}`:", ""] + sql_block(other["comparison_sql"]) + \
+            md_table(other["comparison_cols"], other["comparison_rows"])
+    mixes = [(o["name"], j, r["mixture"]) for o in per_root for j, r in o["results"].items()
+             if r.get("mixture")]
+    if mixes:
+        md += ["Binary mixtures, small against large: the rows of the small/large query at "
+               "the end of the job's section (in the report of the job's root), repeated:", ""]
+        md += md_table(["root", "job", "class", "mean_growth_per_area_kg_m2", "peak_share"],
+                       [[rt, j, c, v["mean_growth_per_area_kg_m2"], v["peak_share"]]
+                        for rt, j, mx in mixes for c, v in mx["classes"].items()])
+    else:
+        md += ["No binary-mixture job among them.", ""]
+    if comparison:
+        comparison_figure(pr, comparison, mixes)
+    psd_comparison_figure(pr, per_root)
+
+
+def comparison_figure(pr, comparison, mixes):
+    md = pr["md"]
+    plt, fig, (ax,) = new_fig(1)
+    x = [c["initial_mean_d0_m"] * 1e3 for c in comparison]
+    y = [c["mean_growth_per_area_kg_m2"] for c in comparison]
+    ax.plot(x, y, "C0o")
+    for c, xi, yi in zip(comparison, x, y):
+        ax.annotate(c["job_id"], (xi, yi), fontsize=7, xytext=(3, 3),
+                    textcoords="offset points")
+    for rt, j, mx in mixes:
+        for cname, v in mx["classes"].items():
+            d0 = mx["d_small_m"] if cname == "small" else mx["d_large_m"]
+            ax.plot([d0 * 1e3], [v["mean_growth_per_area_kg_m2"]],
+                    "C3^" if cname == "small" else "C3v")
+            ax.annotate(f"{j} {cname}", (d0 * 1e3, v["mean_growth_per_area_kg_m2"]),
+                        fontsize=7, xytext=(3, -9), textcoords="offset points")
+    ax.set_xlabel("initial mean diameter (mm); mixture classes at their diameter")
+    ax.set_ylabel("mean growth per projected area (kg/m²)")
+    ax.set_title("growth per projected area across jobs")
+    save_fig(plt, fig, os.path.join(pr["out"], "comparison.png"))
+    md += ["Figure: `comparison.png`.", ""]
+
+
+def psd_comparison_figure(pr, per_root):
+    md = pr["md"]
+    series = [(o["root"], j, r["psd"]["series"]) for o in per_root
+              for j, r in sorted(o["results"].items()) if r["psd"]["samples"] > 0]
+    if series:
+        plt, fig, (ax1, ax2) = new_fig(2)
+        for rt, j, sr in series:
+            t = np.array(sr["time_s"])
+            mu = np.array(sr["mean_diameter_m"])
+            sd = np.array(sr["sd_diameter_m"])
+            lab = j if len(per_root) == 1 else f"{j} ({os.path.basename(rt)})"
+            ax1.plot(t, (mu / mu[0] - 1.0) * 100, ".-", ms=3, label=lab)
+            ax2.plot(t, (sd - sd[0]) * 1e6, ".-", ms=3, label=lab)
+        ax1.set_ylabel("mean diameter change (%)")
+        ax1.set_title("size distribution against time: every job (psd_samples)")
+        ax1.legend(fontsize=7)
+        ax2.set_ylabel("sd change (µm)")
+        ax2.set_xlabel("t (s)")
+        save_fig(plt, fig, os.path.join(pr["out"], "psd_comparison.png"))
+        md += ["Figure: `psd_comparison.png` (mean diameter relative to the job's first "
+               "sample, and the change of the sd, of the series of section 1 of each job).",
+               ""]
+
+
+def write_outputs(pr, params, comparison):
+    """summary.json and report.md of one root."""
+    jobs_json = {}
+    for j, r in pr["results"].items():
+        jobs_json[j] = {k: v for k, v in r.items() if not k.startswith("_")}
+    summary = {"tool": "tools/growth_analysis.py", "root": pr["name"], "parameters": params,
+               "jobs": jobs_json, "comparison": comparison,
+               "figures": sorted(os.path.basename(f) for f in
+                                 glob.glob(os.path.join(pr["out"], "*.png")))}
+    with open(os.path.join(pr["out"], "summary.json"), "w") as fh:
+        json.dump(plain(summary), fh, indent=1, allow_nan=False)
+    with open(os.path.join(pr["out"], "report.md"), "w") as fh:
+        fh.write("\n".join(pr["md"]) + "\n")
+    print(f"growth_analysis: {pr['root']}: {len(pr['results'])} job(s) -> "
+          f"{pr['out']}/report.md")
+
+
+def main(argv):
+    a = parse(argv)
+    roots = [os.path.abspath(r) for r in a.roots]
+    outs = out_dirs(a, roots)
+    params = parameters(a)
     per_root = []
     comparison = []  # rows over every root
     for root, outdir in zip(roots, outs):
-        try:
-            cat = Catalog(root)
-        except (FileNotFoundError, sqlite3.Error) as e:
-            sys.exit(f"growth_analysis: {root}: {e}")
-        os.makedirs(outdir, exist_ok=True)
-        sql_jobs = "SELECT job_id, state FROM jobs ORDER BY job_id"
-        all_jobs = cat.run(sql_jobs)[1]
-        jobs = [j for j, _ in all_jobs if a.job is None or j in a.job]
-        name = root_name(root)
-        md = [f"<!-- generated by tools/growth_analysis.py from {name}/catalog.sqlite and {name}/runs/*/snapshots;"
-              " do not edit -->",
-              f"# Growth analysis of `{name}`", "",
-              "Produced by `tools/growth_analysis.py` (rules and thresholds in its docstring, "
-              "restated in each section). Every number is printed next to the SQL that produced "
-              "it, run on this root's `catalog.sqlite` in one read transaction; paste any block "
-              f"into `spoutdem query --root {name} \"...\"`. Item 5 (residence) is read from the "
-              f"HDF5 snapshots and says so. Figures: {FIG_PX[0]} x {FIG_PX[1]} px "
-              f"({FIG_W_IN:g} x {FIG_H_IN:g} in at {FIG_DPI} dpi).", "",
-              "Jobs of the catalogue:", ""]
-        cols, rows = cat.run(sql_jobs)
-        md += sql_block(sql_jobs) + md_table(cols, rows)
-        results = {}
-        for job in jobs:
-            r = analyse_job(cat, root, job, a, outdir, md)
-            r["mixture"] = mixture_section(cat, job, r, a, md, outdir)
-            results[job] = r
-        if jobs:
-            sql_c, cols_c, rows_c = comparison_rows(cat, root, jobs)
-        else:
-            sql_c, cols_c, rows_c = None, [], []
-        cat.close()
-        per_root.append({"root": root, "name": name, "out": outdir, "md": md, "results": results,
-                         "comparison_sql": sql_c, "comparison_cols": cols_c,
-                         "comparison_rows": rows_c})
-        for row in rows_c:
-            d = dict(zip(cols_c, row))
-            d["root"] = name
-            mix = results[d["job_id"]].get("mixture")
-            d["mixture"] = None if mix is None else {
-                c: {"mean_growth_per_area_kg_m2": v["mean_growth_per_area_kg_m2"],
-                    "peak_share": v["peak_share"]} for c, v in mix["classes"].items()}
-            comparison.append(d)
+        pr, rows = analyse_root(root, outdir, a)
+        per_root.append(pr)
+        comparison += rows
 
     if a.job:
         found = {j for pr in per_root for j in pr["results"]}
@@ -1019,79 +1183,8 @@ def main(argv):
 
     # Section 6 and the comparison figure (the same in every root's folder).
     for pr in per_root:
-        md = pr["md"]
-        md += ["## 6. Across the jobs of all the roots given", "",
-               "Mean of growth_per_projected_area_kg_m2 over all the job's particles (hit or not) "
-               "against the mean initial diameter; per root, on that root's catalogue:", ""]
-        for other in per_root:
-            if other["comparison_sql"] is None:
-                continue
-            md += [f"Root `{other['name']}`:", ""] + sql_block(other["comparison_sql"]) + \
-                md_table(other["comparison_cols"], other["comparison_rows"])
-        mixes = [(o["name"], j, r["mixture"]) for o in per_root for j, r in o["results"].items()
-                 if r.get("mixture")]
-        if mixes:
-            md += ["Binary mixtures, small against large: the rows of the small/large query at "
-                   "the end of the job's section (in the report of the job's root), repeated:", ""]
-            md += md_table(["root", "job", "class", "mean_growth_per_area_kg_m2", "peak_share"],
-                           [[rt, j, c, v["mean_growth_per_area_kg_m2"], v["peak_share"]]
-                            for rt, j, mx in mixes for c, v in mx["classes"].items()])
-        else:
-            md += ["No binary-mixture job among them.", ""]
-        if comparison:
-            plt, fig, (ax,) = new_fig(1)
-            x = [c["initial_mean_d0_m"] * 1e3 for c in comparison]
-            y = [c["mean_growth_per_area_kg_m2"] for c in comparison]
-            ax.plot(x, y, "C0o")
-            for c, xi, yi in zip(comparison, x, y):
-                ax.annotate(c["job_id"], (xi, yi), fontsize=7, xytext=(3, 3),
-                            textcoords="offset points")
-            for rt, j, mx in mixes:
-                for cname, v in mx["classes"].items():
-                    d0 = mx["d_small_m"] if cname == "small" else mx["d_large_m"]
-                    ax.plot([d0 * 1e3], [v["mean_growth_per_area_kg_m2"]],
-                            "C3^" if cname == "small" else "C3v")
-                    ax.annotate(f"{j} {cname}", (d0 * 1e3, v["mean_growth_per_area_kg_m2"]),
-                                fontsize=7, xytext=(3, -9), textcoords="offset points")
-            ax.set_xlabel("initial mean diameter (mm); mixture classes at their diameter")
-            ax.set_ylabel("mean growth per projected area (kg/m²)")
-            ax.set_title("growth per projected area across jobs")
-            save_fig(plt, fig, os.path.join(pr["out"], "comparison.png"))
-            md += ["Figure: `comparison.png`.", ""]
-        series = [(o["root"], j, r["psd"]["series"]) for o in per_root
-                  for j, r in sorted(o["results"].items()) if r["psd"]["samples"] > 0]
-        if series:
-            plt, fig, (ax1, ax2) = new_fig(2)
-            for rt, j, sr in series:
-                t = np.array(sr["time_s"])
-                mu = np.array(sr["mean_diameter_m"])
-                sd = np.array(sr["sd_diameter_m"])
-                lab = j if len(per_root) == 1 else f"{j} ({os.path.basename(rt)})"
-                ax1.plot(t, (mu / mu[0] - 1.0) * 100, ".-", ms=3, label=lab)
-                ax2.plot(t, (sd - sd[0]) * 1e6, ".-", ms=3, label=lab)
-            ax1.set_ylabel("mean diameter change (%)")
-            ax1.set_title("size distribution against time: every job (psd_samples)")
-            ax1.legend(fontsize=7)
-            ax2.set_ylabel("sd change (µm)")
-            ax2.set_xlabel("t (s)")
-            save_fig(plt, fig, os.path.join(pr["out"], "psd_comparison.png"))
-            md += ["Figure: `psd_comparison.png` (mean diameter relative to the job's first "
-                   "sample, and the change of the sd, of the series of section 1 of each job).",
-                   ""]
-
-        jobs_json = {}
-        for j, r in pr["results"].items():
-            jobs_json[j] = {k: v for k, v in r.items() if not k.startswith("_")}
-        summary = {"tool": "tools/growth_analysis.py", "root": pr["name"], "parameters": params,
-                   "jobs": jobs_json, "comparison": comparison,
-                   "figures": sorted(os.path.basename(f) for f in
-                                     glob.glob(os.path.join(pr["out"], "*.png")))}
-        with open(os.path.join(pr["out"], "summary.json"), "w") as fh:
-            json.dump(plain(summary), fh, indent=1, allow_nan=False)
-        with open(os.path.join(pr["out"], "report.md"), "w") as fh:
-            fh.write("\n".join(md) + "\n")
-        print(f"growth_analysis: {pr['root']}: {len(pr['results'])} job(s) -> "
-              f"{pr['out']}/report.md")
+        section6(pr, per_root, comparison)
+        write_outputs(pr, params, comparison)
     return 0
 
 

@@ -24,7 +24,6 @@ With no variant: the job's settings, flow step 1e-4 s, t_c 3e-6, 3e-5 and 1e-4 s
 import argparse
 import concurrent.futures
 import csv
-import glob
 import json
 import math
 import os
@@ -32,8 +31,9 @@ import shutil
 import subprocess
 import sys
 
-import h5py
 import numpy as np
+
+from spoutdem_analysis import RunFolder
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
@@ -85,16 +85,16 @@ def slice_manifest(job, fraction, t_end, checkpoint_interval=0.05):
     return m, d
 
 
-def counters(path):
-    with h5py.File(path, "r") as h:
-        v = h["particles/velocity_m_s"][:]
-        return {
-            "t": float(h["sim/time_s"][()]),
-            "step": int(h["sim/step"][()]),
-            "pair": int(h["sim/pair_collisions"][()]),
-            "wall": int(h["sim/wall_collisions"][()]),
-            "rms": float(np.sqrt((v**2).sum(axis=1).mean())),
-        }
+def checkpoint_counters(h):
+    """The counters, the time and the rms bead speed of one open checkpoint."""
+    v = h["particles/velocity_m_s"][:]
+    return {
+        "t": float(h["sim/time_s"][()]),
+        "step": int(h["sim/step"][()]),
+        "pair": int(h["sim/pair_collisions"][()]),
+        "wall": int(h["sim/wall_collisions"][()]),
+        "rms": float(np.sqrt((v**2).sum(axis=1).mean())),
+    }
 
 
 def at_time(rows, t, tolerance):
@@ -104,7 +104,7 @@ def at_time(rows, t, tolerance):
     return best
 
 
-def main():
+def parse():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("variants", nargs="*", default=DEFAULT_VARIANTS)
     ap.add_argument("--bin", default=os.path.join(REPO, "build/bin/spoutdem"))
@@ -124,9 +124,12 @@ def main():
         sys.exit("--width-fraction must be in (0, 1]")
     if not a.t1 > a.t0 > 0:
         sys.exit("need 0 < --from < --to")
-    with open(a.job) as f:
-        job = json.load(f)
-    g = 9.81
+    return a
+
+
+def prepare(a, job):
+    """Per variant NAME[:SETS]: its manifest written to ROOT/NAME/manifest.json; (name, sets,
+    manifest, bead diameter, root, manifest path, run folder)."""
     prepared = []
     for spec in a.variants:
         name, _, sets = spec.partition(":")
@@ -144,14 +147,15 @@ def main():
             json.dump(m, f, indent=1)
         run_dir = os.path.join(root, "runs", m["id"])
         prepared.append((name, sets, m, d, root, mpath, run_dir))
+    return prepared
 
+
+def run_all(a, prepared):
+    """Runs the variants, a.jobs at once (a finished run is kept with --reuse)."""
     def run_one(item):
         name, _, m, _, root, mpath, run_dir = item
-        done = os.path.join(run_dir, "status.json")
-        if a.reuse and os.path.exists(done):
-            with open(done) as f:
-                if json.load(f).get("state") == "done":
-                    return
+        if a.reuse and RunFolder(run_dir).state() == "done":
+            return
         shutil.rmtree(run_dir, ignore_errors=True)
         print(f"[{name}] running {m['particles']['count']} beads to {a.t1} s ...", flush=True)
         r = subprocess.run([a.bin, "run", mpath, "--root", root],
@@ -162,37 +166,49 @@ def main():
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
         list(pool.map(run_one, prepared))
 
-    rows = []
-    for name, sets, m, d, root, mpath, run_dir in prepared:
-        kept = [counters(f) for f in glob.glob(os.path.join(run_dir, "checkpoints", "*.h5"))]
-        tol = a.checkpoint_interval / 2
-        c0, c1 = at_time(kept, a.t0, tol), at_time(kept, a.t1, tol)
-        n = m["particles"]["count"]
-        span = c1["t"] - c0["t"]
-        steps = c1["step"] - c0["step"]
-        f_pair = (c1["pair"] - c0["pair"]) / span / n
-        f_wall = (c1["wall"] - c0["wall"]) / span / n
-        # static height of a random close packing (0.60) of n beads over the slice's floor
-        area = m["vessel"]["width_m"] * m["vessel"]["depth_m"]
-        h = n * math.pi * d**3 / 6 / 0.60 / area
-        e = m["collisions"]["particle"]["restitution"]
-        # the bed's weight is carried by impulses: a bead n layers deep carries (n + 1) m g, on
-        # average (n_layers / 2) m g; each pair collision pushes one bead up with (1 + e) m_ab v_n,
-        # m_ab = m / 2, and every bead is the lower one of f_pair collisions per second on
-        # average: f_pair (1 + e) (m / 2) v_n = (n_layers / 2) m g (the walls' friction, which
-        # carries part of the weight in a deep narrow bed, and the contacts' slant are left out)
-        v_n = (h / d) * g / ((1 + e) * f_pair)
-        rows.append({
-            "variant": name,
-            "settings": sets or "job",
-            "beads": n,
-            "static_height_m": round(h, 4),
-            "pair_per_bead_per_s": f_pair,
-            "wall_per_bead_per_s": f_wall,
-            "pair_per_bead_per_step": (c1["pair"] - c0["pair"]) / steps / n,
-            "rms_speed_mm_s": 1e3 * c1["rms"],
-            "load_bearing_v_n_mm_s": 1e3 * v_n,
-        })
+
+def rates(a, name, sets, m, d, run_dir):
+    """One variant's row of the table, from its kept checkpoints (each opened once)."""
+    g = 9.81
+    run = RunFolder(run_dir)
+    kept = [r.value for r in run.read(run.checkpoint_files("*.h5"), checkpoint_counters)]
+    tol = a.checkpoint_interval / 2
+    c0, c1 = at_time(kept, a.t0, tol), at_time(kept, a.t1, tol)
+    n = m["particles"]["count"]
+    span = c1["t"] - c0["t"]
+    steps = c1["step"] - c0["step"]
+    f_pair = (c1["pair"] - c0["pair"]) / span / n
+    f_wall = (c1["wall"] - c0["wall"]) / span / n
+    # static height of a random close packing (0.60) of n beads over the slice's floor
+    area = m["vessel"]["width_m"] * m["vessel"]["depth_m"]
+    h = n * math.pi * d**3 / 6 / 0.60 / area
+    e = m["collisions"]["particle"]["restitution"]
+    # the bed's weight is carried by impulses: a bead n layers deep carries (n + 1) m g, on
+    # average (n_layers / 2) m g; each pair collision pushes one bead up with (1 + e) m_ab v_n,
+    # m_ab = m / 2, and every bead is the lower one of f_pair collisions per second on
+    # average: f_pair (1 + e) (m / 2) v_n = (n_layers / 2) m g (the walls' friction, which
+    # carries part of the weight in a deep narrow bed, and the contacts' slant are left out)
+    v_n = (h / d) * g / ((1 + e) * f_pair)
+    return {
+        "variant": name,
+        "settings": sets or "job",
+        "beads": n,
+        "static_height_m": round(h, 4),
+        "pair_per_bead_per_s": f_pair,
+        "wall_per_bead_per_s": f_wall,
+        "pair_per_bead_per_step": (c1["pair"] - c0["pair"]) / steps / n,
+        "rms_speed_mm_s": 1e3 * c1["rms"],
+        "load_bearing_v_n_mm_s": 1e3 * v_n,
+    }
+
+
+def main():
+    a = parse()
+    with open(a.job) as f:
+        job = json.load(f)
+    prepared = prepare(a, job)
+    run_all(a, prepared)
+    rows = [rates(a, name, sets, m, d, run_dir) for name, sets, m, d, root, mpath, run_dir in prepared]
     job_name = os.path.relpath(a.job, REPO)
     print(f"\nt = {a.t0}-{a.t1} s, {a.width_fraction} of the width of {job_name}\n")
     print("| variant | settings | beads | static height (m) | pair coll. / bead / s"

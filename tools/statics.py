@@ -33,16 +33,15 @@ Definitions:
                 K in [0.4, 1.0] with the manifest's wall friction.
 Needs Debian's python3-h5py and python3-numpy."""
 import argparse
-import glob
-import json
 import math
 import os
 import subprocess
 import sys
 
-import contacts  # tools/contacts.py, beside this script
-import h5py
 import numpy as np
+
+import contacts  # tools/contacts.py, beside this script
+from spoutdem_analysis import RunFolder, datasets
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
@@ -56,11 +55,8 @@ def janssen_share(h, lam):
 
 def run_job(spoutdem, root, manifest, job_id, count, rule, threads):
     """Runs one slot (resuming a run that stopped; a done run is left as it is)."""
-    status = os.path.join(root, "runs", job_id, "status.json")
-    if os.path.exists(status):
-        with open(status) as f:
-            if json.load(f).get("state") == "done":
-                return
+    if RunFolder.of(root, job_id).state() == "done":
+        return
     cmd = [spoutdem, "run", manifest, "--root", root, "--set", f"/id={job_id}",
            "--set", f"/particles/count={count}", "--set", f"/collisions/tc_rule={rule}",
            "--set", f"/numerics/threads={threads}"]
@@ -71,14 +67,12 @@ def run_job(spoutdem, root, manifest, job_id, count, rule, threads):
 def read_slot(root, job_id, t_from, t_to):
     """The slot's loads and fill height of one run (see the module's definitions); the per-site
     averages are contacts.py's."""
-    run = os.path.join(root, "runs", job_id)
-    with open(os.path.join(run, "manifest.json")) as f:
-        manifest = json.load(f)
-    c = contacts.analyse(run, t_from, t_to)
+    run = RunFolder.of(root, job_id)
+    manifest = run.manifest
+    c = contacts.analyse(run.path, t_from, t_to)
     sites = c["sites"]
-    snaps = sorted(glob.glob(os.path.join(run, "snapshots", "particles_*.h5")))
-    with h5py.File(snaps[-1], "r") as f:
-        z = np.asarray(f["position_m"][:, 2])
+    z = run.read_one(run.particle_files()[-1], lambda f: np.asarray(f["position_m"][:, 2]),
+                     require_time=False).value
 
     def share(name):
         # A wall without a collision in the window carried nothing.
@@ -99,8 +93,7 @@ def read_slot(root, job_id, t_from, t_to):
     for name, key in (("floor", "floor"), ("front_y0", "front")):
         out[f"{key}_window_share"] = sites.get(name, {}).get("window_share")
         out[f"{key}_friction_ratio"] = sites.get(name, {}).get("friction_ratio")
-    with open(os.path.join(run, "status.json")) as f:
-        status = json.load(f)
+    status = run.status
     out["wall_s"] = status.get("wall_s")
     out["pair_collisions"] = status.get("counters", {}).get("pair_collisions")
     out["event_cap_hits"] = status.get("counters", {}).get("event_cap_hits")
@@ -134,12 +127,12 @@ def report(results):
 
 def repose(run_dir):
     """The heap's surface angle (deg), height and runout of one run (the module's definitions)."""
-    snaps = sorted(glob.glob(os.path.join(run_dir, "snapshots", "particles_*.h5")))
-    with h5py.File(snaps[-1], "r") as f:
-        x = np.asarray(f["position_m"][:, 0])
-        z = np.asarray(f["position_m"][:, 2])
-        d = np.asarray(f["diameter_m"][:])
-        t = float(f.attrs["time_s"]) if "time_s" in f.attrs else float("nan")
+    run = RunFolder(run_dir)
+    last = run.read_one(run.particle_files()[-1], datasets("position_m", "diameter_m"), require_time=False)
+    x = np.asarray(last.value["position_m"][:, 0])
+    z = np.asarray(last.value["position_m"][:, 2])
+    d = np.asarray(last.value["diameter_m"][:])
+    t = last.time_s
     top = z + 0.5 * d
     width = float(d.max())
     bins = np.floor(x / width).astype(int)
@@ -188,13 +181,12 @@ def main(argv):
             job_id = f"janssen-{rule.replace('_', '-')}-{n}"
             if not args.read_only:
                 run_job(args.spoutdem, args.root, args.manifest, job_id, n, rule, args.threads)
-            status = os.path.join(args.root, "runs", job_id, "status.json")
-            if not os.path.exists(status):
+            run = RunFolder.of(args.root, job_id)
+            if not os.path.exists(run.file("status.json")):
                 continue
-            with open(status) as f:
-                if json.load(f).get("state") != "done":
-                    print(f"{job_id}: not done, left out", file=sys.stderr)
-                    continue
+            if run.state() != "done":
+                print(f"{job_id}: not done, left out", file=sys.stderr)
+                continue
             results.append(read_slot(args.root, job_id, args.t_from, args.t_to))
     table = report(results)
     print(table)

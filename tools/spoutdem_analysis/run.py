@@ -40,9 +40,11 @@ class Pass:
     """The files of one pass, in the order given, each opened once when iterated (h5py, read
     only): a file for which keep(time_s, path) is false is closed unread (keep is asked as the
     pass reaches the file, so it may depend on what the pass has read before); one that raises
-    one of `errors` (opening it, its time, the reader) is left out and counted in `skipped`."""
+    one of `errors` (opening it, its time, the reader) is left out and counted in `skipped`.
+    Without require_time a file without a time_s attribute has the time nan."""
 
-    def __init__(self, paths, reader, keep=None, errors=()):
+    def __init__(self, paths, reader, keep=None, errors=(), require_time=True):
+        self.require_time = require_time
         self.paths = list(paths)
         self.reader = reader
         self.keep = keep
@@ -54,7 +56,7 @@ class Pass:
         for p in self.paths:
             try:
                 with h5py.File(p, "r") as h:
-                    t = float(h.attrs["time_s"])
+                    t = float(h.attrs["time_s"]) if self.require_time or "time_s" in h.attrs else float("nan")
                     if self.keep is not None and not self.keep(t, p):
                         continue
                     value = self.reader(h) if self.reader is not None else None
@@ -169,7 +171,11 @@ class RunFolder:
         entries.sort()
         return entries
 
-    def read(self, paths, reader, keep=None, errors=()):
+    def read(self, paths, reader, keep=None, errors=(), require_time=True):
         """A Pass over paths: each file opened once, the reader given the open file where
         keep(time_s, path) holds (every file without keep)."""
-        return Pass(paths, reader, keep, errors)
+        return Pass(paths, reader, keep, errors, require_time)
+
+    def read_one(self, path, reader, require_time=True):
+        """The Record of one file (opened once)."""
+        return next(iter(Pass([path], reader, require_time=require_time)))
