@@ -14,19 +14,17 @@ usage: tools/verify_packed_bed.py [BUILD_DIR]   (runs build/bin/spoutdem into a 
        tools/verify_packed_bed.py --analyse ROOT   (a root where packed-bed already ran with
        --set /output/keep_checkpoints=40 --set /output/checkpoint_interval_s=0.05)
 Prints the table and PASS/FAIL per criterion; exit 0 if all pass."""
-import glob
 import os
 import subprocess
 import sys
 import tempfile
 
-import h5py
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-sys.path.insert(0, HERE)
-import work_precision as wp  # noqa: E402  (the independent closure formulas)
+import work_precision as wp  # tools/work_precision.py, beside this script (the independent closure formulas)
+from spoutdem_analysis import RunFolder
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MU, RHO, RHO_P, G, D = 1.8e-5, 1.2, 2500.0, 9.81, 0.002
 NX, NY, NZ, H, A = 8, 3, 60, 0.3, 0.04 * 0.015
 U_MAX, RAMP = 3.0, 1.5
@@ -58,21 +56,24 @@ def main():
         return analyse(root)
 
 
+def sample(h):
+    """(t, U, measured dp, drag law's dp, W/A, the packed bed's eps_f) of one open checkpoint."""
+    t = float(h.attrs["time_s"])
+    u = U_MAX * min(t / RAMP, 1.0)
+    eps = interior(h["gas/eps_f_prev"], (NX, NY, NZ))
+    p = interior(h["gas/p_Pa"], (NX, NY, NZ)).mean(axis=(1, 2))
+    hz = H / NZ
+    measured = p[0] - p[-1] - RHO * G * (H - hz)
+    faces = np.minimum(0.5 * (eps[1:] + eps[:-1]), 1 - 1e-12)
+    predicted = sum(np.mean(koch_hill_beta(e, u / e) * u / e ** 2) * hz for e in faces)
+    weight = h["particles/mass_kg"][:].sum() * G * (1 - RHO / RHO_P) / A
+    bed = eps[:3].mean()  # the packed bed's lower rows
+    return t, u, measured, predicted, weight, bed
+
+
 def analyse(root):
-    rows = []
-    for f in sorted(glob.glob(os.path.join(root, "runs", "packed-bed", "checkpoints", "*.h5")))[1:]:
-        with h5py.File(f) as h:
-            t = float(h.attrs["time_s"])
-            u = U_MAX * min(t / RAMP, 1.0)
-            eps = interior(h["gas/eps_f_prev"], (NX, NY, NZ))
-            p = interior(h["gas/p_Pa"], (NX, NY, NZ)).mean(axis=(1, 2))
-            hz = H / NZ
-            measured = p[0] - p[-1] - RHO * G * (H - hz)
-            faces = np.minimum(0.5 * (eps[1:] + eps[:-1]), 1 - 1e-12)
-            predicted = sum(np.mean(koch_hill_beta(e, u / e) * u / e ** 2) * hz for e in faces)
-            weight = h["particles/mass_kg"][:].sum() * G * (1 - RHO / RHO_P) / A
-            bed = eps[:3].mean()  # the packed bed's lower rows
-            rows.append((t, u, measured, predicted, weight, bed))
+    run = RunFolder.of(root, "packed-bed")
+    rows = [r.value for r in run.read(run.checkpoint_files("*.h5")[1:], sample)]
     print(" t [s]  U [m/s]  dp [Pa]  drag law [Pa]  ratio   dp/W")
     for t, u, m, pr, w, _ in rows:
         print(f" {t:5.2f}  {u:6.2f}  {m:8.1f}  {pr:12.1f}  {m / pr:6.4f}  {m / w:6.3f}")

@@ -29,13 +29,14 @@ import json
 import math
 import os
 import shutil
-import sqlite3
 import subprocess
 import sys
 import time
 
 import h5py
 import numpy as np
+
+from spoutdem_analysis import Catalogue, RunFolder
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
@@ -113,7 +114,7 @@ def slab_solid_volume(z, r, edges):
 
 
 def checkpoints(run):
-    return sorted(f for f in glob.glob(os.path.join(run, "checkpoints", "ckpt_*.h5")))
+    return RunFolder(run).checkpoint_files()
 
 
 def sim_scalar(h, name):
@@ -123,14 +124,14 @@ def sim_scalar(h, name):
 
 
 def psd_rows(root, run_id):
-    with sqlite3.connect(f"file:{os.path.join(root, 'catalog.sqlite')}?mode=ro", uri=True) as c:
+    with Catalogue(root) as c:
         return c.execute(
             "SELECT time_s, bed_pressure_drop_Pa, total_mass_kg FROM psd_samples WHERE job_id = ? "
             "ORDER BY sample_index", (run_id,)).fetchall()
 
 
 def liquid_rows(root, run_id):
-    with sqlite3.connect(f"file:{os.path.join(root, 'catalog.sqlite')}?mode=ro", uri=True) as c:
+    with Catalogue(root) as c:
         return c.execute(
             "SELECT time_s, droplets_injected, droplets_merged, merged_kg FROM liquid_balance "
             "WHERE job_id = ? ORDER BY sample_index", (run_id,)).fetchall()
@@ -300,7 +301,7 @@ def obs_capture(root, rid, run):
     the injected droplets captured, from the catalogue."""
     rows = liquid_rows(root, rid)
     t, inj, merged, _ = rows[-1]
-    with sqlite3.connect(f"file:{os.path.join(root, 'catalog.sqlite')}?mode=ro", uri=True) as c:
+    with Catalogue(root) as c:
         zmean, n, wetted = c.execute("SELECT avg(z_m), count(*), count(DISTINCT particle_id) FROM "
                                      "growth_events WHERE job_id = ?", (rid,)).fetchone()
     return {"capture_height_m": zmean, "captured_fraction": merged / inj, "droplets_injected": inj,
@@ -354,7 +355,7 @@ def obs_spout(root, rid, run):
     ws, xc = v["spout"]["width_m"], v["spout"].get("center_x_m", 0.5 * v["width_m"])
     t_from = m["run"]["end_time_s"] - SPOUT_WINDOW
     beds, fountains = [], []
-    for f in sorted(glob.glob(os.path.join(run, "snapshots", "particles_*.h5"))):
+    for f in RunFolder(run).particle_files():
         with h5py.File(f, "r") as h:
             if float(h.attrs["time_s"]) < t_from - 1e-9:
                 continue
