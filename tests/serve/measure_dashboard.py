@@ -19,11 +19,9 @@ import random
 import shutil
 import sqlite3
 import statistics
-import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from serve_helpers import Browser, Server, finished_root, log  # noqa: E402
+from serve_helpers import Browser, Server, finished_root, log
 
 
 def build(exe, src, work, n_events):

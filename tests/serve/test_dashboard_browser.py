@@ -32,8 +32,7 @@ import time
 import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from serve_helpers import (POLL_S, Browser, Server, catalog, finished_root, log,  # noqa: E402
+from serve_helpers import (POLL_S, Browser, Server, catalog, finished_root, log,
                            run, sprayed_manifest)
 
 # What the page shows, as the page holds it: each table cell's data-k and data-value (the SI

@@ -23,8 +23,7 @@ import sys
 import tempfile
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from serve_helpers import POLL_S, Server, catalog, finished_root, log, run, sprayed_manifest  # noqa: E402
+from serve_helpers import POLL_S, Server, catalog, finished_root, log, run, sprayed_manifest
 
 
 def sha(path):
