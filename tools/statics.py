@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Granular statics without gas, for each TC rule (collisions.tc_rule): Janssen's slot.
+"""Granular statics without gas, for each TC rule (collisions.tc_rule) and the soft-sphere model: Janssen's slot.
 
 usage: tools/statics.py janssen ROOT [--spoutdem BIN] [--counts N ...] [--rules R ...]
                                      [--from T_S] [--to T_S] [--threads K] [--out FILE.md]
@@ -46,6 +46,8 @@ from spoutdem_analysis import RunFolder, datasets
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
 RULES = ["smooth", "rough_walls", "rough", "rough_elastic"]
+# The soft-sphere model (collisions.model soft_sphere, its defaults) beside the hard-sphere rules.
+SOFT = "soft_sphere"
 
 
 def janssen_share(h, lam):
@@ -57,8 +59,9 @@ def run_job(spoutdem, root, manifest, job_id, count, rule, threads):
     """Runs one slot (resuming a run that stopped; a done run is left as it is)."""
     if RunFolder.of(root, job_id).state() == "done":
         return
+    model = ["/collisions/model=soft_sphere"] if rule == SOFT else [f"/collisions/tc_rule={rule}"]
     cmd = [spoutdem, "run", manifest, "--root", root, "--set", f"/id={job_id}",
-           "--set", f"/particles/count={count}", "--set", f"/collisions/tc_rule={rule}",
+           "--set", f"/particles/count={count}", "--set", model[0],
            "--set", f"/numerics/threads={threads}"]
     print("+", " ".join(cmd), flush=True)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
@@ -81,7 +84,8 @@ def read_slot(root, job_id, t_from, t_to):
     out = {
         "job_id": job_id,
         "count": int(len(z)),
-        "rule": manifest["collisions"].get("tc_rule", "smooth"),
+        "rule": (SOFT if manifest["collisions"].get("model") == SOFT
+                 else manifest["collisions"].get("tc_rule", "smooth")),
         "samples": c["samples"],
         "weight_N": c["weight_N"],
         "fill_height_m": 2.0 * float(z.mean()),
@@ -158,7 +162,8 @@ def main(argv):
     j.add_argument("--spoutdem", default=os.path.join(REPO, "build", "bin", "spoutdem"))
     j.add_argument("--manifest", default=os.path.join(REPO, "jobs", "janssen-slot.json"))
     j.add_argument("--counts", type=int, nargs="+", default=[770, 1540, 3080])
-    j.add_argument("--rules", nargs="+", default=RULES, choices=RULES)
+    j.add_argument("--rules", nargs="+", default=RULES, choices=RULES + [SOFT],
+                   help=f"TC rules of the hard-sphere model, or {SOFT} (the soft-sphere model)")
     j.add_argument("--from", dest="t_from", type=float, default=0.4)
     j.add_argument("--to", dest="t_to", type=float, default=1e30)
     j.add_argument("--threads", type=int, default=1)
