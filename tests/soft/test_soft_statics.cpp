@@ -1,9 +1,11 @@
 // Granular statics of the soft-sphere engine (issue 32, item 4, beside the hard-sphere rules'
 // tests/collisions/test_statics.cpp): a sphere on an incline rolls at (5/7) g sin θ where
-// μ ≥ (2/7) tan θ and slides at g (sin θ − μ cos θ) otherwise; with the gravity as the engine's
-// constant acceleration over its sub-steps (SoftEngine::advance's accel, as in the coupled step).
+// μ ≥ (2/7) tan θ and slides at g (sin θ − μ cos θ) otherwise; a column compacted past two walls
+// rests on the floor with Janssen's share. Gravity is the engine's constant acceleration over its
+// sub-steps (SoftEngine::advance's accel, as in the coupled step).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -76,4 +78,104 @@ TEST(SoftStatics, ASphereOnAnInclineRollsOrSlidesAsCoulombSays) {
     else
       EXPECT_GT(r.slip_m_s, 0.1 * speed);  // sliding: the contact point runs down the slope
   }
+}
+
+namespace {
+
+/// Janssen's floor share of a column of height H between two walls D apart with the wall friction
+/// fully mobilised and a stress ratio K: λ/H (1 − e^(−H/λ)), λ = D / (2 K μ_w).
+double janssen_floor_share(double height, double depth, double k, double mu_w) {
+  const double lambda = depth / (2.0 * k * mu_w);
+  return lambda / height * (1.0 - std::exp(-height / lambda));
+}
+
+struct Column {
+  double floor_share = 0.0, walls_share = 0.0, height_m = 0.0, friction_ratio = 0.0;
+};
+
+/// A column of n beads (2.5 mm, ρ 2500) in a slot periodic in x (14 mm) between walls
+/// at y = 0 and y = D = 14 mm, settled under 0.4 g, then compacted by raising gravity linearly to
+/// g over 0.25 s and held 0.05 s: the column shortens as its contacts take the larger load, slides
+/// down past the walls and mobilises their friction upwards, as a column filled slowly does.
+/// Hertz, E 1e7, ν 0.25, e 0.5 (the landing damped), μ = μ_w = mu, DEM step 1e-5 s.
+Column compacted_column(std::size_t n, double mu) {
+  const double d = 2.5e-3, rho = 2500.0, a = 2.8e-3, depth = 14e-3, dt = 1e-4, g = 9.81;
+  SoftParams sp = hertz(1e7, 0.25, 0.5, mu, 1e-5);
+  geometry::Vessel v = box(depth, depth, 0.5, false);
+  v.periodic = {true, false, false};
+  particles::ParticleStore p;
+  // 5 × 4 beads a layer (x spacing 2.8 mm, y 3.5 mm), layers 2.6 mm apart, each bead moved at
+  // random by up to 0.1 mm in x and 0.45 mm in y: no two overlap, none touches a wall, and the
+  // column falls into a disordered packing against both walls.
+  for (std::size_t s = 0; p.size() < n; ++s) {
+    const double ix = static_cast<double>(s % 5), iy = static_cast<double>((s / 5) % 4),
+                 iz = static_cast<double>(s / 20);
+    CounterRng rng(7, RngStream::test, s);
+    Vec3 x((ix + 0.5) * a, (iy + 0.5) * 3.5e-3, (iz + 0.5) * 2.6e-3);
+    x.x() += 0.1e-3 * (2.0 * rng.uniform() - 1.0);
+    x.y() += 0.45e-3 * (2.0 * rng.uniform() - 1.0);
+    add_sphere(p, x, Vec3::Zero(), d, rho);
+  }
+  SoftEngine eng(v, sp);
+  double mass = 0.0;
+  for (double m : p.mass) mass += m;
+  std::vector<Vec3> acc(p.size());
+  Column out;
+  double floor = 0.0, walls = 0.0, jt = 0.0, jn = 0.0;
+  const int settle = 1500, ramp = 2500, hold = 500;
+  for (int k = 0; k < settle + ramp + hold; ++k) {
+    const double frac = k < settle ? 0.4 : std::min(1.0, 0.4 + 0.6 * (k - settle) / ramp);
+    std::fill(acc.begin(), acc.end(), Vec3(0.0, 0.0, -frac * g));
+    const SoftStats s = eng.advance(p, k * dt, dt, acc);
+    EXPECT_TRUE(s.ok());
+    if (k < settle + ramp) continue;
+    floor += s.walls[4].impulse_N_s[2].value();
+    walls += s.walls[2].impulse_N_s[2].value() + s.walls[3].impulse_N_s[2].value();
+    jt += s.walls[2].tangential_impulse_N_s.value() + s.walls[3].tangential_impulse_N_s.value();
+    jn += s.walls[2].normal_impulse_N_s.value() + s.walls[3].normal_impulse_N_s.value();
+  }
+  const double weight = mass * g * hold * dt;
+  double zsum = 0.0;
+  for (const Vec3& x : p.position) zsum += x.z();
+  out.floor_share = floor / weight;
+  out.walls_share = walls / weight;
+  out.height_m = 2.0 * zsum / static_cast<double>(p.size());
+  out.friction_ratio = jt / jn;
+  return out;
+}
+
+}  // namespace
+
+TEST(SoftStatics, ACompactedColumnCarriesJanssensWallLoad) {
+  // Janssen (1895): a column at rest between two walls D apart whose wall friction is mobilised
+  // upwards, with a ratio K of horizontal to vertical stress, rests on the floor with the share
+  // λ/H (1 − e^(−H/λ)) of its weight, λ = D / (2 K μ_w), the walls carrying the rest: the floor's
+  // load saturates as the fill rises. K for spheres lies between 0.4 and 1 (tools/statics.py);
+  // μ_w is the friction the walls deliver, Σ|F_t| / Σ|F_n| over their contacts (0.2 here of the
+  // coefficient 0.3: mobilised in part), the quantity Janssen's fully mobilised μ_w stands for.
+  // Checked at two fills (780 and 1540 beads, H 6 and 11 cm): (a) floor + walls = the weight to
+  // 1 % (the column at rest: averaged over 0.05 s, its momentum does not change); (b) the walls
+  // carry more than a quarter (a column whose wall friction is not mobilised gives ~0, the
+  // hard-sphere window rules' result in contact-rules.md); (c) the floor's share inside Janssen's
+  // band for K in [0.4, 1] at the measured μ_w; (d) saturation: doubling the fill raises the
+  // floor's load by less than 1.75 (hydrostatic: 2; Janssen at K 0.7: 1.34).
+  const double mu = 0.3, depth = 14e-3;
+  double floor_load[2] = {0.0, 0.0};
+  int k = 0;
+  for (const std::size_t n : {std::size_t{780}, std::size_t{1540}}) {
+    const Column c = compacted_column(n, mu);
+    const double lo = janssen_floor_share(c.height_m, depth, 1.0, c.friction_ratio);
+    const double hi = janssen_floor_share(c.height_m, depth, 0.4, c.friction_ratio);
+    std::printf("compacted column of %zu beads, H %.4f m: floor %.4f, walls %.4f (sum %.4f), "
+                "walls' Σ|F_t|/Σ|F_n| %.3f; Janssen's floor share at that friction %.3f-%.3f "
+                "(K 1-0.4)\n",
+                n, c.height_m, c.floor_share, c.walls_share, c.floor_share + c.walls_share,
+                c.friction_ratio, lo, hi);
+    EXPECT_NEAR(c.floor_share + c.walls_share, 1.0, 0.01);                   // (a)
+    EXPECT_GT(c.walls_share, 0.25);                                          // (b)
+    EXPECT_GT(c.floor_share, lo);                                            // (c)
+    EXPECT_LT(c.floor_share, hi);
+    floor_load[k++] = c.floor_share * static_cast<double>(n);
+  }
+  EXPECT_LT(floor_load[1] / floor_load[0], 1.75);  // (d)
 }
