@@ -129,6 +129,18 @@ void check_gas(const JobConfig& job, Issues& issues) {
     issues.warn("/gas/spout_velocity_m_s", format_number(gas.spout_velocity_m_s),
                 "the vessel has no spout slot (/vessel/spout), so no gas enters at this velocity");
   }
+  if (gas.inlet_channel_length_m > 0.0) {
+    const double h = job.vessel.height_m / g.nz;
+    if (!job.vessel.spout) {
+      issues.add("/gas/inlet_channel_length_m", format_number(gas.inlet_channel_length_m),
+                 "an inlet channel lies under the spout slot: the vessel needs /vessel/spout");
+    } else if (inlet_channel_cells(job) < 1) {
+      issues.add(
+          "/gas/inlet_channel_length_m", format_number(gas.inlet_channel_length_m),
+          "shorter than half a cell (h_z = /vessel/height_m / nz = " + three_digits(1e3 * h) +
+              " mm): the channel is rounded to whole cells; use 0 for none");
+    }
+  }
   if (gas.start_time_s >= job.run.end_time_s) {
     issues.warn("/gas/start_time_s", format_number(gas.start_time_s),
                 "the inflow starts at or after /run/end_time_s (" +
@@ -279,6 +291,12 @@ void check_scene(const JobConfig& job, Issues& issues) {
 }  // namespace spoutdem::config::detail
 
 namespace spoutdem::config {
+
+int inlet_channel_cells(const JobConfig& job) {
+  if (!job.gas || !(job.gas->inlet_channel_length_m > 0.0)) return 0;
+  const double h = job.vessel.height_m / job.gas->grid.nz;
+  return static_cast<int>(std::lround(job.gas->inlet_channel_length_m / h));
+}
 
 DiameterRange diameter_range(const SizeDistribution& size) {
   DiameterRange r{std::numeric_limits<double>::infinity(), 0.0};

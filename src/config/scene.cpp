@@ -75,6 +75,7 @@ GasConfig read_gas(ObjectReader r) {
   c.spout_velocity_m_s = r.number("spout_velocity_m_s", nonneg, d.spout_velocity_m_s);
   c.start_time_s = r.number("start_time_s", nonneg, d.start_time_s);
   c.ramp_time_s = r.number("ramp_time_s", nonneg, d.ramp_time_s);
+  c.inlet_channel_length_m = r.number("inlet_channel_length_m", nonneg, d.inlet_channel_length_m);
   c.drag = r.choice("drag_model",
                     {{"koch_hill", DragModel::koch_hill},
                      {"beetstra", DragModel::beetstra},

@@ -431,7 +431,12 @@ Vec3 Exchange::pressure_kick(particles::ParticleStore& p, const StepStencils& st
               hi[static_cast<std::size_t>(d)] = f;
               return (pressure(hi[0], hi[1], hi[2]) - pressure(lo[0], lo[1], lo[2])) / h;
             }
-            if (!periodic) return 0.0;
+            if (!periodic) {
+              if (d == 2 && f == 0 && !open_floor_.empty() &&
+                  open_floor_[static_cast<std::size_t>(i + n[0] * j)] != 0)
+                return (pressure(i, j, 0) - pressure(i, j, -1)) / h;
+              return 0.0;
+            }
             std::array<int, 3> lo = c, hi = c;
             lo[static_cast<std::size_t>(d)] = m - 1;
             hi[static_cast<std::size_t>(d)] = 0;

@@ -130,6 +130,10 @@ GasSolver::GasSolver(grid::StaggeredGrid grid, GasParams params)
     : grid_(std::move(grid)), params_(std::move(params)) {
   for (int a = 0; a < 2; ++a) collapsed_[a] = grid_.n(a) == 1;
   outlet_ = !grid_.periodic(2);
+  channel_ = grid_.channel_cells();
+  if (channel_ > 0 && params_.momentum_budget)
+    throw InputError("/gas/inlet_channel_length_m", std::to_string(channel_) + " cells",
+                     "the gas momentum budget is not available with an inlet channel");
   u_ = ustar_ = coef_ = mflux_ = grid_.make_face_fields();
   p_ = dp_ = div_ = residual_ = grid_.make_cell_field();
   eps_o_ = eps_n_ = grid_.make_cell_field(1.0);
@@ -151,7 +155,7 @@ GasSolver::GasSolver(grid::StaggeredGrid grid, GasParams params)
       unknown_range_[d] = {1, d == 2 ? nd : nd - 1};  // the top face is the outlet
   }
   // Hydrostatic start: -grad p + rho g = 0 with p = p_out at the top.
-  const double h = grid_.size()[2];
+  const double h = grid_.origin_z() + grid_.size()[2];
   for (int k = 0; k < grid_.n(2); ++k)
     for (int j = 0; j < grid_.n(1); ++j)
       for (int i = 0; i < grid_.n(0); ++i) {
@@ -176,6 +180,8 @@ void GasSolver::build_links() {
           if (c[d] == n[d] - 1 && !grid_.periodic(d)) continue;
           std::array<int, 3> nb = c;
           nb[d] = wrap(c[d] + 1, n[d]);
+          // A solid cell (below the floor, beside the inlet channel) joins no link.
+          if (grid_.solid(c[0], c[1], c[2]) || grid_.solid(nb[0], nb[1], nb[2])) continue;
           std::array<int, 3> face = c;
           face[d] = c[d] + 1;
           if (face[d] == n[d] && grid_.periodic(d)) face[d] = 0;
@@ -230,6 +236,7 @@ void GasSolver::fill_cell_ghosts(grid::Field& f) const {
     const Ghost g = (grid_.periodic(a) || collapsed_[a]) ? Ghost::wrap : Ghost::even;
     fill_axis(f, a, g, g, false, threads_);
   }
+  if (channel_ > 0) mask_cells(f);
 }
 
 void GasSolver::fill_pressure_ghosts(grid::Field& f, double outlet_value) const {
@@ -262,6 +269,7 @@ void GasSolver::fill_velocity_ghosts(int d, grid::Field& f) const {
     }
     fill_axis(f, a, lo, hi, a == d, threads_);
   }
+  if (channel_ > 0) mask_velocity(d, f);
 }
 
 void GasSolver::sync_periodic_faces(int d, grid::Field& f) const {
@@ -304,6 +312,7 @@ void GasSolver::set_boundary_faces(double t, const grid::Field& eps) {
         }
     });
   }
+  if (channel_ > 0) channel_boundary_faces(t, eps);
 }
 
 void GasSolver::continuity_residual(double dt, const grid::FaceFields& u,
@@ -356,6 +365,7 @@ GasStepStats GasSolver::step(double dt, const GasStepInput& in) {
   current_density(rho_);
   start_masses();
   mass_fluxes();
+  if (channel_ > 0) lateral_ghosts();
   velocity_divergence();
   for (int d = 0; d < 3; ++d) predict_momentum(d, dt, in);
   set_boundary_faces(t_new, eps_n_);
@@ -383,6 +393,9 @@ void GasSolver::copy_cell_interior(const grid::Field& src, grid::Field& dst) con
 }
 
 void GasSolver::load_void_fractions(const GasStepInput& in) {
+  SPOUTDEM_ASSERT(
+      in.eps_old.interior() == grid_.cell_extent() && in.eps_new.interior() == grid_.cell_extent(),
+      "eps_f of another grid");
   copy_cell_interior(in.eps_old, eps_o_);
   copy_cell_interior(in.eps_new, eps_n_);
   fill_pressure_ghosts(p_, params_.outlet_pressure_Pa);  // p may have been set from outside
@@ -456,12 +469,23 @@ void GasSolver::predict_momentum(int d, double dt, const GasStepInput& in) {
   std::array<int, 3> rlo = {0, 0, 0}, rhi = {ext[0] - 1, ext[1] - 1, ext[2] - 1};
   rlo[d] = unknown_range_[d][0];
   rhi[d] = unknown_range_[d][1];
+  // With an inlet channel the stencils that reach sideways (along x or y) read the channel
+  // walls' ghosts, those along z the floor's (lateral_ghosts); without one both are u_ and eps_o_.
+  const bool lateral = channel_ > 0;
+  const auto along = [&](int a) {
+    return lateral && a != 2 ? u_lateral_[d].data().data() : u.data().data();
+  };
+  const auto eps_along = [&](int a) {
+    return lateral && a != 2 ? eps_o_lateral_.data().data() : eps_o_.data().data();
+  };
   // The transverse axes that carry gradients, with their strides in each field.
   struct Transverse {
     const grid::Field* ut;
     const grid::Field* mt;
     std::ptrdiff_t su, tt, td, ct;
     double ht;
+    const double* uo;   ///< u_d for the stencil along t
+    const double* eot;  ///< eps_f^n for the eps means across t
   };
   std::array<Transverse, 2> tr{};
   int ntr = 0;
@@ -469,9 +493,9 @@ void GasSolver::predict_momentum(int d, double dt, const GasStepInput& in) {
     if (t == d || collapsed_[t]) continue;
     tr[static_cast<std::size_t>(ntr++)] = {&u_[t],          &mflux_[t],      u.stride(t),
                                            u_[t].stride(t), u_[t].stride(d), eps_n_.stride(t),
-                                           grid_.h(t)};
+                                           grid_.h(t),      along(t),        eps_along(t)};
   }
-  const double* uu = u.data().data();
+  const double* uu = along(d);
   const double* md = mflux_[d].data().data();
   const double* eo = eps_o_.data().data();
   const double* dv = div_.data().data();
@@ -509,21 +533,23 @@ void GasSolver::predict_momentum(int d, double dt, const GasStepInput& in) {
               const Transverse& T = tr[static_cast<std::size_t>(q)];
               const double* ut = T.ut->data().data();
               const double* mt = T.mt->data().data();
+              const double* uo = T.uo;
+              const double* et = T.eot;
               const std::ptrdiff_t so = T.su, tt = T.tt, td = T.td, ct = T.ct;
               // t-face at p[t], cell p[d] along d.
               const std::ptrdiff_t b =
                   static_cast<std::ptrdiff_t>(b0[static_cast<std::size_t>(q)]) + i;
               const double fn = 0.5 * (mt[b + tt] + mt[b + tt - td]);
               const double fs = 0.5 * (mt[b] + mt[b - td]);
-              const double pn = face_value(fn, uu[f - so], up, uu[f + so], uu[f + 2 * so], tvd);
-              const double ps = face_value(fs, uu[f - 2 * so], uu[f - so], up, uu[f + so], tvd);
+              const double pn = face_value(fn, uo[f - so], up, uo[f + so], uo[f + 2 * so], tvd);
+              const double ps = face_value(fs, uo[f - 2 * so], uo[f - so], up, uo[f + so], tvd);
               conv += (fn * (pn - up) - fs * (ps - up)) / T.ht;
               div_f += (fn - fs) / T.ht;
-              const double en = 0.25 * (eo[cr] + eo[cl] + eo[cr + ct] + eo[cl + ct]);
-              const double es = 0.25 * (eo[cr] + eo[cl] + eo[cr - ct] + eo[cl - ct]);
+              const double en = 0.25 * (et[cr] + et[cl] + et[cr + ct] + et[cl + ct]);
+              const double es = 0.25 * (et[cr] + et[cl] + et[cr - ct] + et[cl - ct]);
               const double sig_n =
-                  mu * ((uu[f + so] - up) / T.ht + (ut[b + tt] - ut[b + tt - td]) / hd);
-              const double sig_s = mu * ((up - uu[f - so]) / T.ht + (ut[b] - ut[b - td]) / hd);
+                  mu * ((uo[f + so] - up) / T.ht + (ut[b + tt] - ut[b + tt - td]) / hd);
+              const double sig_s = mu * ((up - uo[f - so]) / T.ht + (ut[b] - ut[b - td]) / hd);
               visc += (en * sig_n - es * sig_s) / T.ht;
             }
             const std::size_t fu = static_cast<std::size_t>(f), cru = static_cast<std::size_t>(cr);
@@ -551,13 +577,15 @@ double GasSolver::assemble_pressure_rhs(double dt) {
         for (auto k = static_cast<int>(r.begin); k < static_cast<int>(r.end); ++k)
           for (int j = 0; j < n[1]; ++j)
             for (int i = 0; i < n[0]; ++i) {
+              // A solid cell's unknown is decoupled with a zero right-hand side (p' = 0).
+              if (grid_.solid(i, j, k)) residual_(i, j, k) = 0.0;
               const double v = residual_(i, j, k);
               rhs_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] = -v;
               s += v * v;
             }
         return s;
       });
-  return std::sqrt(s2 / grid_.cell_count()) / params_.density_kg_m3;
+  return std::sqrt(s2 / grid_.fluid_cell_count()) / params_.density_kg_m3;
 }
 
 void GasSolver::assemble_pressure_matrix(double dt) {
@@ -594,6 +622,13 @@ void GasSolver::assemble_pressure_matrix(double dt) {
         for (int i = 0; i < n[0]; ++i)
           diag_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] += eps_n_(i, j, k) * psi_ / dt;
     });
+  }
+  if (channel_ > 0) {
+    const double ds = solid_diagonal(dt);
+    for (int k = 0; k < channel_; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i)
+          if (grid_.solid(i, j, k)) diag_[static_cast<std::size_t>(grid_.cell_id(i, j, k))] = ds;
   }
 }
 
@@ -672,6 +707,10 @@ void GasSolver::step_diagnostics(double dt, GasStepStats& st) {
         for (auto k = static_cast<int>(rg.begin); k < static_cast<int>(rg.end); ++k)
           for (int j = 0; j < n[1]; ++j)
             for (int i = 0; i < n[0]; ++i) {
+              if (grid_.solid(i, j, k)) {
+                residual_(i, j, k) = 0.0;  // no part of the gas
+                continue;
+              }
               const double r = residual_(i, j, k);
               a.max_r = std::max(a.max_r, std::abs(r) / rho0);
               a.s2 += r * r;
@@ -684,7 +723,7 @@ void GasSolver::step_diagnostics(double dt, GasStepStats& st) {
         return Sums{std::max(a.max_r, b.max_r), a.s2 + b.s2, a.mass_rate + b.mass_rate};
       });
   st.max_cell_imbalance_s = sums.max_r;
-  st.rms_cell_imbalance_s = std::sqrt(sums.s2 / grid_.cell_count()) / rho0;
+  st.rms_cell_imbalance_s = std::sqrt(sums.s2 / grid_.fluid_cell_count()) / rho0;
   const double vc = grid_.cell_volume();
   st.storage_kg_s = sums.mass_rate * vc;
   if (outlet_) {
@@ -694,6 +733,18 @@ void GasSolver::step_diagnostics(double dt, GasStepStats& st) {
         st.inflow_kg_s += erho_n_(i, j, 0) * u_[2](i, j, 0) * area;
         st.outflow_kg_s += erho_n_(i, j, n[2] - 1) * u_[2](i, j, n[2]) * area;
       }
+    st.floor_kg_s = st.inflow_kg_s;
+    if (channel_ > 0) {
+      // The floor outside the channel is an inflow face too; the floor plane's flux is the
+      // continuity equation's (the face mean of eps rho), through every face of layer K.
+      st.floor_kg_s = 0.0;
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const double w = u_[2](i, j, channel_);
+          st.floor_kg_s += face_eps(2, erho_n_, erho_n_.index(i, j, channel_)) * w * area;
+          if (!grid_.channel_column(i, j)) st.inflow_kg_s += erho_n_(i, j, channel_) * w * area;
+        }
+    }
   }
   st.global_imbalance_kg_s = st.storage_kg_s + st.outflow_kg_s - st.inflow_kg_s;
   for (int d = 0; d < 3; ++d) {

@@ -28,6 +28,14 @@ std::array<int, 3> grid_cells(const config::GridConfig& c) {
 
 grid::StaggeredGrid gas_grid(const config::JobConfig& job) {
   if (!job.gas) throw InputError("/gas", "", "the scene has no gas phase");
+  const int channel = config::inlet_channel_cells(job);
+  if (channel > 0)
+    return grid::StaggeredGrid(vessel(job.vessel), grid_cells(job.gas->grid), channel);
+  return grid::StaggeredGrid(vessel(job.vessel), grid_cells(job.gas->grid));
+}
+
+grid::StaggeredGrid bed_grid(const config::JobConfig& job) {
+  if (!job.gas) throw InputError("/gas", "", "the scene has no gas phase");
   return grid::StaggeredGrid(vessel(job.vessel), grid_cells(job.gas->grid));
 }
 

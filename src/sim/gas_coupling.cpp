@@ -34,6 +34,17 @@ bool all_finite_interior(const grid::Field& f) {
   return bad == 0;
 }
 
+/// Copies layers [from, to) of src, each with its ghost rows and columns, into dst shifted by
+/// `shift` layers (src and dst: the same family on grids that differ only along z).
+void copy_layers(const grid::Field& src, int from, int to, grid::Field& dst, int shift) {
+  const int g = grid::Field::ghosts;
+  const std::size_t plane = src.index(-g, -g, 1) - src.index(-g, -g, 0);
+  const std::size_t begin = src.index(-g, -g, from);
+  std::copy_n(src.data().begin() + static_cast<std::ptrdiff_t>(begin),
+              plane * static_cast<std::size_t>(to - from),
+              dst.data().begin() + static_cast<std::ptrdiff_t>(dst.index(-g, -g, from + shift)));
+}
+
 void restore(const std::vector<double>& from, std::vector<double>& to, const char* what) {
   if (from.size() != to.size())
     throw RuntimeError(std::string("checkpoint gas array ") + what + " has " +
@@ -47,16 +58,37 @@ void restore(const std::vector<double>& from, std::vector<double>& to, const cha
 GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
     : job_(job),
       solver_(assemble::gas_solver(job)),
-      mapper_(solver_.grid(), assemble::mapping_kernel(job.gas->kernel),
-              job.gas->mapping_width_cells),
-      exchange_(solver_.grid(), mapper_, assemble::gas_properties(*job.gas)),
-      eps_prev_(solver_.grid().make_cell_field(1.0)),
-      eps_new_(solver_.grid().make_cell_field(1.0)),
-      eps_p_(solver_.grid().make_cell_field(0.0)),
-      rho_(solver_.grid().make_cell_field(job.gas->density_kg_m3)) {
+      bed_grid_(assemble::bed_grid(job)),
+      channel_(solver_.grid().channel_cells()),
+      mapper_(bed_grid_, assemble::mapping_kernel(job.gas->kernel), job.gas->mapping_width_cells),
+      exchange_(bed_grid_, mapper_, assemble::gas_properties(*job.gas)),
+      eps_prev_(bed_grid_.make_cell_field(1.0)),
+      eps_new_(bed_grid_.make_cell_field(1.0)),
+      eps_p_(bed_grid_.make_cell_field(0.0)),
+      rho_(bed_grid_.make_cell_field(job.gas->density_kg_m3)) {
   mapper_.set_threads(job.numerics.threads);
   solver_.set_threads(job.numerics.threads);
   solver_.set_time(state.time_s);
+  if (channel_ > 0) {
+    const grid::StaggeredGrid& g = solver_.grid();
+    // The channel's layers keep eps_f = 1 and no drag; the layers above the floor are copied in
+    // every step.
+    eps_prev_x_ = eps_new_x_ = g.make_cell_field(1.0);
+    rho_x_ = g.make_cell_field(job.gas->density_kg_m3);
+    beta_x_ = vp_x_ = g.make_face_fields(0.0);
+    u_bed_ = bed_grid_.make_face_fields(0.0);
+    p_bed_ = bed_grid_.make_cell_field(0.0);
+    std::vector<char> open(static_cast<std::size_t>(g.n(0) * g.n(1)), 0);
+    for (int j = 0; j < g.n(1); ++j)
+      for (int i = 0; i < g.n(0); ++i)
+        open[static_cast<std::size_t>(i + g.n(0) * j)] = g.channel_column(i, j) ? 1 : 0;
+    exchange_.set_open_floor(std::move(open));
+    log().info(
+        "gas: inlet channel of {} cells ({:.4g} mm for /gas/inlet_channel_length_m {:.4g} mm) "
+        "under the slot, columns x {}..{}, y {}..{}",
+        channel_, 1e3 * channel_ * g.h(2), 1e3 * job.gas->inlet_channel_length_m, g.channel_lo()[0],
+        g.channel_hi()[0] - 1, g.channel_lo()[1], g.channel_hi()[1] - 1);
+  }
   if (state.gas_p.empty()) {
     // Every step leaves the gas in the state, so only a run that has not stepped yet has none.
     if (state.step > 0)
@@ -70,6 +102,7 @@ GasCoupling::GasCoupling(const config::JobConfig& job, SimState& state)
     restore(state.gas_p, solver_.pressure().data(), "p_Pa");
     restore(state.gas_eps_f_prev, eps_prev_.data(), "eps_f_prev");
   }
+  if (channel_ > 0) from_solver_grid();
   save(state);
 }
 
@@ -115,6 +148,28 @@ void GasCoupling::map_void_fraction(const SimState& state, grid::Field& eps_f) {
   clipped_ = coupling::void_fraction(eps_p_, job_.gas->min_void_fraction, eps_f);
 }
 
+void GasCoupling::to_solver_grid() {
+  const int K = channel_;
+  copy_layers(eps_prev_, 0, bed_grid_.n(2), eps_prev_x_, K);
+  copy_layers(eps_new_, 0, bed_grid_.n(2), eps_new_x_, K);
+  for (int d = 0; d < 3; ++d) {
+    const auto k = static_cast<std::size_t>(d);
+    const int layers = bed_grid_.face_extent(d)[2];
+    copy_layers(beta_[k], 0, layers, beta_x_[k], K);
+    copy_layers(vp_[k], 0, layers, vp_x_[k], K);
+  }
+}
+
+void GasCoupling::from_solver_grid() {
+  const int K = channel_, g = grid::Field::ghosts;
+  // Ghost layers included: below the floor they hold the channel's top layers (the pressure's
+  // ghost under an open floor face, Exchange::set_open_floor).
+  copy_layers(solver_.pressure(), K - g, K + bed_grid_.n(2) + g, p_bed_, -K);
+  for (int d = 0; d < 3; ++d)
+    copy_layers(solver_.velocity(d), K - g, K + bed_grid_.face_extent(d)[2] + g,
+                u_bed_[static_cast<std::size_t>(d)], -K);
+}
+
 void GasCoupling::save(SimState& state) const {
   state.gas_u_x = solver_.velocity(0).data();
   state.gas_u_y = solver_.velocity(1).data();
@@ -134,14 +189,25 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   // face gradient of the pressure gathered in the exchange's pass over the particles. The ideal
   // gas's drag takes the local density ψ p (gathered like ε_f); the constant model its constant.
   const bool ideal = job_.gas->density_model == config::DensityModel::ideal_gas;
-  if (ideal) solver_.current_density(rho_);
-  exchange_.prepare(p, stencils_, eps_new_, solver_.velocities(), solver_.pressure(),
-                    job_.gravity_m_s2, dt, plan_, beta_, vp_, ideal ? &rho_ : nullptr);
+  if (ideal && channel_ > 0) {
+    solver_.current_density(rho_x_);
+    copy_layers(rho_x_, channel_ - grid::Field::ghosts,
+                channel_ + bed_grid_.n(2) + grid::Field::ghosts, rho_, -channel_);
+  } else if (ideal) {
+    solver_.current_density(rho_);
+  }
+  exchange_.prepare(p, stencils_, eps_new_, bed_velocities(), bed_pressure(), job_.gravity_m_s2, dt,
+                    plan_, beta_, vp_, ideal ? &rho_ : nullptr);
   timings.mapping_s += seconds_since(t_map);
 
   const auto t_gas = Clock::now();
   try {
-    last_ = solver_.step(dt, gas::GasStepInput{eps_prev_, eps_new_, beta_, vp_});
+    if (channel_ > 0) {
+      to_solver_grid();
+      last_ = solver_.step(dt, gas::GasStepInput{eps_prev_x_, eps_new_x_, beta_x_, vp_x_});
+    } else {
+      last_ = solver_.step(dt, gas::GasStepInput{eps_prev_, eps_new_, beta_, vp_});
+    }
   } catch (const RuntimeError& e) {
     // A non-finite velocity or pressure makes the pressure solve fail (a NaN residual): say
     // where it is. A solve that fails on finite values stays the solver's error.
@@ -158,12 +224,13 @@ void GasCoupling::kick(SimState& state, double dt, StepTimings& timings) {
   // (A pressure solve that does not converge has thrown already: GasSolver::step.)
 
   const auto t_apply = Clock::now();
-  impulses_.drag_N_s = exchange_.apply(p, stencils_, plan_, solver_.velocities());
+  if (channel_ > 0) from_solver_grid();
+  impulses_.drag_N_s = exchange_.apply(p, stencils_, plan_, bed_velocities());
   // The pressure force made the counterpart of the gas's −ε_f ∇p^{n+1} (Exchange::pressure_kick):
   // the step was prepared with ∇p^n, the new pressure replaces it.
   const bool outlet = !solver_.grid().periodic(2);  // as the gas solver decides its outlet
   impulses_.pressure_N_s = exchange_.pressure_kick(
-      p, stencils_, plan_, solver_.pressure(), job_.gravity_m_s2,
+      p, stencils_, plan_, bed_pressure(), job_.gravity_m_s2,
       outlet ? job_.gas->outlet_pressure_Pa : std::numeric_limits<double>::quiet_NaN());
   // eps_new_ becomes the previous step's field; its old content is overwritten by the next
   // step's void_fraction (both carry ghosts 1.0, which nothing reads).

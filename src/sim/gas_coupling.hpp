@@ -7,6 +7,13 @@
 // exactly what the gas's −ε_f ∇p^{n+1} gave the solids. The gas state lives in the solver and is
 // mirrored into SimState's grid arrays after every step, so a checkpoint at any step boundary holds
 // it and a resume restores it bit for bit.
+//
+// With an inlet channel (/gas/inlet_channel_length_m) the solver's grid extends below the floor;
+// the particles are mapped and exchange momentum on the grid above the floor (the vessel's grid,
+// bed_grid_), whose fields are copied layer by layer into the solver's (eps_f = 1, no drag in the
+// channel) and back (the gas velocity and pressure above the floor, with the channel's top layer
+// as the pressure's ghost below the open floor: Exchange::set_open_floor). Without a channel the
+// two grids are one and nothing is copied.
 #pragma once
 
 #include <cstdint>
@@ -57,11 +64,18 @@ class GasCoupling {
   }
   std::int64_t clipped_cells() const { return clipped_; }
   const gas::GasSolver& solver() const { return solver_; }
+  /// The grid above the floor and the gas there at the end of the last step (the solver's own
+  /// grid and fields without an inlet channel).
+  const grid::StaggeredGrid& bed_grid() const { return bed_grid_; }
+  const grid::FaceFields& bed_velocities() const {
+    return channel_ > 0 ? u_bed_ : solver_.velocities();
+  }
+  const grid::Field& bed_pressure() const { return channel_ > 0 ? p_bed_ : solver_.pressure(); }
   /// eps_f of the last gas step's end (state.gas_eps_f_prev); before the first step, the mapped
   /// initial particles.
   const grid::Field& void_fraction() const { return eps_prev_; }
   /// The gas velocity of the last step for the spray.
-  GasVelocity velocity_field() const { return GasVelocity(mapper_, solver_.velocities()); }
+  GasVelocity velocity_field() const { return GasVelocity(mapper_, bed_velocities()); }
 
  private:
   void save(SimState& state) const;
@@ -72,13 +86,24 @@ class GasCoupling {
   std::string diverged(const SimState& state, double dt, const std::string& where) const;
   void map_void_fraction(const SimState& state, grid::Field& eps_f);
 
+  /// With a channel: the step's particle fields into the solver's grid (the layers above the
+  /// floor), and the solver's velocity and pressure out of it (u_bed_, p_bed_).
+  void to_solver_grid();
+  void from_solver_grid();
+
   const config::JobConfig& job_;
   gas::GasSolver solver_;
+  grid::StaggeredGrid bed_grid_;  ///< above the floor: the mapping's and the exchange's
+  int channel_ = 0;               ///< the solver grid's layers below the floor
   coupling::Mapper mapper_;
   coupling::Exchange exchange_;
   grid::Field eps_prev_, eps_new_, eps_p_;
   grid::Field rho_;  ///< the ideal gas's density for the drag (unused at constant density)
   grid::FaceFields beta_, vp_;
+  // With a channel: the solver's inputs on its grid, and its outputs above the floor.
+  grid::Field eps_prev_x_, eps_new_x_, rho_x_;
+  grid::FaceFields beta_x_, vp_x_, u_bed_;
+  grid::Field p_bed_;
   // The step's buffers, kept between steps (no per-step allocation of particle-sized vectors).
   coupling::StepStencils stencils_;
   coupling::ExchangePlan plan_;

@@ -142,6 +142,11 @@ const gas::GasSolver* Simulation::gas_solver() const {
   return gas_ ? &gas_->solver() : nullptr;
 }
 
+std::optional<Simulation::GasAboveFloor> Simulation::gas_above_floor() const {
+  if (!gas_) return std::nullopt;
+  return GasAboveFloor{gas_->bed_grid(), gas_->bed_velocities(), gas_->bed_pressure()};
+}
+
 const grid::Field* Simulation::gas_void_fraction() const {
   return gas_ ? &gas_->void_fraction() : nullptr;
 }

@@ -60,7 +60,9 @@ SprayTotals spray_totals(const spray::SprayParams& sp, const sim::SimState& s) {
 std::optional<double> bed_pressure_drop(const sim::Simulation& sim) {
   const gas::GasSolver* g = sim.gas_solver();
   if (g == nullptr) return std::nullopt;
-  return diagnostics::bed_pressure_drop_Pa(g->pressure(), g->params().outlet_pressure_Pa);
+  // The bottom layer above the floor (an inlet channel below it is not the bed's).
+  return diagnostics::bed_pressure_drop_Pa(sim.gas_above_floor()->pressure,
+                                           g->params().outlet_pressure_Pa);
 }
 
 /// The debugging fault of SPOUTDEM_DEBUG_INJECT_FAULT ("nan@STEP" or "overlap@STEP": in flow
@@ -347,9 +349,11 @@ void Run::record_due_outputs() {
     }
     if (due) {
       std::optional<output::GasSnapshot> gas;
-      if (const gas::GasSolver* g = sim_->gas_solver())
-        gas = output::sample_gas(g->grid(), g->velocities(), g->pressure(),
+      if (const gas::GasSolver* g = sim_->gas_solver()) {
+        const auto above = sim_->gas_above_floor();  // the vessel's grid, as eps_f
+        gas = output::sample_gas(above->grid, above->velocity, above->pressure,
                                  *sim_->gas_void_fraction(), g->params().outlet_pressure_Pa);
+      }
       output::write_snapshot(dir_, cur.next_snapshot_index - 1, s.time_s, s.particles,
                              job_.spray ? &s.droplets : nullptr, gas ? &*gas : nullptr);
     }

@@ -58,6 +58,9 @@ struct GasConfig {
   double spout_velocity_m_s = 0.0;       ///< spout slot inflow u_sp
   double start_time_s = 0.0;             ///< inflow is zero before this time
   double ramp_time_s = 0.0;              ///< inflow ramps linearly from 0 over this time
+  /// The inlet channel's length below the floor under the spout slot (0: none); rounded to whole
+  /// cells of the grid (inlet_channel_cells).
+  double inlet_channel_length_m = 0.0;
   DragModel drag = DragModel::koch_hill;
   MappingKernel kernel = MappingKernel::trilinear;
   double mapping_width_cells = 3.0;  ///< smooth kernel: box side in cells (1 = trilinear)
@@ -205,5 +208,10 @@ struct JobConfig {
   NumericsConfig numerics;
   OutputConfig output;
 };
+
+/// The inlet channel's layers of cells: /gas/inlet_channel_length_m over the grid's h_z =
+/// /vessel/height_m / nz, rounded to the nearest whole number (0 without gas or channel; a
+/// positive length under half a cell gives 0, which the checks refuse).
+int inlet_channel_cells(const JobConfig& job);
 
 }  // namespace spoutdem::config

@@ -35,6 +35,7 @@
 #pragma once
 
 #include <array>
+#include <utility>
 #include <vector>
 
 #include "spoutdem/closures/drag.hpp"
@@ -111,6 +112,13 @@ class Exchange {
   /// (the pressure part of the acceleration the step was prepared with, from ∇p^n). Returns
   /// Σ_i m_i (Δt a_p,i + Δv_i) = Σ_i −V_i G_i Δt to round-off, the pressure impulse the
   /// particles received in the whole step (N s).
+  /// Floor faces open to gas below (an inlet channel under the floor: the gas solver's unknowns),
+  /// one flag per bottom cell column i + n_x j; empty (the default): none. pressure_kick takes
+  /// the gradient (p(i, j, 0) − p(i, j, −1)) / h_z on an open floor face, from the pressure's
+  /// ghost below it (the caller holds the gas's pressure there), so that the particles still
+  /// receive exactly what the gas gave the solids on that face.
+  void set_open_floor(std::vector<char> columns) { open_floor_ = std::move(columns); }
+
   Vec3 pressure_kick(particles::ParticleStore& p, const StepStencils& st, const ExchangePlan& plan,
                      const grid::Field& pressure, const Vec3& gravity,
                      double outlet_pressure_Pa) const;
@@ -139,6 +147,7 @@ class Exchange {
   mutable std::array<grid::Field, 3> cell_gradient_;  ///< ḡ of pressure_kick, per axis
   mutable bool sums_zero_ = true;  ///< sum_ and partial_ hold zeros (the unpacking leaves them so)
   mutable grid::Field m2_, m3_;    ///< Beetstra only: the diameter moments of the step
+  std::vector<char> open_floor_;   ///< set_open_floor
   GasProperties gas_;
 };
 

@@ -12,6 +12,17 @@
 // floor inflow by region (spout slot u_sp, distributor u_bg; superficial velocities, optionally
 // ramped), prescribed pressure at the top, walls no-slip or free-slip, or periodic. The momentum
 // budget of a step: GasMomentumBudget. Units: SI (m, s, Pa, kg/m^3; beta in kg/(m^3 s)).
+//
+// On a grid with an inlet channel (StaggeredGrid::channel_cells() > 0; inlet_channel.cpp) the
+// slot's inflow enters at the channel's bottom face (its columns take the floor's inflow of
+// today, so the flux is the slot area times u_sp exactly), the floor outside the channel stays
+// the distributor's inflow, and the solid cells are no part of the gas: their faces carry no
+// flux, they join no pressure link (a decoupled unknown, p' = 0 exactly, so the pressure matrix
+// of the gas cells is unchanged and stays symmetric positive definite), and their values are the
+// ghosts of the walls next to them: the floor's (zero gradient, no tangential inflow) for the
+// stencils that reach below the floor vertically, the channel walls' (no-slip or free-slip, as
+// the side walls) for those that reach sideways; the momentum predictor reads each direction from
+// its own copy (u_lateral_, eps_o_lateral_). The momentum budget is not available there.
 #pragma once
 
 #include <array>
@@ -155,10 +166,14 @@ struct GasStepStats {
   double rms_cell_imbalance_s = 0.0;       ///< its root mean square
   double rms_predictor_imbalance_s = 0.0;  ///< the same before the projection
   double inflow_kg_s = 0.0;                ///< gas mass per second in through the floor
-  double outflow_kg_s = 0.0;               ///< out through the top
-  double storage_kg_s = 0.0;               ///< rate of change of the gas mass in the vessel
-  double global_imbalance_kg_s = 0.0;      ///< storage + outflow - inflow
-  double seconds = 0.0;                    ///< wall time of the whole step
+  /// Gas mass per second through the floor plane z = 0 into the vessel above it: inflow_kg_s
+  /// without an inlet channel; with one, what leaves the channel (it equals inflow_kg_s to the
+  /// pressure tolerance: the channel's gas, eps_f = 1, stores nothing at constant density).
+  double floor_kg_s = 0.0;
+  double outflow_kg_s = 0.0;           ///< out through the top
+  double storage_kg_s = 0.0;           ///< rate of change of the gas mass in the vessel
+  double global_imbalance_kg_s = 0.0;  ///< storage + outflow - inflow
+  double seconds = 0.0;                ///< wall time of the whole step
   /// The step's momentum budget, when GasParams::momentum_budget is on.
   std::optional<GasMomentumBudget> momentum;
 };
@@ -188,8 +203,9 @@ class GasSolver {
   /// Gauss-Seidel smoother (GasParams::smoother = multicolour threads it) and the coarsest solve.
   void set_threads(int threads);
   int threads() const { return threads_; }
-  /// Turns the per-step momentum budget (GasStepStats::momentum) on or off.
-  void set_momentum_budget(bool on) { params_.momentum_budget = on; }
+  /// Turns the per-step momentum budget (GasStepStats::momentum) on or off (RuntimeError for on
+  /// with an inlet channel: the budget's sides are those of a box).
+  void set_momentum_budget(bool on);
   double time() const { return time_s_; }
   void set_time(double t) { time_s_ = t; }
   /// Face velocity component d (m/s); interior faces 0..n_d along d.
@@ -271,8 +287,29 @@ class GasSolver {
   void budget_side_terms(const BudgetFamily& f, double dt, GasMomentumBudget& b,
                          double& scale) const;
 
+  // The inlet channel's parts of the stages (inlet_channel.cpp); each is called only with one.
+  /// The solid cells of a cell field: the floor's even ghosts (f(K - s) = f(K - 1 + s), K =
+  /// channel_cells()) under the floor outside the channel, two layers.
+  void mask_cells(grid::Field& f) const;
+  /// The same for face family d: w(K - s) = w(K) (the inflow's zero gradient), tangential
+  /// components odd (no tangential inflow); faces that touch a gas cell are left as they are.
+  void mask_velocity(int d, grid::Field& f) const;
+  /// u_lateral_ and eps_o_lateral_: u^n and eps_f^n with the channel walls' ghosts in the two
+  /// solid layers beside the channel (per wall, as fill_axis reflects about a box wall).
+  void lateral_ghosts();
+  /// The faces of the solid cells set to 0 (and their coefficient coef_), the floor's inflow
+  /// outside the channel, the channel's bottom inflow.
+  void channel_boundary_faces(double t, const grid::Field& eps);
+  /// The diagonal of the solid cells' decoupled unknowns.
+  double solid_diagonal(double dt) const;
+
   grid::StaggeredGrid grid_;
   GasParams params_;
+  int channel_ = 0;  ///< grid_.channel_cells()
+  /// With a channel: the copies of u^n and eps_f^n that the predictor's sideways stencils read
+  /// (lateral_ghosts); without one they are empty and the predictor reads u_ and eps_o_.
+  grid::FaceFields u_lateral_;
+  grid::Field eps_o_lateral_;
   std::array<bool, 3> collapsed_ = {false, false, false};  ///< one cell in x or y: a 2-D run
   bool outlet_ = true;                                     ///< z is not periodic
   double time_s_ = 0.0;

@@ -3,6 +3,13 @@
 // index i_d = 0..n_d, face i_d between cells i_d - 1 and i_d). An axis with one cell is collapsed
 // (nz or ny = 1 gives a 2-D run): nothing varies along it and its walls carry no shear. The floor
 // is split into inflow regions by the spout slot (area fraction per bottom face). Lengths in m.
+//
+// An inlet channel (docs/model.md §5, "Inlet channel"): the grid may extend channel_cells() layers
+// below the floor z = 0 under the spout slot. Its cells are those of the slot's footprint
+// [channel_lo, channel_hi) (every column whose bottom face the slot overlaps); the other cells of
+// those layers are solid (solid(i, j, k)), no part of the gas. Cell (i, j, k) is then centred at
+// z = origin_z() + (k + 1/2) h_z with origin_z() = -channel_cells() h_z, and layer
+// channel_cells() is the first above the floor. Without a channel (the default) origin_z() = 0.
 #pragma once
 
 #include <array>
@@ -26,6 +33,10 @@ class StaggeredGrid {
   /// The grid over a vessel: its box cut into cells (nx, ny, nz; a manifest's /gas/grid), the
   /// spout slot on the floor.
   StaggeredGrid(const geometry::Vessel& vessel, const std::array<int, 3>& cells);
+  /// The same with an inlet channel of channel_cells layers (>= 1) below the floor under the
+  /// spout slot: n(2) = cells[2] + channel_cells, h_z = L_z / cells[2] as above the floor.
+  /// InputError (/gas/inlet_channel_length_m) without a slot or on a periodic axis.
+  StaggeredGrid(const geometry::Vessel& vessel, const std::array<int, 3>& cells, int channel_cells);
 
   int n(int a) const { return spec_.cells[a]; }
   const std::array<int, 3>& cells() const { return spec_.cells; }
@@ -51,10 +62,32 @@ class StaggeredGrid {
   /// Fraction of bottom face (i, j) covered by the spout slot (0 outside, 1 inside).
   double spout_fraction(int i, int j) const { return spout_fraction_[i + spec_.cells[0] * j]; }
 
+  /// The inlet channel: layers below the floor (0: none), the z of the grid's lowest face.
+  int channel_cells() const { return channel_cells_; }
+  double origin_z() const { return origin_z_; }
+  /// The channel's columns: cells [channel_lo[a], channel_hi[a]) along x (a = 0) and y (a = 1).
+  const std::array<int, 2>& channel_lo() const { return channel_lo_; }
+  const std::array<int, 2>& channel_hi() const { return channel_hi_; }
+  /// Whether column (i, j) (interior indices) is one of the channel's.
+  bool channel_column(int i, int j) const {
+    return i >= channel_lo_[0] && i < channel_hi_[0] && j >= channel_lo_[1] && j < channel_hi_[1];
+  }
+  /// Whether cell (i, j, k) is solid: below the floor and outside the channel's columns.
+  bool solid(int i, int j, int k) const { return k < channel_cells_ && !channel_column(i, j); }
+  /// Cells that are not solid.
+  int fluid_cell_count() const { return fluid_cells_; }
+  /// The grid above the floor: the vessel's grid without the channel (itself without a channel).
+  StaggeredGrid above_floor() const;
+
  private:
   GridSpec spec_;
   std::array<double, 3> h_ = {1, 1, 1};
   std::vector<double> spout_fraction_;
+  int channel_cells_ = 0;
+  double origin_z_ = 0.0;
+  double height_above_floor_ = 0.0;  ///< with a channel: the vessel's L_z
+  std::array<int, 2> channel_lo_ = {0, 0}, channel_hi_ = {0, 0};
+  int fluid_cells_ = 0;
 };
 
 }  // namespace spoutdem::grid

@@ -31,8 +31,13 @@ namespace spoutdem::sim::assemble {
 geometry::Vessel vessel(const config::VesselConfig& c);
 /// Cells per axis (nx, ny, nz).
 std::array<int, 3> grid_cells(const config::GridConfig& c);
-/// The gas grid of a scene: the vessel cut into /gas/grid cells. InputError (/gas) without gas.
+/// The gas grid of a scene: the vessel cut into /gas/grid cells, with the inlet channel's layers
+/// below the floor where /gas/inlet_channel_length_m has one (config::inlet_channel_cells).
+/// InputError (/gas) without gas.
 grid::StaggeredGrid gas_grid(const config::JobConfig& job);
+/// The grid above the floor (the vessel cut into /gas/grid cells; gas_grid without a channel):
+/// the particles' mapping and exchange. InputError (/gas) without gas.
+grid::StaggeredGrid bed_grid(const config::JobConfig& job);
 
 // particles
 particles::SizeDistribution size_distribution(const config::SizeDistribution& c);

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -175,8 +176,19 @@ class Simulation {
   /// null in a scene without gas.
   const gas::GasStepStats* last_gas_stats() const;
   /// The gas solver: its grid, face velocities and cell pressure at the end of the last step (at
-  /// time state().time_s); null in a scene without gas.
+  /// time state().time_s); null in a scene without gas. With an inlet channel its grid extends
+  /// below the floor (grid::StaggeredGrid::channel_cells()): gas_above_floor() has the vessel's.
   const gas::GasSolver* gas_solver() const;
+  /// The gas above the floor at the end of the last step, on the vessel's grid (/gas/grid): what
+  /// the particles see, the snapshots and the bed pressure drop. Without an inlet channel the
+  /// solver's own grid and fields.
+  struct GasAboveFloor {
+    const grid::StaggeredGrid& grid;
+    const grid::FaceFields& velocity;  ///< m/s
+    const grid::Field& pressure;       ///< Pa
+  };
+  /// std::nullopt without gas.
+  std::optional<GasAboveFloor> gas_above_floor() const;
   /// eps_f at the cell centres as the last gas step used it (its end-of-step field, mapped from
   /// the particles at the start of that step; the checkpoint's /gas/eps_f_prev); null without gas.
   const grid::Field* gas_void_fraction() const;
