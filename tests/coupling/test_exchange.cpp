@@ -517,3 +517,78 @@ TEST(Exchange, PressureKickIsTheCounterpartOfTheGasSolidsShareIncludingTheOutlet
         << "particles " << particles_got.transpose() << " gas solids share " << solids.transpose();
   }
 }
+
+// With an inlet channel below the floor (docs/model.md §5) the floor faces over the channel are
+// gas unknowns whose eps_f is the mean of the channel's 1 and the bottom cell's: the gas gives
+// the solids (1 − eps_f) ∇p = ½ eps_p ∇p there, ∇p across the floor from the pressure's ghost
+// below (the channel's top layer). Exchange::set_open_floor takes that face into the kick, so the
+// particles still receive exactly the gas's solids share; the other floor faces carry none.
+TEST(Exchange, PressureKickIncludesTheOpenFloorOverAnInletChannel) {
+  const grid::StaggeredGrid g = make_grid({false, false, false});
+  const coupling::Mapper m(g, coupling::MappingKernel::trilinear, 3.0);
+  particles::ParticleStore p;
+  for (std::uint64_t k = 0; k < 600; ++k) {
+    CounterRng r(31, RngStream::test, k);
+    const double d = 0.003;
+    add_particle(p,
+                 Vec3(0.5 * d + r.uniform() * (0.06 - d), 0.5 * d + r.uniform() * (0.04 - d),
+                      0.5 * d + r.uniform() * (0.02 - d)),  // low in the box: the floor's cells
+                 Vec3::Zero(), d);
+  }
+  coupling::StepStencils st;
+  grid::Field eps_p = g.make_cell_field(0.0), eps_f = g.make_cell_field(1.0);
+  m.stencils(p, st, eps_p);
+  ASSERT_EQ(coupling::void_fraction(eps_p, 0.05, eps_f), 0);
+  const auto n = g.cell_extent();
+  grid::Field pressure = g.make_cell_field(0.0);
+  for (int k = -1; k < n[2]; ++k)  // k = -1: the channel's top layer under the floor
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        CounterRng r(32, RngStream::test, static_cast<std::uint64_t>(i + 10 * j + 100 * (k + 1)));
+        pressure(i, j, k) = 101325.0 + 200.0 * (1.0 - k / 8.0) + 5.0 * r.normal();
+      }
+  std::vector<char> open(static_cast<std::size_t>(n[0] * n[1]), 0);
+  for (int j = 0; j < n[1]; ++j)
+    for (int i = 2; i < 4; ++i) open[static_cast<std::size_t>(i + n[0] * j)] = 1;
+  const double p_out = 101325.0, dt = 1e-3;
+  const Vec3 gravity(0.0, 0.0, -9.81);
+  coupling::ExchangePlan plan;
+  plan.dt_s = dt;
+  plan.accel_m_s2.assign(p.size(), gravity);
+  particles::ParticleStore q = p;
+  coupling::Exchange ex(g, m, air());
+  ex.set_open_floor(open);
+  const Vec3 particles_got = ex.pressure_kick(q, st, plan, pressure, gravity, p_out);
+  Vec3 solids = Vec3::Zero(), open_share = Vec3::Zero();
+  const double vol = g.cell_volume();
+  for (int d = 0; d < 3; ++d) {
+    const int top = d == 2 ? n[2] : n[d] - 1;
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const std::array<int, 3> c = {i, j, k};
+          const int f = c[static_cast<std::size_t>(d)] + 1;
+          if (f > top) continue;
+          double grad = 0.0, e = 0.0;
+          if (f < n[d]) {
+            std::array<int, 3> r = c;
+            r[static_cast<std::size_t>(d)] = f;
+            grad = (pressure(r[0], r[1], r[2]) - pressure(i, j, k)) / g.h(d);
+            e = 0.5 * (eps_f(i, j, k) + eps_f(r[0], r[1], r[2]));
+          } else {
+            grad = 2.0 * (p_out - pressure(i, j, k)) / g.h(d);
+            e = eps_f(i, j, k);
+          }
+          solids[d] += dt * vol * (1.0 - e) * grad;
+        }
+  }
+  for (int j = 0; j < n[1]; ++j)
+    for (int i = 2; i < 4; ++i) {
+      const double grad = (pressure(i, j, 0) - pressure(i, j, -1)) / g.h(2);
+      open_share.z() += dt * vol * (1.0 - 0.5 * (1.0 + eps_f(i, j, 0))) * grad;
+    }
+  solids += open_share;
+  EXPECT_GT(std::abs(open_share.z()), 1e-3 * solids.norm());  // the open faces count
+  EXPECT_LT((particles_got + solids).norm(), 1e-12 * solids.norm())
+      << "particles " << particles_got.transpose() << " gas solids share " << solids.transpose();
+}

@@ -1,2 +1,3 @@
 spoutdem_test(test_sim SOURCES test_bouncing_ball.cpp test_coupled.cpp test_momentum.cpp
+  test_inlet_channel_coupled.cpp
   DEPS spoutdem::sim spoutdem::closures spoutdem::config LABELS verification)
