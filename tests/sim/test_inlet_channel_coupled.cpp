@@ -4,7 +4,7 @@
 // (eps_f = 1 in the channel: the gas stores nothing there), the slot's inflow is exact in every
 // step and leaves the channel through the floor plane to the pressure tolerance, and a run
 // continued from a mid-run state (what a checkpoint holds) ends bit for bit where the
-// uninterrupted run ends.
+// uninterrupted run ends; two threads repeat their bits.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -101,5 +101,30 @@ TEST(InletChannelCoupled, ContinuingFromAMidRunStateIsBitForBit) {
             0);
   EXPECT_EQ(std::memcmp(a.particles.position.data(), b.particles.position.data(),
                         a.particles.size() * sizeof(Vec3)),
+            0);
+}
+
+TEST(InletChannelCoupled, TwoThreadsRepeatTheirBits) {
+  // The channel's stages (its ghosts, faces and solid unknowns) are serial; the rest of the gas
+  // step splits into fixed per-thread chunks: the same count gives the same bits.
+  auto m = channel_manifest();
+  m.config.run.end_time_s = 0.01;
+  m.config.numerics.threads = 2;
+  sim::Simulation a(m.config, sim::initial_state(m.config));
+  sim::Simulation b(m.config, sim::initial_state(m.config));
+  while (!a.finished()) a.step();
+  while (!b.finished()) b.step();
+  int arrays = 0;
+  a.state().for_each_array([&](const char* name, const std::vector<double>& va) {
+    b.state().for_each_array([&](const char* nb, const std::vector<double>& vb) {
+      if (std::string(name) == nb) {
+        EXPECT_TRUE(same_bits(va, vb)) << name;
+        ++arrays;
+      }
+    });
+  });
+  EXPECT_GT(arrays, 0);
+  EXPECT_EQ(std::memcmp(a.state().particles.position.data(), b.state().particles.position.data(),
+                        a.state().particles.size() * sizeof(Vec3)),
             0);
 }
