@@ -75,6 +75,10 @@ GasConfig read_gas(ObjectReader r) {
   c.spout_velocity_m_s = r.number("spout_velocity_m_s", nonneg, d.spout_velocity_m_s);
   c.start_time_s = r.number("start_time_s", nonneg, d.start_time_s);
   c.ramp_time_s = r.number("ramp_time_s", nonneg, d.ramp_time_s);
+  // Read (and echoed) only where named, so that the manifests of earlier builds resolve to the
+  // same text and their runs keep their SHA-256 (as /collisions/model).
+  if (r.has("inlet_channel_length_m"))
+    c.inlet_channel_length_m = r.number("inlet_channel_length_m", nonneg);
   c.drag = r.choice("drag_model",
                     {{"koch_hill", DragModel::koch_hill},
                      {"beetstra", DragModel::beetstra},
