@@ -12,7 +12,10 @@ fenced code blocks:
   `#anchor`), by GitHub's rule: the heading's text lowercased, every character that is not a
   letter, digit, mark, `_`, `-` or space dropped, spaces turned into `-`, and `-1`, `-2` ... added
   to repeats; explicit `<a name="...">` / `id="..."` anchors count too.
-Prints one line per broken link (file:line: target: why) and exits 1 if there is any.
+Also: no line holds a control character other than tab (an escape such as `\\v` or `\\f` that a
+script wrote unescaped into TeX turns `\\varepsilon` into a vertical tab and "arepsilon").
+Prints one line per broken link or control character (file:line: target: why) and exits 1 if there
+is any.
 """
 
 import pathlib
@@ -108,9 +111,21 @@ for f in files:
                 elif anchor not in anchors(dest):
                     broken.append(f"{where}: no heading #{anchor} in {dest.relative_to(root)}")
 
+CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")
+controls = 0
+for f in files:
+    text = f.read_text(encoding="utf-8").replace("\r\n", "\n")
+    for n, line in enumerate(text.split("\n"), start=1):
+        m = CONTROL.search(line)
+        if m:
+            controls += 1
+            broken.append(f"{f}:{n}: control character {ord(m.group()):#04x} "
+                          f"at column {m.start() + 1}")
+
 for b in broken:
     print(b)
 if broken:
-    print(f"{len(broken)} of {count} relative links in {len(files)} files do not resolve")
+    print(f"{len(broken) - controls} of {count} relative links in {len(files)} files do not resolve; "
+          f"{controls} lines with a control character")
     sys.exit(1)
 print(f"all {count} relative links in {len(files)} files resolve")
