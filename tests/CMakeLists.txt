@@ -51,13 +51,14 @@ endif()
 # finished root in one command) and packed_bed_collisions (issue 10: its rates against the
 # checkpoints of two tiny settling slices) and spout_bed_report (its standard error of a
 # correlated mean against AR(1) series) and regime (issue 31: every class of its rule tree on
-# synthetic run folders, and a short real run); they need python3-h5py, python3-numpy and
+# synthetic run folders, and a short real run) and regime_map (its plan validates, its report on
+# fake runs); they need python3-h5py, python3-numpy and
 # python3-matplotlib. They import the tools and their package (tools/spoutdem_analysis) from
 # tools/, on PYTHONPATH (by hand: PYTHONPATH=tools /usr/bin/python3 tests/tools/test_<tool>.py
 # BIN .).
 if(DEBIAN_PYTHON3)
   foreach(tool yue2020_profiles growth_analysis work_precision study_findings
-              study_report packed_bed_collisions spout_bed_report contacts regime)
+              study_report packed_bed_collisions spout_bed_report contacts regime regime_map)
     add_test(NAME tools.${tool}
              COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_${tool}.py
                      $<TARGET_FILE:spoutdem> ${PROJECT_SOURCE_DIR})
