@@ -1,9 +1,11 @@
-// The soft-sphere engine (docs/soft-sphere.md): full neighbour lists (each pair in both spheres'
-// rows, rows sorted by partner index), each sphere summing its own contacts in that order, so the
-// force on a sphere does not depend on the thread count nor on when the list was built; the pair
-// law is written so that the pair seen from j gives exactly the negated force, spring and the
-// same torque formula (IEEE negation is exact), so both copies of a pair's spring stay negations
-// of each other bit for bit.
+// The soft-sphere engine (docs/soft-sphere.md §3): half neighbour lists (each pair once, in the
+// row of its lower store index, rows sorted by partner index), each touching pair computed once
+// per sub-step with its force, spring and torque lever stored per list entry; then each sphere
+// gathers its contacts in ascending partner order (k < i: the negation of k's entry, through a
+// transposed index; k > i: its own row's), then its walls. IEEE negation is exact, so the sums
+// are those of summing every pair from both sides (the engine before the half lists, which
+// computed each pair twice with formulas whose j side is the exact negation): the same bits, and
+// they depend neither on the thread count nor on when the list was built.
 #include "spoutdem/soft/soft_engine.hpp"
 
 #include <algorithm>
@@ -34,13 +36,15 @@ struct Law {
   double mu = 0.0, mu_r = 0.0;
 };
 
-/// One contact's force on sphere i (normal n from the partner to i, overlap δ > 0), its spring s
-/// updated in place (rotated into the contact plane, incremented by v_t h, cut at the Coulomb
-/// limit). Adds the force to f and the torque about i's centre to t; returns F_n.
-template <NormalLaw L, bool Rolling>
-inline double contact(const Law& c, const double* n, double delta, double r_eff, double m_eff,
-                      const double* vrel, const double* wsum, const double* wrel, double r_i,
-                      double h, double* s, double* f, double* t) {
+/// The force of one contact on sphere i (normal n from the partner to i, overlap δ > 0): F_n is
+/// returned, the tangential force F_t written to ft, the spring s updated in place (rotated into
+/// the contact plane, incremented by v_t h, cut at the Coulomb limit). The pair seen from the
+/// partner (n, v_rel, s negated; the same δ, R*, m*, R_i ω_i + R_j ω_j) gives the same F_n and
+/// exactly −F_t, −s (IEEE negation, subtraction and commutative sums and products are exact).
+template <NormalLaw L>
+inline double contact_force(const Law& c, const double* n, double delta, double m_eff,
+                            const double* vrel, const double* wsum, double r_eff, double h,
+                            double* s, double* ft) {
   double kn, kt, gn, gt;
   if constexpr (L == NormalLaw::hertz) {
     const double a = std::sqrt(r_eff * delta);
@@ -50,6 +54,7 @@ inline double contact(const Law& c, const double* n, double delta, double r_eff,
     gn = c.damp * std::sqrt(sn * m_eff);
     gt = c.damp * std::sqrt(st * m_eff);
   } else {
+    (void)r_eff;
     kn = c.kn;
     kt = c.kt;
     gn = c.damp * std::sqrt(kn * m_eff);
@@ -74,7 +79,7 @@ inline double contact(const Law& c, const double* n, double delta, double r_eff,
   }
   for (int k = 0; k < 3; ++k) s[k] += vt[k] * h;
   const double fn = kn * delta - gn * vn;
-  double ft[3] = {-kt * s[0] - gt * vt[0], -kt * s[1] - gt * vt[1], -kt * s[2] - gt * vt[2]};
+  for (int k = 0; k < 3; ++k) ft[k] = -kt * s[k] - gt * vt[k];
   const double fs2 = kt * kt * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
   const double fc = c.mu * std::fabs(fn);
   if (fs2 > fc * fc) {  // sliding: the spring is cut to the Coulomb limit, no tangential damping
@@ -84,8 +89,18 @@ inline double contact(const Law& c, const double* n, double delta, double r_eff,
       ft[k] = -kt * s[k];
     }
   }
+  return fn;
+}
+
+/// A wall contact of sphere i: adds its force to f and its torque about i's centre to t (the
+/// lever −R_i n: −R_i n × F_t; rolling resistance −μ_r R* |F_n| ω/|ω|); returns F_n.
+template <NormalLaw L, bool Rolling>
+inline double wall_contact(const Law& c, const double* n, double delta, double r_eff, double m_eff,
+                           const double* vrel, const double* wsum, const double* wrel, double r_i,
+                           double h, double* s, double* f, double* t) {
+  double ft[3];
+  const double fn = contact_force<L>(c, n, delta, m_eff, vrel, wsum, r_eff, h, s, ft);
   for (int k = 0; k < 3; ++k) f[k] += fn * n[k] + ft[k];
-  // Torque of F_t at the contact point −R_i n: −R_i n × F_t.
   t[0] -= r_i * (n[1] * ft[2] - n[2] * ft[1]);
   t[1] -= r_i * (n[2] * ft[0] - n[0] * ft[2]);
   t[2] -= r_i * (n[0] * ft[1] - n[1] * ft[0]);
@@ -99,12 +114,24 @@ inline double contact(const Law& c, const double* n, double delta, double r_eff,
   return fn;
 }
 
+/// Doubles stored per list entry each sub-step, from the row's sphere i (the lower index) to
+/// its partner k: F_ik = F_n n + F_t (the force on i; k gets −F_ik), n × F_t (the torque on
+/// either sphere is −R n × F_t with its own radius: from k both factors are negated), and with
+/// rolling resistance M = μ_r R* |F_n| ω_ik/|ω_ik| (i gets −M, k gets +M). A pair that does not
+/// touch stores zeros, which add nothing: a sum that starts at +0 and only adds or subtracts
+/// never becomes −0, so adding ±0 leaves its bits.
+template <bool Rolling>
+constexpr std::size_t kEntry = Rolling ? 9 : 6;
+
 /// Per-thread figures of a call, padded against false sharing.
 struct alignas(64) ChunkStats {
-  double max_overlap = 0.0;  // δ / smaller diameter
-  std::size_t deepest = 0;
-  std::uint64_t pairs = 0, wall_contacts = 0;  // the chunk's spheres' at the last sub-step
-  double max_disp2 = 0.0;              // squared displacement since the list was built
+  // δ / smaller diameter and the first sphere (ascending index) with it: pairs (their lower
+  // index), walls
+  double max_pair = 0.0, max_wall = 0.0;
+  std::size_t deepest_pair = 0, deepest_wall = 0;
+  std::uint64_t pairs = 0,
+                wall_contacts = 0;  // the chunk's rows' and spheres' at the last sub-step
+  double max_disp2 = 0.0;           // squared displacement since the list was built
   std::array<collisions::ContactSite, 6> walls{};  // sums over the call, counts of the last
 };
 
@@ -116,10 +143,14 @@ struct alignas(64) ChunkStats {
 
 struct SoftEngine::Impl {
   Law pp, pw;
-  // Neighbour lists: row i = nbr[start[i] .. start[i+1]), partner store indices ascending;
-  // hist[3k..3k+2] the spring of entry k as seen from row i.
+  // Half neighbour lists: row i = nbr[start[i] .. start[i+1]), the partners k > i ascending;
+  // hist[3e..3e+2] the spring of entry e as seen from row i (k's is its negation); pres the
+  // entry's force and torque lever of the sub-step (kEntry doubles an entry).
   std::vector<std::uint32_t> start, nbr;
-  std::vector<double> hist;
+  std::vector<double> hist, pres;
+  // The transposed index: for sphere i, tent[tstart[i] .. tstart[i+1]) are the entries of the
+  // rows k < i whose partner is i, k = towner[.] ascending.
+  std::vector<std::uint32_t> tstart, tent, towner;
   std::vector<double> wall_hist;  // 18 per sphere: 3 per wall code 2 axis + side
   std::vector<double> x_build;    // positions at the list build
   std::vector<std::uint64_t> ids;
@@ -129,11 +160,10 @@ struct SoftEngine::Impl {
   bool pending = false;
   ContactHistory pending_h;
   double skin = 0.0;
-  std::vector<double> force, torque;
   collisions::CellBins bins;
   std::vector<ChunkStats> chunk;
-  // scratch of a rebuild within a call
-  std::vector<std::uint32_t> old_start, old_nbr;
+  // scratch of a build
+  std::vector<std::uint32_t> old_start, old_nbr, tfill;
   std::vector<double> old_hist;
 };
 
@@ -244,9 +274,10 @@ inline double dist2(const Box& b, const double* xi, const double* xj) {
   return r2;
 }
 
-/// Builds the rows of every sphere: partners within R_i + R_j + skin, ascending.
+/// Builds the half rows (partners k > i within R_i + R_j + skin, ascending) and their
+/// transposed index.
 void build_lists(SoftEngine::Impl& s, const geometry::Vessel& vessel, const Box& box, const View& p,
-                 double skin_fraction, int threads) {
+                 double skin_fraction, int threads, std::size_t entry) {
   double dmax = 0.0;
   for (std::size_t i = 0; i < p.n; ++i) dmax = std::max(dmax, p.d[i]);
   s.skin = skin_fraction * dmax;
@@ -255,18 +286,18 @@ void build_lists(SoftEngine::Impl& s, const geometry::Vessel& vessel, const Box&
   const bool cells_ok = g.cell[0] >= reach && g.cell[1] >= reach && g.cell[2] >= reach;
   s.bins.build(g, p.n, [&](std::size_t i) { return p.x + 3 * i; });
   s.start.assign(p.n + 1, 0);
-  // Calls f(j) for every candidate partner j != i within reach (cell order when cells_ok).
+  // Calls f(j) for every candidate partner j > i within reach (cell order when cells_ok).
   auto scan = [&](std::size_t i, auto&& f) {
     if (!s.pairs) return;  // walls only: empty rows
     const double* xi = p.x + 3 * i;
     const double ri = 0.5 * p.d[i];
     auto test = [&](std::uint32_t j) {
-      if (j == i) return;
+      if (j <= i) return;
       const double cut = ri + 0.5 * p.d[j] + s.skin;
       if (dist2(box, xi, p.x + 3 * static_cast<std::size_t>(j)) < cut * cut) f(j);
     };
     if (!cells_ok) {  // a periodic box under four reaches: every pair
-      for (std::size_t j = 0; j < p.n; ++j) test(static_cast<std::uint32_t>(j));
+      for (std::size_t j = i + 1; j < p.n; ++j) test(static_cast<std::uint32_t>(j));
       return;
     }
     collisions::for_each_neighbour_cell(g, g.coord(xi[0], 0), g.coord(xi[1], 1), g.coord(xi[2], 2),
@@ -286,18 +317,32 @@ void build_lists(SoftEngine::Impl& s, const geometry::Vessel& vessel, const Box&
     scan(i, [&](std::uint32_t j) { s.nbr[k++] = j; });
     std::sort(s.nbr.begin() + s.start[i], s.nbr.begin() + s.start[i + 1]);
   });
+  // The transposed index, filled in ascending row order (so each sphere's owners ascend).
+  s.tstart.assign(p.n + 1, 0);
+  for (const std::uint32_t k : s.nbr) ++s.tstart[std::size_t{k} + 1];
+  for (std::size_t i = 0; i < p.n; ++i) s.tstart[i + 1] += s.tstart[i];
+  s.tent.resize(s.nbr.size());
+  s.towner.resize(s.nbr.size());
+  s.tfill.assign(s.tstart.begin(), s.tstart.end() - 1);
+  for (std::size_t i = 0; i < p.n; ++i)
+    for (std::uint32_t e = s.start[i]; e < s.start[i + 1]; ++e) {
+      const std::uint32_t at = s.tfill[s.nbr[e]]++;
+      s.tent[at] = e;
+      s.towner[at] = static_cast<std::uint32_t>(i);
+    }
   s.hist.assign(3 * s.nbr.size(), 0.0);
+  s.pres.assign(entry * s.nbr.size(), 0.0);
   s.x_build.assign(p.x, p.x + 3 * p.n);
   s.have_list = true;
 }
 
 /// A rebuild within a call (store indices unchanged): the springs follow their pairs.
 void rebuild_keep(SoftEngine::Impl& s, const geometry::Vessel& vessel, const Box& box,
-                  const View& p, double skin_fraction, int threads) {
+                  const View& p, double skin_fraction, int threads, std::size_t entry) {
   std::swap(s.old_start, s.start);
   std::swap(s.old_nbr, s.nbr);
   std::swap(s.old_hist, s.hist);
-  build_lists(s, vessel, box, p, skin_fraction, threads);
+  build_lists(s, vessel, box, p, skin_fraction, threads, entry);
   parallel::for_each_index(threads, p.n, [&](std::size_t i) {
     std::uint32_t a = s.old_start[i];
     const std::uint32_t ae = s.old_start[i + 1];
@@ -310,25 +355,31 @@ void rebuild_keep(SoftEngine::Impl& s, const geometry::Vessel& vessel, const Box
   });
 }
 
-/// The row entry of partner j in row i, or −1.
+/// The entry of partner j > i in row i, or −1.
 std::int64_t find_entry(const SoftEngine::Impl& s, std::size_t i, std::uint32_t j) {
   const auto b = s.nbr.begin() + s.start[i], e = s.nbr.begin() + s.start[i + 1];
   const auto it = std::lower_bound(b, e, j);
   return it != e && *it == j ? it - s.nbr.begin() : -1;
 }
 
+/// The springs by particle id, in the order of the full rows (sphere by sphere, partners
+/// ascending, then the walls), each pair once from its lower id.
 ContactHistory export_history(const SoftEngine::Impl& s) {
   ContactHistory h;
   const std::size_t n = s.ids.size();
-  auto push = [&](std::uint64_t a, std::uint64_t b, const double* sp) {
+  auto push = [&](std::uint64_t a, std::uint64_t b, const double* sp, double sign) {
     if (sp[0] == 0.0 && sp[1] == 0.0 && sp[2] == 0.0) return;
-    h.push_back(a, b, Vec3(sp[0], sp[1], sp[2]));
+    h.push_back(a, b, Vec3(sign * sp[0], sign * sp[1], sign * sp[2]));
   };
   for (std::size_t i = 0; i < n; ++i) {
-    for (std::uint32_t k = s.start[i]; k < s.start[i + 1]; ++k)
-      if (s.ids[i] < s.ids[s.nbr[k]]) push(s.ids[i], s.ids[s.nbr[k]], &s.hist[3 * std::size_t{k}]);
+    for (std::uint32_t t = s.tstart[i]; t < s.tstart[i + 1]; ++t)  // partners k < i
+      if (s.ids[i] < s.ids[s.towner[t]])
+        push(s.ids[i], s.ids[s.towner[t]], &s.hist[3 * std::size_t{s.tent[t]}], -1.0);
+    for (std::uint32_t k = s.start[i]; k < s.start[i + 1]; ++k)  // partners k > i
+      if (s.ids[i] < s.ids[s.nbr[k]])
+        push(s.ids[i], s.ids[s.nbr[k]], &s.hist[3 * std::size_t{k}], 1.0);
     for (std::uint64_t c = 0; c < 6; ++c)
-      push(s.ids[i], ContactHistory::kWallId + c, &s.wall_hist[18 * i + 3 * c]);
+      push(s.ids[i], ContactHistory::kWallId + c, &s.wall_hist[18 * i + 3 * c], 1.0);
   }
   return h;
 }
@@ -348,14 +399,13 @@ void import_history(SoftEngine::Impl& s, const ContactHistory& h) {
       continue;
     }
     const auto ib = index.find(h.id_b[e]);
-    if (ib == index.end()) continue;
-    const std::int64_t kab = find_entry(s, ia->second, ib->second);
-    const std::int64_t kba = find_entry(s, ib->second, ia->second);
-    if (kab < 0 || kba < 0) continue;  // no longer near: the contact has ended
-    for (int k = 0; k < 3; ++k) {
-      s.hist[3 * static_cast<std::size_t>(kab) + k] = sp[k];
-      s.hist[3 * static_cast<std::size_t>(kba) + k] = -sp[k];
-    }
+    if (ib == index.end() || ib->second == ia->second) continue;
+    const bool a_low = ia->second < ib->second;
+    const std::int64_t k =
+        a_low ? find_entry(s, ia->second, ib->second) : find_entry(s, ib->second, ia->second);
+    if (k < 0) continue;  // no longer near: the contact has ended
+    for (int c = 0; c < 3; ++c)
+      s.hist[3 * static_cast<std::size_t>(k) + c] = a_low ? sp[c] : -sp[c];
   }
 }
 
@@ -374,21 +424,22 @@ void SoftEngine::set_history(const ContactHistory& h) {
 
 namespace {
 
-/// One sub-step's forces on the spheres of [begin, end).
+/// One sub-step's pairs of the rows of [begin, end): each entry's force, torque lever (kEntry)
+/// and spring, from the row's sphere i (the lower index).
 template <NormalLaw L, bool Rolling>
-void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parallel::Range r,
-            ChunkStats& cs) {
-  std::uint64_t pairs = 0, walls = 0;
-  std::uint64_t wall_count[6] = {0, 0, 0, 0, 0, 0};
+void pairs(SoftEngine::Impl& s, const Box& box, const View& p, double h, parallel::Range r,
+           ChunkStats& cs) {
+  constexpr std::size_t kE = kEntry<Rolling>;
+  std::uint64_t touching = 0;
   for (std::size_t i = r.begin; i < r.end; ++i) {
     const double* xi = p.x + 3 * i;
     const double* vi = p.v + 3 * i;
     const double* wi = p.w + 3 * i;
     const double ri = 0.5 * p.d[i], mi = p.m[i];
-    double f[3] = {0.0, 0.0, 0.0}, t[3] = {0.0, 0.0, 0.0};
     for (std::uint32_t k = s.start[i]; k < s.start[i + 1]; ++k) {
       const std::size_t j = s.nbr[k];
       double* sp = &s.hist[3 * std::size_t{k}];
+      double* out = &s.pres[kE * std::size_t{k}];
       const double* xj = p.x + 3 * j;
       double d[3];
       for (int a = 0; a < 3; ++a) {
@@ -400,6 +451,7 @@ void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
       const double sum = ri + rj;
       if (r2 >= sum * sum) {
         sp[0] = sp[1] = sp[2] = 0.0;
+        for (std::size_t c = 0; c < kE; ++c) out[c] = 0.0;
         continue;
       }
       const double dist = std::sqrt(r2), inv = 1.0 / dist;
@@ -411,14 +463,64 @@ void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
       const double vrel[3] = {vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]};
       const double wsum[3] = {ri * wi[0] + rj * wj[0], ri * wi[1] + rj * wj[1],
                               ri * wi[2] + rj * wj[2]};
-      const double wrel[3] = {wi[0] - wj[0], wi[1] - wj[1], wi[2] - wj[2]};
-      contact<L, Rolling>(s.pp, n, delta, r_eff, m_eff, vrel, wsum, wrel, ri, h, sp, f, t);
-      ++pairs;
-      const double ov = delta / std::min(p.d[i], p.d[j]);
-      if (ov > cs.max_overlap) {
-        cs.max_overlap = ov;
-        cs.deepest = i;
+      double ft[3];
+      const double fn = contact_force<L>(s.pp, n, delta, m_eff, vrel, wsum, r_eff, h, sp, ft);
+      for (int c = 0; c < 3; ++c) out[c] = fn * n[c] + ft[c];
+      out[3] = n[1] * ft[2] - n[2] * ft[1];
+      out[4] = n[2] * ft[0] - n[0] * ft[2];
+      out[5] = n[0] * ft[1] - n[1] * ft[0];
+      if constexpr (Rolling) {
+        const double wrel[3] = {wi[0] - wj[0], wi[1] - wj[1], wi[2] - wj[2]};
+        const double w2 = wrel[0] * wrel[0] + wrel[1] * wrel[1] + wrel[2] * wrel[2];
+        if (w2 > 0.0) {
+          const double m = s.pp.mu_r * r_eff * std::fabs(fn) / std::sqrt(w2);
+          for (int c = 0; c < 3; ++c) out[6 + c] = m * wrel[c];
+        } else {
+          out[6] = out[7] = out[8] = 0.0;
+        }
       }
+      ++touching;
+      const double ov = delta / std::min(p.d[i], p.d[j]);
+      if (ov > cs.max_pair) {
+        cs.max_pair = ov;
+        cs.deepest_pair = i;
+      }
+    }
+  }
+  cs.pairs = touching;
+}
+
+/// One sub-step's end for the spheres of [begin, end): each gathers its pairs' forces and
+/// torques in ascending partner order (k < i negated from k's row, then its own row), adds its
+/// walls (axis, then low/high), and takes the symplectic Euler step v += h (F/m + a),
+/// ω += h T/I, x += h v, wrapped on periodic axes; their largest displacement since the build.
+template <NormalLaw L, bool Rolling>
+void gather_update(SoftEngine::Impl& s, const Box& box, const View& p, const double* accel,
+                   double h, parallel::Range r, ChunkStats& cs) {
+  constexpr std::size_t kE = kEntry<Rolling>;
+  std::uint64_t walls = 0;
+  std::uint64_t wall_count[6] = {0, 0, 0, 0, 0, 0};
+  double disp2 = 0.0;
+  const double* pres = s.pres.data();
+  for (std::size_t i = r.begin; i < r.end; ++i) {
+    double* xi = p.x + 3 * i;
+    double* vi = p.v + 3 * i;
+    double* wi = p.w + 3 * i;
+    const double ri = 0.5 * p.d[i], mi = p.m[i];
+    double f[3] = {0.0, 0.0, 0.0}, t[3] = {0.0, 0.0, 0.0};
+    for (std::uint32_t e = s.tstart[i]; e < s.tstart[i + 1]; ++e) {  // partners k < i: −entry
+      const double* q = pres + kE * std::size_t{s.tent[e]};
+      for (int c = 0; c < 3; ++c) f[c] += -q[c];
+      for (int c = 0; c < 3; ++c) t[c] -= ri * q[3 + c];
+      if constexpr (Rolling)
+        for (int c = 0; c < 3; ++c) t[c] -= -q[6 + c];
+    }
+    for (std::uint32_t e = s.start[i]; e < s.start[i + 1]; ++e) {  // partners k > i: +entry
+      const double* q = pres + kE * std::size_t{e};
+      for (int c = 0; c < 3; ++c) f[c] += q[c];
+      for (int c = 0; c < 3; ++c) t[c] -= ri * q[3 + c];
+      if constexpr (Rolling)
+        for (int c = 0; c < 3; ++c) t[c] -= q[6 + c];
     }
     for (int a = 0; a < 3; ++a) {
       if (box.per[a]) continue;
@@ -433,7 +535,8 @@ void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
         n[a] = side == 0 ? 1.0 : -1.0;
         const double wsum[3] = {ri * wi[0], ri * wi[1], ri * wi[2]};
         const double f0[3] = {f[0], f[1], f[2]};
-        const double fn = contact<L, Rolling>(s.pw, n, delta, ri, mi, vi, wsum, wi, ri, h, sp, f, t);
+        const double fn =
+            wall_contact<L, Rolling>(s.pw, n, delta, ri, mi, vi, wsum, wi, ri, h, sp, f, t);
         ++walls;
         // The wall's force on the sphere in this sub-step, for the load diagnostics.
         collisions::ContactSite& site = cs.walls[static_cast<std::size_t>(2 * a + side)];
@@ -448,50 +551,35 @@ void forces(SoftEngine::Impl& s, const Box& box, const View& p, double h, parall
         site.normal_impulse_N_s.add(std::fabs(fn) * h);
         site.tangential_impulse_N_s.add(std::sqrt(ft2) * h);
         const double ov = delta / p.d[i];
-        if (ov > cs.max_overlap) {
-          cs.max_overlap = ov;
-          cs.deepest = i;
+        if (ov > cs.max_wall) {
+          cs.max_wall = ov;
+          cs.deepest_wall = i;
         }
       }
     }
-    std::memcpy(&s.force[3 * i], f, sizeof f);
-    std::memcpy(&s.torque[3 * i], t, sizeof t);
-  }
-  cs.pairs = pairs;
-  cs.wall_contacts = walls;
-  for (std::size_t w = 0; w < 6; ++w) cs.walls[w].collisions = wall_count[w];
-}
-
-/// One sub-step's update of the spheres of [begin, end): v += h F/m, ω += h T/I, x += h v (the
-/// symplectic Euler step), wrapped on periodic axes; their largest displacement since the build.
-void update(SoftEngine::Impl& s, const Box& box, const View& p, const double* accel, double h,
-            parallel::Range r, ChunkStats& cs) {
-  double disp2 = 0.0;
-  for (std::size_t i = r.begin; i < r.end; ++i) {
-    const double hm = h / p.m[i], hi = h / (0.1 * p.m[i] * p.d[i] * p.d[i]);
-    double* x = p.x + 3 * i;
-    double* v = p.v + 3 * i;
-    double* w = p.w + 3 * i;
+    // The update (all pairs of this sub-step were computed before the barrier).
+    const double hm = h / mi, hi = h / (0.1 * mi * p.d[i] * p.d[i]);
     double d2 = 0.0;
     for (int a = 0; a < 3; ++a) {
-      v[a] += accel != nullptr ? hm * s.force[3 * i + a] + h * accel[3 * i + a]
-                               : hm * s.force[3 * i + a];
-      w[a] += hi * s.torque[3 * i + a];
-      x[a] += h * v[a];
+      vi[a] += accel != nullptr ? hm * f[a] + h * accel[3 * i + a] : hm * f[a];
+      wi[a] += hi * t[a];
+      xi[a] += h * vi[a];
       if (box.per[a]) {
-        if (x[a] < 0.0) {
-          x[a] += box.len[a];
-          if (x[a] >= box.len[a]) x[a] = 0.0;  // −tiny + L rounds to L
-        } else if (x[a] >= box.len[a]) {
-          x[a] -= box.len[a];
+        if (xi[a] < 0.0) {
+          xi[a] += box.len[a];
+          if (xi[a] >= box.len[a]) xi[a] = 0.0;  // −tiny + L rounds to L
+        } else if (xi[a] >= box.len[a]) {
+          xi[a] -= box.len[a];
         }
       }
-      double dx = x[a] - s.x_build[3 * i + a];
+      double dx = xi[a] - s.x_build[3 * i + a];
       if (box.per[a]) dx = image(dx, box.len[a], box.half[a]);
       d2 += dx * dx;
     }
     disp2 = std::max(disp2, d2);
   }
+  cs.wall_contacts = walls;
+  for (std::size_t w = 0; w < 6; ++w) cs.walls[w].collisions = wall_count[w];
   cs.max_disp2 = disp2;
 }
 
@@ -508,6 +596,8 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
   const View pv = view(p);
   const Box box = make_box(vessel_);
   const int threads = params_.threads;
+  const bool rolling = params_.rolling == RollingModel::constant_torque;
+  const std::size_t entry = rolling ? kEntry<true> : kEntry<false>;
 
   // Sub-steps: dt / ceil(dt / time_step_s), the quotient's round-off above an integer ignored.
   const double q = dt / params_.time_step_s;
@@ -534,7 +624,7 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
       d2 = std::max(d2, e);
     }
     if (d2 > 0.25 * s.skin * s.skin) {
-      rebuild_keep(s, vessel_, box, pv, params_.skin_fraction, threads);
+      rebuild_keep(s, vessel_, box, pv, params_.skin_fraction, threads, entry);
       ++st.list_builds;
     }
     rebuild = false;
@@ -544,18 +634,16 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
     s.ids.assign(p.id.begin(), p.id.end());
     s.diam.assign(p.diameter.begin(), p.diameter.end());
     s.wall_hist.assign(18 * pv.n, 0.0);
-    build_lists(s, vessel_, box, pv, params_.skin_fraction, threads);
+    build_lists(s, vessel_, box, pv, params_.skin_fraction, threads, entry);
     import_history(s, h0);
     s.pending = false;
     s.pending_h = {};
     ++st.list_builds;
   }
-  s.force.resize(3 * pv.n);
-  s.torque.resize(3 * pv.n);
   for (auto& c : s.chunk) c = ChunkStats{};
 
-  // All sub-steps in one parallel region: per sub-step two barriers (after the forces, after
-  // the update) instead of two fork-joins. Chunk c is the work of thread c mod team, so the
+  // All sub-steps in one parallel region: per sub-step two barriers (after the pairs, after the
+  // gather and update) instead of two fork-joins. Chunk c is the work of thread c mod team, so the
   // bits do not depend on the team the runtime gives. The list check reads the maxima of the
   // last update (complete at its barrier) and every thread takes the same branch; a rebuild runs
   // on one thread (its loops nested inside the region run serially: the same chunks, so the
@@ -572,18 +660,18 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
           if (d2 > 0.25 * s.skin * s.skin) {
 #pragma omp single
             {
-              rebuild_keep(s, vessel_, box, pv, params_.skin_fraction, threads);
+              rebuild_keep(s, vessel_, box, pv, params_.skin_fraction, threads, entry);
               ++builds;
             }
           }
         }
         for (int c = tid; c < threads; c += team)
-          forces<kLaw, kRolling>(s, box, pv, h, parallel::chunk(pv.n, c, threads),
-                                 s.chunk[static_cast<std::size_t>(c)]);
+          pairs<kLaw, kRolling>(s, box, pv, h, parallel::chunk(pv.n, c, threads),
+                                s.chunk[static_cast<std::size_t>(c)]);
 #pragma omp barrier
         for (int c = tid; c < threads; c += team)
-          update(s, box, pv, acc, h, parallel::chunk(pv.n, c, threads),
-                 s.chunk[static_cast<std::size_t>(c)]);
+          gather_update<kLaw, kRolling>(s, box, pv, acc, h, parallel::chunk(pv.n, c, threads),
+                                        s.chunk[static_cast<std::size_t>(c)]);
 #pragma omp barrier
       }
     };
@@ -598,7 +686,6 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
   using Linear = std::integral_constant<NormalLaw, NormalLaw::linear>;
   using Yes = std::true_type;
   using No = std::false_type;
-  const bool rolling = params_.rolling == RollingModel::constant_torque;
   if (params_.normal_law == NormalLaw::hertz) {
     if (rolling)
       sub_steps(Hertz{}, Yes{});
@@ -615,12 +702,19 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
     st.pair_contacts += c.pairs;
     st.wall_contacts += c.wall_contacts;
     for (std::size_t w = 0; w < 6; ++w) st.walls[w] += c.walls[w];
-    if (c.max_overlap > st.max_overlap_fraction) {
-      st.max_overlap_fraction = c.max_overlap;
-      st.deepest_particle = c.deepest;
+    // The deepest overlap and the first sphere with it in the order of the full rows (sphere
+    // by sphere, its pairs then its walls): the lower index of a pair, as the full rows found.
+    double ov = c.max_pair;
+    std::size_t who = c.deepest_pair;
+    if (c.max_wall > ov || (c.max_wall == ov && c.deepest_wall < who)) {
+      ov = c.max_wall;
+      who = c.deepest_wall;
+    }
+    if (ov > st.max_overlap_fraction) {
+      st.max_overlap_fraction = ov;
+      st.deepest_particle = who;
     }
   }
-  st.pair_contacts /= 2;  // each pair is in both rows
   st.overlap_exceeded = st.max_overlap_fraction > params_.max_overlap_fraction;
   for (std::size_t i = 0; i < 3 * pv.n; ++i)
     if (!std::isfinite(pv.x[i]) || !std::isfinite(pv.v[i]) || !std::isfinite(pv.w[i])) {

@@ -1,2 +1,3 @@
 spoutdem_test(test_soft_physics SOURCES test_soft_impacts.cpp test_soft_engine.cpp
-  DEPS spoutdem::soft LABELS verification)
+  test_soft_reference.cpp reference_engine.cpp
+  DEPS spoutdem::soft OpenMP::OpenMP_CXX LABELS verification)
