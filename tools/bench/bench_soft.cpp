@@ -8,11 +8,20 @@
 // on 2 threads, `repeats` times each, one after the other. Prints particle-steps per second.
 //
 // Usage: bench_soft [settle_steps=30000] [measure_steps=6000] [repeats=3] [substeps_per_call=1]
+//                   [state_file]
+//   [threads=2]
+//   threads: time 1 thread, and 2 unless 1 here. Each repeat prints its wall time and the
+//   process's CPU time (on a loaded machine one thread's CPU time is the steadier figure).
+//   state_file: where it exists, the settled state (store and springs) is read from it and the
+//   settling skipped; otherwise the settled state is written to it (so that builds of different
+//   commits are timed on the same bed, one after the other, without settling each time).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "spoutdem/particles/particle_store.hpp"
@@ -75,6 +84,43 @@ std::uint64_t run(soft::SoftEngine& eng, particles::ParticleStore& p, long steps
   return builds;
 }
 
+/// The settled state as raw doubles: n, then x, v, ω of each bead; the springs' count, then
+/// id_a, id_b, spring of each (the same machine reads it back).
+void save(const std::string& path, const particles::ParticleStore& p,
+          const soft::ContactHistory& h) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (f == nullptr) return;
+  const std::uint64_t n = p.size(), m = h.size();
+  std::fwrite(&n, sizeof n, 1, f);
+  std::fwrite(p.position.data(), sizeof(Vec3), n, f);
+  std::fwrite(p.velocity.data(), sizeof(Vec3), n, f);
+  std::fwrite(p.angular_velocity.data(), sizeof(Vec3), n, f);
+  std::fwrite(&m, sizeof m, 1, f);
+  std::fwrite(h.id_a.data(), sizeof(std::uint64_t), m, f);
+  std::fwrite(h.id_b.data(), sizeof(std::uint64_t), m, f);
+  std::fwrite(h.spring.data(), sizeof(Vec3), m, f);
+  std::fclose(f);
+}
+
+bool load(const std::string& path, particles::ParticleStore& p, soft::ContactHistory& h) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return false;
+  std::uint64_t n = 0, m = 0;
+  bool ok = std::fread(&n, sizeof n, 1, f) == 1 && n == p.size();
+  ok = ok && std::fread(p.position.data(), sizeof(Vec3), n, f) == n;
+  ok = ok && std::fread(p.velocity.data(), sizeof(Vec3), n, f) == n;
+  ok = ok && std::fread(p.angular_velocity.data(), sizeof(Vec3), n, f) == n;
+  ok = ok && std::fread(&m, sizeof m, 1, f) == 1;
+  if (ok) {
+    for (std::uint64_t k = 0; k < m; ++k) h.push_back(0, 0, Vec3::Zero());
+    ok = std::fread(h.id_a.data(), sizeof(std::uint64_t), m, f) == m &&
+         std::fread(h.id_b.data(), sizeof(std::uint64_t), m, f) == m &&
+         std::fread(h.spring.data(), sizeof(Vec3), m, f) == m;
+  }
+  std::fclose(f);
+  return ok;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -89,32 +135,43 @@ int main(int argc, char** argv) {
   particles::ParticleStore p = bed();
   const auto n = static_cast<double>(p.size());
   std::printf("bench_soft: %zu beads, DEM step %.6g s, %d step(s) per call\n", p.size(), kDt, per);
+  const std::string state = argc > 5 ? argv[5] : "";
   {
-    soft::SoftEngine eng(v, params(1));
-    const auto t0 = std::chrono::steady_clock::now();
-    const std::uint64_t builds = run(eng, p, settle, per);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("settle: %ld steps in %.2f s (1 thread, %.3g particle-steps/s), %llu list builds\n",
-                settle, s, n * static_cast<double>(settle) / s,
-                static_cast<unsigned long long>(builds));
-    const soft::ContactHistory h = eng.history();
+    soft::ContactHistory h;
+    if (!state.empty() && load(state, p, h)) {
+      std::printf("settled state read from %s\n", state.c_str());
+    } else {
+      soft::SoftEngine eng(v, params(1));
+      const auto t0 = std::chrono::steady_clock::now();
+      const std::uint64_t builds = run(eng, p, settle, per);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::printf(
+          "settle: %ld steps in %.2f s (1 thread, %.3g particle-steps/s), %llu list builds\n",
+          settle, s, n * static_cast<double>(settle) / s, static_cast<unsigned long long>(builds));
+      h = eng.history();
+      if (!state.empty()) save(state, p, h);
+    }
     double ke = p.kinetic_energy();
     std::printf("settled: kinetic energy %.3g J, %zu springs\n", ke, h.size());
+    const long max_threads = arg(6, 2);
     for (int threads : {1, 2}) {
+      if (threads > max_threads) break;
       std::vector<double> rate;
       for (int r = 0; r < repeats; ++r) {
         particles::ParticleStore q = p;
         soft::SoftEngine e2(v, params(threads));
         e2.set_history(h);
         const auto t1 = std::chrono::steady_clock::now();
+        const std::clock_t c1 = std::clock();
         const std::uint64_t b2 = run(e2, q, measure, per);
+        const double cpu = static_cast<double>(std::clock() - c1) / CLOCKS_PER_SEC;
         const double w =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
         rate.push_back(n * static_cast<double>(measure) / w);
         std::printf(
-            "  %d thread(s), repeat %d: %ld steps in %.2f s: %.4g particle-steps/s (%llu "
-            "builds)\n",
-            threads, r, measure, w, rate.back(), static_cast<unsigned long long>(b2));
+            "  %d thread(s), repeat %d: %ld steps in %.2f s (CPU %.2f s): %.4g particle-steps/s "
+            "(%llu builds)\n",
+            threads, r, measure, w, cpu, rate.back(), static_cast<unsigned long long>(b2));
       }
       std::sort(rate.begin(), rate.end());
       std::printf("%d thread(s): particle-steps/s min %.4g median %.4g max %.4g\n", threads,
