@@ -37,10 +37,11 @@ particles::ParticleStore lattice(int nx, int ny, std::size_t n, double spread, d
   particles::ParticleStore p;
   const double a = 1.05 * kD * (1.0 + spread);
   for (std::size_t s = 0; p.size() < n; ++s) {
-    const auto ix = static_cast<double>(s % static_cast<std::size_t>(nx));
-    const auto iy =
-        static_cast<double>((s / static_cast<std::size_t>(nx)) % static_cast<std::size_t>(ny));
-    const auto iz = static_cast<double>(s / static_cast<std::size_t>(nx * ny));
+    const std::size_t col = s % static_cast<std::size_t>(nx);
+    const std::size_t row = (s / static_cast<std::size_t>(nx)) % static_cast<std::size_t>(ny);
+    const std::size_t layer = s / static_cast<std::size_t>(nx * ny);
+    const auto ix = static_cast<double>(col), iy = static_cast<double>(row),
+               iz = static_cast<double>(layer);
     CounterRng rng(seed, RngStream::test, s);
     Vec3 x((ix + 0.5) * a, (iy + 0.5) * a, (iz + 0.5) * a);
     for (int k = 0; k < 3; ++k) x[k] += 0.02 * kD * (2.0 * rng.uniform() - 1.0);
@@ -238,9 +239,10 @@ TEST(SoftReference, AnAllPairsPeriodicBoxIsBitForBitTheFullLists) {
   particles::ParticleStore p;
   for (std::size_t s = 0; s < 27; ++s) {
     CounterRng rng(14, RngStream::test, s);
-    const Vec3 x((static_cast<double>(s % 3) + 0.5) * side / 3.0,
-                 (static_cast<double>((s / 3) % 3) + 0.5) * side / 3.0,
-                 (static_cast<double>(s / 9) + 0.5) * side / 3.0);
+    const std::size_t col = s % 3, row = (s / 3) % 3, layer = s / 9;
+    const Vec3 x((static_cast<double>(col) + 0.5) * side / 3.0,
+                 (static_cast<double>(row) + 0.5) * side / 3.0,
+                 (static_cast<double>(layer) + 0.5) * side / 3.0);
     add_sphere(p, x, 0.2 * Vec3(rng.normal(), rng.normal(), rng.normal()), kD, kRho);
   }
   c.p = p;
