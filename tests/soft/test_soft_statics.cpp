@@ -68,10 +68,11 @@ TEST(SoftStatics, ASphereOnAnInclineRollsOrSlidesAsCoulombSays) {
         rolls ? (5.0 / 7.0) * kG * std::sin(th) : kG * (std::sin(th) - c.mu * std::cos(th));
     const InclineResult r = incline(th, c.mu);
     const double speed = r.acceleration * 0.12;
-    std::printf("soft incline %2.0f deg, mu %.1f: a = %.5f m/s2 (expected %.5f, %s), slip %.3g m/s "
-                "at %.3g m/s\n",
-                c.theta_deg, c.mu, r.acceleration, expected, rolls ? "rolling" : "sliding",
-                r.slip_m_s, speed);
+    std::printf(
+        "soft incline %2.0f deg, mu %.1f: a = %.5f m/s2 (expected %.5f, %s), slip %.3g m/s "
+        "at %.3g m/s\n",
+        c.theta_deg, c.mu, r.acceleration, expected, rolls ? "rolling" : "sliding", r.slip_m_s,
+        speed);
     EXPECT_NEAR(r.acceleration, expected, 0.005 * expected);
     if (rolls)
       EXPECT_LT(std::abs(r.slip_m_s), 1e-4 * speed);
@@ -166,14 +167,15 @@ TEST(SoftStatics, ACompactedColumnCarriesJanssensWallLoad) {
     const Column c = compacted_column(n, mu);
     const double lo = janssen_floor_share(c.height_m, depth, 1.0, c.friction_ratio);
     const double hi = janssen_floor_share(c.height_m, depth, 0.4, c.friction_ratio);
-    std::printf("compacted column of %zu beads, H %.4f m: floor %.4f, walls %.4f (sum %.4f), "
-                "walls' Σ|F_t|/Σ|F_n| %.3f; Janssen's floor share at that friction %.3f-%.3f "
-                "(K 1-0.4)\n",
-                n, c.height_m, c.floor_share, c.walls_share, c.floor_share + c.walls_share,
-                c.friction_ratio, lo, hi);
-    EXPECT_NEAR(c.floor_share + c.walls_share, 1.0, 0.01);                   // (a)
-    EXPECT_GT(c.walls_share, 0.25);                                          // (b)
-    EXPECT_GT(c.floor_share, lo);                                            // (c)
+    std::printf(
+        "compacted column of %zu beads, H %.4f m: floor %.4f, walls %.4f (sum %.4f), "
+        "walls' Σ|F_t|/Σ|F_n| %.3f; Janssen's floor share at that friction %.3f-%.3f "
+        "(K 1-0.4)\n",
+        n, c.height_m, c.floor_share, c.walls_share, c.floor_share + c.walls_share,
+        c.friction_ratio, lo, hi);
+    EXPECT_NEAR(c.floor_share + c.walls_share, 1.0, 0.01);  // (a)
+    EXPECT_GT(c.walls_share, 0.25);                         // (b)
+    EXPECT_GT(c.floor_share, lo);                           // (c)
     EXPECT_LT(c.floor_share, hi);
     floor_load[k++] = c.floor_share * static_cast<double>(n);
   }
