@@ -30,8 +30,10 @@ EventEngine& EventEngine::operator=(EventEngine&&) noexcept = default;
 
 namespace {
 
-// automatic: neighbour lists pay off when a sphere collides at least once per half skin it
-// travels (a dense or slow bed: a rebuild costs a 27-cell scan, a prediction only the few
+// automatic: neighbour lists where they fit the vessel (every periodic axis at least four cells of
+// d_max + skin: NeighbourLists::fit; a thinner periodic bed takes the cell crossings, whose cells
+// need only d_max) and pay off: when a sphere collides at least once per half skin it travels
+// (a dense or slow bed: a rebuild costs a 27-cell scan, a prediction only the few
 // neighbours); in a dilute gas with long free paths every sphere would rebuild its
 // neighbourhood several times per collision and the cell list is cheaper (bench_peer:
 // BM_PeerCase at packing 0.1 / 0.3 / 0.5, bench_collisions: BM_SettlingBed*). The free path is
@@ -43,8 +45,8 @@ struct Choice {
   bool nlist = false;
   double mean_speed = 0.0;
 };
-Choice choose(const EngineParams& params, const particles::ParticleStore& p, double dt,
-              double free_path) {
+Choice choose(const geometry::Vessel& vessel, const EngineParams& params,
+              const particles::ParticleStore& p, double dt, double free_path) {
   Choice c;
   if (p.size() == 0) return c;
   double speed = 0.0;
@@ -61,6 +63,8 @@ Choice choose(const EngineParams& params, const particles::ParticleStore& p, dou
   }
   const double dmax = *std::max_element(p.diameter.begin(), p.diameter.end());
   if (auto_cell_size(p.diameter) < dmax) return c;  // large spheres: cell crossings
+  // A periodic axis shorter than four (dmax + skin): cell crossings, whose cells need only dmax.
+  if (!detail::NeighbourLists::fit(vessel, params.skin_fraction, dmax, p.size())) return c;
   const double skin = params.skin_fraction * dmax;
   c.nlist = c.mean_speed * dt < skin || (free_path >= 0.0 && free_path < 0.5 * skin);
   return c;
@@ -70,7 +74,7 @@ Choice choose(const EngineParams& params, const particles::ParticleStore& p, dou
 
 StepStats EventEngine::advance(particles::ParticleStore& p, double t0, double dt) {
   Impl& m = *impl_;
-  const Choice c = choose(m.params, p, dt, m.free_path);
+  const Choice c = choose(m.vessel, m.params, p, dt, m.free_path);
   m.used_nlist = c.nlist;
   StepStats s =
       c.nlist ? m.nlist.advance(p, t0, dt, m.queues) : m.cells.advance(p, t0, dt, m.queues);

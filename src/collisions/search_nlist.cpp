@@ -21,7 +21,27 @@ constexpr double kHeadroom = 1.05;
 // packed monodisperse bed with the default skin.
 constexpr std::uint32_t kFirstCapacity = 24;
 
+/// The cell list of centres for n spheres up to dmax: cells of edge (dmax with headroom + skin).
+GridGeometry lists_grid(const geometry::Vessel& vessel, double skin, double dmax, std::size_t n) {
+  const double target = (kHeadroom * dmax + skin) * (1.0 + 1e-9);
+  return GridGeometry::make(vessel, target, 32 * n + 65536);
+}
+
+/// The least cell edge of the lists (a short periodic axis: less headroom).
+double cell_need(double skin, double dmax) {
+  return (dmax + skin) * (1.0 + 1e-9);
+}
+
 }  // namespace
+
+bool NeighbourLists::fit(const geometry::Vessel& vessel, double skin_fraction, double dmax,
+                         std::size_t n) {
+  const double skin = skin_fraction * dmax;
+  const GridGeometry g = lists_grid(vessel, skin, dmax, n);
+  for (int k = 0; k < 3; ++k)
+    if (g.periodic[k] && g.cell[k] < cell_need(skin, dmax)) return false;
+  return true;
+}
 
 NeighbourLists::NeighbourLists(const geometry::Vessel& vessel, const EngineParams& params)
     : EventCore(vessel, params) {
@@ -54,9 +74,8 @@ void NeighbourLists::build_all(const particles::ParticleStore& p, double t0, dou
   const std::size_t n = p.size();
   skin_ = params_.skin_fraction * dmax;
   half2_ = 0.25 * skin_ * skin_;
-  const double target = (kHeadroom * dmax + skin_) * (1.0 + 1e-9);
-  g_ = GridGeometry::make(vessel_, target, 32 * n + 65536);
-  const double need = (dmax + skin_) * (1.0 + 1e-9);  // a short periodic axis: less headroom
+  g_ = lists_grid(vessel_, skin_, dmax, n);
+  const double need = cell_need(skin_, dmax);
   for (int k = 0; k < 3; ++k)
     if (g_.periodic[k] && g_.cell[k] < need)
       throw InputError("/vessel/periodic/" + std::string(1, "xyz"[k]),

@@ -37,6 +37,11 @@ class NeighbourLists : public EventCore<NeighbourLists> {
  public:
   NeighbourLists(const geometry::Vessel& vessel, const EngineParams& params);
 
+  /// Whether lists for n spheres up to dmax fit the vessel: every periodic axis must hold four
+  /// cells of (dmax + skin) so that cell neighbours are nearest images (a build refuses a shorter
+  /// axis with an InputError; the automatic search takes the cell crossings instead).
+  static bool fit(const geometry::Vessel& vessel, double skin_fraction, double dmax, std::size_t n);
+
   /// Loads the step [t0, t0 + dt] from p, keeping what is still valid of the previous step's
   /// structures (see above); with `predict`, every sphere's first events too.
   void load(const particles::ParticleStore& p, double t0, double dt, bool predict);

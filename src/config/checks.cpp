@@ -183,17 +183,25 @@ void check_particles(const JobConfig& job, Issues& issues) {
       region_ok = false;
     }
   }
-  // The event engine's neighbour search needs every periodic axis to hold at least four
-  // neighbourhoods of the largest sphere (cell neighbours are then nearest images). The
-  // soft-sphere lists fall back to every pair on such an axis.
+  // The event engine's cell lists need every periodic axis to hold at least four cells (cell
+  // neighbours are then nearest images): of the largest sphere plus the skin for the neighbour
+  // lists, of the largest sphere for the cell crossings, which the automatic search takes where
+  // the lists do not fit (collisions/event_engine.cpp). The soft-sphere lists fall back to every
+  // pair on such an axis.
   if (job.collisions.particle_particle && job.collisions.model == CollisionModel::hard_sphere) {
-    const double need = 4.0 * (1.0 + job.collisions.skin_fraction) * dmax.value;
+    const bool lists = job.collisions.neighbour_search == NeighbourSearch::neighbour_lists;
+    // With the engine's own margin for round-off (1e-9 of a cell).
+    const double need =
+        4.0 * (lists ? 1.0 + job.collisions.skin_fraction : 1.0) * dmax.value * (1.0 + 1e-9);
     for (int k = 0; k < 3; ++k) {
       if (v.periodic[static_cast<std::size_t>(k)] && extent[k] < need) {
         issues.add("/vessel/periodic/" + std::string(kAxis[static_cast<std::size_t>(k)]), "true",
                    "a periodic " + std::string(kExtentName[static_cast<std::size_t>(k)]) + " of " +
                        mm(extent[k]) + " is too short for pair collisions: it must be at least " +
-                       "4 x (1 + skin_fraction) x the largest diameter = " + mm(need));
+                       (lists ? "4 x (1 + skin_fraction) x the largest diameter"
+                              : "4 x the largest diameter") +
+                       (lists ? " (/collisions/neighbour_search neighbour_lists) = " : " = ") +
+                       mm(need));
         region_ok = false;
       }
     }

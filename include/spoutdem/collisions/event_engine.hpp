@@ -33,7 +33,8 @@ namespace spoutdem::collisions {
 ///    rebuilt when a sphere's centre leaves its own (search_nlist.hpp); a few candidates per
 ///    prediction in a dense bed (~8 at skin 0.1) instead of 30–80, but every cell must hold the
 ///    largest sphere;
-///  - automatic: per step, neighbour lists if the size distribution has no "large" spheres
+///  - automatic: per step, neighbour lists if they fit the vessel (every periodic axis at least
+///    four cells of largest diameter + skin), the size distribution has no "large" spheres
 ///    (auto_cell_size = the largest diameter) and either the mean speed × dt is below the skin
 ///    or the previous step's free path (distance travelled per collision) is below half the
 ///    skin, else cell crossings. Both execute the same events (each equals the brute-force
