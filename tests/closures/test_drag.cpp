@@ -297,10 +297,18 @@ TEST(Drag, TerminalVelocitiesOfGlassInAir) {
 }
 
 TEST(Drag, MinimumFluidizationOfGlassBeads) {
-  // docs/verification.md §3: 2.5 mm glass at ε_mf = 0.40: 1.31 m/s with Koch–Hill, 1.22 m/s with
-  // Ergun (3 digits: ±0.005 m/s).
+  // docs/verification.md §3: 2.5 mm glass at ε_mf = 0.40: 1.22 m/s with Ergun, against Ergun's
+  // equation solved here (a quadratic in u: 150 μ ε_p² u / (ε_f³ d²) + 1.75 ρ_f ε_p u² / (ε_f³ d)
+  // = ε_p (ρ_p − ρ_f) g); 1.31 m/s with Koch–Hill, the closure's own output recorded as a
+  // regression value (3 digits: ±0.005 m/s), not a published figure.
+  const double d = 0.0025, ep = 0.6, ef = 0.4;
+  const double a = 1.75 * kRho * ep / (ef * ef * ef * d);
+  const double b = 150.0 * kMu * ep * ep / (ef * ef * ef * d * d);
+  const double c = ep * (kRhoP - kRho) * kG;
+  const double ergun = (-b + std::sqrt(b * b + 4.0 * a * c)) / (2.0 * a);
+  EXPECT_NEAR(minimum_fluidization(DragModel::wen_yu_ergun, d, ef), ergun, 1e-6 * ergun);
+  EXPECT_NEAR(ergun, 1.22, 0.005);
   EXPECT_NEAR(minimum_fluidization(DragModel::koch_hill, 0.0025, 0.4), 1.31, 0.005);
-  EXPECT_NEAR(minimum_fluidization(DragModel::wen_yu_ergun, 0.0025, 0.4), 1.22, 0.005);
   // Beetstra (the same group's lattice-Boltzmann data) lands within 2 % of Koch–Hill here.
   EXPECT_NEAR(minimum_fluidization(DragModel::beetstra, 0.0025, 0.4) / 1.31, 1.0, 0.02);
 }
