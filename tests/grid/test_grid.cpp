@@ -5,7 +5,6 @@
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/geometry/vessel.hpp"
 #include "spoutdem/grid/staggered_grid.hpp"
-#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::grid;
@@ -39,12 +38,12 @@ TEST(StaggeredGrid, ExtentsAndCentres) {
 
 TEST(StaggeredGrid, SpoutFractionsCoverTheSlotArea) {
   // The flat bed of docs/model.md §11: a 14 mm x 14 mm slot in a 154 mm x 14 mm floor.
-  config::VesselConfig vc{
-      .width_m = 0.154,
-      .depth_m = 0.014,
-      .height_m = 1.0,
-      .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
-  const auto vessel = sim::assemble::vessel(vc);
+  const geometry::Vessel vessel{.size = Vec3(0.154, 0.014, 1.0),
+                                .has_spout = true,
+                                .spout_x_min_m = 0.077 - 0.5 * 0.014,
+                                .spout_x_max_m = 0.077 + 0.5 * 0.014,
+                                .spout_y_min_m = 0.0,
+                                .spout_y_max_m = 0.014};
   const StaggeredGrid g(vessel, std::array<int, 3>{30, 3, 200});
   double area = 0.0;
   int partial = 0;

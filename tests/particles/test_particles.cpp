@@ -8,7 +8,6 @@
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/particles/insertion.hpp"
 #include "spoutdem/particles/size_distribution.hpp"
-#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::particles;
@@ -52,29 +51,29 @@ TEST(SizeDistribution, MixtureEqualMassCounts) {
 }
 
 TEST(Insertion, OverlapFreeInsideRegion) {
-  config::JobConfig job;
-  job.vessel.width_m = 0.05;
-  job.vessel.depth_m = 0.02;
-  job.vessel.height_m = 0.2;
-  job.particles.count = 2000;
-  job.particles.size = config::MixturePsd{.components = {{1e-3, 0.5}, {2e-3, 0.5}}};
-  job.particles.insertion.region = {Vec3(0, 0, 0.01), Vec3(0.05, 0.02, 0.2)};
-  job.particles.insertion.velocity_sd_m_s = 0.1;
-  const ParticleStore p = insert_particles(sim::assemble::insertion(job));
+  // In a 50 x 20 x 200 mm vessel, above its lowest centimetre.
+  Insertion ins{
+      .count = 2000,
+      .density_kg_m3 = 2500.0,
+      .size = MixturePsd{.basis = MixtureBasis::mass, .components = {{1e-3, 0.5}, {2e-3, 0.5}}},
+      .region = {.min_m = Vec3(0, 0, 0.01), .max_m = Vec3(0.05, 0.02, 0.2)},
+      .velocity_sd_m_s = 0.1,
+      .gap_fraction = 0.02,
+      .seed = 0};
+  const ParticleStore p = insert_particles(ins);
   ASSERT_EQ(p.size(), 2000u);
   ASSERT_TRUE(p.consistent());
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double r = 0.5 * p.diameter[i];
     for (int k = 0; k < 3; ++k) {
-      ASSERT_GE(p.position[i][k] - r, job.particles.insertion.region.min_m[k]);
-      ASSERT_LE(p.position[i][k] + r, job.particles.insertion.region.max_m[k]);
+      ASSERT_GE(p.position[i][k] - r, ins.region.min_m[k]);
+      ASSERT_LE(p.position[i][k] + r, ins.region.max_m[k]);
     }
     EXPECT_DOUBLE_EQ(p.mass[i], 2500.0 * std::numbers::pi / 6 * std::pow(p.diameter[i], 3));
     for (std::size_t j = 0; j < i; ++j)
       ASSERT_GE((p.position[i] - p.position[j]).norm(), 0.5 * (p.diameter[i] + p.diameter[j]))
           << i << " " << j;
   }
-  job.particles.count =
-      lattice_capacity(sim::assemble::box(job.particles.insertion.region), 2e-3, 0.02) + 1;
-  EXPECT_THROW(insert_particles(sim::assemble::insertion(job)), InputError);
+  ins.count = lattice_capacity(ins.region, 2e-3, 0.02) + 1;
+  EXPECT_THROW(insert_particles(ins), InputError);
 }
