@@ -1,1 +1,1 @@
-spoutdem_test(test_coupling SOURCES test_mapping.cpp test_exchange.cpp DEPS spoutdem::coupling spoutdem::closures spoutdem::sim spoutdem::config LABELS unit)
+spoutdem_test(test_coupling SOURCES test_mapping.cpp test_exchange.cpp DEPS spoutdem::coupling spoutdem::closures LABELS unit)

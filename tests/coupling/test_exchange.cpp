@@ -13,19 +13,16 @@
 #include <numbers>
 
 #include "spoutdem/closures/drag.hpp"
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/rng.hpp"
 #include "spoutdem/coupling/exchange.hpp"
-#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 
 namespace {
-/// The manifest's default gas (config::GasConfig{} through sim/assemble.hpp), with a drag model.
+/// Air at the manifest's default gas (1.2 kg/m³, 1.8e-5 Pa s: config::GasConfig), with a drag
+/// model.
 coupling::GasProperties air(closures::DragModel drag = closures::DragModel::koch_hill) {
-  coupling::GasProperties a = sim::assemble::gas_properties(config::GasConfig{});
-  a.drag = drag;
-  return a;
+  return {.density_kg_m3 = 1.2, .viscosity_Pa_s = 1.8e-5, .drag = drag};
 }
 }  // namespace
 
