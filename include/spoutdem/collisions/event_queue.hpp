@@ -16,6 +16,10 @@
 //  - LazyHeap: std::push_heap of (time, index, stamp); a re-keyed particle leaves its old entry
 //    behind, dropped when it surfaces (the textbook "binary heap with lazy deletion").
 //  - CalendarQueue: time buckets in front of a small indexed heap (Paul 2007), see below.
+// The calendar is the queue the engine runs (EngineParams::queue; no manifest key chooses
+// another). The other three are reference implementations: only the tests
+// (EventEngine.QueuesAgreeBitForBit, the same bits with every queue) and the benchmarks
+// (bench_collisions, BM_Queue*) use them.
 // Measured by bench_collisions (BM_Queue*, elastic gas of 1e5 spheres at packing fraction 0.3,
 // one core, GCC 12 -O3): tournament tree 167 k, indexed heap 172 k (level, within noise), lazy
 // heap 153 k collisions/s; the queue is a small share of the cost (predictions dominate).

@@ -21,6 +21,10 @@
 
 namespace spoutdem::gas {
 
+/// multigrid is the one the gas solver runs (GasParams::preconditioner; no manifest key chooses
+/// another). jacobi and incomplete_cholesky (Eigen's) are reference implementations: only the
+/// benchmarks (bench_gas, both) and the tests (incomplete_cholesky, tests/gas/test_gas.cpp) use
+/// them.
 enum class Preconditioner { jacobi, incomplete_cholesky, multigrid };
 
 /// The multigrid's smoother. gauss_seidel: lexicographic (cell order forward, reversed backward),
