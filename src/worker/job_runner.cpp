@@ -1,19 +1,15 @@
-// The job lifecycle's entry points (job_runner.hpp): check, run and resume a job. The run loop is
-// in run.cpp, the catalogue records in records.cpp, status.json and the progress lines in
-// status.cpp, branching from another run's checkpoint in branch.cpp, the queue in queue.cpp.
+// The job lifecycle's entry points (job_runner.hpp): run and resume a job. The run loop and
+// check_job (sim::check_supported) are in run.cpp, the catalogue records in records.cpp,
+// status.json and the progress lines in status.cpp, branching from another run's checkpoint in
+// branch.cpp, the queue in queue.cpp.
 #include "spoutdem/worker/job_runner.hpp"
 
 #include "run.hpp"
 #include "spoutdem/checkpoint/checkpoint.hpp"
 #include "spoutdem/core/logging.hpp"
-#include "spoutdem/sim/simulation.hpp"  // sim::check_supported
 
 namespace spoutdem::worker {
 namespace fs = std::filesystem;
-
-void check_job(const config::ParsedManifest& m) {
-  sim::check_supported(m.config);
-}
 
 fs::path run_dir(const fs::path& root, const std::string& job_id) {
   return root / "runs" / job_id;

@@ -368,3 +368,11 @@ void log_warnings(const config::ParsedManifest& m) {
 }
 
 }  // namespace spoutdem::worker::detail
+
+namespace spoutdem::worker {
+
+void check_job(const config::ParsedManifest& m) {
+  sim::check_supported(m.config);
+}
+
+}  // namespace spoutdem::worker
