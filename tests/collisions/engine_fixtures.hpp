@@ -11,20 +11,28 @@
 #include "spoutdem/collisions/event_engine.hpp"
 #include "spoutdem/collisions/prediction.hpp"
 #include "spoutdem/collisions/rules.hpp"
-#include "spoutdem/config/job_config.hpp"
 #include "spoutdem/core/rng.hpp"
 #include "spoutdem/particles/particle_store.hpp"
-#include "spoutdem/sim/assemble.hpp"
 #include "testutil/spheres.hpp"
 
 namespace spoutdem::collisions::testing {
 
 /// The engine's parameters the tests start from: the manifest's defaults of /collisions and
-/// /numerics (config::JobConfig{} through the assembly layer, sim/assemble.hpp; the defaults live
-/// only in config/job_config.hpp) with the TC model off (tc_s = 0).
+/// /numerics (config::JobConfig{}) written out as the engine's own type, so that the engine's
+/// tests need neither the manifest layer nor the assembly, with the TC model off (tc_s = 0; the
+/// default is 1e-5 s). That the rest still equals what the assembly makes of the defaults is tested
+/// where the assembly is (tests/sim/test_fixture_defaults.cpp).
 inline EngineParams engine_params() {
-  EngineParams p = sim::assemble::engine_params(config::JobConfig{});
+  EngineParams p;
+  p.particle = {.restitution = 0.97, .tangential_restitution = 0.33, .friction = 0.10};
+  p.wall = {.restitution = 0.97, .tangential_restitution = 0.33, .friction = 0.10};
   p.tc_s = 0.0;
+  p.tc_rule = TcRule::smooth;
+  p.max_events_per_particle_per_step = 1000;
+  p.search = Search::automatic;
+  p.skin_fraction = 0.25;
+  p.threads = 1;
+  p.lane_choice = LaneChoice::timed;
   return p;
 }
 /// engine_params() with `edit` applied.

@@ -11,7 +11,6 @@
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
-#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::gas;
@@ -183,12 +182,8 @@ class MassConservation : public ::testing::TestWithParam<DensityModel> {};
 
 TEST_P(MassConservation, MovingVoidFraction) {
   const bool ideal = GetParam() == DensityModel::ideal_gas;
-  config::VesselConfig vc{
-      .width_m = 0.06,
-      .depth_m = 0.005,
-      .height_m = 0.12,
-      .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.005, .center_x_m = 0.03}};
-  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{12, 1, 24});
+  const geometry::Vessel vessel = test::vessel_with_spout(0.06, 0.005, 0.12, 0.01, 0.005, 0.03);
+  const StaggeredGrid grid(vessel, std::array<int, 3>{12, 1, 24});
   const double tol = 1e-10;
   GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
                      gp.density_model = GetParam();
@@ -311,12 +306,8 @@ TEST(GasVerification, IdealGasPorousBedAgainstConstantDensity) {
 // Cholesky; the slow waves along the core are within 2e-3 below z = 0.075 m. Bound 0.5 % (the old
 // band, 20-45 m/s, let a jet at half its speed pass); by z = 0.2 m the core has lost 5 %.
 TEST(GasVerification, FlatBedJetStable) {
-  config::VesselConfig vc{
-      .width_m = 0.154,
-      .depth_m = 0.014,
-      .height_m = 1.0,
-      .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
-  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{30, 1, 200});
+  const geometry::Vessel vessel = test::vessel_with_spout(0.154, 0.014, 1.0, 0.014, 0.014, 0.077);
+  const StaggeredGrid grid(vessel, std::array<int, 3>{30, 1, 200});
   GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
                      gp.background_velocity_m_s = 2.0;
                      gp.spout_velocity_m_s = 40.0;
@@ -499,12 +490,8 @@ TEST(GasVerification, ManufacturedSolutionOrder) {
 // A resumed run is bit for bit the uninterrupted one (docs/service.md): the solver's state is its
 // face velocities, cell pressures and time, so a fresh solver given those continues exactly.
 TEST(GasSolver, RestartFromVelocityPressureAndTimeIsBitForBit) {
-  config::VesselConfig vc{
-      .width_m = 0.06,
-      .depth_m = 0.01,
-      .height_m = 0.12,
-      .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.01, .center_x_m = 0.03}};
-  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{12, 2, 24});
+  const geometry::Vessel vessel = test::vessel_with_spout(0.06, 0.01, 0.12, 0.01, 0.01, 0.03);
+  const StaggeredGrid grid(vessel, std::array<int, 3>{12, 2, 24});
   const GasParams params{
       .background_velocity_m_s = 1.0, .spout_velocity_m_s = 20.0, .ramp_time_s = 0.01};
   const Phase phase(grid, 0.8, 20.0);

@@ -21,7 +21,6 @@
 #include "gas_test_params.hpp"
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
-#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::gas;
@@ -335,12 +334,8 @@ class MomentumInflowOutflow : public ::testing::TestWithParam<DensityModel> {};
 
 TEST_P(MomentumInflowOutflow, FloorAndOutletFluxes) {
   const bool ideal = GetParam() == DensityModel::ideal_gas;
-  config::VesselConfig vc{
-      .width_m = 0.06,
-      .depth_m = 0.005,
-      .height_m = 0.12,
-      .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.005, .center_x_m = 0.03}};
-  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{12, 1, 24});
+  const geometry::Vessel vessel = test::vessel_with_spout(0.06, 0.005, 0.12, 0.01, 0.005, 0.03);
+  const StaggeredGrid grid(vessel, std::array<int, 3>{12, 1, 24});
   GasSolver solver(grid, test::gas_params([&](GasParams& gp) {
                      gp.density_model = GetParam();
                      gp.background_velocity_m_s = 0.5;
@@ -434,12 +429,8 @@ TEST(GasMomentum, SteadyPorousColumnBalance) {
 // The budget only reads: a run with it on is bit for bit the run with it off (both forms, both
 // density models), and off by default there is none.
 TEST(GasMomentum, BudgetDoesNotChangeTheSolution) {
-  config::VesselConfig vc{
-      .width_m = 0.06,
-      .depth_m = 0.01,
-      .height_m = 0.12,
-      .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.01, .center_x_m = 0.03}};
-  const StaggeredGrid grid(sim::assemble::vessel(vc), std::array<int, 3>{12, 2, 24});
+  const geometry::Vessel vessel = test::vessel_with_spout(0.06, 0.01, 0.12, 0.01, 0.01, 0.03);
+  const StaggeredGrid grid(vessel, std::array<int, 3>{12, 2, 24});
   const Phase phase(grid, 0.8, 20.0);
   const auto run = [&](bool on, DensityModel model, bool conservative) {
     GasSolver solver(grid, test::gas_params([&](GasParams& gp) {

@@ -14,7 +14,6 @@
 #include "gas_test_params.hpp"
 #include "spoutdem/gas/gas_solver.hpp"
 #include "spoutdem/geometry/vessel.hpp"
-#include "spoutdem/sim/assemble.hpp"
 
 using namespace spoutdem;
 using namespace spoutdem::gas;
@@ -83,12 +82,8 @@ Result run(const Scene& s, int threads) {
 /// The flat bed of docs/model.md §11 (30 x 3 x 200 cells, 18 000: large enough that every threaded
 /// loop of the fine level forks), the 40 m/s jet starting up, no particles.
 Scene flat_bed_jet(Smoother smoother) {
-  config::VesselConfig vc{
-      .width_m = 0.154,
-      .depth_m = 0.014,
-      .height_m = 1.0,
-      .spout = config::SpoutConfig{.width_m = 0.014, .depth_m = 0.014, .center_x_m = 0.077}};
-  return Scene{.grid = StaggeredGrid(sim::assemble::vessel(vc), std::array<int, 3>{30, 3, 200}),
+  const geometry::Vessel vessel = test::vessel_with_spout(0.154, 0.014, 1.0, 0.014, 0.014, 0.077);
+  return Scene{.grid = StaggeredGrid(vessel, std::array<int, 3>{30, 3, 200}),
                .params = test::gas_params([&](GasParams& gp) {
                  gp.background_velocity_m_s = 2.0;
                  gp.spout_velocity_m_s = 40.0;
@@ -104,12 +99,8 @@ Scene flat_bed_jet(Smoother smoother) {
 /// A bubble of solids rising through a 3-D column (24 x 4 x 48 cells) with drag on moving
 /// particles and the ideal gas (the compressibility on the diagonal), as MassConservation.
 Scene ideal_gas_bubble() {
-  config::VesselConfig vc{
-      .width_m = 0.06,
-      .depth_m = 0.01,
-      .height_m = 0.12,
-      .spout = config::SpoutConfig{.width_m = 0.01, .depth_m = 0.005, .center_x_m = 0.03}};
-  return Scene{.grid = StaggeredGrid(sim::assemble::vessel(vc), std::array<int, 3>{24, 4, 48}),
+  const geometry::Vessel vessel = test::vessel_with_spout(0.06, 0.01, 0.12, 0.01, 0.005, 0.03);
+  return Scene{.grid = StaggeredGrid(vessel, std::array<int, 3>{24, 4, 48}),
                .params = test::gas_params([&](GasParams& gp) {
                  gp.density_model = DensityModel::ideal_gas;
                  gp.background_velocity_m_s = 0.5;
