@@ -42,7 +42,8 @@ FlightSet::FlightSet(const geometry::Vessel& vessel, const EngineParams& params)
       window_wall_(window_contact(params.wall, params.tc_rule, true)) {
   for (int k = 0; k < 3; ++k) img_.length[k] = vessel.periodic[k] ? vessel.size[k] : 0.0;
   if (params.max_events_per_particle_per_step < 1)
-    throw InputError("/collisions/max_events_per_particle_per_step",
+    // The manifest's /collisions/max_events_per_particle_per_step is refused by the reader first.
+    throw InputError("collisions::EngineParams::max_events_per_particle_per_step",
                      std::to_string(params.max_events_per_particle_per_step), "must be >= 1");
 }
 

@@ -46,8 +46,9 @@ bool NeighbourLists::fit(const geometry::Vessel& vessel, double skin_fraction, d
 NeighbourLists::NeighbourLists(const geometry::Vessel& vessel, const EngineParams& params)
     : EventCore(vessel, params) {
   if (!(params.skin_fraction > 0.0) || !(params.skin_fraction <= 2.0))
-    throw InputError("/collisions/skin_fraction", std::to_string(params.skin_fraction),
-                     "must be in (0, 2]");
+    // The manifest's /collisions/skin_fraction is refused by the reader first.
+    throw InputError("collisions::EngineParams::skin_fraction",
+                     std::to_string(params.skin_fraction), "must be in (0, 2]");
 }
 
 std::uint32_t NeighbourLists::cell_of_centre(std::uint32_t i) const {

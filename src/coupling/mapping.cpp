@@ -75,7 +75,9 @@ void copy_periodic_duplicate(const grid::StaggeredGrid& g, int d, grid::Field& f
 Mapper::Mapper(const grid::StaggeredGrid& grid, MappingKernel kernel, double width_cells)
     : grid_(grid), kernel_(kernel), width_cells_(width_cells) {
   if (!(width_cells >= 1.0 && width_cells <= 5.0))
-    throw InputError("/gas/mapping_width_cells", std::to_string(width_cells), "must be in [1, 5]");
+    // The manifest's /gas/mapping_width_cells is refused by the reader first.
+    throw InputError("coupling::Mapper width_cells", std::to_string(width_cells),
+                     "must be in [1, 5]");
 }
 
 double Mapper::box_side(int axis, double d_p) const {

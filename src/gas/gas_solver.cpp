@@ -141,7 +141,9 @@ GasSolver::GasSolver(grid::StaggeredGrid grid, GasParams params)
   ideal_ = params_.density_model == DensityModel::ideal_gas;
   if (ideal_) {
     if (!(params_.temperature_K > 0.0 && params_.molar_mass_kg_mol > 0.0))
-      throw InputError("/gas/temperature_K", std::to_string(params_.temperature_K),
+      // The manifest's /gas/temperature_K and /gas/molar_mass_kg_mol are refused by the reader
+      // first.
+      throw InputError("gas::GasParams::temperature_K", std::to_string(params_.temperature_K),
                        "the ideal gas needs a positive temperature and molar mass");
     psi_ = params_.molar_mass_kg_mol / (kGasConstant * params_.temperature_K);
   }
