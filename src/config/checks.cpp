@@ -195,13 +195,13 @@ void check_particles(const JobConfig& job, Issues& issues) {
         4.0 * (lists ? 1.0 + job.collisions.skin_fraction : 1.0) * dmax.value * (1.0 + 1e-9);
     for (int k = 0; k < 3; ++k) {
       if (v.periodic[static_cast<std::size_t>(k)] && extent[k] < need) {
-        issues.add("/vessel/periodic/" + std::string(kAxis[static_cast<std::size_t>(k)]), "true",
-                   "a periodic " + std::string(kExtentName[static_cast<std::size_t>(k)]) + " of " +
-                       mm(extent[k]) + " is too short for pair collisions: it must be at least " +
-                       (lists ? "4 x (1 + skin_fraction) x the largest diameter"
-                              : "4 x the largest diameter") +
-                       (lists ? " (/collisions/neighbour_search neighbour_lists) = " : " = ") +
-                       mm(need));
+        issues.add(
+            "/vessel/periodic/" + std::string(kAxis[static_cast<std::size_t>(k)]), "true",
+            "a periodic " + std::string(kExtentName[static_cast<std::size_t>(k)]) + " of " +
+                mm(extent[k]) + " is too short for pair collisions: it must be longer than " +
+                (lists ? "4 x (1 + skin_fraction) x the largest diameter"
+                       : "4 x the largest diameter") +
+                (lists ? " (/collisions/neighbour_search neighbour_lists) = " : " = ") + mm(need));
         region_ok = false;
       }
     }
