@@ -14,6 +14,7 @@
 #include <numbers>
 #include <string>
 
+#include "fluidized_dp.hpp"
 #include "spoutdem/config/manifest.hpp"
 #include "spoutdem/core/error.hpp"
 #include "spoutdem/grid/field.hpp"
@@ -159,50 +160,14 @@ TEST(SoftSphere, FluidizedBedPressureDropIsItsBuoyantWeightPerArea) {
   auto m =
       config::load_manifest(testutil::source_dir() / "tests/data/sim/fluidized_deep.json", kSoft);
   sim::check_supported(m.config);
-  sim::Simulation sim(m.config, sim::initial_state(m.config));
-  const auto& vc = m.config.vessel;
-  const auto& gc = *m.config.gas;
-  const double area = vc.width_m * vc.depth_m;
-  const double g = std::abs(m.config.gravity_m_s2.z());
-  double buoyant = 0.0;
-  for (std::size_t i = 0; i < sim.state().particles.size(); ++i) {
-    const double d = sim.state().particles.diameter[i];
-    buoyant += (m.config.particles.density_kg_m3 - gc.density_kg_m3) * std::numbers::pi / 6.0 * d *
-               d * d * g;
-  }
-  const double expected = buoyant / area;
-  const std::array<int, 3> n = {gc.grid.nx, gc.grid.ny, gc.grid.nz};
-  grid::Field p(n);
-  const double h = vc.height_m / n[2];
-  std::vector<double> blocks;
-  double block = 0.0;
-  int in_block = 0;
-  while (!sim.finished()) {
-    sim.step();
-    if (sim.state().time_s < 0.2 + 1e-9) continue;
-    p.data() = sim.state().gas_p;
-    double floor = 0.0;
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) floor += p(i, j, 0);
-    floor /= n[0] * n[1];
-    const double dp =
-        floor - gc.outlet_pressure_Pa - gc.density_kg_m3 * g * (vc.height_m - 0.5 * h);
-    block += dp;
-    if (++in_block == 500) {
-      blocks.push_back(block / in_block);
-      block = 0.0;
-      in_block = 0;
-    }
-  }
-  ASSERT_EQ(blocks.size(), 6u);
-  double mean = 0.0, var = 0.0;
-  for (double b : blocks) mean += b / static_cast<double>(blocks.size());
-  for (double b : blocks) var += (b - mean) * (b - mean) / static_cast<double>(blocks.size() - 1);
-  const double se = std::sqrt(var / static_cast<double>(blocks.size()));
+  const testutil::BedPressureDrop dp = testutil::fluidized_bed_pressure_drop(m.config, 0.2, 500);
+  ASSERT_EQ(dp.blocks.size(), 6u);
+  const double mean = dp.mean_Pa, se = dp.standard_error_Pa;
+  const double expected = dp.buoyant_weight_per_area_Pa;
   std::printf(
-      "soft-sphere fluidized bed: dp = %.2f +- %.2f Pa (%zu blocks), buoyant weight / "
-      "area %.2f Pa\n",
-      mean, se, blocks.size(), expected);
+      "soft-sphere fluidized bed: dp = %.2f +- %.2f Pa (%zu blocks), buoyant weight / area %.2f "
+      "Pa\n",
+      mean, se, dp.blocks.size(), expected);
   RecordProperty("dp_over_buoyant_weight", std::to_string(mean / expected));
   EXPECT_NEAR(mean, expected, 3.0 * se + 0.03 * expected);
 }
