@@ -109,8 +109,9 @@ Column compacted_column(std::size_t n, double mu) {
   // random by up to 0.1 mm in x and 0.45 mm in y: no two overlap, none touches a wall, and the
   // column falls into a disordered packing against both walls.
   for (std::size_t s = 0; p.size() < n; ++s) {
-    const double ix = static_cast<double>(s % 5), iy = static_cast<double>((s / 5) % 4),
-                 iz = static_cast<double>(s / 20);
+    const std::size_t col = s % 5, row = (s / 5) % 4, layer = s / 20;
+    const auto ix = static_cast<double>(col), iy = static_cast<double>(row),
+               iz = static_cast<double>(layer);
     CounterRng rng(7, RngStream::test, s);
     Vec3 x((ix + 0.5) * a, (iy + 0.5) * 3.5e-3, (iz + 0.5) * 2.6e-3);
     x.x() += 0.1e-3 * (2.0 * rng.uniform() - 1.0);
