@@ -59,9 +59,9 @@ def run_job(spoutdem, root, manifest, job_id, count, rule, threads):
     """Runs one slot (resuming a run that stopped; a done run is left as it is)."""
     if RunFolder.of(root, job_id).state() == "done":
         return
-    model = ["/collisions/model=soft_sphere"] if rule == SOFT else [f"/collisions/tc_rule={rule}"]
+    model = "/collisions/model=soft_sphere" if rule == SOFT else f"/collisions/tc_rule={rule}"
     cmd = [spoutdem, "run", manifest, "--root", root, "--set", f"/id={job_id}",
-           "--set", f"/particles/count={count}", "--set", model[0],
+           "--set", f"/particles/count={count}", "--set", model,
            "--set", f"/numerics/threads={threads}"]
     print("+", " ".join(cmd), flush=True)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)

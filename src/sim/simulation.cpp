@@ -111,7 +111,7 @@ void check_soft_sphere(const config::JobConfig& job) {
   const soft::SoftParams p = assemble::soft_params(job);
   const double bound = config::SoftSphereConfig::kMaxStepFraction * tc;
   const double h =
-      job.numerics.flow_dt_s / std::ceil(job.numerics.flow_dt_s / p.time_step_s * (1.0 - 1e-12));
+      job.numerics.flow_dt_s / soft::substep_count(job.numerics.flow_dt_s, p.time_step_s);
   if (p.time_step_s > bound) {
     const std::string rule = fmt::format(
         "exceeds {:g} x the shortest contact time t_c = {:.4g} s ({}, the smallest diameter, "
@@ -336,7 +336,6 @@ void Simulation::inject_fault(Fault kind, std::uint64_t at_step) {
 }
 
 void Simulation::kick(double dt) {
-  if (soft_) velocity_before_kick_ = state_.particles.velocity;
   if (gas_) {
     gas_->kick(state_, dt, timings_);
     return;
@@ -350,16 +349,18 @@ void Simulation::fly(double t0, double dt) {
   const auto t_flight = Clock::now();
   if (soft_) {
     // The kick (gravity, drag, pressure force) as a constant acceleration over the sub-steps,
-    // as CFD-DEM codes apply the coupling force between two flow steps.
+    // as CFD-DEM codes apply the coupling force between two flow steps; the velocities before it
+    // are those of the state at the step's start (only the kick has changed them since).
+    const std::vector<Vec3>& before = step_start_.particles.velocity;
     const std::size_t n = p.size();
     accel_.resize(n);
     const double inv_dt = 1.0 / dt;
     for (std::size_t i = 0; i < n; ++i) {
-      accel_[i] = (p.velocity[i] - velocity_before_kick_[i]) * inv_dt;
-      p.velocity[i] = velocity_before_kick_[i];
+      accel_[i] = (p.velocity[i] - before[i]) * inv_dt;
+      p.velocity[i] = before[i];
     }
     last_soft_ = soft_->advance(p, t0, dt, accel_);
-    state_.contacts = soft_->history();
+    soft_->history(state_.contacts);
     // The walls' loads in the hard-sphere diagnostics' form (status.json, contact_samples); the
     // pair sums by region are the event engine's alone.
     last_stats_ = collisions::StepStats{};

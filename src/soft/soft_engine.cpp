@@ -364,8 +364,8 @@ std::int64_t find_entry(const SoftEngine::Impl& s, std::size_t i, std::uint32_t 
 
 /// The springs by particle id, in the order of the full rows (sphere by sphere, partners
 /// ascending, then the walls), each pair once from its lower id.
-ContactHistory export_history(const SoftEngine::Impl& s) {
-  ContactHistory h;
+void export_history(const SoftEngine::Impl& s, ContactHistory& h) {
+  h.clear();
   const std::size_t n = s.ids.size();
   auto push = [&](std::uint64_t a, std::uint64_t b, const double* sp, double sign) {
     if (sp[0] == 0.0 && sp[1] == 0.0 && sp[2] == 0.0) return;
@@ -381,7 +381,6 @@ ContactHistory export_history(const SoftEngine::Impl& s) {
     for (std::uint64_t c = 0; c < 6; ++c)
       push(s.ids[i], ContactHistory::kWallId + c, &s.wall_hist[18 * i + 3 * c], 1.0);
   }
-  return h;
 }
 
 void import_history(SoftEngine::Impl& s, const ContactHistory& h) {
@@ -412,9 +411,19 @@ void import_history(SoftEngine::Impl& s, const ContactHistory& h) {
 }  // namespace
 
 ContactHistory SoftEngine::history() const {
-  if (impl_->pending) return impl_->pending_h;
-  if (!impl_->have_list) return {};
-  return export_history(*impl_);
+  ContactHistory h;
+  history(h);
+  return h;
+}
+
+void SoftEngine::history(ContactHistory& out) const {
+  if (impl_->pending) {
+    out = impl_->pending_h;
+  } else if (!impl_->have_list) {
+    out.clear();
+  } else {
+    export_history(*impl_, out);
+  }
 }
 
 void SoftEngine::set_history(const ContactHistory& h) {
@@ -599,9 +608,7 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
   const bool rolling = params_.rolling == RollingModel::constant_torque;
   const std::size_t entry = rolling ? kEntry<true> : kEntry<false>;
 
-  // Sub-steps: dt / ceil(dt / time_step_s), the quotient's round-off above an integer ignored.
-  const double q = dt / params_.time_step_s;
-  const auto nsub = static_cast<std::uint32_t>(std::max(1.0, std::ceil(q * (1.0 - 1e-12))));
+  const std::uint32_t nsub = substep_count(dt, params_.time_step_s);
   const double h = dt / nsub;
   st.substeps = nsub;
   st.substep_s = h;
@@ -722,6 +729,12 @@ SoftStats SoftEngine::advance(particles::ParticleStore& p, double t0, double dt,
       i += 2 - i % 3;  // count a sphere once
     }
   return st;
+}
+
+std::uint32_t substep_count(double dt, double time_step_s) {
+  // The quotient's round-off above an integer ignored: 1e-4 / 5e-6 is 20 sub-steps.
+  const double q = dt / time_step_s;
+  return static_cast<std::uint32_t>(std::max(1.0, std::ceil(q * (1.0 - 1e-12))));
 }
 
 double shortest_contact_time(const SoftParams& params, double min_diameter_m, double density_kg_m3,

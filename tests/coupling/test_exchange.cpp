@@ -443,6 +443,42 @@ TEST(Exchange, PressureGradientOfALinearField) {
   EXPECT_EQ(grad[2](1, 1, g.n(2)), 0.0);
 }
 
+namespace {
+
+/// The gas's solids share of −ε_f ∇p over a step dt, Σ_faces (1 − ε_f,face) ∂p/∂x_d V Δt over
+/// the faces with unknowns as the gas solver has them (x, y: 1..n−1; z: 1..n, the top one the
+/// outlet with p_out beyond it and ε_f of the top cell), written here from that definition.
+Vec3 gas_solids_share(const grid::StaggeredGrid& g, const grid::Field& pressure,
+                      const grid::Field& eps_f, double p_out, double dt) {
+  const auto n = g.cell_extent();
+  Vec3 solids = Vec3::Zero();
+  const double vol = g.cell_volume();
+  for (int d = 0; d < 3; ++d) {
+    const int top = d == 2 ? n[2] : n[d] - 1;
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const std::array<int, 3> c = {i, j, k};
+          const int f = c[static_cast<std::size_t>(d)] + 1;  // the face above cell c along d
+          if (f > top) continue;
+          double grad = 0.0, e = 0.0;
+          if (f < n[d]) {
+            std::array<int, 3> r = c;
+            r[static_cast<std::size_t>(d)] = f;
+            grad = (pressure(r[0], r[1], r[2]) - pressure(i, j, k)) / g.h(d);
+            e = 0.5 * (eps_f(i, j, k) + eps_f(r[0], r[1], r[2]));
+          } else {  // the outlet
+            grad = 2.0 * (p_out - pressure(i, j, k)) / g.h(d);
+            e = eps_f(i, j, k);
+          }
+          solids[d] += dt * vol * (1.0 - e) * grad;
+        }
+  }
+  return solids;
+}
+
+}  // namespace
+
 // Exchange::pressure_kick is the exact counterpart of the gas's solids share of −ε_f ∇p: for any
 // pressure field and particles in every cell (the top layer under the outlet and the cells at the
 // walls included), Σ_i −V_i G_i Δt + Σ_faces (1 − ε_f,face) ∂p/∂x_d V Δt = 0 to round-off, the
@@ -486,29 +522,7 @@ TEST(Exchange, PressureKickIsTheCounterpartOfTheGasSolidsShareIncludingTheOutlet
     for (std::size_t i = 0; i < q.size(); ++i) dmv += q.mass[i] * (q.velocity[i] - p.velocity[i]);
     EXPECT_LT((dmv - particles_got).norm(), 1e-12 * particles_got.norm());
     // The gas side, face by face.
-    Vec3 solids = Vec3::Zero();
-    const double vol = g.cell_volume();
-    for (int d = 0; d < 3; ++d) {
-      const int top = d == 2 ? n[2] : n[d] - 1;
-      for (int k = 0; k < n[2]; ++k)
-        for (int j = 0; j < n[1]; ++j)
-          for (int i = 0; i < n[0]; ++i) {
-            const std::array<int, 3> c = {i, j, k};
-            const int f = c[static_cast<std::size_t>(d)] + 1;  // the face above cell c along d
-            if (f > top) continue;
-            double grad = 0.0, e = 0.0;
-            if (f < n[d]) {
-              std::array<int, 3> r = c;
-              r[static_cast<std::size_t>(d)] = f;
-              grad = (pressure(r[0], r[1], r[2]) - pressure(i, j, k)) / g.h(d);
-              e = 0.5 * (eps_f(i, j, k) + eps_f(r[0], r[1], r[2]));
-            } else {  // the outlet
-              grad = 2.0 * (p_out - pressure(i, j, k)) / g.h(d);
-              e = eps_f(i, j, k);
-            }
-            solids[d] += dt * vol * (1.0 - e) * grad;
-          }
-    }
+    const Vec3 solids = gas_solids_share(g, pressure, eps_f, p_out, dt);
     EXPECT_GT(particles_got.norm(), 1e-9);
     EXPECT_LT((particles_got + solids).norm(), 1e-12 * solids.norm())
         << "particles " << particles_got.transpose() << " gas solids share " << solids.transpose();
@@ -556,29 +570,8 @@ TEST(Exchange, PressureKickIncludesTheOpenFloorOverAnInletChannel) {
   coupling::Exchange ex(g, m, air());
   ex.set_open_floor(open);
   const Vec3 particles_got = ex.pressure_kick(q, st, plan, pressure, gravity, p_out);
-  Vec3 solids = Vec3::Zero(), open_share = Vec3::Zero();
+  Vec3 solids = gas_solids_share(g, pressure, eps_f, p_out, dt), open_share = Vec3::Zero();
   const double vol = g.cell_volume();
-  for (int d = 0; d < 3; ++d) {
-    const int top = d == 2 ? n[2] : n[d] - 1;
-    for (int k = 0; k < n[2]; ++k)
-      for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) {
-          const std::array<int, 3> c = {i, j, k};
-          const int f = c[static_cast<std::size_t>(d)] + 1;
-          if (f > top) continue;
-          double grad = 0.0, e = 0.0;
-          if (f < n[d]) {
-            std::array<int, 3> r = c;
-            r[static_cast<std::size_t>(d)] = f;
-            grad = (pressure(r[0], r[1], r[2]) - pressure(i, j, k)) / g.h(d);
-            e = 0.5 * (eps_f(i, j, k) + eps_f(r[0], r[1], r[2]));
-          } else {
-            grad = 2.0 * (p_out - pressure(i, j, k)) / g.h(d);
-            e = eps_f(i, j, k);
-          }
-          solids[d] += dt * vol * (1.0 - e) * grad;
-        }
-  }
   for (int j = 0; j < n[1]; ++j)
     for (int i = 2; i < 4; ++i) {
       const double grad = (pressure(i, j, 0) - pressure(i, j, -1)) / g.h(2);

@@ -8,11 +8,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <string>
 
 #include "spoutdem/config/manifest.hpp"
 #include "spoutdem/sim/simulation.hpp"
+#include "testutil/same_state.hpp"
 #include "testutil/testutil.hpp"
 
 using namespace spoutdem;
@@ -21,10 +21,6 @@ namespace {
 
 config::ParsedManifest channel_manifest() {
   return config::load_manifest(testutil::source_dir() / "tests/data/coupled/inlet_channel.json");
-}
-
-bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
 }  // namespace
@@ -83,25 +79,7 @@ TEST(InletChannelCoupled, ContinuingFromAMidRunStateIsBitForBit) {
   sim::Simulation rest(m.config, half);
   while (!rest.finished()) rest.step();
 
-  const auto& a = whole.state();
-  const auto& b = rest.state();
-  EXPECT_EQ(std::memcmp(&a.time_s, &b.time_s, sizeof(double)), 0);
-  int arrays = 0;
-  a.for_each_array([&](const char* name, const std::vector<double>& va) {
-    b.for_each_array([&](const char* nb, const std::vector<double>& vb) {
-      if (std::string(name) == nb) {
-        EXPECT_TRUE(same_bits(va, vb)) << name;
-        ++arrays;
-      }
-    });
-  });
-  EXPECT_GT(arrays, 0);
-  EXPECT_EQ(std::memcmp(a.particles.velocity.data(), b.particles.velocity.data(),
-                        a.particles.size() * sizeof(Vec3)),
-            0);
-  EXPECT_EQ(std::memcmp(a.particles.position.data(), b.particles.position.data(),
-                        a.particles.size() * sizeof(Vec3)),
-            0);
+  testutil::expect_same_state(whole.state(), rest.state());  // every scalar, store and array
 }
 
 TEST(InletChannelCoupled, TwoThreadsRepeatTheirBits) {
@@ -114,17 +92,6 @@ TEST(InletChannelCoupled, TwoThreadsRepeatTheirBits) {
   sim::Simulation b(m.config, sim::initial_state(m.config));
   while (!a.finished()) a.step();
   while (!b.finished()) b.step();
-  int arrays = 0;
-  a.state().for_each_array([&](const char* name, const std::vector<double>& va) {
-    b.state().for_each_array([&](const char* nb, const std::vector<double>& vb) {
-      if (std::string(name) == nb) {
-        EXPECT_TRUE(same_bits(va, vb)) << name;
-        ++arrays;
-      }
-    });
-  });
-  EXPECT_GT(arrays, 0);
-  EXPECT_EQ(std::memcmp(a.state().particles.position.data(), b.state().particles.position.data(),
-                        a.state().particles.size() * sizeof(Vec3)),
-            0);
+  ASSERT_FALSE(a.state().gas_p.empty());
+  testutil::expect_same_state(a.state(), b.state());
 }

@@ -257,7 +257,6 @@ class Simulation {
   /// The soft-sphere engine (/collisions/model soft_sphere; then engine_ is null).
   std::unique_ptr<soft::SoftEngine> soft_;
   soft::SoftStats last_soft_;
-  std::vector<Vec3> velocity_before_kick_;    ///< soft spheres: the kick is spread over the flight
   std::vector<Vec3> accel_;                   ///< soft spheres: the kick / dt of each particle
   std::unique_ptr<detail::GasCoupling> gas_;  ///< null without a gas phase
   std::unique_ptr<spray::Spray> spray_;       ///< null without a spray

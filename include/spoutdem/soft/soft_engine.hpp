@@ -78,6 +78,8 @@ class SoftEngine {
 
   /// The contact history after the last advance() (or the one set since).
   ContactHistory history() const;
+  /// The same into `out` (its capacity kept: the coupled step copies the springs every step).
+  void history(ContactHistory& out) const;
   /// Replaces the contact history (matched to the store by particle id at the next advance()).
   void set_history(const ContactHistory& h);
 
@@ -90,6 +92,10 @@ class SoftEngine {
   geometry::Vessel vessel_;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The sub-steps of a call of length dt: ceil(dt / time_step_s), at least 1 (the quotient's
+/// round-off above an integer ignored); the sub-step is dt / this.
+std::uint32_t substep_count(double dt, double time_step_s);
 
 /// The shortest contact time of a scene: two spheres of the smallest diameter, or one with a
 /// wall, at normal speed impact_speed (hertz: Johnson's t_c(v); linear: π/ω, independent of v).
